@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(magvis VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(MAGVIS_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(MAGVIS_BUILD_BENCH "Build the Google Benchmark suites" ON)
+option(MAGVIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(MAGVIS_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
+    "Folder with the conformance vectors and reference data (conformance/, data/)")
+
+add_library(magvis_warnings INTERFACE)
+target_compile_options(magvis_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion)
+if(MAGVIS_SANITIZE)
+  target_compile_options(magvis_warnings INTERFACE
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(magvis_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_SOURCE_DIR}/cmake" /usr/share/cmake/geographiclib)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(GeographicLib REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 REQUIRED)
+
+include(MagvisModule)
+
+add_subdirectory(src/magvis)
+add_subdirectory(apps/magvis)
+
+if(MAGVIS_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(MAGVIS_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

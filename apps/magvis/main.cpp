@@ -1,0 +1,13 @@
+// magvis — command line. Each subcommand lives in its own file; this file only
+// registers them.
+#include <CLI/CLI.hpp>
+
+#include "subcommands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"magvis — magnetic anomaly and vision-aided inertial navigation"};
+  app.require_subcommand(1);
+  magvis::app::addInsDemo(app);
+  CLI11_PARSE(app, argc, argv);
+  return 0;
+}

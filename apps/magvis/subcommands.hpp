@@ -1,0 +1,8 @@
+#pragma once
+#include <CLI/CLI.hpp>
+
+namespace magvis::app {
+
+void addInsDemo(CLI::App& app);
+
+}  // namespace magvis::app

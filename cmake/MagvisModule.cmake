@@ -1,0 +1,34 @@
+# magvis_module(<name> SOURCES ... [DEPS ...] [EXTERNAL ...])
+# One library target per module: magvis_<name>, aliased magvis::<name>.
+function(magvis_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS;EXTERNAL" ${ARGN})
+  set(target magvis_${name})
+  if(M_SOURCES)
+    add_library(${target} STATIC ${M_SOURCES})
+    target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+    target_link_libraries(${target} PUBLIC ${M_DEPS} ${M_EXTERNAL} PRIVATE magvis_warnings)
+  else()
+    add_library(${target} INTERFACE)
+    target_include_directories(${target} INTERFACE ${PROJECT_SOURCE_DIR}/src)
+    target_link_libraries(${target} INTERFACE ${M_DEPS} ${M_EXTERNAL})
+  endif()
+  add_library(magvis::${name} ALIAS ${target})
+endfunction()
+
+# magvis_test(<name> SOURCES ... DEPS ... [LABELS ...])
+# A GoogleTest executable registered with gtest_discover_tests. Tests that need
+# ../shared read MAGVIS_SHARED_DIR from the environment (set here to the cache
+# value unless the caller's environment already overrides it).
+function(magvis_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main magvis_warnings)
+  target_compile_definitions(${name} PRIVATE
+    MAGVIS_SHARED_DIR_DEFAULT="${MAGVIS_SHARED_DIR}")
+  gtest_discover_tests(${name}
+    PROPERTIES LABELS "${T_LABELS}"
+    DISCOVERY_TIMEOUT 60)
+endfunction()

@@ -1,0 +1,6 @@
+add_subdirectory(core)
+add_subdirectory(geo)
+add_subdirectory(sample)
+add_subdirectory(ins)
+add_subdirectory(io)
+add_subdirectory(sim)

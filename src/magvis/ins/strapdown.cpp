@@ -1,0 +1,77 @@
+#include "magvis/ins/strapdown.hpp"
+
+#include <cmath>
+
+#include "magvis/geo/attitude.hpp"
+
+namespace magvis::ins {
+
+Strapdown::Strapdown(const NavState& initial, StrapdownOptions options)
+    : state_(initial), options_(options) {}
+
+void Strapdown::step(const ImuSample& imu) {
+  const double dt = imu.dt.seconds();
+  const Vec3& dth = imu.dtheta_b;
+  const Vec3& dv = imu.dv_b;
+
+  Vec3 phi = dth;
+  Vec3 dv_b = dv;
+  if (options_.sculling) dv_b += 0.5 * dth.cross(dv);
+  if (have_prev_) {
+    if (options_.coning) phi += prev_dtheta_.cross(dth) / 12.0;
+    if (options_.sculling) dv_b += (prev_dtheta_.cross(dv) + prev_dv_.cross(dth)) / 12.0;
+  }
+
+  const NavState s0 = state_;
+  const Mat3 C0 = s0.C_n_b();
+  const Vec3 dv_b_n = C0 * dv_b;
+  const double lat0 = s0.lla.lat_rad, h0 = s0.lla.h_m;
+  const double rn0 = geo::meridianRadius(lat0), re0 = geo::primeVerticalRadius(lat0);
+
+  // Predictor (midpoint = start), then one corrector with the predicted midpoint.
+  double lat_mid = lat0, h_mid = h0;
+  Vec3 v_mid = s0.v_eb_n;
+  Vec3 v1, zeta;
+  double lat1 = lat0, lon1 = s0.lla.lon_rad, h1 = h0;
+  for (int pass = 0; pass < 2; ++pass) {
+    const Vec3 w_ie = geo::earthRateNed(lat_mid);
+    const Vec3 w_en = geo::transportRateNed(lat_mid, h_mid, v_mid);
+    zeta = (w_ie + w_en) * dt;
+    const Vec3 dv_f_n = dv_b_n - 0.5 * zeta.cross(dv_b_n);
+    const Vec3 g = geo::gravityNed(lat_mid, h_mid);
+    v1 = s0.v_eb_n + dv_f_n + (g - (2.0 * w_ie + w_en).cross(v_mid)) * dt;
+
+    h1 = h0 - 0.5 * dt * (s0.v_eb_n.z() + v1.z());
+    lat1 = lat0 + 0.5 * dt * (s0.v_eb_n.x() / (rn0 + h0) + v1.x() / (rn0 + h1));
+    const double re1 = geo::primeVerticalRadius(lat1);
+    lon1 = s0.lla.lon_rad + 0.5 * dt *
+                                (s0.v_eb_n.y() / ((re0 + h0) * std::cos(lat0)) +
+                                 v1.y() / ((re1 + h1) * std::cos(lat1)));
+    lat_mid = 0.5 * (lat0 + lat1);
+    h_mid = 0.5 * (h0 + h1);
+    v_mid = 0.5 * (s0.v_eb_n + v1);
+  }
+
+  const Quat q_nav = geo::rotationVectorToQuat(-zeta);
+  const Quat q_body = geo::rotationVectorToQuat(phi);
+  state_.q_n_b = (q_nav * s0.q_n_b * q_body).normalized();
+  state_.v_eb_n = v1;
+  state_.lla = {lat1, lon1, h1};
+  state_.t = imu.t;
+
+  f_ib_n_ = dv_b_n / dt;
+  w_ib_b_ = dth / dt;
+  prev_dtheta_ = dth;
+  prev_dv_ = dv;
+  have_prev_ = true;
+}
+
+ImuSample removeBias(const ImuSample& imu, const Vec3& accel_bias, const Vec3& gyro_bias) {
+  ImuSample out = imu;
+  const double dt = imu.dt.seconds();
+  out.dtheta_b -= gyro_bias * dt;
+  out.dv_b -= accel_bias * dt;
+  return out;
+}
+
+}  // namespace magvis::ins

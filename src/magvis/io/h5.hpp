@@ -1,0 +1,51 @@
+#pragma once
+// Thin RAII wrapper over the HDF5 C API (1.10): open a file, read and write
+// double datasets of any rank. HDF5 types never leave this module.
+// Datasets are row-major (C order): element [i][j][k] of dims (I,J,K) is
+// data[(i*J + j)*K + k].
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "magvis/core/result.hpp"
+
+namespace magvis::io {
+
+/// An n-dimensional array of doubles read from or written to HDF5.
+struct H5Array {
+  std::vector<std::size_t> dims;  ///< empty for a scalar
+  std::vector<double> data;       ///< row-major
+  std::size_t size() const { return data.size(); }
+  /// Element at a row-major multi-index; the index count must equal dims.size().
+  double at(std::initializer_list<std::size_t> idx) const;
+};
+
+class H5File {
+ public:
+  enum class Mode { kRead, kTruncate };
+  static Result<H5File> open(const std::string& path, Mode mode = Mode::kRead);
+
+  H5File(H5File&& o) noexcept;
+  H5File& operator=(H5File&& o) noexcept;
+  H5File(const H5File&) = delete;
+  H5File& operator=(const H5File&) = delete;
+  ~H5File();
+
+  const std::string& path() const { return path_; }
+  bool has(const std::string& dataset) const;
+  /// Reads a numeric dataset (converted to double by HDF5). The error names the
+  /// file and dataset.
+  Result<H5Array> read(const std::string& dataset) const;
+  /// Reads a 0-d (or one-element) dataset.
+  Result<double> readScalar(const std::string& dataset) const;
+  /// Writes a double dataset, creating intermediate groups.
+  Result<void> write(const std::string& dataset, const H5Array& array);
+
+ private:
+  H5File(std::string path, std::int64_t id) : path_(std::move(path)), id_(id) {}
+  std::string path_;
+  std::int64_t id_ = -1;  ///< hid_t
+};
+
+}  // namespace magvis::io

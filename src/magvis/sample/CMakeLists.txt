@@ -1,0 +1,1 @@
+magvis_module(sample DEPS magvis::core)

@@ -1,0 +1,2 @@
+magvis_module(sim SOURCES kinematic_trajectory.cpp imu_error_sim.cpp free_inertial.cpp profiles.cpp
+  DEPS magvis::ins magvis::sample)
