@@ -1,2 +1,37 @@
+#include "magvis/core/time.hpp"
+
 #include <gtest/gtest.h>
-TEST(Placeholder, Empty) {}
+
+namespace magvis {
+
+TEST(Time, ArithmeticIsExactInNanoseconds) {
+  const Time a = milliseconds(1500);
+  const Time b = nanoseconds(1);
+  EXPECT_EQ((a + b).nanoseconds(), 1'500'000'001);
+  EXPECT_EQ((a - b).nanoseconds(), 1'499'999'999);
+  EXPECT_EQ((a * 3).nanoseconds(), 4'500'000'000);
+  EXPECT_EQ(seconds(10) / milliseconds(10), 1000);
+  EXPECT_LT(a, a + b);
+  EXPECT_EQ(-a, Time::zero() - a);
+}
+
+TEST(Time, SecondsConversionRoundsToNearestNanosecond) {
+  EXPECT_EQ(Time::fromSeconds(0.1).nanoseconds(), 100'000'000);
+  EXPECT_EQ(Time::fromSeconds(1e-9 * 0.6).nanoseconds(), 1);
+  EXPECT_EQ(Time::fromSeconds(-2.5e-9).nanoseconds(), -3);
+  EXPECT_DOUBLE_EQ(milliseconds(250).seconds(), 0.25);
+}
+
+TEST(Time, HundredHertzAccumulatesWithoutDrift) {
+  Time t;
+  const Time dt = Time::fromSeconds(0.01);
+  for (int i = 0; i < 360000; ++i) t += dt;
+  EXPECT_EQ(t, seconds(3600));
+}
+
+TEST(Time, ToStringShowsSignAndNanoseconds) {
+  EXPECT_EQ(nanoseconds(1'000'000'005).toString(), "1.000000005 s");
+  EXPECT_EQ(milliseconds(-1500).toString(), "-1.500000000 s");
+}
+
+}  // namespace magvis

@@ -1,2 +1,65 @@
+#include "magvis/io/h5.hpp"
+
 #include <gtest/gtest.h>
-TEST(Placeholder, Empty) {}
+
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+namespace magvis::io {
+
+class H5Test : public ::testing::Test {
+ protected:
+  std::string path_ = (std::filesystem::temp_directory_path() /
+                       ("magvis_h5_test_" + std::to_string(::getpid()) + ".h5"))
+                          .string();
+  void TearDown() override { std::remove(path_.c_str()); }
+};
+
+TEST_F(H5Test, WriteThenReadRoundTripsShapeAndValues) {
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f) << f.error().message;
+    H5Array a{{2, 3, 4}, {}};
+    for (int i = 0; i < 24; ++i) a.data.push_back(0.5 * i - 3.0);
+    ASSERT_TRUE(f->write("grp/sub/cube", a).ok());
+    ASSERT_TRUE(f->write("scalar", H5Array{{}, {42.25}}).ok());
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f) << f.error().message;
+  EXPECT_TRUE(f->has("grp/sub/cube"));
+  EXPECT_FALSE(f->has("grp/missing/cube"));
+  auto a = f->read("grp/sub/cube");
+  ASSERT_TRUE(a) << a.error().message;
+  EXPECT_EQ(a->dims, (std::vector<std::size_t>{2, 3, 4}));
+  EXPECT_DOUBLE_EQ(a->at({1, 2, 3}), 0.5 * 23 - 3.0);
+  EXPECT_DOUBLE_EQ(a->at({0, 1, 2}), 0.5 * 6 - 3.0);
+  auto s = f->readScalar("scalar");
+  ASSERT_TRUE(s);
+  EXPECT_DOUBLE_EQ(*s, 42.25);
+}
+
+TEST_F(H5Test, ErrorsNameFileAndDataset) {
+  auto missing = H5File::open("/nonexistent/dir/flight.h5");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("/nonexistent/dir/flight.h5"), std::string::npos);
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->write("v", H5Array{{3}, {1, 2, 3}}).ok());
+    auto bad = f->write("w", H5Array{{4}, {1, 2}});
+    ASSERT_FALSE(bad.ok());
+    EXPECT_NE(bad.error().message.find("'w'"), std::string::npos);
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  auto r = f->read("lat");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(path_), std::string::npos);
+  EXPECT_NE(r.error().message.find("'lat' not found"), std::string::npos);
+  auto s = f->readScalar("v");
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("3 elements"), std::string::npos);
+}
+
+}  // namespace magvis::io

@@ -10,6 +10,10 @@ namespace magvis::ins {
 
 using geo::skew;
 
+namespace {
+constexpr double kGravityLatitudeCoefficient = 0.00193185265241 + 0.5 * constants::kWgs84E2;
+}  // namespace
+
 PinsonNoise pinsonNoise(const ImuErrorModel& m) {
   const ImuErrorSi s = toSi(m);
   PinsonNoise n;
@@ -62,7 +66,11 @@ PinsonMat pinsonF(const PinsonPoint& p, const PinsonNoise& n) {
   F.block<3, 3>(kPos.idx, kVel.idx) = Mat3::Identity();
 
   Mat3 Fvp = skew(v) * (2.0 * Wie_p + Wen_p);
+  // Gravity: free-air gradient 2g/R₀ (Groves eq. 14.71) and the latitude
+  // variation of normal gravity, ∂g/∂L ≈ g (k + e²/2) sin 2L (Somigliana to
+  // first order in sin²L: k + e²/2 = 0.0052788).
   Fvp(2, 2) += 2.0 * g / R0;
+  Fvp(2, 0) += g * kGravityLatitudeCoefficient * std::sin(2.0 * L) / rn;
   F.block<3, 3>(kVel.idx, kPos.idx) = Fvp;
   F.block<3, 3>(kVel.idx, kVel.idx) = skew(v) * Wen_v - skew(2.0 * w_ie + w_en);
   F.block<3, 3>(kVel.idx, kAtt.idx) = -skew(p.f_ib_n);

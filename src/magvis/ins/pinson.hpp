@@ -11,7 +11,8 @@
 //   δḃ = -δb/τ + w_b
 // with
 //   F_pp = [[-v_D/R_n, 0, v_N/R_n], [v_E tanL/R_n, -(v_D/R_e + v_N tanL/R_n), v_E/R_e], 0]
-//   F_vp = [v×](2 ∂ω_ie/∂p + ∂ω_en/∂p) + diag(0, 0, 2 g/R₀)
+//   F_vp = [v×](2 ∂ω_ie/∂p + ∂ω_en/∂p) + ∂g/∂p  (free-air 2g/R₀ on δp_D, and
+//          the latitude variation of normal gravity on δp_N)
 //   F_vv = [v×] ∂ω_en/∂v - [(2ω_ie + ω_en)×]
 //   Ω_p = ∂ω_ie/∂p + ∂ω_en/∂p,  Ω_v = ∂ω_en/∂v
 // where R_n = R_N + h, R_e = R_E + h, R₀ = √(R_N R_E) and the partials are
