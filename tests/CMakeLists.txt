@@ -14,6 +14,15 @@ magvis_test(ins_pinson_mc_test SOURCES ins/pinson_mc_test.cpp
   DEPS magvis::ins magvis::sim LABELS integration)
 magvis_test(ins_magnav_compat_test SOURCES ins/magnav_compat_test.cpp
   DEPS magvis::ins magvis::io magvis_test_support)
+magvis_test(ins_nav_error_test SOURCES ins/nav_error_test.cpp DEPS magvis::ins)
 magvis_test(ins_imu_errors_test SOURCES ins/imu_errors_test.cpp DEPS magvis::ins)
 magvis_test(sim_kinematic_trajectory_test SOURCES sim/kinematic_trajectory_test.cpp DEPS magvis::sim)
 magvis_test(sim_imu_error_sim_test SOURCES sim/imu_error_sim_test.cpp DEPS magvis::sim)
+
+# The command line: the demo with a perfect IMU must end both runs within
+# 0.5 m of the truth, horizontally and vertically; bad options are refused.
+add_test(NAME app_ins_demo_perfect COMMAND magvis ins-demo)
+set_tests_properties(app_ins_demo_perfect PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "final: horizontal 0\\.[0-4][0-9]* m, down -?0\\.[0-4][0-9]* m[^\n]*\n.*final: horizontal 0\\.[0-4][0-9]* m, down -?0\\.[0-4][0-9]* m")
+add_test(NAME app_ins_demo_rejects_bad_grade COMMAND magvis ins-demo --imu superb)
+set_tests_properties(app_ins_demo_rejects_bad_grade PROPERTIES LABELS unit WILL_FAIL TRUE)

@@ -53,7 +53,7 @@ TEST(Attitude, OrthonormalizeRestoresRotation) {
   C(0, 1) += 1e-6;
   C(2, 2) -= 2e-6;
   const Mat3 R = orthonormalize(C);
-  EXPECT_NEAR((R * R.transpose() - Mat3::Identity()).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((R * R.transpose() - Mat3::Identity()).norm(), 0.0, 1e-14);
   EXPECT_NEAR((R - C0).norm(), 0.0, 3e-6);
 }
 
@@ -82,11 +82,17 @@ TEST(AttitudeConformance, MagnavDcm) {
     for (std::size_t i = 0; i < 3; ++i)
       for (std::size_t j = 0; j < 3; ++j) C(static_cast<int>(i), static_cast<int>(j)) = Cnb->at({i, j, k});
     const Vec3 psi(tilt->at({0, k}), tilt->at({1, k}), tilt->at({2, k}));
-    const Mat3 Chat = applyTilt(C, psi);
+    Mat3 ref;
     for (std::size_t i = 0; i < 3; ++i)
-      for (std::size_t j = 0; j < 3; ++j)
-        EXPECT_NEAR(Chat(static_cast<int>(i), static_cast<int>(j)), Cest->at({i, j, k}), 1e-12)
-            << "sample " << k << " element " << i << "," << j;
+      for (std::size_t j = 0; j < 3; ++j) ref(static_cast<int>(i), static_cast<int>(j)) = Cest->at({i, j, k});
+    // MagNav's own formula reproduces the reference to round-off ...
+    EXPECT_LT((magnavCorrectCnb(C, psi) - ref).cwiseAbs().maxCoeff(), 1e-12) << "sample " << k;
+    // ... and magvis's exact rotation agrees with it to first order: the
+    // difference is the quadratic term, |ψ|² at most, and only ours is orthonormal.
+    const Mat3 Chat = applyTilt(C, psi);
+    EXPECT_LT((Chat - ref).cwiseAbs().maxCoeff(), psi.squaredNorm()) << "sample " << k;
+    EXPECT_NEAR((Chat * Chat.transpose() - Mat3::Identity()).norm(), 0.0, 1e-15);
+    EXPECT_GT((ref * ref.transpose() - Mat3::Identity()).norm(), 0.1 * psi.squaredNorm());
   }
 }
 

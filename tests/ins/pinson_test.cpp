@@ -62,7 +62,7 @@ std::pair<Vec15, Vec15> propagateBoth(const sim::FlightProfile& profile, const V
 
 // GIVEN one small error at a time (position, velocity, tilt, bias, each axis)
 // WHEN it is propagated 120 s through 2 g turns by the nonlinear INS and by Φ
-// THEN the two final errors agree to 3 % of the nonlinear one (plus 1 mm / 1 µm/s / 1 nrad).
+// THEN the two final errors agree to 1 % of the nonlinear one (plus 1 mm / 1 µm/s / 1 nrad).
 TEST(Pinson, EveryColumnMatchesNonlinearPropagation) {
   sim::FlightProfile turn;
   turn.start = {50.0 * c::kDegToRad, 5.0 * c::kDegToRad, 1000.0};

@@ -69,6 +69,14 @@ Vec3 tiltBetween(const Mat3& C_hat_n_b, const Mat3& C_n_b) {
   return -dcmToRotationVector(C_hat_n_b * C_n_b.transpose());
 }
 
+Mat3 magnavCorrectCnb(const Mat3& C_n_b, const Vec3& psi) {
+  const double m = psi.norm();
+  if (m == 0.0) return C_n_b;
+  const Mat3 S = skew(psi);
+  const Mat3 B = Mat3::Identity() - std::sin(m) / m * S - (1.0 - std::cos(m)) / (m * m) * S * S;
+  return B * C_n_b;
+}
+
 Mat3 orthonormalize(const Mat3& C) {
   Eigen::JacobiSVD<Mat3> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
   return svd.matrixU() * svd.matrixV().transpose();

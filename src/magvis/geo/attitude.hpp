@@ -36,6 +36,13 @@ Mat3 removeTilt(const Mat3& C_hat_n_b, const Vec3& psi);
 /// Tilt ψ by which Ĉ is in error relative to C (inverse of applyTilt).
 Vec3 tiltBetween(const Mat3& C_hat_n_b, const Mat3& C_n_b);
 
+/// MagNav.jl correct_Cnb reproduced exactly, for comparison with MagNav.jl:
+/// B C with B = I - (sin m/m)[ψ×] - ((1-cos m)/m²)[ψ×]², m = |ψ|. The sign of the
+/// quadratic term makes B not a rotation (the rotation exp(-[ψ×]) has +); the
+/// result differs from applyTilt by ~|ψ|² and is not orthonormal. Use
+/// applyTilt in magvis itself.
+Mat3 magnavCorrectCnb(const Mat3& C_n_b, const Vec3& psi);
+
 /// Nearest orthonormal matrix (polar decomposition via SVD).
 Mat3 orthonormalize(const Mat3& C);
 
