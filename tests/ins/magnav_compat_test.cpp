@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "magvis/core/assert.hpp"
 #include "magvis/core/constants.hpp"
 #include "magvis/io/h5.hpp"
@@ -61,6 +63,8 @@ TEST(MagnavCompatConformance, PinsonAndPhiMatchReference) {
   EXPECT_LT(relFrobenius(F17, P17), 1e-8);
   EXPECT_LT(relFrobenius(F18, P18), 1e-8);
   EXPECT_LT(relFrobenius(pinsonPhi(18, p, dt, taus), Phi), 1e-8);
+  std::printf("relative Frobenius error: F17 %.3g, F18 %.3g, Phi %.3g\n", relFrobenius(F17, P17),
+              relFrobenius(F18, P18), relFrobenius(pinsonPhi(18, p, dt, taus), Phi));
 
   // Element by element: the reference was made at a point that differs from
   // traj.h5 sample 1 by ~2e-5° of latitude and ~2e-4 m/s of v_E (recovered from
