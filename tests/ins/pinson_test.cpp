@@ -115,7 +115,7 @@ TEST(Pinson, GQGtShortcutEqualsFullProduct) {
   const Mat3 C = Quat(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized())).toRotationMatrix();
   const PinsonNoiseMap G = pinsonG(C);
   const PinsonMat full = G * pinsonQ(n).asDiagonal() * G.transpose();
-  EXPECT_NEAR((pinsonGQGt(C, n) - full).norm(), 0.0, 1e-12 * full.norm());
+  EXPECT_NEAR((pinsonGQGt(n) - full).norm(), 0.0, 1e-12 * full.norm());
 }
 
 TEST(Discretize, FogmClosedFormAndMethodsAgree) {

@@ -115,10 +115,7 @@ Vec<es::kNoiseDim> pinsonQ(const PinsonNoise& n) {
   return q;
 }
 
-PinsonMat pinsonGQGt(const Mat3& C_n_b, const PinsonNoise& n) {
-  // G is block-structured with orthonormal C blocks: C (q I) Cᵀ = q I, so G Q Gᵀ
-  // is diagonal; built directly to keep the real-time path cheap.
-  (void)C_n_b;
+PinsonMat pinsonGQGt(const PinsonNoise& n) {
   const Vec<es::kNoiseDim> q = pinsonQ(n);
   Vec<es::kDim> d = Vec<es::kDim>::Zero();
   d.segment<3>(es::kVel.idx) = q.segment<3>(es::kNoiseAccel.idx);
@@ -130,7 +127,7 @@ PinsonMat pinsonGQGt(const Mat3& C_n_b, const PinsonNoise& n) {
 
 Discrete<es::kDim> pinsonDiscrete(const PinsonPoint& p, const PinsonNoise& n, double dt,
                                   Discretization method) {
-  return discretize<es::kDim>(pinsonF(p, n), pinsonGQGt(p.C_n_b, n), dt, method);
+  return discretize<es::kDim>(pinsonF(p, n), pinsonGQGt(n), dt, method);
 }
 
 }  // namespace magvis::ins

@@ -57,8 +57,9 @@ PinsonMat pinsonF(const PinsonPoint& p, const PinsonNoise& n);
 PinsonNoiseMap pinsonG(const Mat3& C_n_b);
 /// Q: the diagonal PSD of the noise inputs (12).
 Vec<es::kNoiseDim> pinsonQ(const PinsonNoise& n);
-/// G Q Gᵀ (15×15).
-PinsonMat pinsonGQGt(const Mat3& C_n_b, const PinsonNoise& n);
+/// G Q Gᵀ (15×15). The white noise is isotropic and C_n_b orthonormal, so
+/// C (q I) Cᵀ = q I: G Q Gᵀ is diagonal and does not depend on the attitude.
+PinsonMat pinsonGQGt(const PinsonNoise& n);
 
 /// Φ and Q_d of the 15-state model over dt [s].
 Discrete<es::kDim> pinsonDiscrete(const PinsonPoint& p, const PinsonNoise& n, double dt,

@@ -3,6 +3,8 @@
 #include <hdf5.h>
 
 #include <numeric>
+
+#include "magvis/core/assert.hpp"
 #include <utility>
 
 namespace magvis::io {
@@ -39,9 +41,13 @@ void silenceHdf5() {
 }  // namespace
 
 double H5Array::at(std::initializer_list<std::size_t> idx) const {
+  MAGVIS_ASSERT(idx.size() == dims.size(), "index rank differs from the array's");
   std::size_t flat = 0;
   std::size_t k = 0;
-  for (std::size_t i : idx) flat = flat * dims[k++] + i;
+  for (std::size_t i : idx) {
+    MAGVIS_ASSERT(i < dims[k], "index out of range");
+    flat = flat * dims[k++] + i;
+  }
   return data[flat];
 }
 

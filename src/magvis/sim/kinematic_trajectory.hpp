@@ -51,6 +51,7 @@ class ImuSynthesizer {
 
   /// True state at the current time (start: t = 0).
   const ins::NavState& truth() const { return truth_; }
+  /// True once the whole profile has been stepped through.
   bool done() const;
   /// Advances one IMU interval; returns the ideal increments over it.
   ImuSample next();
