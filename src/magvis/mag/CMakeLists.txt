@@ -1,0 +1,1 @@
+magvis_module(mag SOURCES main_field.cpp DEPS magvis::geo)

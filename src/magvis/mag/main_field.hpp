@@ -1,0 +1,50 @@
+#pragma once
+// Earth's main (core) field from a spherical-harmonic model (the World
+// Magnetic Model) through GeographicLib::MagneticModel. Field in nT,
+// resolved in NED; angles in radians. Seed chapter §2.1 (core field).
+#include <memory>
+#include <string>
+
+#include "magvis/core/eigen.hpp"
+#include "magvis/core/result.hpp"
+#include "magvis/geo/wgs84.hpp"
+
+namespace GeographicLib {
+class MagneticModel;
+}
+
+namespace magvis::mag {
+
+struct MainFieldValue {
+  Vec3 B_n_nT = Vec3::Zero();   ///< field north, east, down [nT]
+  double total_nT = 0.0;        ///< F = |B| [nT]
+  double horizontal_nT = 0.0;   ///< H [nT]
+  double declination_rad = 0.0; ///< D, east of north [rad]
+  double inclination_rad = 0.0; ///< I, down from horizontal [rad]
+};
+
+class MainField {
+ public:
+  /// Loads model `name` (e.g. "wmm2025") from folder `dir`. An empty `dir`
+  /// means GeographicLib's own search: $GEOGRAPHICLIB_MAGNETIC_PATH, then its
+  /// compiled-in default. The error names the model, the folder and the cause.
+  static Result<MainField> load(const std::string& name, const std::string& dir = "");
+
+  /// The field at decimal year `year` and geodetic position `p`.
+  MainFieldValue at(double year, const geo::Lla& p) const;
+
+  const std::string& name() const { return name_; }
+  double validFromYear() const;
+  double validUntilYear() const;
+
+ private:
+  MainField(std::string name, std::shared_ptr<const GeographicLib::MagneticModel> m)
+      : name_(std::move(name)), model_(std::move(m)) {}
+  std::string name_;
+  std::shared_ptr<const GeographicLib::MagneticModel> model_;
+};
+
+/// The main field resolved in body axes for attitude C_n_b: B_b = C_n_bᵀ B_n.
+Vec3 toBody(const Vec3& B_n_nT, const Mat3& C_n_b);
+
+}  // namespace magvis::mag
