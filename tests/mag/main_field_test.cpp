@@ -37,46 +37,57 @@ std::vector<std::vector<double>> readTable(const std::string& path) {
 
 }  // namespace
 
-// Table for the report: date, h [km], lat, lon, X, Y, Z, H, F, I, D, ... to 0.1 nT / 0.01°.
-TEST(MainFieldConformance, OfficialTwelvePoints) {
+using Row = std::vector<double>;
+
+// Loads WMM2025 and a NOAA test table (year, height km, lat, lon, then the
+// table's own columns), checks its row count and calls `check` with the model's
+// value at each row's point. Skips when the shared files are absent.
+template <typename Check>
+void forEachTablePoint(const std::string& table_rel, std::size_t rows_expected, Check check) {
   MAGVIS_REQUIRE_SHARED(dir, "data/geographiclib/magnetic");
-  MAGVIS_REQUIRE_SHARED(table, "data/wmm/WMM2025_TEST_VALUE_TABLE_FOR_REPORT.txt");
+  MAGVIS_REQUIRE_SHARED(table, table_rel);
   auto wmm = MainField::load("wmm2025", dir);
   ASSERT_TRUE(wmm) << wmm.error().message;
   const auto rows = readTable(table);
-  ASSERT_EQ(rows.size(), 12u);
-  for (const auto& r : rows) {
-    const MainFieldValue v = wmm->at(r[0], {r[2] * c::kDegToRad, r[3] * c::kDegToRad, r[1] * 1e3});
-    EXPECT_NEAR(v.B_n_nT.x(), r[4], 0.1);
-    EXPECT_NEAR(v.B_n_nT.y(), r[5], 0.1);
-    EXPECT_NEAR(v.B_n_nT.z(), r[6], 0.1);
-    EXPECT_NEAR(v.horizontal_nT, r[7], 0.1);
-    EXPECT_NEAR(v.total_nT, r[8], 0.1);
-    EXPECT_NEAR(v.inclination_rad * c::kRadToDeg, r[9], 0.01);
-    EXPECT_NEAR(v.declination_rad * c::kRadToDeg, r[10], 0.01);
+  ASSERT_EQ(rows.size(), rows_expected) << table;
+  for (const Row& r : rows) {
+    check(wmm->at(r[0], {r[2] * c::kDegToRad, r[3] * c::kDegToRad, r[1] * 1e3}), r);
   }
 }
 
-// High-precision values: year, h [km], lat, lon, D, I, H, X, Y, Z, F, ... to 0.01 nT.
+// Table for the report: ..., X, Y, Z, H, F, I, D, ... to 0.1 nT / 0.01°.
+TEST(MainFieldConformance, OfficialTwelvePoints) {
+  forEachTablePoint("data/wmm/WMM2025_TEST_VALUE_TABLE_FOR_REPORT.txt", 12,
+                    [](const MainFieldValue& v, const Row& r) {
+                      EXPECT_NEAR(v.B_n_nT.x(), r[4], 0.1);
+                      EXPECT_NEAR(v.B_n_nT.y(), r[5], 0.1);
+                      EXPECT_NEAR(v.B_n_nT.z(), r[6], 0.1);
+                      EXPECT_NEAR(v.horizontal_nT, r[7], 0.1);
+                      EXPECT_NEAR(v.total_nT, r[8], 0.1);
+                      EXPECT_NEAR(v.inclination_rad * c::kRadToDeg, r[9], 0.01);
+                      EXPECT_NEAR(v.declination_rad * c::kRadToDeg, r[10], 0.01);
+                    });
+}
+
+// High-precision values: ..., D, I, H, X, Y, Z, F, ... to 0.01 nT.
 TEST(MainFieldConformance, HundredHighPrecisionPoints) {
+  double worst = 0.0;
+  forEachTablePoint("data/wmm/WMM2025_FINAL_TEST_VALUES_HIGHPREC.txt", 100,
+                    [&](const MainFieldValue& v, const Row& r) {
+                      worst = std::max(worst, (v.B_n_nT - Vec3(r[7], r[8], r[9])).cwiseAbs().maxCoeff());
+                      EXPECT_NEAR(v.B_n_nT.x(), r[7], 0.01);
+                      EXPECT_NEAR(v.B_n_nT.y(), r[8], 0.01);
+                      EXPECT_NEAR(v.B_n_nT.z(), r[9], 0.01);
+                      EXPECT_NEAR(v.total_nT, r[10], 0.01);
+                      EXPECT_NEAR(v.horizontal_nT, r[6], 0.01);
+                    });
+  std::printf("worst component error over 100 points: %.3g nT\n", worst);
+}
+
+TEST(MainFieldConformance, ValidityInterval) {
   MAGVIS_REQUIRE_SHARED(dir, "data/geographiclib/magnetic");
-  MAGVIS_REQUIRE_SHARED(table, "data/wmm/WMM2025_FINAL_TEST_VALUES_HIGHPREC.txt");
   auto wmm = MainField::load("wmm2025", dir);
   ASSERT_TRUE(wmm) << wmm.error().message;
-  const auto rows = readTable(table);
-  ASSERT_EQ(rows.size(), 100u);
-  double worst = 0.0;
-  for (const auto& r : rows) {
-    const MainFieldValue v = wmm->at(r[0], {r[2] * c::kDegToRad, r[3] * c::kDegToRad, r[1] * 1e3});
-    const Vec3 ref(r[7], r[8], r[9]);
-    worst = std::max(worst, (v.B_n_nT - ref).cwiseAbs().maxCoeff());
-    EXPECT_NEAR(v.B_n_nT.x(), r[7], 0.01);
-    EXPECT_NEAR(v.B_n_nT.y(), r[8], 0.01);
-    EXPECT_NEAR(v.B_n_nT.z(), r[9], 0.01);
-    EXPECT_NEAR(v.total_nT, r[10], 0.01);
-    EXPECT_NEAR(v.horizontal_nT, r[6], 0.01);
-  }
-  std::printf("worst component error over 100 points: %.3g nT\n", worst);
   EXPECT_NEAR(wmm->validFromYear(), 2025.0, 1e-9);
   EXPECT_NEAR(wmm->validUntilYear(), 2030.0, 1e-9);
 }
