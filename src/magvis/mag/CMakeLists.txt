@@ -1,1 +1,1 @@
-magvis_module(mag SOURCES main_field.cpp DEPS magvis::geo)
+magvis_module(mag SOURCES main_field.cpp map.cpp DEPS magvis::geo)

@@ -1,0 +1,174 @@
+#include "magvis/mag/map.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "magvis/geo/wgs84.hpp"
+
+namespace magvis::mag {
+
+namespace {
+
+// Solves the natural-spline B-spline coefficient system along one line of n
+// samples (stride `s`): c₀ = f₀, c_{n-1} = f_{n-1}, (c_{i-1} + 4cᵢ + c_{i+1})/6 = fᵢ
+// inside (Thomas algorithm). In place: f becomes c.
+void naturalSplineLine(double* f, int n, int s, std::vector<double>& work) {
+  if (n < 3) return;
+  // Unknowns c_1..c_{n-2}; the ends are known.
+  const int m = n - 2;
+  work.assign(static_cast<std::size_t>(2 * m), 0.0);
+  double* cp = work.data();      // modified super-diagonal
+  double* dp = work.data() + m;  // modified right-hand side
+  auto F = [&](int i) -> double& { return f[i * s]; };
+  for (int k = 0; k < m; ++k) {
+    const int i = k + 1;
+    double rhs = 6.0 * F(i);
+    if (i == 1) rhs -= F(0);
+    if (i == n - 2) rhs -= F(n - 1);
+    const double denom = 4.0 - (k > 0 ? cp[k - 1] : 0.0);
+    cp[k] = 1.0 / denom;
+    dp[k] = (rhs - (k > 0 ? dp[k - 1] : 0.0)) / denom;
+  }
+  for (int k = m - 1; k >= 0; --k) {
+    dp[k] -= (k < m - 1 ? cp[k] * dp[k + 1] : 0.0);
+  }
+  for (int k = 0; k < m; ++k) F(k + 1) = dp[k];
+}
+
+// Uniform cubic B-spline basis at fraction t of a cell, and its derivative.
+void bsplineBasis(double t, double w[4], double dw[4]) {
+  const double t2 = t * t, t3 = t2 * t, u = 1.0 - t;
+  w[0] = u * u * u / 6.0;
+  w[1] = (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0;
+  w[2] = (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0;
+  w[3] = t3 / 6.0;
+  dw[0] = -u * u / 2.0;
+  dw[1] = (3.0 * t2 - 4.0 * t) / 2.0;
+  dw[2] = (-3.0 * t2 + 2.0 * t + 1.0) / 2.0;
+  dw[3] = t2 / 2.0;
+}
+
+}  // namespace
+
+Result<Map> Map::create(MapGrid g, const std::string& source) {
+  auto fail = [&](const std::string& what) { return Error{source + ": " + what}; };
+  if (g.nx < 2 || g.ny < 2) {
+    return fail("map must have at least 2×2 cells, has ny=" + std::to_string(g.ny) +
+                " nx=" + std::to_string(g.nx));
+  }
+  if (!(g.dlat_rad > 0.0) || !(g.dlon_rad > 0.0)) {
+    return fail("grid spacing must be positive (dlat=" + std::to_string(g.dlat_rad) +
+                " rad, dlon=" + std::to_string(g.dlon_rad) + " rad)");
+  }
+  const std::size_t n = static_cast<std::size_t>(g.nx) * static_cast<std::size_t>(g.ny);
+  if (g.values_nT.size() != n) {
+    return fail("field 'map' has " + std::to_string(g.values_nT.size()) + " values, expected ny×nx = " +
+                std::to_string(n));
+  }
+  if (!g.mask.empty() && g.mask.size() != n) {
+    return fail("field 'mask' has " + std::to_string(g.mask.size()) + " values, expected " +
+                std::to_string(n));
+  }
+  if (!std::isfinite(g.alt_m)) return fail("field 'alt' is not finite");
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!std::isfinite(g.values_nT[k]) && (g.mask.empty() || g.mask[k])) {
+      return fail("field 'map' has a non-finite value at row " + std::to_string(k / static_cast<std::size_t>(g.nx)) +
+                  ", column " + std::to_string(k % static_cast<std::size_t>(g.nx)) +
+                  " outside the mask");
+    }
+  }
+  Map m(std::move(g));
+  m.computeSplineCoefficients();
+  return m;
+}
+
+bool Map::cellValid(int i, int j) const {
+  return g_.mask.empty() || g_.mask[static_cast<std::size_t>(i * g_.nx + j)] != 0;
+}
+
+double Map::dxMetres() const {
+  const double lat_c = g_.lat0_rad + 0.5 * (g_.ny - 1) * g_.dlat_rad;
+  return g_.dlon_rad * geo::metresPerRadianLon(lat_c, g_.alt_m);
+}
+
+double Map::dyMetres() const {
+  const double lat_c = g_.lat0_rad + 0.5 * (g_.ny - 1) * g_.dlat_rad;
+  return g_.dlat_rad * geo::metresPerRadianLat(lat_c, g_.alt_m);
+}
+
+void Map::computeSplineCoefficients() {
+  const int nx = g_.nx, ny = g_.ny, W = nx + 2;
+  coef_.assign(static_cast<std::size_t>((ny + 2) * W), 0.0);
+  auto C = [&](int i, int j) -> double& { return coef_[static_cast<std::size_t>((i + 1) * W + (j + 1))]; };
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nx; ++j) C(i, j) = std::isfinite(value(i, j)) ? value(i, j) : 0.0;
+  std::vector<double> work;
+  for (int i = 0; i < ny; ++i) naturalSplineLine(&C(i, 0), nx, 1, work);
+  for (int j = 0; j < nx; ++j) naturalSplineLine(&C(0, j), ny, W, work);
+  // Ghost ring from the natural end condition c₋₁ = 2c₀ - c₁.
+  for (int i = 0; i < ny; ++i) {
+    C(i, -1) = 2.0 * C(i, 0) - C(i, 1);
+    C(i, nx) = 2.0 * C(i, nx - 1) - C(i, nx - 2);
+  }
+  for (int j = -1; j <= nx; ++j) {
+    C(-1, j) = 2.0 * C(0, j) - C(1, j);
+    C(ny, j) = 2.0 * C(ny - 1, j) - C(ny - 2, j);
+  }
+}
+
+MapSample Map::at(double lat, double lon, Interpolation method) const {
+  MapSample s;
+  // Fractional cell indices; points within 1e-9 of a cell of the edge (round-off
+  // in lat0 + k·dlat) count as on the edge.
+  constexpr double kEdge = 1e-9;
+  double fy = (lat - g_.lat0_rad) / g_.dlat_rad;
+  double fx = (lon - g_.lon0_rad) / g_.dlon_rad;
+  if (!(fy >= -kEdge && fx >= -kEdge && fy <= g_.ny - 1 + kEdge && fx <= g_.nx - 1 + kEdge)) {
+    return s;  // off the map, or NaN
+  }
+  fy = std::clamp(fy, 0.0, static_cast<double>(g_.ny - 1));
+  fx = std::clamp(fx, 0.0, static_cast<double>(g_.nx - 1));
+  int i = static_cast<int>(fy), j = static_cast<int>(fx);
+  if (i == g_.ny - 1) --i;  // the last row/column belongs to the cell below/left
+  if (j == g_.nx - 1) --j;
+  const double ty = fy - i, tx = fx - j;
+  double v = 0.0, dv_dy = 0.0, dv_dx = 0.0;  // per cell index
+
+  if (method == Interpolation::kBilinear) {
+    if (!cellValid(i, j) || !cellValid(i + 1, j) || !cellValid(i, j + 1) || !cellValid(i + 1, j + 1))
+      return s;
+    const double a = value(i, j), b = value(i, j + 1), c = value(i + 1, j), d = value(i + 1, j + 1);
+    v = a * (1 - tx) * (1 - ty) + b * tx * (1 - ty) + c * (1 - tx) * ty + d * tx * ty;
+    dv_dx = (b - a) * (1 - ty) + (d - c) * ty;
+    dv_dy = (c - a) * (1 - tx) + (d - b) * tx;
+  } else {
+    // Masked cells anywhere in the 4×4 data stencil invalidate the point.
+    for (int r = std::max(0, i - 1); r <= std::min(g_.ny - 1, i + 2); ++r)
+      for (int q = std::max(0, j - 1); q <= std::min(g_.nx - 1, j + 2); ++q)
+        if (!cellValid(r, q)) return s;
+    double wy[4], dwy[4], wx[4], dwx[4];
+    bsplineBasis(ty, wy, dwy);
+    bsplineBasis(tx, wx, dwx);
+    const int W = g_.nx + 2;
+    for (int r = 0; r < 4; ++r) {
+      const double* row = &coef_[static_cast<std::size_t>((i + r) * W + j)];  // ghost offset: (i-1)+1
+      double sx = 0.0, dsx = 0.0;
+      for (int q = 0; q < 4; ++q) {
+        sx += wx[q] * row[q];
+        dsx += dwx[q] * row[q];
+      }
+      v += wy[r] * sx;
+      dv_dx += wy[r] * dsx;
+      dv_dy += dwy[r] * sx;
+    }
+  }
+  s.value_nT = v;
+  s.d_dlat_nT_per_rad = dv_dy / g_.dlat_rad;
+  s.d_dlon_nT_per_rad = dv_dx / g_.dlon_rad;
+  s.dN_nT_per_m = s.d_dlat_nT_per_rad / geo::metresPerRadianLat(lat, g_.alt_m);
+  s.dE_nT_per_m = s.d_dlon_nT_per_rad / geo::metresPerRadianLon(lat, g_.alt_m);
+  s.valid = true;
+  return s;
+}
+
+}  // namespace magvis::mag

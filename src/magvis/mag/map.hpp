@@ -1,0 +1,79 @@
+#pragma once
+// Scalar magnetic anomaly map on a uniform latitude/longitude grid at one
+// altitude (HAE), values in nT, with an optional validity mask. Seed chapter
+// §2.1.2 (anomaly maps). Queries never throw: off-map or masked points come
+// back with valid = false.
+//
+// Layout: values are row-major with rows along latitude (ny rows, ascending
+// from lat0) and columns along longitude (nx, ascending from lon0), so
+// value(i, j) is at (lat0 + i dlat, lon0 + j dlon).
+//
+// Interpolation:
+//  - kBilinear: the bilinear interpolant of the four surrounding cells
+//    (MagNav.jl `map_itp(...; order=:linear)`), gradient its exact derivative.
+//  - kBicubic: tensor-product natural cubic spline (second derivative zero at
+//    the edges), evaluated through its cubic B-spline coefficients
+//    (de Boor 2001 ch. IX; Unser 1999). This is the interpolant of
+//    Interpolations.jl `BSpline(Cubic(Line(OnGrid())))`, MagNav.jl's default.
+//    Defined over the whole map (the natural end condition supplies the ghost
+//    coefficients at the edges).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "magvis/core/result.hpp"
+
+namespace magvis::mag {
+
+enum class Interpolation { kBilinear, kBicubic };
+
+struct MapGrid {
+  double lat0_rad = 0.0;   ///< latitude of row 0 [rad]
+  double lon0_rad = 0.0;   ///< longitude of column 0 [rad]
+  double dlat_rad = 0.0;   ///< row spacing [rad], > 0
+  double dlon_rad = 0.0;   ///< column spacing [rad], > 0
+  int ny = 0;              ///< rows (latitude)
+  int nx = 0;              ///< columns (longitude)
+  double alt_m = 0.0;      ///< altitude of the map surface, height above ellipsoid [m]
+  std::vector<double> values_nT;    ///< ny·nx, row-major
+  std::vector<std::uint8_t> mask;   ///< empty, or ny·nx with 1 = valid cell
+  std::string info;                 ///< free-text metadata
+};
+
+struct MapSample {
+  double value_nT = 0.0;
+  double d_dlat_nT_per_rad = 0.0;  ///< ∂value/∂latitude [nT/rad]
+  double d_dlon_nT_per_rad = 0.0;  ///< ∂value/∂longitude [nT/rad]
+  double dN_nT_per_m = 0.0;        ///< ∂value/∂north [nT/m]
+  double dE_nT_per_m = 0.0;        ///< ∂value/∂east [nT/m]
+  bool valid = false;
+};
+
+class Map {
+ public:
+  /// Checks the grid (positive spacing, sizes, mask size, no NaN in valid
+  /// cells) and precomputes the spline coefficients. `source` names the origin
+  /// (a file) in error messages.
+  static Result<Map> create(MapGrid grid, const std::string& source = "map");
+
+  /// Value and gradient at (lat, lon). valid = false off the map, within the
+  /// interpolation stencil of a masked cell (2×2 nodes bilinear, 4×4 bicubic).
+  MapSample at(double lat_rad, double lon_rad, Interpolation method = Interpolation::kBilinear) const;
+
+  const MapGrid& grid() const { return g_; }
+  double value(int i, int j) const { return g_.values_nT[static_cast<std::size_t>(i * g_.nx + j)]; }
+  bool cellValid(int i, int j) const;
+  double latMax() const { return g_.lat0_rad + (g_.ny - 1) * g_.dlat_rad; }
+  double lonMax() const { return g_.lon0_rad + (g_.nx - 1) * g_.dlon_rad; }
+  /// Grid spacing in metres at the map's centre latitude and altitude: east (dx), north (dy).
+  double dxMetres() const;
+  double dyMetres() const;
+
+ private:
+  explicit Map(MapGrid g) : g_(std::move(g)) {}
+  void computeSplineCoefficients();
+  MapGrid g_;
+  std::vector<double> coef_;  // (ny+2)·(nx+2) B-spline coefficients with one ghost ring
+};
+
+}  // namespace magvis::mag

@@ -1,0 +1,178 @@
+#include "magvis/mag/map.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "magvis/core/constants.hpp"
+#include "magvis/geo/wgs84.hpp"
+#include "magvis/io/h5.hpp"
+#include "support/shared_dir.hpp"
+
+namespace magvis::mag {
+
+namespace c = magvis::constants;
+
+namespace {
+
+template <typename F>
+MapGrid gridOf(int ny, int nx, F f) {
+  MapGrid g;
+  g.lat0_rad = 0.7;
+  g.lon0_rad = -1.6;
+  g.dlat_rad = 1e-4;
+  g.dlon_rad = 1.5e-4;
+  g.ny = ny;
+  g.nx = nx;
+  g.alt_m = 300.0;
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nx; ++j) g.values_nT.push_back(f(static_cast<double>(i), static_cast<double>(j)));
+  return g;
+}
+
+}  // namespace
+
+// A plane is reproduced exactly by both interpolants, with its exact gradient.
+TEST(Map, PlaneIsExactWithGradient) {
+  auto m = Map::create(gridOf(20, 30, [](double i, double j) { return 100.0 + 3.0 * i - 2.0 * j; }));
+  ASSERT_TRUE(m) << m.error().message;
+  const double lat = 0.7 + 7.3e-4, lon = -1.6 + 12.6 * 1.5e-4;
+  for (auto method : {Interpolation::kBilinear, Interpolation::kBicubic}) {
+    const MapSample s = m->at(lat, lon, method);
+    ASSERT_TRUE(s.valid);
+    EXPECT_NEAR(s.value_nT, 100.0 + 3.0 * 7.3 - 2.0 * 12.6, 1e-9);
+    EXPECT_NEAR(s.d_dlat_nT_per_rad, 3.0 / 1e-4, 1e-6);
+    EXPECT_NEAR(s.d_dlon_nT_per_rad, -2.0 / 1.5e-4, 1e-6);
+    EXPECT_NEAR(s.dN_nT_per_m, 3.0 / 1e-4 / geo::metresPerRadianLat(lat, 300.0), 1e-12);
+    EXPECT_NEAR(s.dE_nT_per_m, -2.0 / 1.5e-4 / geo::metresPerRadianLon(lat, 300.0), 1e-12);
+  }
+}
+
+// Both pass through the nodes; on a smooth field the spline is far more
+// accurate than bilinear, and its gradient is the derivative of its value.
+TEST(Map, NodesSmoothFieldAndGradientConsistency) {
+  auto f = [](double i, double j) { return 50.0 * std::sin(0.3 * i) * std::cos(0.2 * j); };
+  auto m = Map::create(gridOf(40, 40, f));
+  ASSERT_TRUE(m);
+  for (auto method : {Interpolation::kBilinear, Interpolation::kBicubic}) {
+    const MapSample s = m->at(0.7 + 13 * 1e-4, -1.6 + 21 * 1.5e-4, method);
+    EXPECT_NEAR(s.value_nT, f(13, 21), 1e-10);
+  }
+  double err_lin = 0.0, err_cub = 0.0;
+  for (double fi = 10.25; fi < 30; fi += 1.7)
+    for (double fj = 10.4; fj < 30; fj += 1.3) {
+      const double lat = 0.7 + fi * 1e-4, lon = -1.6 + fj * 1.5e-4;
+      err_lin = std::max(err_lin, std::abs(m->at(lat, lon).value_nT - f(fi, fj)));
+      err_cub = std::max(err_cub, std::abs(m->at(lat, lon, Interpolation::kBicubic).value_nT - f(fi, fj)));
+    }
+  EXPECT_LT(err_cub, 0.05 * err_lin);
+  EXPECT_LT(err_cub, 0.01);
+  const double lat = 0.7 + 17.37 * 1e-4, lon = -1.6 + 8.81 * 1.5e-4, h = 1e-9;
+  const MapSample s = m->at(lat, lon, Interpolation::kBicubic);
+  const double fd_lat = (m->at(lat + h, lon, Interpolation::kBicubic).value_nT -
+                         m->at(lat - h, lon, Interpolation::kBicubic).value_nT) / (2 * h);
+  const double fd_lon = (m->at(lat, lon + h, Interpolation::kBicubic).value_nT -
+                         m->at(lat, lon - h, Interpolation::kBicubic).value_nT) / (2 * h);
+  EXPECT_NEAR(s.d_dlat_nT_per_rad / fd_lat, 1.0, 1e-5);
+  EXPECT_NEAR(s.d_dlon_nT_per_rad / fd_lon, 1.0, 1e-5);
+}
+
+// Natural spline: zero second derivative at the edge. A parabola in i is
+// therefore not reproduced near the edge but is reproduced in the interior.
+TEST(Map, NaturalEndCondition) {
+  auto m = Map::create(gridOf(60, 4, [](double i, double) { return 0.5 * i * i; }));
+  ASSERT_TRUE(m);
+  auto at = [&](double fi) { return m->at(0.7 + fi * 1e-4, -1.6 + 1.5e-4, Interpolation::kBicubic).value_nT; };
+  const double h = 0.01;
+  const double second_edge = (at(0.0) - 2 * at(h) + at(2 * h)) / (h * h);
+  EXPECT_NEAR(second_edge, 0.0, 0.05);
+  EXPECT_NEAR(at(30.5), 0.5 * 30.5 * 30.5, 1e-6);
+}
+
+TEST(Map, OffMapNanAndMaskAreInvalidNotErrors) {
+  MapGrid g = gridOf(10, 10, [](double i, double j) { return i + j; });
+  g.mask.assign(100, 1);
+  g.mask[5 * 10 + 5] = 0;
+  g.values_nT[5 * 10 + 5] = std::nan("");  // allowed: masked
+  auto m = Map::create(g);
+  ASSERT_TRUE(m) << m.error().message;
+  EXPECT_FALSE(m->at(0.7 - 1e-6, -1.6 + 3e-4).valid);
+  EXPECT_FALSE(m->at(0.7 + 3e-4, -1.6 + 1e-2).valid);
+  EXPECT_FALSE(m->at(std::nan(""), -1.6 + 3e-4).valid);
+  EXPECT_FALSE(m->at(0.7 + 5.5e-4, -1.6 + 5.5 * 1.5e-4).valid);                          // cell touches the mask
+  EXPECT_TRUE(m->at(0.7 + 2.5e-4, -1.6 + 2.5 * 1.5e-4).valid);
+  EXPECT_FALSE(m->at(0.7 + 3.5e-4, -1.6 + 3.5 * 1.5e-4, Interpolation::kBicubic).valid);  // 4×4 stencil
+  EXPECT_TRUE(m->at(0.7 + 3.5e-4, -1.6 + 3.5 * 1.5e-4).valid);
+  // The far corner is on the map.
+  const MapSample corner = m->at(m->latMax(), m->lonMax());
+  ASSERT_TRUE(corner.valid);
+  EXPECT_NEAR(corner.value_nT, 18.0, 1e-9);
+}
+
+TEST(Map, CreateRejectsBadGridsNamingTheField) {
+  MapGrid g = gridOf(4, 5, [](double, double) { return 1.0; });
+  MapGrid bad = g;
+  bad.values_nT.pop_back();
+  auto r = Map::create(bad, "survey.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("survey.h5: field 'map' has 19 values, expected ny×nx = 20"), std::string::npos);
+  bad = g;
+  bad.values_nT[7] = std::nan("");
+  r = Map::create(bad, "survey.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("row 1, column 2"), std::string::npos);
+  bad = g;
+  bad.dlon_rad = -1e-4;
+  EXPECT_FALSE(Map::create(bad));
+  bad = g;
+  bad.mask.assign(3, 1);
+  r = Map::create(bad);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("'mask'"), std::string::npos);
+}
+
+// MagNav.jl grid test vectors: bilinear value and gradient at traj sample 1,
+// predicted measurement h = map(p + δp) + S and its Jacobian, ~1e-9 rel.
+TEST(MapConformance, MagnavBilinearGrid) {
+  MAGVIS_REQUIRE_SHARED(map_path, "conformance/magnavjl/map.h5");
+  MAGVIS_REQUIRE_SHARED(grid_path, "conformance/magnavjl/grid.h5");
+  MAGVIS_REQUIRE_SHARED(traj_path, "conformance/magnavjl/traj.h5");
+  auto mf = io::H5File::open(map_path);
+  auto gf = io::H5File::open(grid_path);
+  auto tf = io::H5File::open(traj_path);
+  ASSERT_TRUE(mf && gf && tf);
+  auto values = mf->read("map_data/map"), xx = mf->read("map_data/xx"), yy = mf->read("map_data/yy");
+  ASSERT_TRUE(values && xx && yy);
+  MapGrid g;
+  g.ny = static_cast<int>(yy->size());
+  g.nx = static_cast<int>(xx->size());
+  g.lat0_rad = yy->data[0] * c::kDegToRad;
+  g.lon0_rad = xx->data[0] * c::kDegToRad;
+  g.dlat_rad = (yy->data.back() - yy->data[0]) / (g.ny - 1) * c::kDegToRad;
+  g.dlon_rad = (xx->data.back() - xx->data[0]) / (g.nx - 1) * c::kDegToRad;
+  g.alt_m = *mf->readScalar("map_data/alt");
+  g.values_nT = values->data;
+  auto m = Map::create(g, map_path);
+  ASSERT_TRUE(m) << m.error().message;
+
+  const double lat = tf->read("traj/lat")->data[0] * c::kDegToRad;
+  const double lon = tf->read("traj/lon")->data[0] * c::kDegToRad;
+  const auto x = gf->read("grid_data/x")->data;
+  const auto grad = gf->read("grid_data/grad")->data;
+  const auto H = gf->read("grid_data/H")->data;
+
+  const MapSample s = m->at(lat, lon);
+  ASSERT_TRUE(s.valid);
+  auto rel = [](double a, double b) { return std::abs(a - b) / std::abs(b); };
+  EXPECT_LT(rel(s.value_nT, *gf->readScalar("grid_data/itp_map")), 1e-9);
+  EXPECT_LT(rel(s.d_dlon_nT_per_rad, grad[0]), 1e-9);
+  EXPECT_LT(rel(s.d_dlat_nT_per_rad, grad[1]), 1e-9);
+
+  const MapSample sx = m->at(lat + x[0], lon + x[1]);
+  EXPECT_LT(rel(sx.value_nT + x[17], *gf->readScalar("grid_data/h")), 1e-9);
+  EXPECT_LT(rel(sx.d_dlat_nT_per_rad, H[0]), 1e-9);
+  EXPECT_LT(rel(sx.d_dlon_nT_per_rad, H[1]), 1e-9);
+  EXPECT_DOUBLE_EQ(H[17], 1.0);
+}
+
+}  // namespace magvis::mag
