@@ -10,6 +10,8 @@ magvis_test(mag_main_field_test SOURCES mag/main_field_test.cpp
   DEPS magvis::mag magvis_test_support)
 magvis_test(mag_map_test SOURCES mag/map_test.cpp
   DEPS magvis::mag magvis::io magvis_test_support)
+magvis_test(mag_continuation_test SOURCES mag/continuation_test.cpp
+  DEPS magvis::mag magvis::io magvis_test_support)
 magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io)
 magvis_test(ins_strapdown_test SOURCES ins/strapdown_test.cpp
   DEPS magvis::ins magvis::sim LABELS integration)

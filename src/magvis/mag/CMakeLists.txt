@@ -1,1 +1,3 @@
-magvis_module(mag SOURCES main_field.cpp map.cpp DEPS magvis::geo)
+magvis_module(mag SOURCES main_field.cpp map.cpp continuation.cpp
+  DEPS magvis::geo
+  EXTERNAL PkgConfig::FFTW3)

@@ -1,0 +1,167 @@
+#include "magvis/mag/continuation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "magvis/io/h5.hpp"
+#include "support/shared_dir.hpp"
+
+namespace magvis::mag {
+
+namespace {
+
+// Vertical field of a point source at depth d below the plane, observed on the
+// plane: d/(r²+d²)^{3/2}. Harmonic, so continuing up by dz gives depth d + dz.
+std::vector<double> pointSource(int n, double dx, double d) {
+  std::vector<double> v(static_cast<std::size_t>(n * n));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double x = (j - n / 2) * dx, y = (i - n / 2) * dx;
+      v[static_cast<std::size_t>(i * n + j)] = 1e9 * d / std::pow(x * x + y * y + d * d, 1.5);
+    }
+  return v;
+}
+
+double rmsInterior(const std::vector<double>& a, const std::vector<double>& b, int n, int border) {
+  double s = 0.0;
+  int k = 0;
+  for (int i = border; i < n - border; ++i)
+    for (int j = border; j < n - border; ++j, ++k) {
+      const double e = a[static_cast<std::size_t>(i * n + j)] - b[static_cast<std::size_t>(i * n + j)];
+      s += e * e;
+    }
+  return std::sqrt(s / k);
+}
+
+}  // namespace
+
+TEST(Continuation, SevenSmoothSizes) {
+  EXPECT_EQ(nextSevenSmooth(1), 1);
+  EXPECT_EQ(nextSevenSmooth(11), 12);
+  EXPECT_EQ(nextSevenSmooth(97), 98);
+  EXPECT_EQ(nextSevenSmooth(121), 125);
+  EXPECT_EQ(nextSevenSmooth(1031), 1050);
+}
+
+TEST(Continuation, FftFreqFollowsNumpy) {
+  const auto k = angularFftFreq(5, 0.5);  // numpy: [0, 0.4, 0.8, -0.8, -0.4]
+  const double s = 2.0 * M_PI;
+  EXPECT_DOUBLE_EQ(k[1], s * 0.4);
+  EXPECT_DOUBLE_EQ(k[2], s * 0.8);
+  EXPECT_DOUBLE_EQ(k[3], -s * 0.8);
+  const auto e = angularFftFreq(4, 1.0);  // [0, 0.25, -0.5, -0.25]
+  EXPECT_DOUBLE_EQ(e[2], -s * 0.5);
+}
+
+// A single periodic mode decays by exactly e^{-|k| dz} without padding.
+TEST(Continuation, PeriodicModeDecaysExactly) {
+  const int ny = 32, nx = 48;
+  const double dx = 100.0, dy = 150.0, dz = 300.0;
+  std::vector<double> v(static_cast<std::size_t>(ny * nx));
+  const double kx = 2 * M_PI * 3 / (nx * dx), ky = 2 * M_PI * 2 / (ny * dy);
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nx; ++j) v[static_cast<std::size_t>(i * nx + j)] = 40.0 * std::cos(kx * j * dx + ky * i * dy);
+  ContinuationOptions o;
+  o.pad = false;
+  const auto up = continueGrid(v, ny, nx, dx, dy, dz, o);
+  ASSERT_TRUE(up) << up.error().message;
+  const double f = std::exp(-std::hypot(kx, ky) * dz);
+  for (std::size_t q = 0; q < v.size(); ++q) EXPECT_NEAR((*up)[q], f * v[q], 1e-10);
+}
+
+// GIVEN a point-source anomaly that is not periodic
+// WHEN it is continued up 500 m with and without the ramp padding
+// THEN the padded result matches the analytic field better, to < 1 % RMS of
+//      its peak away from a 10 % border.
+TEST(Continuation, PaddingBeatsPeriodicOnAPointSource) {
+  const int n = 128;
+  const double dx = 100.0, d = 1500.0, dz = 500.0;
+  const auto v = pointSource(n, dx, d);
+  const auto truth = pointSource(n, dx, d + dz);
+  ContinuationOptions unpadded;
+  unpadded.pad = false;
+  const auto padded = continueGrid(v, n, n, dx, dx, dz);
+  const auto periodic = continueGrid(v, n, n, dx, dx, dz, unpadded);
+  ASSERT_TRUE(padded && periodic);
+  const double peak = truth[static_cast<std::size_t>((n / 2) * n + n / 2)];
+  const double e_pad = rmsInterior(*padded, truth, n, n / 10);
+  const double e_per = rmsInterior(*periodic, truth, n, n / 10);
+  EXPECT_LT(e_pad, 0.01 * peak);
+  EXPECT_LT(e_pad, e_per);
+}
+
+TEST(Continuation, DownwardNeedsRegularizationAndUndoesUpward) {
+  const int n = 64;
+  const double dx = 200.0;
+  const auto v = pointSource(n, dx, 3000.0);
+  auto bad = continueGrid(v, n, n, dx, dx, -200.0);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("alpha"), std::string::npos);
+  const auto up = continueGrid(v, n, n, dx, dx, 200.0);
+  ASSERT_TRUE(up);
+  ContinuationOptions o;
+  o.alpha_m2 = 1.0;
+  const auto down = continueGrid(*up, n, n, dx, dx, -200.0, o);
+  ASSERT_TRUE(down) << down.error().message;
+  // Up then regularized down returns within 5 % of the change the upward step made.
+  const double change = rmsInterior(*up, v, n, n / 10);
+  const double residual = rmsInterior(*down, v, n, n / 10);
+  std::printf("up 200 m changed the grid by %.3g RMS; down again leaves %.3g\n", change, residual);
+  EXPECT_LT(residual, 0.05 * change);
+}
+
+TEST(Continuation, MapsWithMaskedCellsAreRefused) {
+  MapGrid g;
+  g.ny = g.nx = 8;
+  g.dlat_rad = g.dlon_rad = 1e-4;
+  g.lat0_rad = 0.5;
+  g.values_nT.assign(64, 1.0);
+  g.mask.assign(64, 1);
+  g.mask[10] = 0;
+  auto m = Map::create(g);
+  ASSERT_TRUE(m);
+  auto r = continueMap(*m, 100.0);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("row 1, column 2"), std::string::npos);
+  g.mask.clear();
+  auto ok = continueMap(*Map::create(g), 100.0);
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_DOUBLE_EQ(ok->grid().alt_m, 100.0);
+  EXPECT_NEAR(ok->value(3, 3), 1.0, 1e-12);  // a constant field stays constant
+}
+
+// MagNav.jl map test vectors: unpadded upward continuation by dz = 100 m.
+TEST(ContinuationConformance, MagnavUnpaddedUpward) {
+  MAGVIS_REQUIRE_SHARED(path, "conformance/magnavjl/map.h5");
+  auto f = io::H5File::open(path);
+  ASSERT_TRUE(f);
+  const auto map = f->read("map_data/map"), out = f->read("map_data/map_out");
+  const auto kx = f->read("map_data/kx"), ky = f->read("map_data/ky"), k = f->read("map_data/k");
+  ASSERT_TRUE(map && out && kx && ky && k);
+  const double dx = *f->readScalar("map_data/dx"), dy = *f->readScalar("map_data/dy");
+  const double dz = *f->readScalar("map_data/dz");
+  const int ny = static_cast<int>(map->dims[0]), nx = static_cast<int>(map->dims[1]);
+
+  const auto fx = angularFftFreq(nx, dx), fy = angularFftFreq(ny, dy);
+  double kmax = 0.0;
+  for (double x : k->data) kmax = std::max(kmax, std::abs(x));
+  for (std::size_t i = 0; i < static_cast<std::size_t>(ny); ++i)
+    for (std::size_t j = 0; j < static_cast<std::size_t>(nx); ++j) {
+      EXPECT_NEAR(fx[j], kx->at({i, j}), 1e-15 * kmax);
+      EXPECT_NEAR(fy[i], ky->at({i, j}), 1e-15 * kmax);
+      EXPECT_NEAR(std::hypot(fx[j], fy[i]), k->at({i, j}), 1e-15 * kmax);
+    }
+
+  ContinuationOptions o;
+  o.pad = false;
+  const auto up = continueGrid(map->data, ny, nx, dx, dy, dz, o);
+  ASSERT_TRUE(up) << up.error().message;
+  double worst = 0.0;
+  for (std::size_t q = 0; q < up->size(); ++q) worst = std::max(worst, std::abs((*up)[q] - out->data[q]));
+  EXPECT_LT(worst, 1e-9) << "worst difference " << worst << " nT";
+  std::printf("MagNav unpadded upward continuation: worst difference %.3g nT\n", worst);
+}
+
+}  // namespace magvis::mag
