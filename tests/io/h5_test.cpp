@@ -39,6 +39,28 @@ TEST_F(H5Test, WriteThenReadRoundTripsShapeAndValues) {
   EXPECT_DOUBLE_EQ(*s, 42.25);
 }
 
+TEST_F(H5Test, StringsAndAttributesRoundTrip) {
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->write("m/map", H5Array{{2, 2}, {1, 2, 3, 4}}).ok());
+    ASSERT_TRUE(f->writeString("m/info", "Kansas survey, 305 m — µT").ok());
+    ASSERT_TRUE(f->writeStringAttribute("m/map", "layout", "row-major ny x nx").ok());
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  auto info = f->readString("m/info");
+  ASSERT_TRUE(info) << info.error().message;
+  EXPECT_EQ(*info, "Kansas survey, 305 m — µT");
+  auto layout = f->readStringAttribute("m/map", "layout");
+  ASSERT_TRUE(layout) << layout.error().message;
+  EXPECT_EQ(*layout, "row-major ny x nx");
+  auto none = f->readStringAttribute("m/map", "units");
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.error().message.find("'units'"), std::string::npos);
+  EXPECT_FALSE(f->readString("m/map"));  // numeric, not a string
+}
+
 TEST_F(H5Test, ErrorsNameFileAndDataset) {
   auto missing = H5File::open("/nonexistent/dir/flight.h5");
   ASSERT_FALSE(missing);

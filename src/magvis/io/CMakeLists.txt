@@ -1,3 +1,3 @@
-magvis_module(io SOURCES h5.cpp
-  DEPS magvis::core
+magvis_module(io SOURCES h5.cpp map_file.cpp
+  DEPS magvis::core magvis::mag
   EXTERNAL HDF5::HDF5)

@@ -2,6 +2,8 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
+#include <cstring>
 #include <numeric>
 
 #include "magvis/core/assert.hpp"
@@ -121,6 +123,95 @@ Result<double> H5File::readScalar(const std::string& dataset) const {
                  " elements, expected a scalar"};
   }
   return a->data[0];
+}
+
+namespace {
+
+// Reads a string from an open dataset or attribute of string type `t` and
+// dataspace `sp` through `reader` (H5Dread or H5Aread).
+template <typename ReadFn>
+Result<std::string> readStringValue(hid_t t, hid_t sp, ReadFn reader, const std::string& where) {
+  if (H5Tget_class(t) != H5T_STRING) return Error{where + " is not a string"};
+  const hssize_t n = H5Sget_simple_extent_npoints(sp);
+  if (n < 1) return Error{where + " is empty"};
+  if (H5Tis_variable_str(t) > 0) {
+    std::vector<char*> buf(static_cast<std::size_t>(n), nullptr);
+    Handle mt(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mt.get(), H5T_VARIABLE);
+    H5Tset_cset(mt.get(), H5Tget_cset(t));
+    if (reader(mt.get(), buf.data()) < 0) return Error{where + ": read failed"};
+    std::string out = buf[0] ? buf[0] : "";
+    H5Dvlen_reclaim(mt.get(), sp, H5P_DEFAULT, buf.data());
+    return out;
+  }
+  const std::size_t len = H5Tget_size(t);
+  std::vector<char> buf(len * static_cast<std::size_t>(n) + 1, '\0');
+  Handle mt(H5Tcopy(t), H5Tclose);
+  if (reader(mt.get(), buf.data()) < 0) return Error{where + ": read failed"};
+  std::string out(buf.data(), std::min(len, std::strlen(buf.data())));
+  return out;
+}
+
+}  // namespace
+
+Result<std::string> H5File::readString(const std::string& dataset) const {
+  const std::string where = path_ + ": dataset '" + dataset + "'";
+  if (!has(dataset)) return Error{where + " not found"};
+  Handle d(H5Dopen2(static_cast<hid_t>(id_), dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.valid()) return Error{where + " cannot be opened"};
+  Handle t(H5Dget_type(d.get()), H5Tclose);
+  Handle sp(H5Dget_space(d.get()), H5Sclose);
+  return readStringValue(t.get(), sp.get(), [&](hid_t mt, void* buf) {
+    return H5Dread(d.get(), mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
+  }, where);
+}
+
+Result<std::string> H5File::readStringAttribute(const std::string& object, const std::string& name) const {
+  const std::string where = path_ + ": attribute '" + name + "' of '" + object + "'";
+  if (object != "/" && !has(object)) return Error{path_ + ": '" + object + "' not found"};
+  if (H5Aexists_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT) <= 0) {
+    return Error{where + " not found"};
+  }
+  Handle a(H5Aopen_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+           H5Aclose);
+  if (!a.valid()) return Error{where + " cannot be opened"};
+  Handle t(H5Aget_type(a.get()), H5Tclose);
+  Handle sp(H5Aget_space(a.get()), H5Sclose);
+  return readStringValue(t.get(), sp.get(), [&](hid_t mt, void* buf) { return H5Aread(a.get(), mt, buf); },
+                         where);
+}
+
+Result<void> H5File::writeString(const std::string& dataset, const std::string& value) {
+  const std::string where = path_ + ": dataset '" + dataset + "'";
+  Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  H5Pset_create_intermediate_group(lcpl.get(), 1);
+  Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(t.get(), H5T_VARIABLE);
+  H5Tset_cset(t.get(), H5T_CSET_UTF8);
+  Handle sp(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle d(H5Dcreate2(static_cast<hid_t>(id_), dataset.c_str(), t.get(), sp.get(), lcpl.get(), H5P_DEFAULT,
+                      H5P_DEFAULT),
+           H5Dclose);
+  if (!d.valid()) return Error{where + " cannot be created"};
+  const char* p = value.c_str();
+  if (H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p) < 0) return Error{where + ": write failed"};
+  return {};
+}
+
+Result<void> H5File::writeStringAttribute(const std::string& object, const std::string& name,
+                                          const std::string& value) {
+  const std::string where = path_ + ": attribute '" + name + "' of '" + object + "'";
+  Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(t.get(), H5T_VARIABLE);
+  H5Tset_cset(t.get(), H5T_CSET_UTF8);
+  Handle sp(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), t.get(), sp.get(),
+                             H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+           H5Aclose);
+  if (!a.valid()) return Error{where + " cannot be created"};
+  const char* p = value.c_str();
+  if (H5Awrite(a.get(), t.get(), &p) < 0) return Error{where + ": write failed"};
+  return {};
 }
 
 Result<void> H5File::write(const std::string& dataset, const H5Array& a) {

@@ -39,8 +39,17 @@ class H5File {
   Result<H5Array> read(const std::string& dataset) const;
   /// Reads a 0-d (or one-element) dataset.
   Result<double> readScalar(const std::string& dataset) const;
+  /// Reads a string dataset (fixed or variable length, scalar or first element).
+  Result<std::string> readString(const std::string& dataset) const;
+  /// Reads a string attribute of a dataset or group; empty optional-like error if absent.
+  Result<std::string> readStringAttribute(const std::string& object, const std::string& name) const;
   /// Writes a double dataset, creating intermediate groups.
   Result<void> write(const std::string& dataset, const H5Array& array);
+  /// Writes a scalar variable-length UTF-8 string dataset.
+  Result<void> writeString(const std::string& dataset, const std::string& value);
+  /// Attaches a UTF-8 string attribute to an existing dataset or group.
+  Result<void> writeStringAttribute(const std::string& object, const std::string& name,
+                                    const std::string& value);
 
  private:
   H5File(std::string path, std::int64_t id) : path_(std::move(path)), id_(id) {}

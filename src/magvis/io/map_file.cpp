@@ -1,0 +1,251 @@
+#include "magvis/io/map_file.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "magvis/core/constants.hpp"
+#include "magvis/io/h5.hpp"
+
+namespace magvis::io {
+
+namespace c = magvis::constants;
+
+namespace {
+
+// Fills origin and spacing from a degree axis; checks ascending and uniform.
+Result<void> axisFromDegrees(const std::vector<double>& deg, const std::string& where, double* origin_rad,
+                             double* step_rad) {
+  if (deg.size() < 2) return Error{where + " has " + std::to_string(deg.size()) + " values, needs at least 2"};
+  const double step = (deg.back() - deg.front()) / static_cast<double>(deg.size() - 1);
+  if (!(step > 0.0)) return Error{where + " is not ascending (first " + std::to_string(deg.front()) +
+                                  ", last " + std::to_string(deg.back()) + ")"};
+  for (std::size_t k = 0; k < deg.size(); ++k) {
+    const double expect = deg.front() + step * static_cast<double>(k);
+    if (!(std::abs(deg[k] - expect) <= 1e-6 * step)) {
+      return Error{where + " is not uniform: value " + std::to_string(k) + " is " + std::to_string(deg[k]) +
+                   ", expected " + std::to_string(expect)};
+    }
+  }
+  *origin_rad = deg.front() * c::kDegToRad;
+  *step_rad = step * c::kDegToRad;
+  return {};
+}
+
+std::vector<double> transpose(const std::vector<double>& a, std::size_t rows, std::size_t cols) {
+  std::vector<double> t(a.size());
+  for (std::size_t i = 0; i < rows; ++i)
+    for (std::size_t j = 0; j < cols; ++j) t[j * rows + i] = a[i * cols + j];
+  return t;
+}
+
+std::vector<double> degreesAxis(double origin_rad, double step_rad, int n) {
+  std::vector<double> v(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) v[static_cast<std::size_t>(k)] = (origin_rad + k * step_rad) * c::kRadToDeg;
+  return v;
+}
+
+// A map array in ny×nx row-major order, whatever its file orientation.
+Result<std::vector<double>> orientGrid(const H5File& f, const std::string& name, const H5Array& a,
+                                       std::size_t ny, std::size_t nx, bool julia_square) {
+  const std::string where = f.path() + ": dataset '" + name + "'";
+  if (a.dims.size() != 2) return Error{where + " has rank " + std::to_string(a.dims.size()) + ", expected 2"};
+  const bool row_major_fits = a.dims[0] == ny && a.dims[1] == nx;
+  const bool julia_fits = a.dims[0] == nx && a.dims[1] == ny;
+  if (row_major_fits && julia_fits) return julia_square ? transpose(a.data, nx, ny) : a.data;
+  if (row_major_fits) return a.data;
+  if (julia_fits) return transpose(a.data, nx, ny);
+  return Error{where + " has dims (" + std::to_string(a.dims[0]) + ", " + std::to_string(a.dims[1]) +
+               ") but 'yy' has " + std::to_string(ny) + " and 'xx' " + std::to_string(nx) + " values"};
+}
+
+}  // namespace
+
+Result<mag::Map> readMapH5(const std::string& path) {
+  auto f = H5File::open(path);
+  if (!f) return f.error();
+  auto xx = f->read("xx"), yy = f->read("yy"), map = f->read("map");
+  if (!xx) return xx.error();
+  if (!yy) return yy.error();
+  if (!map) return map.error();
+  mag::MapGrid g;
+  if (auto r = axisFromDegrees(xx->data, path + ": dataset 'xx'", &g.lon0_rad, &g.dlon_rad); !r) return r.error();
+  if (auto r = axisFromDegrees(yy->data, path + ": dataset 'yy'", &g.lat0_rad, &g.dlat_rad); !r) return r.error();
+  g.nx = static_cast<int>(xx->size());
+  g.ny = static_cast<int>(yy->size());
+  auto layout = f->readStringAttribute("map", "layout");
+  const bool julia_square = !(layout && *layout == kRowMajorLayout);
+  auto values = orientGrid(*f, "map", *map, yy->size(), xx->size(), julia_square);
+  if (!values) return values.error();
+  g.values_nT = std::move(*values);
+
+  auto alt = f->read("alt");
+  if (!alt) return alt.error();
+  if (alt->size() != 1) {
+    return Error{path + ": dataset 'alt' has " + std::to_string(alt->size()) +
+                 " values; only a constant-altitude map (scalar 'alt') is supported"};
+  }
+  g.alt_m = alt->data[0];
+  if (f->has("mask")) {
+    auto mask = f->read("mask");
+    if (!mask) return mask.error();
+    auto m = orientGrid(*f, "mask", *mask, yy->size(), xx->size(), julia_square);
+    if (!m) return m.error();
+    g.mask.reserve(m->size());
+    for (double v : *m) g.mask.push_back(v != 0.0 ? 1 : 0);
+  }
+  if (f->has("info")) {
+    auto info = f->readString("info");
+    if (info) g.info = *info;
+  }
+  return mag::Map::create(std::move(g), path);
+}
+
+Result<void> writeMapH5(const std::string& path, const mag::Map& map) {
+  auto f = H5File::open(path, H5File::Mode::kTruncate);
+  if (!f) return f.error();
+  const mag::MapGrid& g = map.grid();
+  const auto ny = static_cast<std::size_t>(g.ny), nx = static_cast<std::size_t>(g.nx);
+  if (auto r = f->write("map", H5Array{{ny, nx}, g.values_nT}); !r) return r;
+  if (auto r = f->writeStringAttribute("map", "layout", kRowMajorLayout); !r) return r;
+  if (auto r = f->write("xx", H5Array{{nx}, degreesAxis(g.lon0_rad, g.dlon_rad, g.nx)}); !r) return r;
+  if (auto r = f->write("yy", H5Array{{ny}, degreesAxis(g.lat0_rad, g.dlat_rad, g.ny)}); !r) return r;
+  if (auto r = f->write("alt", H5Array{{}, {g.alt_m}}); !r) return r;
+  if (!g.mask.empty()) {
+    if (auto r = f->write("mask", H5Array{{ny, nx}, std::vector<double>(g.mask.begin(), g.mask.end())}); !r) return r;
+  }
+  if (!g.info.empty()) {
+    if (auto r = f->writeString("info", g.info); !r) return r;
+  }
+  return {};
+}
+
+namespace {
+
+Result<std::vector<std::vector<double>>> readCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Error{path + ": cannot open"};
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty() || line == "\r") continue;
+    std::vector<double> row;
+    std::stringstream ss(line);
+    std::string cell;
+    int col = 0;
+    while (std::getline(ss, cell, ',')) {
+      ++col;
+      const char* b = cell.c_str();
+      char* e = nullptr;
+      const double v = std::strtod(b, &e);
+      while (e && (*e == ' ' || *e == '\r')) ++e;
+      if (e == b || (e && *e != '\0')) {
+        return Error{path + ": line " + std::to_string(lineno) + ", column " + std::to_string(col) +
+                     ": '" + cell + "' is not a number"};
+      }
+      row.push_back(v);
+    }
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+Result<std::vector<double>> readCsvVector(const std::string& path) {
+  auto rows = readCsv(path);
+  if (!rows) return rows.error();
+  std::vector<double> v;
+  for (const auto& r : *rows) v.insert(v.end(), r.begin(), r.end());
+  return v;
+}
+
+Result<void> writeCsvRows(const std::string& path, const std::vector<double>& v, std::size_t cols) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return Error{path + ": cannot create"};
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    std::fprintf(f, "%.17g%s", v[k], (k + 1) % cols == 0 ? "\n" : ",");
+  }
+  const bool ok = std::fclose(f) == 0;
+  if (!ok) return Error{path + ": write failed"};
+  return {};
+}
+
+}  // namespace
+
+Result<mag::Map> readMapCsv(const std::string& folder) {
+  const std::filesystem::path d(folder);
+  auto xx = readCsvVector((d / "xx.csv").string());
+  auto yy = readCsvVector((d / "yy.csv").string());
+  auto alt = readCsvVector((d / "alt.csv").string());
+  auto map = readCsv((d / "map.csv").string());
+  if (!xx) return xx.error();
+  if (!yy) return yy.error();
+  if (!alt) return alt.error();
+  if (!map) return map.error();
+  mag::MapGrid g;
+  if (auto r = axisFromDegrees(*xx, (d / "xx.csv").string(), &g.lon0_rad, &g.dlon_rad); !r) return r.error();
+  if (auto r = axisFromDegrees(*yy, (d / "yy.csv").string(), &g.lat0_rad, &g.dlat_rad); !r) return r.error();
+  g.nx = static_cast<int>(xx->size());
+  g.ny = static_cast<int>(yy->size());
+  auto flatten = [&](const std::vector<std::vector<double>>& rows, const std::string& name)
+      -> Result<std::vector<double>> {
+    const std::string p = (d / name).string();
+    if (rows.size() != yy->size()) {
+      return Error{p + ": " + std::to_string(rows.size()) + " rows, but yy.csv has " +
+                   std::to_string(yy->size()) + " values"};
+    }
+    std::vector<double> v;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      if (rows[i].size() != xx->size()) {
+        return Error{p + ": row " + std::to_string(i + 1) + " has " + std::to_string(rows[i].size()) +
+                     " values, but xx.csv has " + std::to_string(xx->size())};
+      }
+      v.insert(v.end(), rows[i].begin(), rows[i].end());
+    }
+    return v;
+  };
+  auto values = flatten(*map, "map.csv");
+  if (!values) return values.error();
+  g.values_nT = std::move(*values);
+  if (alt->size() != 1) {
+    return Error{(d / "alt.csv").string() + ": " + std::to_string(alt->size()) +
+                 " values; only a constant-altitude map is supported"};
+  }
+  g.alt_m = (*alt)[0];
+  if (std::filesystem::exists(d / "mask.csv")) {
+    auto mrows = readCsv((d / "mask.csv").string());
+    if (!mrows) return mrows.error();
+    auto m = flatten(*mrows, "mask.csv");
+    if (!m) return m.error();
+    for (double v : *m) g.mask.push_back(v != 0.0 ? 1 : 0);
+  }
+  return mag::Map::create(std::move(g), folder);
+}
+
+Result<void> writeMapCsv(const std::string& folder, const mag::Map& map) {
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) return Error{folder + ": cannot create folder: " + ec.message()};
+  const std::filesystem::path d(folder);
+  const mag::MapGrid& g = map.grid();
+  const auto nx = static_cast<std::size_t>(g.nx);
+  if (auto r = writeCsvRows((d / "map.csv").string(), g.values_nT, nx); !r) return r;
+  if (auto r = writeCsvRows((d / "xx.csv").string(), degreesAxis(g.lon0_rad, g.dlon_rad, g.nx), 1); !r) return r;
+  if (auto r = writeCsvRows((d / "yy.csv").string(), degreesAxis(g.lat0_rad, g.dlat_rad, g.ny), 1); !r) return r;
+  if (auto r = writeCsvRows((d / "alt.csv").string(), {g.alt_m}, 1); !r) return r;
+  if (!g.mask.empty()) {
+    if (auto r = writeCsvRows((d / "mask.csv").string(), std::vector<double>(g.mask.begin(), g.mask.end()), nx); !r)
+      return r;
+  }
+  return {};
+}
+
+Result<mag::Map> readMap(const std::string& path) {
+  if (std::filesystem::is_directory(path)) return readMapCsv(path);
+  return readMapH5(path);
+}
+
+}  // namespace magvis::io
