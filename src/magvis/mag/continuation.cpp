@@ -52,6 +52,35 @@ std::vector<double> rampExpand(const std::vector<double>& v, int ny, int nx, int
 
 }  // namespace
 
+void applyRadialFilter(std::vector<double>& v, int Ny, int Nx, double dx, double dy,
+                       const std::function<double(double)>& H) {
+  const int Nh = Nx / 2 + 1;
+  const std::size_t nreal = static_cast<std::size_t>(Ny) * static_cast<std::size_t>(Nx);
+  const std::size_t ncplx = static_cast<std::size_t>(Ny) * static_cast<std::size_t>(Nh);
+  std::unique_ptr<double, FftwFree> buf(static_cast<double*>(fftw_malloc(sizeof(double) * nreal)));
+  std::unique_ptr<fftw_complex, FftwFree> spec(
+      static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * ncplx)));
+  // Plans are made before the data is copied in (planning may overwrite the arrays).
+  fftw_plan fwd = fftw_plan_dft_r2c_2d(Ny, Nx, buf.get(), spec.get(), FFTW_ESTIMATE);
+  fftw_plan inv = fftw_plan_dft_c2r_2d(Ny, Nx, spec.get(), buf.get(), FFTW_ESTIMATE);
+  std::copy(v.begin(), v.end(), buf.get());
+  fftw_execute(fwd);
+  const std::vector<double> kx = angularFftFreq(Nx, dx), ky = angularFftFreq(Ny, dy);
+  const double norm = 1.0 / static_cast<double>(nreal);
+  for (int i = 0; i < Ny; ++i) {
+    for (int j = 0; j < Nh; ++j) {
+      const double h = H(std::hypot(kx[static_cast<std::size_t>(j)], ky[static_cast<std::size_t>(i)])) * norm;
+      fftw_complex& c = spec.get()[static_cast<std::size_t>(i) * static_cast<std::size_t>(Nh) + static_cast<std::size_t>(j)];
+      c[0] *= h;
+      c[1] *= h;
+    }
+  }
+  fftw_execute(inv);
+  fftw_destroy_plan(fwd);
+  fftw_destroy_plan(inv);
+  std::copy(buf.get(), buf.get() + nreal, v.begin());
+}
+
 Result<std::vector<double>> continueGrid(const std::vector<double>& values, int ny, int nx,
                                          double dx, double dy, double dz,
                                          const ContinuationOptions& o) {
@@ -79,38 +108,16 @@ Result<std::vector<double>> continueGrid(const std::vector<double>& values, int 
     work = values;
   }
 
-  const int Nh = Nx / 2 + 1;
-  const std::size_t nreal = static_cast<std::size_t>(Ny) * static_cast<std::size_t>(Nx);
-  const std::size_t ncplx = static_cast<std::size_t>(Ny) * static_cast<std::size_t>(Nh);
-  std::unique_ptr<double, FftwFree> in(static_cast<double*>(fftw_malloc(sizeof(double) * nreal)));
-  std::unique_ptr<fftw_complex, FftwFree> spec(
-      static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * ncplx)));
-  fftw_plan fwd = fftw_plan_dft_r2c_2d(Ny, Nx, in.get(), spec.get(), FFTW_ESTIMATE);
-  fftw_plan inv = fftw_plan_dft_c2r_2d(Ny, Nx, spec.get(), in.get(), FFTW_ESTIMATE);
-  std::copy(work.begin(), work.end(), in.get());
-  fftw_execute(fwd);
-
-  const std::vector<double> kx = angularFftFreq(Nx, dx), ky = angularFftFreq(Ny, dy);
-  const double norm = 1.0 / static_cast<double>(nreal);
-  for (int i = 0; i < Ny; ++i) {
-    for (int j = 0; j < Nh; ++j) {
-      const double k = std::hypot(kx[static_cast<std::size_t>(j)], ky[static_cast<std::size_t>(i)]);
-      const double e = std::exp(-k * dz);
-      const double h = dz >= 0.0 ? e : e / (1.0 + o.alpha_m2 * k * k * e);
-      fftw_complex& c = spec.get()[static_cast<std::size_t>(i) * static_cast<std::size_t>(Nh) + static_cast<std::size_t>(j)];
-      c[0] *= h * norm;
-      c[1] *= h * norm;
-    }
-  }
-  fftw_execute(inv);
-  fftw_destroy_plan(fwd);
-  fftw_destroy_plan(inv);
+  applyRadialFilter(work, Ny, Nx, dx, dy, [&](double k) {
+    const double e = std::exp(-k * dz);
+    return dz >= 0.0 ? e : e / (1.0 + o.alpha_m2 * k * k * e);
+  });
 
   std::vector<double> out(values.size());
   for (int i = 0; i < ny; ++i)
     for (int j = 0; j < nx; ++j)
       out[static_cast<std::size_t>(i * nx + j)] =
-          in.get()[static_cast<std::size_t>(i) * static_cast<std::size_t>(Nx) + static_cast<std::size_t>(j)];
+          work[static_cast<std::size_t>(i) * static_cast<std::size_t>(Nx) + static_cast<std::size_t>(j)];
   return out;
 }
 

@@ -10,6 +10,7 @@
 //
 // Grids are row-major ny×nx (rows along y/north, columns along x/east),
 // spacing dx, dy in metres.
+#include <functional>
 #include <vector>
 
 #include "magvis/core/result.hpp"
@@ -36,6 +37,12 @@ Result<std::vector<double>> continueGrid(const std::vector<double>& values, int 
 /// alt = map alt + dz. Maps with masked or NaN cells are refused (the FFT needs
 /// every cell; fill them explicitly first).
 Result<Map> continueMap(const Map& map, double dz_m, const ContinuationOptions& options = {});
+
+/// Multiplies the spectrum of a real periodic Ny×Nx grid (in place) by the
+/// radial filter H(|k|), spacing dx, dy [m]; the inverse transform is
+/// normalized, so H ≡ 1 returns the grid unchanged.
+void applyRadialFilter(std::vector<double>& grid, int Ny, int Nx, double dx_m, double dy_m,
+                       const std::function<double(double)>& H);
 
 /// Smallest n' ≥ n whose prime factors are all ≤ 7.
 int nextSevenSmooth(int n);
