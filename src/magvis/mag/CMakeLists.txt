@@ -1,3 +1,3 @@
-magvis_module(mag SOURCES main_field.cpp map.cpp continuation.cpp synthetic_map.cpp
+magvis_module(mag SOURCES main_field.cpp map.cpp continuation.cpp map_stack.cpp synthetic_map.cpp
   DEPS magvis::geo
   EXTERNAL PkgConfig::FFTW3)

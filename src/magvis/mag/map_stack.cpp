@@ -1,0 +1,51 @@
+#include "magvis/mag/map_stack.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace magvis::mag {
+
+Result<MapStack> MapStack::build(const Map& base, std::vector<double> alts, const ContinuationOptions& o) {
+  std::sort(alts.begin(), alts.end());
+  alts.erase(std::unique(alts.begin(), alts.end()), alts.end());
+  if (alts.size() < 2) return Error{"map stack: needs at least two distinct altitudes"};
+  MapStack s;
+  for (double a : alts) {
+    const double dz = a - base.grid().alt_m;
+    if (dz == 0.0) {
+      s.levels_.push_back(base);
+      continue;
+    }
+    auto m = continueMap(base, dz, o);
+    if (!m) return Error{"map stack: level " + std::to_string(a) + " m: " + m.error().message};
+    s.levels_.push_back(std::move(*m));
+  }
+  return s;
+}
+
+StackSample MapStack::at(double lat, double lon, double alt, Interpolation method) const {
+  StackSample out;
+  const double lo_alt = levels_.front().grid().alt_m, hi_alt = levels_.back().grid().alt_m;
+  if (!(alt >= lo_alt && alt <= hi_alt)) return out;
+  std::size_t k = 0;
+  while (k + 2 < levels_.size() && levels_[k + 1].grid().alt_m < alt) ++k;
+  const Map& a = levels_[k];
+  const Map& b = levels_[k + 1];
+  const MapSample sa = a.at(lat, lon, method), sb = b.at(lat, lon, method);
+  if (!sa.valid || !sb.valid) return out;
+  const double dz = b.grid().alt_m - a.grid().alt_m;
+  const double w = (alt - a.grid().alt_m) / dz;
+  auto mix = [w](double x, double y) { return x + w * (y - x); };
+  out.map.value_nT = mix(sa.value_nT, sb.value_nT);
+  out.map.d_dlat_nT_per_rad = mix(sa.d_dlat_nT_per_rad, sb.d_dlat_nT_per_rad);
+  out.map.d_dlon_nT_per_rad = mix(sa.d_dlon_nT_per_rad, sb.d_dlon_nT_per_rad);
+  out.map.dN_nT_per_m = mix(sa.dN_nT_per_m, sb.dN_nT_per_m);
+  out.map.dE_nT_per_m = mix(sa.dE_nT_per_m, sb.dE_nT_per_m);
+  out.map.valid = true;
+  out.dUp_nT_per_m = (sb.value_nT - sa.value_nT) / dz;
+  out.valid = true;
+  return out;
+}
+
+}  // namespace magvis::mag
