@@ -35,3 +35,19 @@ set_tests_properties(app_ins_demo_perfect PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "final: horizontal 0\\.[0-4][0-9]* m, down -?0\\.[0-4][0-9]* m[^\n]*\n.*final: horizontal 0\\.[0-4][0-9]* m, down -?0\\.[0-4][0-9]* m")
 add_test(NAME app_ins_demo_rejects_bad_grade COMMAND magvis ins-demo --imu superb)
 set_tests_properties(app_ins_demo_rejects_bad_grade PROPERTIES LABELS unit WILL_FAIL TRUE)
+
+# `magvis map`: synthesize, describe, continue (HDF5 and CSV), refuse bad input.
+set(MAP_CLI_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_maps)
+file(MAKE_DIRECTORY ${MAP_CLI_DIR})
+add_test(NAME app_map_synth_info
+  COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 6,4 --seed 3 -o ${MAP_CLI_DIR}/s.h5 && $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/s.h5")
+set_tests_properties(app_map_synth_info PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "61 rows \\(lat\\) x 41 columns.*step [0-9.e-]+ deg \\(100.00 m\\).*extent +6.00 km north x 4.00 km east.*rms 100.000 nT.*masked +0.00 %")
+add_test(NAME app_map_upward_levels_csv
+  COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 4,4 -o ${MAP_CLI_DIR}/b.h5 && $<TARGET_FILE:magvis> map upward ${MAP_CLI_DIR}/b.h5 ${MAP_CLI_DIR}/up --levels 500,800 && $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/up_800m")
+set_tests_properties(app_map_upward_levels_csv PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "wrote [^\n]*up_500m \\(altitude 500.00 m\\).*altitude +800.00 m")
+add_test(NAME app_map_downward_needs_alpha
+  COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 2,2 -o ${MAP_CLI_DIR}/d.h5 >/dev/null && $<TARGET_FILE:magvis> map upward ${MAP_CLI_DIR}/d.h5 ${MAP_CLI_DIR}/dd.h5 --dz -50 2>&1; test $? -eq 2")
+set_tests_properties(app_map_downward_needs_alpha PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "needs a Tikhonov regularization alpha > 0")

@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   CLI::App app{"magvis — magnetic anomaly and vision-aided inertial navigation"};
   app.require_subcommand(1);
   magvis::app::addInsDemo(app);
+  magvis::app::addMap(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

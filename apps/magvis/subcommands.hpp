@@ -4,5 +4,6 @@
 namespace magvis::app {
 
 void addInsDemo(CLI::App& app);
+void addMap(CLI::App& app);
 
 }  // namespace magvis::app

@@ -176,3 +176,26 @@ TEST(MapConformance, MagnavBilinearGrid) {
 }
 
 }  // namespace magvis::mag
+
+namespace magvis::mag {
+
+TEST(Map, SummaryCountsMaskAndStatistics) {
+  MapGrid g;
+  g.lat0_rad = 0.5;
+  g.lon0_rad = 0.1;
+  g.dlat_rad = g.dlon_rad = 1e-3;
+  g.ny = 2;
+  g.nx = 3;
+  g.alt_m = 250.0;
+  g.values_nT = {1, 2, 3, 4, 100, 6};
+  g.mask = {1, 1, 1, 1, 0, 1};
+  const MapSummary s = Map::create(g)->summary();
+  EXPECT_DOUBLE_EQ(s.min_nT, 1.0);
+  EXPECT_DOUBLE_EQ(s.max_nT, 6.0);
+  EXPECT_DOUBLE_EQ(s.mean_nT, 16.0 / 5.0);
+  EXPECT_NEAR(s.masked_fraction, 1.0 / 6.0, 1e-15);
+  EXPECT_NEAR(s.lat_max_deg, (0.5 + 1e-3) * 180.0 / M_PI, 1e-12);
+  EXPECT_NEAR(s.dy_m, 1e-3 * (geo::meridianRadius(0.5005) + 250.0), 1e-6);
+}
+
+}  // namespace magvis::mag

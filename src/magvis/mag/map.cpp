@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "magvis/geo/wgs84.hpp"
 
@@ -94,6 +95,43 @@ double Map::dxMetres() const {
 double Map::dyMetres() const {
   const double lat_c = g_.lat0_rad + 0.5 * (g_.ny - 1) * g_.dlat_rad;
   return g_.dlat_rad * geo::metresPerRadianLat(lat_c, g_.alt_m);
+}
+
+MapSummary Map::summary() const {
+  MapSummary s{};
+  const double r2d = 180.0 / 3.14159265358979323846;
+  s.lat_min_deg = g_.lat0_rad * r2d;
+  s.lat_max_deg = latMax() * r2d;
+  s.lon_min_deg = g_.lon0_rad * r2d;
+  s.lon_max_deg = lonMax() * r2d;
+  s.dlat_deg = g_.dlat_rad * r2d;
+  s.dlon_deg = g_.dlon_rad * r2d;
+  s.dy_m = dyMetres();
+  s.dx_m = dxMetres();
+  s.ny = g_.ny;
+  s.nx = g_.nx;
+  s.alt_m = g_.alt_m;
+  double sum = 0.0, sum2 = 0.0;
+  std::size_t n = 0, bad = 0;
+  s.min_nT = std::numeric_limits<double>::infinity();
+  s.max_nT = -s.min_nT;
+  for (std::size_t k = 0; k < g_.values_nT.size(); ++k) {
+    const double v = g_.values_nT[k];
+    if ((!g_.mask.empty() && !g_.mask[k]) || !std::isfinite(v)) {
+      ++bad;
+      continue;
+    }
+    s.min_nT = std::min(s.min_nT, v);
+    s.max_nT = std::max(s.max_nT, v);
+    sum += v;
+    sum2 += v * v;
+    ++n;
+  }
+  const double dn = n > 0 ? static_cast<double>(n) : 1.0;
+  s.mean_nT = sum / dn;
+  s.rms_nT = std::sqrt(sum2 / dn);
+  s.masked_fraction = static_cast<double>(bad) / static_cast<double>(g_.values_nT.size());
+  return s;
 }
 
 void Map::computeSplineCoefficients() {

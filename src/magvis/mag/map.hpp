@@ -49,6 +49,15 @@ struct MapSample {
   bool valid = false;
 };
 
+struct MapSummary {
+  double lat_min_deg, lat_max_deg, lon_min_deg, lon_max_deg;
+  double dlat_deg, dlon_deg, dy_m, dx_m;
+  int ny, nx;
+  double alt_m;
+  double min_nT, max_nT, mean_nT, rms_nT;  ///< over valid cells
+  double masked_fraction;                  ///< cells masked or NaN / all cells
+};
+
 class Map {
  public:
   /// Checks the grid (positive spacing, sizes, mask size, no NaN in valid
@@ -65,6 +74,8 @@ class Map {
   bool cellValid(int i, int j) const;
   double latMax() const { return g_.lat0_rad + (g_.ny - 1) * g_.dlat_rad; }
   double lonMax() const { return g_.lon0_rad + (g_.nx - 1) * g_.dlon_rad; }
+  /// Extent, spacing and value statistics (what `magvis map info` prints).
+  MapSummary summary() const;
   /// Grid spacing in metres at the map's centre latitude and altitude: east (dx), north (dy).
   double dxMetres() const;
   double dyMetres() const;
