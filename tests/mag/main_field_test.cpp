@@ -92,6 +92,42 @@ TEST(MainFieldConformance, ValidityInterval) {
   EXPECT_NEAR(wmm->validUntilYear(), 2030.0, 1e-9);
 }
 
+// The dipole fallback: exact on an axial case; against the full model its
+// total intensity is off by < 25 % RMS over a global grid of points, worst in
+// the South Atlantic Anomaly (< 100 %).
+TEST(MainField, DipoleFallback) {
+  const MainField d = MainField::dipoleFallback();
+  EXPECT_TRUE(d.isDipoleFallback());
+  // On the equator at lon 0 and the reference radius the axial term gives
+  // north = -g10·(a/r)³ and nearly no vertical part.
+  const MainFieldValue v = d.at(2025.0, {0.0, 0.0, 6371200.0 - 6378137.0});
+  EXPECT_NEAR(v.B_n_nT.x(), 29351.8, 1e-6);
+  EXPECT_NEAR(v.B_n_nT.z(), -2.0 * -1410.8, 1e-6);  // Z = -B_r = -2 g11 cos(0)
+  std::string warning;
+  const MainField f = MainField::loadOrDipole("wmm2025", "/nonexistent/magnetic", &warning);
+  EXPECT_TRUE(f.isDipoleFallback());
+  EXPECT_NE(warning.find("simulation only"), std::string::npos);
+
+  const std::string dir = ::magvis::test::sharedFile("data/geographiclib/magnetic");
+  if (dir.empty()) GTEST_SKIP() << "comparison with WMM2025 needs the shared model folder";
+  const MainField wmm = MainField::loadOrDipole("wmm2025", dir, &warning);
+  ASSERT_FALSE(wmm.isDipoleFallback());
+  double worst = 0.0, sum2 = 0.0;
+  int n = 0;
+  for (double lat = -80.0; lat <= 80.0; lat += 20.0)
+    for (double lon = -180.0; lon < 180.0; lon += 30.0, ++n) {
+      const geo::Lla p{lat * c::kDegToRad, lon * c::kDegToRad, 1000.0};
+      const double fw = wmm.at(2026.5, p).total_nT, fd = d.at(2026.5, p).total_nT;
+      const double e = std::abs(fd - fw) / fw;
+      worst = std::max(worst, e);
+      sum2 += e * e;
+    }
+  const double rms = std::sqrt(sum2 / n);
+  EXPECT_LT(rms, 0.25);
+  EXPECT_LT(worst, 1.0);
+  std::printf("dipole fallback: relative error in F over %d points: rms %.3f, worst %.3f\n", n, rms, worst);
+}
+
 TEST(MainField, MissingModelNamesFolderAndRemedy) {
   auto m = MainField::load("wmm2025", "/nonexistent/magnetic");
   ASSERT_FALSE(m);

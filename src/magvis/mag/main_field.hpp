@@ -30,8 +30,20 @@ class MainField {
   /// compiled-in default. The error names the model, the folder and the cause.
   static Result<MainField> load(const std::string& name, const std::string& dir = "");
 
+  /// The degree-1 (dipole) part of WMM2025 with its secular variation, built
+  /// in: a fallback for simulation when no model files are installed. Its
+  /// total intensity is off from the full model by ~23 % RMS over the globe and
+  /// by up to ~85 % in the South Atlantic Anomaly. Never use it to navigate on
+  /// real data: check isDipoleFallback().
+  static MainField dipoleFallback();
+
+  /// load(), or the dipole fallback when the model cannot be loaded; then
+  /// `warning` (if given) receives the reason and that it is for simulation only.
+  static MainField loadOrDipole(const std::string& name, const std::string& dir, std::string* warning);
+
   /// The field at decimal year `year` and geodetic position `p`.
   MainFieldValue at(double year, const geo::Lla& p) const;
+  bool isDipoleFallback() const { return model_ == nullptr; }
 
   const std::string& name() const { return name_; }
   double validFromYear() const;
@@ -41,7 +53,7 @@ class MainField {
   MainField(std::string name, std::shared_ptr<const GeographicLib::MagneticModel> m)
       : name_(std::move(name)), model_(std::move(m)) {}
   std::string name_;
-  std::shared_ptr<const GeographicLib::MagneticModel> model_;
+  std::shared_ptr<const GeographicLib::MagneticModel> model_;  // null: dipole fallback
 };
 
 /// The main field resolved in body axes for attitude C_n_b: B_b = C_n_bᵀ B_n.
