@@ -51,3 +51,13 @@ add_test(NAME app_map_downward_needs_alpha
   COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 2,2 -o ${MAP_CLI_DIR}/d.h5 >/dev/null && $<TARGET_FILE:magvis> map upward ${MAP_CLI_DIR}/d.h5 ${MAP_CLI_DIR}/dd.h5 --dz -50 2>&1; test $? -eq 2")
 set_tests_properties(app_map_downward_needs_alpha PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "needs a Tikhonov regularization alpha > 0")
+
+# `magvis field` against the first official WMM2025 test point (skips without ../shared).
+add_test(NAME app_field_wmm_test_point
+  COMMAND sh -c "d=\${MAGVIS_SHARED_DIR:-${MAGVIS_SHARED_DIR}}/data/geographiclib/magnetic; test -d \"$d\" || { echo \"$d not found\"; exit 77; }; $<TARGET_FILE:magvis> field --lat 80 --lon 0 --alt 0 --date 2025 --model-dir \"$d\"")
+set_tests_properties(app_field_wmm_test_point PROPERTIES LABELS integration SKIP_RETURN_CODE 77
+  PASS_REGULAR_EXPRESSION "north east down  6521\\.6 145\\.9 54791\\.5 nT.*F 55178\\.5 nT, H 6523\\.2 nT, D 1\\.28 deg, I 83\\.21 deg")
+add_test(NAME app_field_refuses_missing_model
+  COMMAND sh -c "$<TARGET_FILE:magvis> field --lat 10 --lon 10 --model-dir /nonexistent 2>&1")
+set_tests_properties(app_field_refuses_missing_model PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "cannot be loaded from folder '/nonexistent'.*geographiclib-get-magnetic wmm2025")

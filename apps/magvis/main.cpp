@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   magvis::app::addInsDemo(app);
   magvis::app::addMap(app);
+  magvis::app::addField(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

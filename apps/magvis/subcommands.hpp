@@ -5,5 +5,6 @@ namespace magvis::app {
 
 void addInsDemo(CLI::App& app);
 void addMap(CLI::App& app);
+void addField(CLI::App& app);
 
 }  // namespace magvis::app
