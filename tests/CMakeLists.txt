@@ -61,3 +61,6 @@ add_test(NAME app_field_refuses_missing_model
   COMMAND sh -c "$<TARGET_FILE:magvis> field --lat 10 --lon 10 --model-dir /nonexistent 2>&1")
 set_tests_properties(app_field_refuses_missing_model PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "cannot be loaded from folder '/nonexistent'.*geographiclib-get-magnetic wmm2025")
+
+magvis_test(mag_continuation_gmt_test SOURCES mag/continuation_gmt_test.cpp
+  DEPS magvis::mag magvis_test_support LABELS slow)
