@@ -1,2 +1,5 @@
 add_executable(bench_ins bench_ins.cpp)
 target_link_libraries(bench_ins PRIVATE magvis::ins magvis::sim benchmark::benchmark magvis_warnings)
+add_executable(bench_mag bench_mag.cpp)
+target_link_libraries(bench_mag PRIVATE magvis::mag benchmark::benchmark magvis_warnings)
+target_include_directories(bench_mag PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -43,8 +43,11 @@ TEST(Map, PlaneIsExactWithGradient) {
     EXPECT_NEAR(s.value_nT, 100.0 + 3.0 * 7.3 - 2.0 * 12.6, 1e-9);
     EXPECT_NEAR(s.d_dlat_nT_per_rad, 3.0 / 1e-4, 1e-6);
     EXPECT_NEAR(s.d_dlon_nT_per_rad, -2.0 / 1.5e-4, 1e-6);
-    EXPECT_NEAR(s.dN_nT_per_m, 3.0 / 1e-4 / geo::metresPerRadianLat(lat, 300.0), 1e-12);
-    EXPECT_NEAR(s.dE_nT_per_m, -2.0 / 1.5e-4 / geo::metresPerRadianLon(lat, 300.0), 1e-12);
+    // metres per radian interpolated within the cell: relative 1e-8
+    const double dN = 3.0 / 1e-4 / geo::metresPerRadianLat(lat, 300.0);
+    const double dE = -2.0 / 1.5e-4 / geo::metresPerRadianLon(lat, 300.0);
+    EXPECT_NEAR(s.dN_nT_per_m, dN, 1e-8 * std::abs(dN));
+    EXPECT_NEAR(s.dE_nT_per_m, dE, 1e-8 * std::abs(dE));
   }
 }
 

@@ -80,6 +80,11 @@ Result<Map> Map::create(MapGrid g, const std::string& source) {
   }
   Map m(std::move(g));
   m.computeSplineCoefficients();
+  for (int i = 0; i < m.g_.ny; ++i) {
+    const double lat = m.g_.lat0_rad + i * m.g_.dlat_rad;
+    m.inv_m_per_rad_lat_.push_back(1.0 / geo::metresPerRadianLat(lat, m.g_.alt_m));
+    m.inv_m_per_rad_lon_.push_back(1.0 / geo::metresPerRadianLon(lat, m.g_.alt_m));
+  }
   return m;
 }
 
@@ -203,8 +208,11 @@ MapSample Map::at(double lat, double lon, Interpolation method) const {
   s.value_nT = v;
   s.d_dlat_nT_per_rad = dv_dy / g_.dlat_rad;
   s.d_dlon_nT_per_rad = dv_dx / g_.dlon_rad;
-  s.dN_nT_per_m = s.d_dlat_nT_per_rad / geo::metresPerRadianLat(lat, g_.alt_m);
-  s.dE_nT_per_m = s.d_dlon_nT_per_rad / geo::metresPerRadianLon(lat, g_.alt_m);
+  const auto ui = static_cast<std::size_t>(i);
+  s.dN_nT_per_m = s.d_dlat_nT_per_rad *
+                  (inv_m_per_rad_lat_[ui] + ty * (inv_m_per_rad_lat_[ui + 1] - inv_m_per_rad_lat_[ui]));
+  s.dE_nT_per_m = s.d_dlon_nT_per_rad *
+                  (inv_m_per_rad_lon_[ui] + ty * (inv_m_per_rad_lon_[ui + 1] - inv_m_per_rad_lon_[ui]));
   s.valid = true;
   return s;
 }

@@ -85,6 +85,10 @@ class Map {
   void computeSplineCoefficients();
   MapGrid g_;
   std::vector<double> coef_;  // (ny+2)·(nx+2) B-spline coefficients with one ghost ring
+  // 1/(metres per radian) of latitude and longitude at each row's latitude,
+  // interpolated linearly inside a cell: relative error ≈ dlat²(1 + 2 tan²L)/8,
+  // below 1e-7 for 1 km cells up to 70° latitude (saves two trig calls a query).
+  std::vector<double> inv_m_per_rad_lat_, inv_m_per_rad_lon_;
 };
 
 }  // namespace magvis::mag
