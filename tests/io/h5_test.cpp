@@ -1,6 +1,7 @@
 #include "magvis/io/h5.hpp"
 
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -59,6 +60,32 @@ TEST_F(H5Test, StringsAndAttributesRoundTrip) {
   ASSERT_FALSE(none);
   EXPECT_NE(none.error().message.find("'units'"), std::string::npos);
   EXPECT_FALSE(f->readString("m/map"));  // numeric, not a string
+}
+
+// HDF5.jl stores Bool arrays as an enum {FALSE = 0, TRUE = 1} over int8.
+TEST_F(H5Test, JuliaBoolEnumReadsAsZeroOne) {
+  {
+    hid_t f = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t e = H5Tenum_create(H5T_NATIVE_INT8);
+    signed char v0 = 0, v1 = 1;
+    H5Tenum_insert(e, "FALSE", &v0);
+    H5Tenum_insert(e, "TRUE", &v1);
+    hsize_t dims[2] = {2, 3};
+    hid_t sp = H5Screate_simple(2, dims, nullptr);
+    hid_t d = H5Dcreate2(f, "mask", e, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const signed char data[6] = {1, 0, 1, 1, 1, 0};
+    H5Dwrite(d, e, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+    H5Dclose(d);
+    H5Sclose(sp);
+    H5Tclose(e);
+    H5Fclose(f);
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  auto m = f->read("mask");
+  ASSERT_TRUE(m) << m.error().message;
+  EXPECT_EQ(m->dims, (std::vector<std::size_t>{2, 3}));
+  EXPECT_EQ(m->data, (std::vector<double>{1, 0, 1, 1, 1, 0}));
 }
 
 TEST_F(H5Test, ErrorsNameFileAndDataset) {

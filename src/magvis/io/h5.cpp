@@ -98,7 +98,10 @@ Result<H5Array> H5File::read(const std::string& dataset) const {
   if (!d.valid()) return Error{where + " cannot be opened"};
   Handle t(H5Dget_type(d.get()), H5Tclose);
   const H5T_class_t cls = H5Tget_class(t.get());
-  if (cls != H5T_FLOAT && cls != H5T_INTEGER) return Error{where + " is not numeric"};
+  // Booleans written by Julia's HDF5.jl are an enum over int8 (FALSE = 0,
+  // TRUE = 1); they are read as their integer values.
+  const bool is_enum = cls == H5T_ENUM;
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER && !is_enum) return Error{where + " is not numeric"};
   Handle s(H5Dget_space(d.get()), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(s.get());
   if (rank < 0) return Error{where + ": cannot read its shape"};
@@ -108,8 +111,24 @@ Result<H5Array> H5File::read(const std::string& dataset) const {
   for (hsize_t n : dims) a.dims.push_back(static_cast<std::size_t>(n));
   a.data.resize(std::accumulate(a.dims.begin(), a.dims.end(), std::size_t{1},
                                 [](std::size_t x, std::size_t y) { return x * y; }));
-  if (!a.data.empty() &&
-      H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0) {
+  if (a.data.empty()) return a;
+  if (is_enum) {
+    Handle base(H5Tget_super(t.get()), H5Tclose);
+    if (H5Tget_class(base.get()) != H5T_INTEGER || H5Tget_size(base.get()) > 8) {
+      return Error{where + " is an enum over a non-integer type"};
+    }
+    // Read the raw enum values (stored as the base integer type), then widen
+    // them in place; the buffer is sized for the wider type as H5Tconvert needs.
+    std::vector<long long> buf(a.data.size());
+    Handle mem(H5Tcopy(t.get()), H5Tclose);
+    if (H5Dread(d.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0 ||
+        H5Tconvert(base.get(), H5T_NATIVE_LLONG, a.data.size(), buf.data(), nullptr, H5P_DEFAULT) < 0) {
+      return Error{where + ": read failed"};
+    }
+    for (std::size_t k = 0; k < buf.size(); ++k) a.data[k] = static_cast<double>(buf[k]);
+    return a;
+  }
+  if (H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0) {
     return Error{where + ": read failed"};
   }
   return a;
