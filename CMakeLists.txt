@@ -30,6 +30,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(GeographicLib REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 

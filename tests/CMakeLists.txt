@@ -16,6 +16,7 @@ magvis_test(mag_map_stack_test SOURCES mag/map_stack_test.cpp DEPS magvis::mag)
 magvis_test(mag_synthetic_map_test SOURCES mag/synthetic_map_test.cpp DEPS magvis::mag)
 magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io)
 magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
+magvis_test(io_config_test SOURCES io/config_test.cpp DEPS magvis::io)
 magvis_test(ins_strapdown_test SOURCES ins/strapdown_test.cpp
   DEPS magvis::ins magvis::sim LABELS integration)
 magvis_test(ins_pinson_test SOURCES ins/pinson_test.cpp DEPS magvis::ins magvis::sim)
@@ -64,3 +65,7 @@ set_tests_properties(app_field_refuses_missing_model PROPERTIES LABELS unit
 
 magvis_test(mag_continuation_gmt_test SOURCES mag/continuation_gmt_test.cpp
   DEPS magvis::mag magvis_test_support LABELS slow)
+add_test(NAME app_field_model_dir_from_config
+  COMMAND sh -c "d=\${MAGVIS_SHARED_DIR:-${MAGVIS_SHARED_DIR}}/data/geographiclib/magnetic; test -d \"$d\" || exit 77; printf 'magnetic_model:\\n  dir: %s\\n' \"$d\" > ${MAP_CLI_DIR}/field.yaml; $<TARGET_FILE:magvis> field --config ${MAP_CLI_DIR}/field.yaml --lat 0 --lon 120 --date 2025")
+set_tests_properties(app_field_model_dir_from_config PROPERTIES LABELS integration SKIP_RETURN_CODE 77
+  PASS_REGULAR_EXPRESSION "north east down  39677\\.8 -109\\.6 -10580\\.2 nT")

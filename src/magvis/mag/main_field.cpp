@@ -86,6 +86,11 @@ MainFieldValue MainField::at(double year, const geo::Lla& p) const {
 double MainField::validFromYear() const { return model_ ? model_->MinTime() : 2025.0; }
 double MainField::validUntilYear() const { return model_ ? model_->MaxTime() : 2030.0; }
 
+Result<MainField> loadMainField(const MainFieldOptions& o, std::string* warning) {
+  if (o.allow_dipole) return MainField::loadOrDipole(o.name, o.dir, warning);
+  return MainField::load(o.name, o.dir);
+}
+
 Vec3 toBody(const Vec3& B_n_nT, const Mat3& C_n_b) { return C_n_b.transpose() * B_n_nT; }
 
 }  // namespace magvis::mag

@@ -15,6 +15,13 @@ class MagneticModel;
 
 namespace magvis::mag {
 
+/// Which main-field model to load and from where.
+struct MainFieldOptions {
+  std::string name = "wmm2025";  ///< model name (GeographicLib magnetic model)
+  std::string dir;               ///< folder; empty: GEOGRAPHICLIB_MAGNETIC_PATH, then GeographicLib's default
+  bool allow_dipole = false;     ///< fall back to the built-in dipole (simulation only)
+};
+
 struct MainFieldValue {
   Vec3 B_n_nT = Vec3::Zero();   ///< field north, east, down [nT]
   double total_nT = 0.0;        ///< F = |B| [nT]
@@ -55,6 +62,10 @@ class MainField {
   std::string name_;
   std::shared_ptr<const GeographicLib::MagneticModel> model_;  // null: dipole fallback
 };
+
+/// Loads the model `o` asks for. When it cannot be loaded: an error, unless
+/// o.allow_dipole, in which case the dipole fallback with `warning` set.
+Result<MainField> loadMainField(const MainFieldOptions& o, std::string* warning);
 
 /// The main field resolved in body axes for attitude C_n_b: B_b = C_n_bᵀ B_n.
 Vec3 toBody(const Vec3& B_n_nT, const Mat3& C_n_b);
