@@ -7,11 +7,13 @@
 #include <memory>
 #include <string>
 
+#include "magvis/core/constants.hpp"
+
 namespace magvis::mag {
 
 std::vector<double> angularFftFreq(int n, double d) {
   std::vector<double> k(static_cast<std::size_t>(n));
-  const double s = 2.0 * 3.14159265358979323846 / (n * d);
+  const double s = 2.0 * constants::kPi / (n * d);
   for (int i = 0; i < n; ++i) k[static_cast<std::size_t>(i)] = s * (i < (n + 1) / 2 ? i : i - n);
   return k;
 }

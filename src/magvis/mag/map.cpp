@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "magvis/core/constants.hpp"
 #include "magvis/geo/wgs84.hpp"
 
 namespace magvis::mag {
@@ -104,7 +105,7 @@ double Map::dyMetres() const {
 
 MapSummary Map::summary() const {
   MapSummary s{};
-  const double r2d = 180.0 / 3.14159265358979323846;
+  const double r2d = constants::kRadToDeg;
   s.lat_min_deg = g_.lat0_rad * r2d;
   s.lat_max_deg = latMax() * r2d;
   s.lon_min_deg = g_.lon0_rad * r2d;
