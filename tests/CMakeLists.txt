@@ -14,6 +14,9 @@ magvis_test(mag_continuation_test SOURCES mag/continuation_test.cpp
   DEPS magvis::mag magvis::io magvis_test_support)
 magvis_test(mag_map_stack_test SOURCES mag/map_stack_test.cpp DEPS magvis::mag)
 magvis_test(mag_synthetic_map_test SOURCES mag/synthetic_map_test.cpp DEPS magvis::mag)
+magvis_test(mag_butterworth_test SOURCES mag/butterworth_test.cpp DEPS magvis::mag)
+magvis_test(mag_tolles_lawson_test SOURCES mag/tolles_lawson_test.cpp
+  DEPS magvis::mag magvis::io magvis::sim magvis_test_support)
 magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io)
 magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
 magvis_test(io_config_test SOURCES io/config_test.cpp DEPS magvis::io)
