@@ -20,6 +20,8 @@ magvis_test(mag_tolles_lawson_test SOURCES mag/tolles_lawson_test.cpp
 magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io)
 magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
 magvis_test(io_config_test SOURCES io/config_test.cpp DEPS magvis::io)
+magvis_test(io_tl_coefficients_test SOURCES io/tl_coefficients_test.cpp DEPS magvis::io)
+magvis_test(io_flat_flight_test SOURCES io/flat_flight_test.cpp DEPS magvis::io)
 magvis_test(ins_strapdown_test SOURCES ins/strapdown_test.cpp
   DEPS magvis::ins magvis::sim LABELS integration)
 magvis_test(ins_pinson_test SOURCES ins/pinson_test.cpp DEPS magvis::ins magvis::sim)
@@ -31,6 +33,7 @@ magvis_test(ins_nav_error_test SOURCES ins/nav_error_test.cpp DEPS magvis::ins)
 magvis_test(ins_imu_errors_test SOURCES ins/imu_errors_test.cpp DEPS magvis::ins)
 magvis_test(sim_kinematic_trajectory_test SOURCES sim/kinematic_trajectory_test.cpp DEPS magvis::sim)
 magvis_test(sim_imu_error_sim_test SOURCES sim/imu_error_sim_test.cpp DEPS magvis::sim)
+magvis_test(sim_calibration_flight_test SOURCES sim/calibration_flight_test.cpp DEPS magvis::sim)
 
 # The command line: the demo with a perfect IMU must end both runs within
 # 0.5 m of the truth, horizontally and vertically; bad options are refused.
@@ -72,3 +75,28 @@ add_test(NAME app_field_model_dir_from_config
   COMMAND sh -c "d=\${MAGVIS_SHARED_DIR:-${MAGVIS_SHARED_DIR}}/data/geographiclib/magnetic; test -d \"$d\" || exit 77; printf 'magnetic_model:\\n  dir: %s\\n' \"$d\" > ${MAP_CLI_DIR}/field.yaml; $<TARGET_FILE:magvis> field --config ${MAP_CLI_DIR}/field.yaml --lat 0 --lon 120 --date 2025")
 set_tests_properties(app_field_model_dir_from_config PROPERTIES LABELS integration SKIP_RETURN_CODE 77
   PASS_REGULAR_EXPRESSION "north east down  39677\\.8 -109\\.6 -10580\\.2 nT")
+
+# `magvis calibrate` / `magvis compensate` on a seeded calibration + validation flight.
+add_executable(tl_flight_fixture tools/tl_flight_fixture.cpp)
+target_link_libraries(tl_flight_fixture PRIVATE magvis::io magvis::sim magvis_warnings)
+set(TL_CLI_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_tl)
+file(MAKE_DIRECTORY ${TL_CLI_DIR})
+add_test(NAME app_tl_fixture COMMAND tl_flight_fixture write ${TL_CLI_DIR}/flight.h5)
+set_tests_properties(app_tl_fixture PROPERTIES LABELS integration FIXTURES_SETUP tl_flight)
+add_test(NAME app_calibrate_box
+  COMMAND magvis calibrate ${TL_CLI_DIR}/flight.h5 --segment 0:476 -o ${TL_CLI_DIR}/coeffs.yaml)
+set_tests_properties(app_calibrate_box PROPERTIES LABELS integration FIXTURES_REQUIRED tl_flight
+  FIXTURES_SETUP tl_coeffs
+  PASS_REGULAR_EXPRESSION "4761 samples at 10 Hz \\(4721 fitted.*improvement    [1-9][0-9][0-9]+\\.[0-9]+\n")
+add_test(NAME app_compensate_validation
+  COMMAND sh -c "$<TARGET_FILE:magvis> compensate ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/coeffs.yaml -o ${TL_CLI_DIR}/out.h5 && $<TARGET_FILE:tl_flight_fixture> check ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/out.h5 1.0")
+set_tests_properties(app_compensate_validation PROPERTIES LABELS integration FIXTURES_REQUIRED "tl_flight;tl_coeffs"
+  PASS_REGULAR_EXPRESSION "rejected       1 non-finite.*restarts       1 .*validation: [0-9]+ samples, 1 NaN, .*: within tolerance")
+add_test(NAME app_calibrate_refuses_short_segment
+  COMMAND sh -c "$<TARGET_FILE:magvis> calibrate ${TL_CLI_DIR}/flight.h5 --segment 0:15 -o ${TL_CLI_DIR}/short.yaml 2>&1; test $? -eq 2")
+set_tests_properties(app_calibrate_refuses_short_segment PROPERTIES LABELS integration FIXTURES_REQUIRED tl_flight
+  PASS_REGULAR_EXPRESSION "segment 0:15\\): Tolles-Lawson fit: the segment has 151 samples; 18 terms with trim 20 need at least 220")
+add_test(NAME app_calibrate_refuses_missing_dataset
+  COMMAND sh -c "$<TARGET_FILE:magvis> calibrate ${TL_CLI_DIR}/flight.h5 --segment 0:300 --scalar mag_3_uc -o ${TL_CLI_DIR}/x.yaml 2>&1; test $? -eq 2")
+set_tests_properties(app_calibrate_refuses_missing_dataset PROPERTIES LABELS integration FIXTURES_REQUIRED tl_flight
+  PASS_REGULAR_EXPRESSION "flight.h5: no dataset 'mag_3_uc'")

@@ -6,6 +6,7 @@
 #include "magvis/core/constants.hpp"
 #include "magvis/io/config.hpp"
 #include "magvis/mag/main_field.hpp"
+#include "cli_util.hpp"
 #include "subcommands.hpp"
 
 namespace magvis::app {
@@ -35,10 +36,7 @@ void addField(CLI::App& app) {
     mag::MainFieldOptions o = a->model;
     if (!a->config.empty()) {
       auto c = io::readMainFieldOptions(a->config);
-      if (!c) {
-        std::fprintf(stderr, "magvis field: %s\n", c.error().message.c_str());
-        throw CLI::RuntimeError(2);
-      }
+      if (!c) fail("field", c.error().message);
       o = *c;
       if (name->count()) o.name = a->model.name;
       if (dir->count()) o.dir = a->model.dir;
@@ -46,10 +44,7 @@ void addField(CLI::App& app) {
     }
     std::string warning;
     auto f = mag::loadMainField(o, &warning);
-    if (!f) {
-      std::fprintf(stderr, "magvis field: %s\n", f.error().message.c_str());
-      throw CLI::RuntimeError(2);
-    }
+    if (!f) fail("field", f.error().message);
     if (!warning.empty()) std::fprintf(stderr, "magvis field: warning: %s\n", warning.c_str());
     if (a->year < f->validFromYear() || a->year > f->validUntilYear()) {
       std::fprintf(stderr, "magvis field: warning: %.3f is outside %s's validity %.1f..%.1f\n", a->year,

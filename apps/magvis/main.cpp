@@ -10,6 +10,8 @@ int main(int argc, char** argv) {
   magvis::app::addInsDemo(app);
   magvis::app::addMap(app);
   magvis::app::addField(app);
+  magvis::app::addCalibrate(app);
+  magvis::app::addCompensate(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -10,6 +10,7 @@
 #include "magvis/mag/continuation.hpp"
 #include "magvis/mag/map_stack.hpp"
 #include "magvis/mag/synthetic_map.hpp"
+#include "cli_util.hpp"
 #include "subcommands.hpp"
 
 namespace magvis::app {
@@ -35,11 +36,7 @@ std::string levelPath(const std::string& out, double alt) {
   return out + "_" + s.str() + "m";
 }
 
-// CLI11 exits quietly on RuntimeError, so the message is printed here.
-[[noreturn]] void fail(const std::string& msg) {
-  std::fprintf(stderr, "magvis map: %s\n", msg.c_str());
-  throw CLI::RuntimeError(2);
-}
+[[noreturn]] void fail(const std::string& msg) { app::fail("map", msg); }
 
 void printInfo(const std::string& path) {
   auto m = io::readMap(path);

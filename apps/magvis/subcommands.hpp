@@ -6,5 +6,7 @@ namespace magvis::app {
 void addInsDemo(CLI::App& app);
 void addMap(CLI::App& app);
 void addField(CLI::App& app);
+void addCalibrate(CLI::App& app);
+void addCompensate(CLI::App& app);
 
 }  // namespace magvis::app

@@ -55,10 +55,11 @@ double H5Array::at(std::initializer_list<std::size_t> idx) const {
 
 Result<H5File> H5File::open(const std::string& path, Mode mode) {
   silenceHdf5();
-  hid_t id = mode == Mode::kRead ? H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT)
-                                 : H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t id = mode == Mode::kRead        ? H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT)
+             : mode == Mode::kReadWrite ? H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT)
+                                        : H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (id < 0) {
-    return Error{path + ": cannot " + (mode == Mode::kRead ? "open" : "create") + " HDF5 file"};
+    return Error{path + ": cannot " + (mode == Mode::kTruncate ? "create" : "open") + " HDF5 file"};
   }
   return H5File(path, id);
 }

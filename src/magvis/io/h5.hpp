@@ -23,7 +23,7 @@ struct H5Array {
 
 class H5File {
  public:
-  enum class Mode { kRead, kTruncate };
+  enum class Mode { kRead, kReadWrite, kTruncate };  ///< read only; modify an existing file; create or truncate
   static Result<H5File> open(const std::string& path, Mode mode = Mode::kRead);
 
   H5File(H5File&& o) noexcept;

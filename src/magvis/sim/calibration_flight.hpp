@@ -33,7 +33,7 @@ struct CalibrationBoxOptions {
   double manoeuvre_period_s = 6.0;   ///< period of each manoeuvre [s]
   int cycles = 3;                    ///< cycles of each manoeuvre per leg
   double straight_s = 10.0;          ///< level flight before and after the manoeuvres on a leg [s]
-  double turn_s = 30.0;              ///< duration of each 90° turn [s]
+  double turn_s = 60.0;              ///< duration of each 90° turn [s] (peak rate 3°/s)
   double anomaly_amp_nT = 10.0;      ///< crustal anomaly amplitude [nT]
   double anomaly_wavelength_m = 20000.0;  ///< crustal anomaly wavelength [m] (low gradient)
   double flux_noise_nT = 1.0;        ///< fluxgate white noise per axis, 1σ [nT]
