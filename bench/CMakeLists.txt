@@ -3,3 +3,5 @@ target_link_libraries(bench_ins PRIVATE magvis::ins magvis::sim benchmark::bench
 add_executable(bench_mag bench_mag.cpp)
 target_link_libraries(bench_mag PRIVATE magvis::mag benchmark::benchmark magvis_warnings)
 target_include_directories(bench_mag PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_executable(bench_tl bench_tl.cpp)
+target_link_libraries(bench_tl PRIVATE magvis::mag magvis::sim benchmark::benchmark magvis_warnings)

@@ -4,10 +4,31 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <new>
 
 #include "magvis/io/h5.hpp"
 #include "magvis/sim/calibration_flight.hpp"
 #include "support/shared_dir.hpp"
+
+// Counts heap allocations, to show the streaming compensator makes none per
+// sample: operator new here, and malloc (Eigen's allocator) through the linker's
+// --wrap=malloc on this test executable.
+namespace {
+std::size_t g_allocations = 0;
+}  // namespace
+extern "C" void* __real_malloc(std::size_t n);
+extern "C" void* __wrap_malloc(std::size_t n) {
+  ++g_allocations;
+  return __real_malloc(n);
+}
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace magvis::mag {
 
@@ -447,6 +468,35 @@ TEST(TlCompensator, GapsAndBadSamplesRestartTheDifferenceChain) {
   EXPECT_LE(worst, 1e-9);
   EXPECT_TRUE(out[static_cast<std::size_t>(bad)].restarted);        // first sample after the NaN
   EXPECT_TRUE(out[static_cast<std::size_t>(gap_from - 1)].restarted);  // first sample after the gap
+}
+
+TEST(TlCompensator, NoHeapAllocationPerSample) {
+  const Box b = boxes();
+  const sim::CalibrationFlight& v = b.val;
+  for (TlDerivative scheme : {TlDerivative::kCentral, TlDerivative::kBackward}) {
+    TlModel model;
+    model.derivative = scheme;
+    auto comp = TlCompensator::create(model, sim::exampleTlCoefficients(), Time::fromSeconds(0.1), false);
+    ASSERT_TRUE(comp.ok());
+    double sink = 0.0;
+    const std::size_t before = g_allocations;
+    for (Eigen::Index i = 0; i < v.t_s.size(); ++i) {
+      // Includes a gap and a bad sample: the restart paths allocate nothing either.
+      const double t = v.t_s[i] + (i > 1000 ? 1.0 : 0.0);
+      const double s = i == 2000 ? std::nan("") : v.scalar_nT[i];
+      if (auto o = comp->push(Time::fromSeconds(t), Vec3(v.flux_x_nT[i], v.flux_y_nT[i], v.flux_z_nT[i]), s))
+        sink += o->compensated_nT;
+    }
+    if (auto o = comp->flush()) sink += o->compensated_nT;
+    EXPECT_EQ(g_allocations - before, 0u) << toString(scheme);
+    EXPECT_TRUE(std::isfinite(sink));
+  }
+  // The hook sees Eigen's allocations (so the zero above means something).
+  const std::size_t before = g_allocations;
+  const VecX probe = VecX::Constant(1000, 1.0);
+  asm volatile("" : : "g"(probe.data()) : "memory");  // keep the allocation
+  EXPECT_GE(g_allocations - before, 1u);
+  EXPECT_EQ(probe.sum(), 1000.0);
 }
 
 TEST(TlCompensator, RefusesAWrongCoefficientCount) {

@@ -194,14 +194,20 @@ MatX tlDesignMatrix(const VecX& bx, const VecX& by, const VecX& bz, const VecX& 
   return A;
 }
 
-VecX ridgeSolve(const MatX& A, const VecX& y, double lambda) {
+VecX ridgeSolve(const MatX& A, const VecX& y, double lambda, VecX* singular_values) {
+  // Thin QR of A (one pass over the n×m data), then the small ridge problem
+  //   min |Qᵀy − R c|² + λ|c|²  =  min |[R; √λ I] c − [Qᵀy; 0]|²
+  // by a column-pivoted QR of the 2m×m stack.
   const Eigen::Index n = A.rows(), m = A.cols();
-  if (lambda <= 0.0) return A.colPivHouseholderQr().solve(y);
-  MatX S(n + m, m);
-  S.topRows(n) = A;
-  S.bottomRows(m) = std::sqrt(lambda) * MatX::Identity(m, m);
-  VecX z = VecX::Zero(n + m);
-  z.head(n) = y;
+  const Eigen::HouseholderQR<MatX> qr(A);
+  const Eigen::Index k = std::min(n, m);
+  MatX S = MatX::Zero(k + m, m);
+  S.topRows(k) = qr.matrixQR().topRows(k).triangularView<Eigen::Upper>();
+  S.bottomRows(m) = std::sqrt(std::max(lambda, 0.0)) * MatX::Identity(m, m);
+  const VecX qty = qr.householderQ().adjoint() * y;
+  VecX z = VecX::Zero(k + m);
+  z.head(k) = qty.head(k);
+  if (singular_values) *singular_values = Eigen::JacobiSVD<MatX>(S.topRows(k)).singularValues();
   return S.colPivHouseholderQr().solve(z);
 }
 
@@ -318,7 +324,9 @@ Result<TlFit> fitTollesLawson(const VecX& bx, const VecX& by, const VecX& bz, co
 
   // Manoeuvres: the band-passed direction cosines must move.
   double cos_std = 0.0;
-  {
+  if (o.model.terms.permanent) {  // the first three columns are the cosines
+    for (Eigen::Index j = 0; j < 3; ++j) cos_std = std::max(cos_std, sampleStd(Af.col(j)));
+  } else {
     TlModel perm_only;
     perm_only.terms = TlTerms{true, 0, 0, false, false};
     const MatX C = tlDesignMatrix(bx, by, bz, bt, perm_only);
@@ -335,8 +343,8 @@ Result<TlFit> fitTollesLawson(const VecX& bx, const VecX& by, const VecX& bz, co
   fit.band_type = filter->type();
   fit.samples = static_cast<std::size_t>(n);
   fit.samples_fitted = static_cast<std::size_t>(nf);
-  fit.coef = ridgeSolve(Af, yf, o.lambda);
-  const VecX sv = singularValues(Af);
+  VecX sv;
+  fit.coef = ridgeSolve(Af, yf, o.lambda, &sv);
   fit.condition_number = ratio(sv, sv.size() - 1);
   fit.condition_number_excited = ratio(sv, sv.size() - 1 - tlStructuralNullDirections(o.model.terms));
   fit.residual_std_nT = sampleStd(yf - Af * fit.coef);

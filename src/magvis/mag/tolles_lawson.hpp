@@ -90,9 +90,10 @@ MatX tlDesignMatrix(const VecX& bx, const VecX& by, const VecX& bz, const VecX& 
                     const TlModel& model);
 
 /// Ridge regression c = argmin |y − A c|² + λ|c|², i.e. (AᵀA + λI) c = Aᵀy,
-/// solved by a column-pivoted Householder QR of the stacked [A; √λ I] (no normal
-/// matrix, no inverse).
-VecX ridgeSolve(const MatX& A, const VecX& y, double lambda);
+/// solved without forming AᵀA or an inverse: Householder QR A = QR, then a
+/// column-pivoted QR of the small stack [R; √λ I] against [Qᵀy; 0]. Optionally
+/// returns the singular values of A (those of R), largest first.
+VecX ridgeSolve(const MatX& A, const VecX& y, double lambda, VecX* singular_values = nullptr);
 
 /// Singular values of A (n ≥ m), largest first.
 VecX singularValues(const MatX& A);
