@@ -14,6 +14,8 @@
 // Counts heap allocations, to show the streaming compensator makes none per
 // sample: operator new here, and malloc (Eigen's allocator) through the linker's
 // --wrap=malloc on this test executable.
+// GCC cannot see that the replaced operator new and delete pair malloc with free.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 namespace {
 std::size_t g_allocations = 0;
 }  // namespace
@@ -22,13 +24,25 @@ extern "C" void* __wrap_malloc(std::size_t n) {
   ++g_allocations;
   return __real_malloc(n);
 }
+// The whole unaligned family is replaced, so that every pointer is freed by
+// the allocator that made it (AddressSanitizer checks this).
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  ++g_allocations;
+  return std::malloc(n ? n : 1);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
 void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace magvis::mag {
 
@@ -358,6 +372,58 @@ TEST(TollesLawsonFit, BadSegmentsAreRefusedWithTheReason) {
     t[i] = c.scalar_nT[0];
   }
   expectError(x, y, z, t, "no manoeuvres");
+}
+
+// Modified Tolles-Lawson (Bt from the scalar magnetometer) and other term
+// sets fit the box as well; without a filter nothing is trimmed.
+TEST(TollesLawsonFit, ModifiedModelReducedTermsAndNoFilter) {
+  const Box b = boxes();
+  const sim::CalibrationFlight& c = b.cal;
+  TlFitOptions o;
+  o.use_scalar_as_bt = true;
+  auto fit = fitTollesLawson(c.flux_x_nT, c.flux_y_nT, c.flux_z_nT, c.scalar_nT, o);
+  ASSERT_TRUE(fit.ok()) << fit.error().message;
+  const VecX err = tlAircraftField(b.val.flux_x_nT, b.val.flux_y_nT, b.val.flux_z_nT, b.val.scalar_nT, o.model,
+                                   true, fit->coef) -
+                   b.val.aircraft_nT;
+  const double rms = std::sqrt(detrend(err, true).squaredNorm() / static_cast<double>(err.size()));
+  std::printf("modified TL: improvement %.1f, validation RMS %.4f nT\n", fit->improvement_ratio, rms);
+  EXPECT_LE(rms, 1.0);
+  EXPECT_GE(fit->improvement_ratio, 20.0);
+
+  // induced5 + eddy8 has no structural null direction: both condition numbers agree.
+  TlFitOptions r;
+  r.model.terms = TlTerms{true, 5, 8, false, false};
+  auto reduced = fitTollesLawson(c.flux_x_nT, c.flux_y_nT, c.flux_z_nT, c.scalar_nT, r);
+  ASSERT_TRUE(reduced.ok());
+  EXPECT_EQ(reduced->coef.size(), 16);
+  EXPECT_DOUBLE_EQ(reduced->condition_number, reduced->condition_number_excited);
+
+  TlFitOptions none;
+  none.band = BandOptions{-1.0, -1.0, 10.0, 4};
+  auto all_pass = fitTollesLawson(c.flux_x_nT, c.flux_y_nT, c.flux_z_nT, c.scalar_nT, none);
+  ASSERT_TRUE(all_pass.ok()) << all_pass.error().message;
+  EXPECT_EQ(all_pass->band_type, BandType::kAllPass);
+  EXPECT_EQ(all_pass->samples_fitted, all_pass->samples);
+}
+
+TEST(TlCompensator, ModifiedModelStreamEqualsBatch) {
+  const Box b = boxes();
+  const sim::CalibrationFlight& v = b.val;
+  const TlModel model;
+  const VecX coef = sim::exampleTlCoefficients();
+  const VecX batch = tlAircraftField(v.flux_x_nT, v.flux_y_nT, v.flux_z_nT, v.scalar_nT, model, true, coef);
+  auto comp = TlCompensator::create(model, coef, Time::fromSeconds(0.1), true);
+  ASSERT_TRUE(comp.ok());
+  double worst = 0.0;
+  Eigen::Index k = 0;
+  for (Eigen::Index i = 0; i < v.t_s.size(); ++i)
+    if (auto o = comp->push(Time::fromSeconds(v.t_s[i]), Vec3(v.flux_x_nT[i], v.flux_y_nT[i], v.flux_z_nT[i]),
+                            v.scalar_nT[i]))
+      worst = std::max(worst, std::abs(o->aircraft_nT - batch[k++]));
+  if (auto o = comp->flush()) worst = std::max(worst, std::abs(o->aircraft_nT - batch[k++]));
+  EXPECT_EQ(k, batch.size());
+  EXPECT_LE(worst, 1e-9);
 }
 
 // One heading, pitch only: the yaw- and roll-driven terms are not excited.
