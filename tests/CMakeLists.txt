@@ -23,6 +23,7 @@ magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
 magvis_test(io_config_test SOURCES io/config_test.cpp DEPS magvis::io)
 magvis_test(io_tl_coefficients_test SOURCES io/tl_coefficients_test.cpp DEPS magvis::io)
 magvis_test(io_flat_flight_test SOURCES io/flat_flight_test.cpp DEPS magvis::io)
+magvis_test(io_scenario_file_test SOURCES io/scenario_file_test.cpp DEPS magvis::io)
 magvis_test(ins_strapdown_test SOURCES ins/strapdown_test.cpp
   DEPS magvis::ins magvis::sim LABELS integration)
 magvis_test(ins_pinson_test SOURCES ins/pinson_test.cpp DEPS magvis::ins magvis::sim)
@@ -34,7 +35,12 @@ magvis_test(ins_nav_error_test SOURCES ins/nav_error_test.cpp DEPS magvis::ins)
 magvis_test(ins_imu_errors_test SOURCES ins/imu_errors_test.cpp DEPS magvis::ins)
 magvis_test(sim_kinematic_trajectory_test SOURCES sim/kinematic_trajectory_test.cpp DEPS magvis::sim)
 magvis_test(sim_imu_error_sim_test SOURCES sim/imu_error_sim_test.cpp DEPS magvis::sim)
+magvis_test(sim_imu_statistics_test SOURCES sim/imu_statistics_test.cpp DEPS magvis::sim magvis_test_support LABELS integration)
 magvis_test(sim_calibration_flight_test SOURCES sim/calibration_flight_test.cpp DEPS magvis::sim)
+magvis_test(sim_flight_plan_test SOURCES sim/flight_plan_test.cpp DEPS magvis::sim LABELS integration)
+magvis_test(sim_flight_simulator_test SOURCES sim/flight_simulator_test.cpp DEPS magvis::sim magvis::io
+  LABELS integration)
+target_compile_definitions(sim_flight_simulator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The command line: the demo with a perfect IMU must end both runs within
 # 0.5 m of the truth, horizontally and vertically; bad options are refused.

@@ -29,4 +29,26 @@ TEST(ImuErrors, GradesAreOrdered) {
   EXPECT_EQ(p.arw_rad_per_rt_s + p.vrw_m_per_s_per_rt_s + p.accel_bias_turn_on + p.gyro_bias_turn_on, 0.0);
 }
 
+// Scale factor in ppm and misalignment in mrad become dimensionless and rad;
+// every preset leaves them at 0 so that earlier results do not move.
+TEST(ImuErrors, ScaleFactorAndMisalignmentConvertToSi) {
+  ImuErrorModel m = perfect();
+  m.accel_scale_factor_ppm = 300.0;
+  m.gyro_scale_factor_ppm = 150.0;
+  m.accel_misalignment_mrad = 0.5;
+  m.gyro_misalignment_mrad = 2.0;
+  const ImuErrorSi s = toSi(m);
+  EXPECT_NEAR(s.accel_scale_factor, 300e-6, 1e-18);
+  EXPECT_NEAR(s.gyro_scale_factor, 150e-6, 1e-18);
+  EXPECT_NEAR(s.accel_misalignment_rad, 0.5e-3, 1e-18);
+  EXPECT_NEAR(s.gyro_misalignment_rad, 2e-3, 1e-18);
+  for (const ImuErrorModel& g : {consumerMems(), tactical(), navigation(), perfect()}) {
+    const ImuErrorSi z = toSi(g);
+    EXPECT_EQ(z.accel_scale_factor, 0.0);
+    EXPECT_EQ(z.gyro_scale_factor, 0.0);
+    EXPECT_EQ(z.accel_misalignment_rad, 0.0);
+    EXPECT_EQ(z.gyro_misalignment_rad, 0.0);
+  }
+}
+
 }  // namespace magvis::ins

@@ -4,8 +4,38 @@
 #include <hdf5.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <new>
+#include <optional>
 #include <unistd.h>
+
+// Counts operator new calls, to show H5RowWriter::append allocates nothing on
+// the C++ heap (HDF5 itself allocates with malloc, only when a chunk is written).
+// The whole unaligned family is replaced so every pointer is freed by the
+// allocator that made it (AddressSanitizer checks this); GCC cannot see that
+// the replaced new and delete pair malloc with free.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::size_t g_news = 0;
+}  // namespace
+void* operator new(std::size_t n) {
+  ++g_news;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  ++g_news;
+  return std::malloc(n ? n : 1);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace magvis::io {
 
@@ -109,6 +139,318 @@ TEST_F(H5Test, ErrorsNameFileAndDataset) {
   auto s = f->readScalar("v");
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().message.find("3 elements"), std::string::npos);
+}
+
+using H5RowWriterTest = H5Test;
+
+namespace {
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+}  // namespace
+
+TEST_F(H5RowWriterTest, AppendsTenThousandRowsInChunksAndReadsBackExactly) {
+  constexpr std::size_t kRows = 10007, kCols = 5;
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f) << f.error().message;
+    auto w = H5RowWriter::create(*f, "sim/truth", kCols, {"t", "x", "y", "z", "b"}, 1000);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_EQ(w->columns(), kCols);
+    double row[kCols];
+    const std::size_t news_before = g_news;
+    for (std::size_t i = 0; i < kRows; ++i) {
+      for (std::size_t c = 0; c < kCols; ++c) row[c] = static_cast<double>(i * 10 + c);
+      auto r = w->append(row);
+      ASSERT_TRUE(r) << r.error().message;
+    }
+    EXPECT_EQ(g_news, news_before) << "append allocated";
+    EXPECT_EQ(w->rows(), kRows);
+    auto r = w->flush();
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(w->rows(), kRows);
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f) << f.error().message;
+  auto a = f->read("sim/truth");
+  ASSERT_TRUE(a) << a.error().message;
+  ASSERT_EQ(a->dims, (std::vector<std::size_t>{kRows, kCols}));
+  ASSERT_EQ(a->size(), kRows * kCols);
+  for (std::size_t i = 0; i < kRows; ++i) {
+    for (std::size_t c = 0; c < kCols; ++c) {
+      ASSERT_EQ(a->at({i, c}), static_cast<double>(i * 10 + c)) << "row " << i << " column " << c;
+    }
+  }
+  auto cols = f->readStringAttribute("sim/truth", "columns");
+  ASSERT_TRUE(cols) << cols.error().message;
+  EXPECT_EQ(*cols, "t,x,y,z,b");
+  // Chunked by 1000 rows, unlimited rows, fixed columns.
+  hid_t fid = H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = H5Dopen2(fid, "sim/truth", H5P_DEFAULT);
+  hid_t dcpl = H5Dget_create_plist(d);
+  hsize_t chunk[2] = {0, 0};
+  EXPECT_EQ(H5Pget_layout(dcpl), H5D_CHUNKED);
+  EXPECT_EQ(H5Pget_chunk(dcpl, 2, chunk), 2);
+  EXPECT_EQ(chunk[0], 1000u);
+  EXPECT_EQ(chunk[1], kCols);
+  hid_t sp = H5Dget_space(d);
+  hsize_t dims[2], max_dims[2];
+  H5Sget_simple_extent_dims(sp, dims, max_dims);
+  EXPECT_EQ(max_dims[0], H5S_UNLIMITED);
+  EXPECT_EQ(max_dims[1], kCols);
+  H5Sclose(sp);
+  H5Pclose(dcpl);
+  H5Dclose(d);
+  H5Fclose(fid);
+}
+
+TEST_F(H5RowWriterTest, ZeroRowsLeaveAnEmptyDataset) {
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    auto w = H5RowWriter::create(*f, "empty", 5);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->flush().ok());
+    EXPECT_EQ(w->rows(), 0u);
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  ASSERT_TRUE(f->has("empty"));
+  auto a = f->read("empty");
+  ASSERT_TRUE(a) << a.error().message;
+  EXPECT_EQ(a->dims, (std::vector<std::size_t>{0, 5}));
+  EXPECT_TRUE(a->data.empty());
+  EXPECT_FALSE(f->readStringAttribute("empty", "columns"));  // no names given, no attribute
+  auto s = f->readScalar("empty");
+  ASSERT_FALSE(s);
+  EXPECT_TRUE(contains(s.error().message, "0 elements")) << s.error().message;
+}
+
+TEST_F(H5RowWriterTest, WrongRowSizeIsAnErrorNamingDatasetAndSizes) {
+  auto f = H5File::open(path_, H5File::Mode::kTruncate);
+  ASSERT_TRUE(f);
+  auto w = H5RowWriter::create(*f, "out/solution", 5, {}, 4);
+  ASSERT_TRUE(w);
+  ASSERT_TRUE(w->append(std::vector<double>{1, 2, 3, 4, 5}).ok());
+  auto r = w->append(std::vector<double>{1, 2, 3});
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(contains(r.error().message, path_)) << r.error().message;
+  EXPECT_TRUE(contains(r.error().message, "'out/solution'")) << r.error().message;
+  EXPECT_TRUE(contains(r.error().message, "has 3 values, expected 5")) << r.error().message;
+  EXPECT_EQ(w->rows(), 1u);  // the bad row was not appended
+  ASSERT_TRUE(w->append(std::vector<double>{6, 7, 8, 9, 10}).ok());
+  ASSERT_TRUE(w->flush().ok());
+  auto a = f->read("out/solution");
+  ASSERT_TRUE(a) << a.error().message;
+  EXPECT_EQ(a->dims, (std::vector<std::size_t>{2, 5}));
+  EXPECT_EQ(a->data, (std::vector<double>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10}));
+}
+
+TEST_F(H5RowWriterTest, CreateRefusesBadArguments) {
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->write("taken", H5Array{{1}, {1}}).ok());
+    auto taken = H5RowWriter::create(*f, "taken", 2);
+    ASSERT_FALSE(taken);
+    EXPECT_TRUE(contains(taken.error().message, "'taken' already exists")) << taken.error().message;
+    auto no_cols = H5RowWriter::create(*f, "a", 0);
+    ASSERT_FALSE(no_cols);
+    EXPECT_TRUE(contains(no_cols.error().message, "at least one column")) << no_cols.error().message;
+    auto no_chunk = H5RowWriter::create(*f, "a", 2, {}, 0);
+    ASSERT_FALSE(no_chunk);
+    EXPECT_TRUE(contains(no_chunk.error().message, "chunk_rows")) << no_chunk.error().message;
+    auto names = H5RowWriter::create(*f, "a", 3, {"x", "y"});
+    ASSERT_FALSE(names);
+    EXPECT_TRUE(contains(names.error().message, "2 column names for 3 columns")) << names.error().message;
+    auto comma = H5RowWriter::create(*f, "a", 2, {"x", "y,z"});
+    ASSERT_FALSE(comma);
+    EXPECT_TRUE(contains(comma.error().message, "'y,z'")) << comma.error().message;
+    EXPECT_FALSE(f->has("a"));  // nothing was created
+  }
+  auto ro = H5File::open(path_);
+  ASSERT_TRUE(ro);
+  auto w = H5RowWriter::create(*ro, "b", 2);
+  ASSERT_FALSE(w);
+  EXPECT_TRUE(contains(w.error().message, "'b' cannot be created")) << w.error().message;
+}
+
+TEST_F(H5RowWriterTest, InterleavedWritersAndMovedWriterAndFileKeepWorking) {
+  constexpr std::size_t kRows = 50;
+  {
+    auto opened = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(opened);
+    auto a = H5RowWriter::create(*opened, "run/a", 3, {"i", "2i", "3i"}, 7);
+    auto b = H5RowWriter::create(*opened, "run/b", 2, {}, 5);
+    ASSERT_TRUE(a) << a.error().message;
+    ASSERT_TRUE(b) << b.error().message;
+    H5File file = std::move(*opened);  // the writers hold their datasets, not the H5File
+    H5RowWriter a1 = std::move(*a);
+    std::optional<H5RowWriter> a2;  // a1 is moved into a2 mid-stream
+    for (std::size_t i = 0; i < kRows; ++i) {
+      const double x = static_cast<double>(i);
+      if (i == 23) {
+        a2.emplace(std::move(a1));
+        auto dead = a1.append(std::vector<double>{0, 0, 0});  // NOLINT(bugprone-use-after-move)
+        EXPECT_FALSE(dead.ok());
+      }
+      H5RowWriter& wa = a2 ? *a2 : a1;
+      ASSERT_TRUE(wa.append(std::vector<double>{x, 2 * x, 3 * x}).ok());
+      ASSERT_TRUE(b->append(std::vector<double>{-x, x + 0.5}).ok());
+      ASSERT_TRUE(b->append(std::vector<double>{-x - 0.25, x + 0.75}).ok());
+    }
+    EXPECT_EQ(a2->rows(), kRows);
+    EXPECT_EQ(b->rows(), 2 * kRows);
+    ASSERT_TRUE(a2->flush().ok());
+    // b is flushed by its destructor.
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  auto a = f->read("run/a");
+  auto b = f->read("run/b");
+  ASSERT_TRUE(a) << a.error().message;
+  ASSERT_TRUE(b) << b.error().message;
+  ASSERT_EQ(a->dims, (std::vector<std::size_t>{kRows, 3}));
+  ASSERT_EQ(b->dims, (std::vector<std::size_t>{2 * kRows, 2}));
+  for (std::size_t i = 0; i < kRows; ++i) {
+    const double x = static_cast<double>(i);
+    EXPECT_EQ(a->at({i, 0}), x);
+    EXPECT_EQ(a->at({i, 1}), 2 * x);
+    EXPECT_EQ(a->at({i, 2}), 3 * x);
+    EXPECT_EQ(b->at({2 * i, 0}), -x);
+    EXPECT_EQ(b->at({2 * i, 1}), x + 0.5);
+    EXPECT_EQ(b->at({2 * i + 1, 0}), -x - 0.25);
+    EXPECT_EQ(b->at({2 * i + 1, 1}), x + 0.75);
+  }
+  auto names = f->readStringAttribute("run/a", "columns");
+  ASSERT_TRUE(names);
+  EXPECT_EQ(*names, "i,2i,3i");
+}
+
+// The writer's dataset keeps the file open inside HDF5 (weak close degree):
+// closing the H5File first is safe and the rows still reach the file.
+TEST_F(H5RowWriterTest, WriterOutlivingItsFileStillWrites) {
+  std::optional<H5RowWriter> w;
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    auto created = H5RowWriter::create(*f, "late", 2, {}, 3);
+    ASSERT_TRUE(created);
+    w.emplace(std::move(*created));
+    ASSERT_TRUE(w->append(std::vector<double>{1, 2}).ok());
+  }  // H5File closed here
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_TRUE(w->append(std::vector<double>{static_cast<double>(i), 0.5}).ok());
+  }
+  ASSERT_TRUE(w->flush().ok());
+  // Still open inside HDF5: it cannot be truncated meanwhile.
+  EXPECT_FALSE(H5File::open(path_, H5File::Mode::kTruncate));
+  w.reset();
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f) << f.error().message;
+  auto a = f->read("late");
+  ASSERT_TRUE(a) << a.error().message;
+  ASSERT_EQ(a->dims, (std::vector<std::size_t>{11, 2}));
+  EXPECT_EQ(a->at({0, 0}), 1.0);
+  EXPECT_EQ(a->at({0, 1}), 2.0);
+  EXPECT_EQ(a->at({10, 0}), 9.0);
+  EXPECT_EQ(a->at({10, 1}), 0.5);
+}
+
+TEST_F(H5RowWriterTest, ReadWriteModeAddsAStreamToAnExistingFile) {
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->write("flight/mag", H5Array{{3}, {1, 2, 3}}).ok());
+  }
+  {
+    auto f = H5File::open(path_, H5File::Mode::kReadWrite);
+    ASSERT_TRUE(f) << f.error().message;
+    auto w = H5RowWriter::create(*f, "flight/solution", 2, {"lat", "lon"}, 2);
+    ASSERT_TRUE(w);
+    for (int i = 0; i < 5; ++i) ASSERT_TRUE(w->append(std::vector<double>{i * 1.5, -i * 2.0}).ok());
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  auto mag = f->read("flight/mag");
+  ASSERT_TRUE(mag);
+  EXPECT_EQ(mag->data, (std::vector<double>{1, 2, 3}));
+  auto sol = f->read("flight/solution");
+  ASSERT_TRUE(sol) << sol.error().message;
+  EXPECT_EQ(sol->dims, (std::vector<std::size_t>{5, 2}));
+  EXPECT_EQ(sol->data, (std::vector<double>{0, 0, 1.5, -2, 3, -4, 4.5, -6, 6, -8}));
+}
+
+TEST_F(H5Test, ScalarAttributesRoundTrip) {
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->write("g/h/v", H5Array{{2}, {1, 2}}).ok());
+    ASSERT_TRUE(f->writeScalarAttribute("g/h/v", "scale", 0.1).ok());
+    ASSERT_TRUE(f->writeScalarAttribute("g", "altitude_m", -305.125).ok());
+    ASSERT_TRUE(f->writeScalarAttribute("/", "version", 3.0).ok());
+    ASSERT_TRUE(f->writeScalarAttribute("g/h/v", "tiny", 4.9406564584124654e-324).ok());
+    ASSERT_TRUE(f->writeStringAttribute("g/h/v", "units", "nT").ok());
+    auto again = f->writeScalarAttribute("g", "altitude_m", 1.0);
+    ASSERT_FALSE(again.ok());
+    EXPECT_TRUE(contains(again.error().message, "'altitude_m' of 'g' already exists")) << again.error().message;
+    auto nowhere = f->writeScalarAttribute("g/missing", "x", 1.0);
+    ASSERT_FALSE(nowhere.ok());
+    EXPECT_TRUE(contains(nowhere.error().message, "'g/missing' not found")) << nowhere.error().message;
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  auto scale = f->readScalarAttribute("g/h/v", "scale");
+  ASSERT_TRUE(scale) << scale.error().message;
+  EXPECT_EQ(*scale, 0.1);
+  auto alt = f->readScalarAttribute("g", "altitude_m");
+  ASSERT_TRUE(alt) << alt.error().message;
+  EXPECT_EQ(*alt, -305.125);
+  auto version = f->readScalarAttribute("/", "version");
+  ASSERT_TRUE(version) << version.error().message;
+  EXPECT_EQ(*version, 3.0);
+  auto tiny = f->readScalarAttribute("g/h/v", "tiny");
+  ASSERT_TRUE(tiny) << tiny.error().message;
+  EXPECT_EQ(*tiny, 4.9406564584124654e-324);
+  auto text = f->readScalarAttribute("g/h/v", "units");
+  ASSERT_FALSE(text);
+  EXPECT_TRUE(contains(text.error().message, "not numeric")) << text.error().message;
+  auto missing = f->readScalarAttribute("g", "scale");
+  ASSERT_FALSE(missing);
+  EXPECT_TRUE(contains(missing.error().message, "'scale' of 'g' not found")) << missing.error().message;
+}
+
+TEST_F(H5Test, ListGivesSortedLinkNames) {
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->write("zeta", H5Array{{}, {1}}).ok());
+    ASSERT_TRUE(f->write("alpha", H5Array{{}, {2}}).ok());
+    ASSERT_TRUE(f->write("flights/1007/mag_1_c", H5Array{{1}, {3}}).ok());
+    ASSERT_TRUE(f->write("flights/1007/lat", H5Array{{1}, {4}}).ok());
+    ASSERT_TRUE(f->writeString("flights/1007/Info", "x").ok());
+    auto w = H5RowWriter::create(*f, "flights/1007/solution", 3);
+    ASSERT_TRUE(w);
+    ASSERT_TRUE(f->write("flights/1006/lat", H5Array{{1}, {5}}).ok());
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  auto root = f->list("/");
+  ASSERT_TRUE(root) << root.error().message;
+  EXPECT_EQ(*root, (std::vector<std::string>{"alpha", "flights", "zeta"}));
+  auto root2 = f->list("");
+  ASSERT_TRUE(root2);
+  EXPECT_EQ(*root2, *root);
+  auto flights = f->list("flights");
+  ASSERT_TRUE(flights);
+  EXPECT_EQ(*flights, (std::vector<std::string>{"1006", "1007"}));
+  auto nested = f->list("/flights/1007");
+  ASSERT_TRUE(nested) << nested.error().message;
+  EXPECT_EQ(*nested, (std::vector<std::string>{"Info", "lat", "mag_1_c", "solution"}));
+  auto not_group = f->list("flights/1007/lat");
+  ASSERT_FALSE(not_group);
+  EXPECT_TRUE(contains(not_group.error().message, "'flights/1007/lat' is not a group")) << not_group.error().message;
+  auto missing = f->list("flights/2000");
+  ASSERT_FALSE(missing);
+  EXPECT_TRUE(contains(missing.error().message, "'flights/2000' not found")) << missing.error().message;
 }
 
 }  // namespace magvis::io

@@ -45,6 +45,8 @@ ImuErrorSi toSi(const ImuErrorModel& m) {
   const double per_rt_hr = 1.0 / std::sqrt(c::kSecondsPerHour);  // 1/√h in 1/√s
   const double deg_per_hr = c::kDegToRad / c::kSecondsPerHour;   // °/h in rad/s
   const double ug = 1e-6 * c::kStandardGravity;                  // µg in m/s²
+  const double ppm = 1e-6;
+  const double mrad = 1e-3;
   ImuErrorSi s{};
   s.arw_rad_per_rt_s = m.gyro_arw_deg_per_rt_hr * c::kDegToRad * per_rt_hr;
   s.vrw_m_per_s_per_rt_s = m.accel_vrw_ft_per_s_per_rt_hr * c::kFeetToMetres * per_rt_hr;
@@ -54,6 +56,10 @@ ImuErrorSi toSi(const ImuErrorModel& m) {
   s.gyro_bias_turn_on = m.gyro_bias_turn_on_deg_per_hr * deg_per_hr;
   s.gyro_bias_fogm_sigma = m.gyro_bias_fogm_sigma_deg_per_hr * deg_per_hr;
   s.gyro_bias_tau_s = m.gyro_bias_tau_s;
+  s.accel_scale_factor = m.accel_scale_factor_ppm * ppm;
+  s.gyro_scale_factor = m.gyro_scale_factor_ppm * ppm;
+  s.accel_misalignment_rad = m.accel_misalignment_mrad * mrad;
+  s.gyro_misalignment_rad = m.gyro_misalignment_mrad * mrad;
   return s;
 }
 

@@ -2,7 +2,12 @@
 // IMU error grades. Figures at the edges are in the units engineers quote
 // (°/√h, ft/s/√h, µg, °/h); toSi() converts once. Each bias is a turn-on
 // random constant plus a first-order Gauss-Markov (FOGM) process with time
-// constant τ (Groves 2013 §4.4.1-4.4.3, §14.2.7).
+// constant τ (Groves 2013 §4.4.1-4.4.3, §14.2.7). Scale-factor and
+// cross-coupling (misalignment) errors form the matrix M of the sensor model
+// measured = b + (I + M) true + w (Groves 2013 §4.4.2, §4.4.6): M's diagonal
+// holds the per-axis scale-factor errors, its off-diagonal elements the axis
+// misalignments (small angles), each a turn-on random constant. The grade
+// presets leave them at 0.
 namespace magvis::ins {
 
 struct ImuErrorModel {
@@ -14,6 +19,10 @@ struct ImuErrorModel {
   double gyro_bias_turn_on_deg_per_hr = 1.0;        ///< gyro turn-on bias 1σ [°/h]
   double gyro_bias_fogm_sigma_deg_per_hr = 0.0;     ///< gyro in-run FOGM 1σ [°/h]
   double gyro_bias_tau_s = 3600.0;                  ///< gyro FOGM time constant [s]
+  double accel_scale_factor_ppm = 0.0;              ///< accelerometer scale-factor error 1σ per axis [ppm]
+  double gyro_scale_factor_ppm = 0.0;               ///< gyro scale-factor error 1σ per axis [ppm]
+  double accel_misalignment_mrad = 0.0;             ///< accelerometer misalignment 1σ per off-diagonal [mrad]
+  double gyro_misalignment_mrad = 0.0;              ///< gyro misalignment 1σ per off-diagonal [mrad]
 };
 
 /// Consumer MEMS (smartphone/drone class, typical datasheet figures):
@@ -32,14 +41,18 @@ ImuErrorModel perfect();
 
 /// The same model in SI, as the filter and simulator use it.
 struct ImuErrorSi {
-  double arw_rad_per_rt_s;      ///< [rad/√s]; gyro white-noise PSD = arw²
-  double vrw_m_per_s_per_rt_s;  ///< [m/s/√s]; accel white-noise PSD = vrw²
-  double accel_bias_turn_on;    ///< [m/s²]
-  double accel_bias_fogm_sigma; ///< [m/s²]
-  double accel_bias_tau_s;      ///< [s]
-  double gyro_bias_turn_on;     ///< [rad/s]
-  double gyro_bias_fogm_sigma;  ///< [rad/s]
-  double gyro_bias_tau_s;       ///< [s]
+  double arw_rad_per_rt_s;        ///< [rad/√s]; gyro white-noise PSD = arw²
+  double vrw_m_per_s_per_rt_s;    ///< [m/s/√s]; accel white-noise PSD = vrw²
+  double accel_bias_turn_on;      ///< [m/s²]
+  double accel_bias_fogm_sigma;   ///< [m/s²]
+  double accel_bias_tau_s;        ///< [s]
+  double gyro_bias_turn_on;       ///< [rad/s]
+  double gyro_bias_fogm_sigma;    ///< [rad/s]
+  double gyro_bias_tau_s;         ///< [s]
+  double accel_scale_factor;      ///< 1σ, diagonal of M_a [dimensionless]
+  double gyro_scale_factor;       ///< 1σ, diagonal of M_g [dimensionless]
+  double accel_misalignment_rad;  ///< 1σ, each off-diagonal of M_a [rad]
+  double gyro_misalignment_rad;   ///< 1σ, each off-diagonal of M_g [rad]
 };
 ImuErrorSi toSi(const ImuErrorModel& m);
 

@@ -16,7 +16,11 @@ void Strapdown::step(const ImuSample& imu) {
 
   Vec3 phi = dth;
   Vec3 dv_b = dv;
-  if (options_.sculling) dv_b += 0.5 * dth.cross(dv);
+  // Rotation of the body during the interval: ½Δθ×Δv + ⅙Δθ×(Δθ×Δv), the
+  // expansion of ∫exp([ω t×]) f dt for constant ω and f to third order (the
+  // third-order term is ~1e-6 m/s per turn at 400 Hz, enough to seed the
+  // unstable vertical channel of an hour-long free-inertial run).
+  if (options_.sculling) dv_b += 0.5 * dth.cross(dv) + dth.cross(dth.cross(dv)) / 6.0;
   if (have_prev_) {
     if (options_.coning) phi += prev_dtheta_.cross(dth) / 12.0;
     if (options_.sculling) dv_b += (prev_dtheta_.cross(dv) + prev_dv_.cross(dth)) / 12.0;

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cstring>
 #include <numeric>
-
-#include "magvis/core/assert.hpp"
 #include <utility>
 
+#include "magvis/core/assert.hpp"
+
 namespace magvis::io {
+
+static_assert(sizeof(hid_t) == sizeof(std::int64_t), "identifiers are stored as std::int64_t");
 
 namespace {
 
@@ -40,6 +42,30 @@ void silenceHdf5() {
   (void)done;
 }
 
+
+// Objects are created without access/modification times (HDF5 stores them by
+// default), so that the same content always gives a bit-identical file.
+hid_t untimedDatasetPlist() {
+  const hid_t p = H5Pcreate(H5P_DATASET_CREATE);
+  if (p >= 0) H5Pset_obj_track_times(p, 0);
+  return p;
+}
+
+// Creates the missing parent groups of `path`, untimed.
+bool createParents(hid_t file, const std::string& path) {
+  for (std::size_t pos = path.find('/', 1); pos != std::string::npos; pos = path.find('/', pos + 1)) {
+    const std::string g = path.substr(0, pos);
+    const htri_t e = H5Lexists(file, g.c_str(), H5P_DEFAULT);
+    if (e > 0) continue;
+    if (e < 0) return false;
+    Handle gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+    H5Pset_obj_track_times(gcpl.get(), 0);
+    Handle gr(H5Gcreate2(file, g.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
+    if (!gr.valid()) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 double H5Array::at(std::initializer_list<std::size_t> idx) const {
@@ -55,9 +81,14 @@ double H5Array::at(std::initializer_list<std::size_t> idx) const {
 
 Result<H5File> H5File::open(const std::string& path, Mode mode) {
   silenceHdf5();
-  hid_t id = mode == Mode::kRead        ? H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT)
-             : mode == Mode::kReadWrite ? H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT)
-                                        : H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  // Weak close degree (the default of the sec2 driver, made explicit): H5Fclose
+  // leaves the file open while objects opened from it (an H5RowWriter's
+  // dataset) are, and the last of them closes it.
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_WEAK);
+  hid_t id = mode == Mode::kRead        ? H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get())
+             : mode == Mode::kReadWrite ? H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get())
+                                        : H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
   if (id < 0) {
     return Error{path + ": cannot " + (mode == Mode::kTruncate ? "create" : "open") + " HDF5 file"};
   }
@@ -209,7 +240,9 @@ Result<void> H5File::writeString(const std::string& dataset, const std::string& 
   H5Tset_size(t.get(), H5T_VARIABLE);
   H5Tset_cset(t.get(), H5T_CSET_UTF8);
   Handle sp(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle d(H5Dcreate2(static_cast<hid_t>(id_), dataset.c_str(), t.get(), sp.get(), lcpl.get(), H5P_DEFAULT,
+  if (!createParents(static_cast<hid_t>(id_), dataset)) return Error{where + ": cannot create its groups"};
+  Handle dcpl(untimedDatasetPlist(), H5Pclose);
+  Handle d(H5Dcreate2(static_cast<hid_t>(id_), dataset.c_str(), t.get(), sp.get(), lcpl.get(), dcpl.get(),
                       H5P_DEFAULT),
            H5Dclose);
   if (!d.valid()) return Error{where + " cannot be created"};
@@ -247,13 +280,217 @@ Result<void> H5File::write(const std::string& dataset, const H5Array& a) {
   Handle s(a.dims.empty() ? H5Screate(H5S_SCALAR)
                           : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
            H5Sclose);
+  if (!createParents(static_cast<hid_t>(id_), dataset)) return Error{where + ": cannot create its groups"};
+  Handle dcpl(untimedDatasetPlist(), H5Pclose);
   Handle d(H5Dcreate2(static_cast<hid_t>(id_), dataset.c_str(), H5T_IEEE_F64LE, s.get(), lcpl.get(),
-                      H5P_DEFAULT, H5P_DEFAULT),
+                      dcpl.get(), H5P_DEFAULT),
            H5Dclose);
   if (!d.valid()) return Error{where + " cannot be created"};
   if (H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0) {
     return Error{where + ": write failed"};
   }
+  return {};
+}
+
+Result<void> H5File::writeScalarAttribute(const std::string& object, const std::string& name, double value) {
+  const std::string where = path_ + ": attribute '" + name + "' of '" + object + "'";
+  if (object != "/" && !has(object)) return Error{path_ + ": '" + object + "' not found"};
+  if (H5Aexists_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT) > 0) {
+    return Error{where + " already exists"};
+  }
+  Handle sp(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5T_IEEE_F64LE, sp.get(),
+                             H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+           H5Aclose);
+  if (!a.valid()) return Error{where + " cannot be created"};
+  if (H5Awrite(a.get(), H5T_NATIVE_DOUBLE, &value) < 0) return Error{where + ": write failed"};
+  return {};
+}
+
+Result<double> H5File::readScalarAttribute(const std::string& object, const std::string& name) const {
+  const std::string where = path_ + ": attribute '" + name + "' of '" + object + "'";
+  if (object != "/" && !has(object)) return Error{path_ + ": '" + object + "' not found"};
+  if (H5Aexists_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT) <= 0) {
+    return Error{where + " not found"};
+  }
+  Handle a(H5Aopen_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+           H5Aclose);
+  if (!a.valid()) return Error{where + " cannot be opened"};
+  Handle t(H5Aget_type(a.get()), H5Tclose);
+  const H5T_class_t cls = H5Tget_class(t.get());
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) return Error{where + " is not numeric"};
+  Handle sp(H5Aget_space(a.get()), H5Sclose);
+  const hssize_t n = H5Sget_simple_extent_npoints(sp.get());
+  if (n != 1) return Error{where + " has " + std::to_string(n) + " elements, expected a scalar"};
+  double value = 0.0;
+  if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &value) < 0) return Error{where + ": read failed"};
+  return value;
+}
+
+Result<std::vector<std::string>> H5File::list(const std::string& group) const {
+  const std::string g = group.empty() ? std::string("/") : group;
+  const std::string where = path_ + ": group '" + g + "'";
+  if (!has(g)) return Error{where + " not found"};
+  Handle grp(H5Gopen2(static_cast<hid_t>(id_), g.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!grp.valid()) return Error{where + " is not a group"};
+  H5G_info_t ginfo;
+  if (H5Gget_info(grp.get(), &ginfo) < 0) return Error{where + ": cannot count its links"};
+  std::vector<std::string> names;
+  names.reserve(static_cast<std::size_t>(ginfo.nlinks));
+  for (hsize_t i = 0; i < ginfo.nlinks; ++i) {
+    const ssize_t len = H5Lget_name_by_idx(grp.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (len < 0) return Error{where + ": cannot read the name of link " + std::to_string(i)};
+    std::vector<char> buf(static_cast<std::size_t>(len) + 1, '\0');  // with the terminating NUL
+    if (H5Lget_name_by_idx(grp.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, buf.data(), buf.size(), H5P_DEFAULT) <
+        0) {
+      return Error{where + ": cannot read the name of link " + std::to_string(i)};
+    }
+    names.emplace_back(buf.data(), static_cast<std::size_t>(len));
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// ---------------------------------------------------------------------------
+// H5RowWriter
+
+Result<H5RowWriter> H5RowWriter::create(H5File& file, const std::string& name, std::size_t columns,
+                                        const std::vector<std::string>& column_names, std::size_t chunk_rows) {
+  const std::string where = file.path_ + ": dataset '" + name + "'";
+  if (file.id_ < 0) return Error{where + ": the file is not open"};
+  if (columns == 0) return Error{where + ": a row writer needs at least one column"};
+  if (chunk_rows == 0) return Error{where + ": chunk_rows must be at least 1"};
+  // HDF5 limits a chunk to 4 GiB - 1 bytes.
+  constexpr std::size_t kMaxChunkBytes = (std::size_t{1} << 32) - 1;
+  if (columns > kMaxChunkBytes / sizeof(double) / chunk_rows) {
+    return Error{where + ": a chunk of " + std::to_string(chunk_rows) + " rows x " + std::to_string(columns) +
+                 " columns exceeds HDF5's 4 GiB chunk limit"};
+  }
+  std::string joined;
+  if (!column_names.empty()) {
+    if (column_names.size() != columns) {
+      return Error{where + ": " + std::to_string(column_names.size()) + " column names for " +
+                   std::to_string(columns) + " columns"};
+    }
+    for (std::size_t k = 0; k < columns; ++k) {
+      const std::string& c = column_names[k];
+      if (c.empty() || c.find(',') != std::string::npos) {
+        return Error{where + ": column " + std::to_string(k) + " name '" + c + "' is empty or contains a comma"};
+      }
+      if (k > 0) joined += ',';
+      joined += c;
+    }
+  }
+  if (file.has(name)) return Error{where + " already exists"};
+
+  Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  H5Pset_create_intermediate_group(lcpl.get(), 1);
+  const hsize_t dims[2] = {0, static_cast<hsize_t>(columns)};
+  const hsize_t max_dims[2] = {H5S_UNLIMITED, static_cast<hsize_t>(columns)};
+  Handle sp(H5Screate_simple(2, dims, max_dims), H5Sclose);
+  if (!createParents(static_cast<hid_t>(file.id_), name)) return Error{where + ": cannot create its groups"};
+  Handle dcpl(untimedDatasetPlist(), H5Pclose);
+  const hsize_t chunk[2] = {static_cast<hsize_t>(chunk_rows), static_cast<hsize_t>(columns)};
+  if (!sp.valid() || !dcpl.valid() || H5Pset_chunk(dcpl.get(), 2, chunk) < 0) {
+    return Error{where + ": cannot set up a chunked dataset"};
+  }
+  const hid_t d = H5Dcreate2(static_cast<hid_t>(file.id_), name.c_str(), H5T_IEEE_F64LE, sp.get(), lcpl.get(),
+                             dcpl.get(), H5P_DEFAULT);
+  if (d < 0) return Error{where + " cannot be created"};
+  H5RowWriter w(where, name, d, columns, chunk_rows);  // owns d from here
+  if (!column_names.empty()) {
+    auto r = file.writeStringAttribute(name, "columns", joined);
+    if (!r) return r.error();
+  }
+  return w;
+}
+
+H5RowWriter::H5RowWriter(std::string where, std::string name, std::int64_t id, std::size_t columns,
+                         std::size_t chunk_rows)
+    : where_(std::move(where)),
+      name_(std::move(name)),
+      id_(id),
+      columns_(columns),
+      chunk_rows_(chunk_rows),
+      buffer_(columns * chunk_rows) {}
+
+H5RowWriter::H5RowWriter(H5RowWriter&& o) noexcept
+    : where_(std::move(o.where_)),
+      name_(std::move(o.name_)),
+      id_(std::exchange(o.id_, -1)),
+      columns_(o.columns_),
+      chunk_rows_(o.chunk_rows_),
+      buffer_(std::move(o.buffer_)),
+      buffered_(std::exchange(o.buffered_, 0)),
+      rows_(std::exchange(o.rows_, 0)) {}
+
+H5RowWriter& H5RowWriter::operator=(H5RowWriter&& o) noexcept {
+  if (this != &o) {
+    close();
+    where_ = std::move(o.where_);
+    name_ = std::move(o.name_);
+    id_ = std::exchange(o.id_, -1);
+    columns_ = o.columns_;
+    chunk_rows_ = o.chunk_rows_;
+    buffer_ = std::move(o.buffer_);
+    buffered_ = std::exchange(o.buffered_, 0);
+    rows_ = std::exchange(o.rows_, 0);
+  }
+  return *this;
+}
+
+H5RowWriter::~H5RowWriter() { close(); }
+
+void H5RowWriter::close() noexcept {
+  if (id_ < 0) return;
+  try {
+    (void)flush();
+  } catch (...) {  // std::bad_alloc while composing an error message
+  }
+  H5Dclose(static_cast<hid_t>(id_));
+  id_ = -1;
+}
+
+Result<void> H5RowWriter::append(const double* row) {
+  if (id_ < 0) return Error{"H5RowWriter: append to a closed (moved-from) writer"};
+  if (buffered_ == chunk_rows_) {
+    auto r = flush();
+    if (!r) return r;
+  }
+  std::copy(row, row + columns_, buffer_.begin() + static_cast<std::ptrdiff_t>(buffered_ * columns_));
+  ++buffered_;
+  ++rows_;
+  return {};
+}
+
+Result<void> H5RowWriter::append(const std::vector<double>& row) {
+  if (row.size() != columns_) {
+    return Error{where_ + ": row " + std::to_string(rows_) + " has " + std::to_string(row.size()) +
+                 " values, expected " + std::to_string(columns_)};
+  }
+  return append(row.data());
+}
+
+Result<void> H5RowWriter::flush() {
+  if (id_ < 0) return Error{"H5RowWriter: flush of a closed (moved-from) writer"};
+  if (buffered_ == 0) return {};
+  const hid_t d = static_cast<hid_t>(id_);
+  const std::size_t first = rows_ - buffered_;  // rows already in the dataset
+  const hsize_t extent[2] = {static_cast<hsize_t>(rows_), static_cast<hsize_t>(columns_)};
+  if (H5Dset_extent(d, extent) < 0) {
+    return Error{where_ + ": cannot extend to " + std::to_string(rows_) + " rows"};
+  }
+  Handle file_space(H5Dget_space(d), H5Sclose);
+  const hsize_t start[2] = {static_cast<hsize_t>(first), 0};
+  const hsize_t count[2] = {static_cast<hsize_t>(buffered_), static_cast<hsize_t>(columns_)};
+  Handle mem_space(H5Screate_simple(2, count, nullptr), H5Sclose);
+  if (!file_space.valid() || !mem_space.valid() ||
+      H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr) < 0 ||
+      H5Dwrite(d, H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT, buffer_.data()) < 0) {
+    return Error{where_ + ": writing rows " + std::to_string(first) + " to " + std::to_string(rows_ - 1) +
+                 " failed"};
+  }
+  buffered_ = 0;
   return {};
 }
 

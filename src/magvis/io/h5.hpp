@@ -5,7 +5,9 @@
 // data[(i*J + j)*K + k].
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "magvis/core/result.hpp"
@@ -21,6 +23,12 @@ struct H5Array {
   double at(std::initializer_list<std::size_t> idx) const;
 };
 
+class H5RowWriter;
+
+/// An open HDF5 file. Objects opened from it (an H5RowWriter's dataset) keep the
+/// file open inside HDF5 after this object is closed or destroyed: the file is
+/// opened with the "weak" close degree, so it is really closed with its last
+/// open object.
 class H5File {
  public:
   enum class Mode { kRead, kReadWrite, kTruncate };  ///< read only; modify an existing file; create or truncate
@@ -50,11 +58,74 @@ class H5File {
   /// Attaches a UTF-8 string attribute to an existing dataset or group.
   Result<void> writeStringAttribute(const std::string& object, const std::string& name,
                                     const std::string& value);
+  /// Attaches a scalar double attribute to an existing dataset or group ("/" is
+  /// the root). An existing attribute of that name is an error.
+  Result<void> writeScalarAttribute(const std::string& object, const std::string& name, double value);
+  /// Reads a numeric one-element attribute (converted to double by HDF5).
+  Result<double> readScalarAttribute(const std::string& object, const std::string& name) const;
+  /// Names of the links (datasets, groups, ...) directly in `group` ("/" or ""
+  /// is the root), sorted byte-wise.
+  Result<std::vector<std::string>> list(const std::string& group) const;
 
  private:
+  friend class H5RowWriter;
   H5File(std::string path, std::int64_t id) : path_(std::move(path)), id_(id) {}
   std::string path_;
   std::int64_t id_ = -1;  ///< hid_t
+};
+
+/// Streams rows of doubles into a chunked, extendible 2-D dataset of shape
+/// (rows, columns): rows are buffered (one chunk, allocated at create; append
+/// does not allocate) and written a chunk at a time, so the whole table is never
+/// in memory. H5File::read reads the result (dims {rows, columns}).
+///
+/// The writer holds its own dataset identifier, not the H5File: it keeps
+/// working when the H5File is moved, and even after the H5File is closed (HDF5
+/// keeps the file open until the dataset is closed, and closes it then).
+/// Destroy the writer before the path is opened again to be read back or
+/// replaced: while it lives, opening the path with kTruncate fails, and rows
+/// still buffered (not flushed) are not in the file.
+class H5RowWriter {
+ public:
+  /// Creates dataset `name` (intermediate groups created) of shape (0, columns),
+  /// unlimited rows, chunked by `chunk_rows` rows, in an open, writable file.
+  /// Non-empty `column_names` (one per column, no commas) are stored as the
+  /// string attribute "columns", comma-separated, on the dataset.
+  static Result<H5RowWriter> create(H5File& file, const std::string& name, std::size_t columns,
+                                    const std::vector<std::string>& column_names = {},
+                                    std::size_t chunk_rows = 4096);
+
+  H5RowWriter(H5RowWriter&& o) noexcept;
+  H5RowWriter& operator=(H5RowWriter&& o) noexcept;  ///< flushes and closes this writer's dataset first
+  H5RowWriter(const H5RowWriter&) = delete;
+  H5RowWriter& operator=(const H5RowWriter&) = delete;
+  /// Flushes (errors are swallowed: call flush() yourself) and closes the dataset.
+  ~H5RowWriter();
+
+  /// Appends one row of columns() values. When the buffer is full it is
+  /// written first; if that fails the row is not appended.
+  Result<void> append(const double* row);
+  /// As above; a row whose size is not columns() is an error.
+  Result<void> append(const std::vector<double>& row);
+  /// Writes the buffered rows (the dataset grows to rows()).
+  Result<void> flush();
+
+  std::size_t rows() const { return rows_; }  ///< rows appended so far (written or buffered)
+  std::size_t columns() const { return columns_; }
+  const std::string& name() const { return name_; }
+
+ private:
+  H5RowWriter(std::string where, std::string name, std::int64_t id, std::size_t columns, std::size_t chunk_rows);
+  void close() noexcept;
+
+  std::string where_;  ///< "file: dataset 'name'", for errors
+  std::string name_;
+  std::int64_t id_ = -1;  ///< hid_t of the dataset
+  std::size_t columns_ = 0;
+  std::size_t chunk_rows_ = 0;
+  std::vector<double> buffer_;  ///< chunk_rows_ x columns_, row-major
+  std::size_t buffered_ = 0;    ///< rows in buffer_
+  std::size_t rows_ = 0;        ///< rows appended
 };
 
 }  // namespace magvis::io

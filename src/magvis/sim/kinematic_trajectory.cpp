@@ -60,32 +60,42 @@ ImuSynthesizer::Control ImuSynthesizer::control(double t) const {
   return out;
 }
 
-ImuSynthesizer::State ImuSynthesizer::derivative(double t, const State& y) const {
-  const Control u = control(t);
-  const double L = y(0), h = y(2), psi = y(3);
-  const double psidot = u.V > 0.1 ? c::kStandardGravity * std::tan(u.phi) / u.V : 0.0;
-  const double cg = std::cos(u.gam), sg = std::sin(u.gam);
+KinematicRates kinematicRates(double L, double h, double V, double Vdot, double gam, double gamdot, double psi,
+                              double psidot, const Vec3& euler, const Vec3& euler_rate) {
+  const double cg = std::cos(gam), sg = std::sin(gam);
   const double cp = std::cos(psi), sp = std::sin(psi);
   const Vec3 dir(cg * cp, cg * sp, -sg);
-  const Vec3 v = u.V * dir;
-  const Vec3 vdot = u.Vdot * dir + u.V * Vec3(-sg * u.gamdot * cp - cg * sp * psidot,
-                                              -sg * u.gamdot * sp + cg * cp * psidot,
-                                              -cg * u.gamdot);
-  const double sphi = std::sin(u.phi), cphi = std::cos(u.phi);
-  const Vec3 w_nb_b(u.phidot - psidot * sg, u.gamdot * cphi + psidot * sphi * cg,
-                    -u.gamdot * sphi + psidot * cphi * cg);
-  const Mat3 C_n_b = geo::eulerToDcm(u.phi, u.gam, psi);
+  KinematicRates r;
+  const Vec3 v = V * dir;
+  const Vec3 vdot = Vdot * dir + V * Vec3(-sg * gamdot * cp - cg * sp * psidot, -sg * gamdot * sp + cg * cp * psidot,
+                                          -cg * gamdot);
+  // Euler-rate kinematics (Titterton & Weston 2004 eq. 3.52) at the body attitude.
+  const double sr = std::sin(euler.x()), cr = std::cos(euler.x());
+  const double st = std::sin(euler.y()), ct = std::cos(euler.y());
+  const Vec3 w_nb_b(euler_rate.x() - euler_rate.z() * st, euler_rate.y() * cr + euler_rate.z() * sr * ct,
+                    -euler_rate.y() * sr + euler_rate.z() * cr * ct);
+  const Mat3 C_n_b = geo::eulerToDcm(euler.x(), euler.y(), euler.z());
   const Vec3 w_ie = geo::earthRateNed(L);
   const Vec3 w_en = geo::transportRateNed(L, h, v);
   const Vec3 g = geo::gravityNed(L, h);
+  r.lla_rate = Vec3(v.x() / (geo::meridianRadius(L) + h), v.y() / ((geo::primeVerticalRadius(L) + h) * std::cos(L)),
+                    -v.z());
+  r.w_ib_b = w_nb_b + C_n_b.transpose() * (w_ie + w_en);
+  r.f_ib_b = C_n_b.transpose() * (vdot + (2.0 * w_ie + w_en).cross(v) - g);
+  r.v_eb_n = v;
+  return r;
+}
 
+ImuSynthesizer::State ImuSynthesizer::derivative(double t, const State& y) const {
+  const Control u = control(t);
+  const double psidot = u.V > 0.1 ? c::kStandardGravity * std::tan(u.phi) / u.V : 0.0;
+  const KinematicRates r = kinematicRates(y(0), y(2), u.V, u.Vdot, u.gam, u.gamdot, y(3), psidot,
+                                          Vec3(u.phi, u.gam, y(3)), Vec3(u.phidot, u.gamdot, psidot));
   State d;
-  d(0) = v.x() / (geo::meridianRadius(L) + h);
-  d(1) = v.y() / ((geo::primeVerticalRadius(L) + h) * std::cos(L));
-  d(2) = -v.z();
+  d.head<3>() = r.lla_rate;
   d(3) = psidot;
-  d.segment<3>(4) = w_nb_b + C_n_b.transpose() * (w_ie + w_en);
-  d.segment<3>(7) = C_n_b.transpose() * (vdot + (2.0 * w_ie + w_en).cross(v) - g);
+  d.segment<3>(4) = r.w_ib_b;
+  d.segment<3>(7) = r.f_ib_b;
   return d;
 }
 

@@ -40,6 +40,19 @@ struct FlightProfile {
   double duration_s() const;
 };
 
+/// Rates of a kinematic flight state: ground speed V along the flight path
+/// (γ, ψ) and a body attitude given by Euler angles (roll, pitch, yaw) with
+/// their rates. Returns the position rates (L̇, λ̇, ḣ), the true angular rate
+/// ω_ib_b and specific force f_ib_b (equations in the header comment above).
+struct KinematicRates {
+  Vec3 lla_rate = Vec3::Zero();  ///< [rad/s, rad/s, m/s]
+  Vec3 w_ib_b = Vec3::Zero();    ///< [rad/s]
+  Vec3 f_ib_b = Vec3::Zero();    ///< [m/s²]
+  Vec3 v_eb_n = Vec3::Zero();    ///< [m/s]
+};
+KinematicRates kinematicRates(double L, double h, double V, double Vdot, double gam, double gamdot, double psi,
+                              double psidot, const Vec3& euler, const Vec3& euler_rate);
+
 /// Bank angle [rad] of a coordinated turn at load factor n (n = 1/cos φ).
 double bankForLoadFactor(double n);
 

@@ -1,0 +1,94 @@
+#pragma once
+// The flight simulator: a scenario's flight plan flown by FlightSynthesizer at
+// the IMU rate, and every sensor sampled from the truth with its own seeded
+// random stream. Samples go to a SimulationSink in time order (the flight
+// file writer, the MagNav.jl export, the engine, or a test).
+//
+// Scalar magnetometer (seed §2.1):  |B_main(p)| + anomaly(p, h) + FOGM temporal
+//   variation + diurnal + aircraft + white noise; each term reported.
+//   The anomaly is the map at the flight altitude (map stack, linear between
+//   levels 100 m apart); the aircraft term is ĉ·B_ac of the vector aircraft
+//   model driven by the true body field (equal to Tolles-Lawson with
+//   tlCoefficientsOf(); Ḃ by central difference at the magnetometer rate, so
+//   the samples of an epoch are emitted when the next epoch is known).
+// Fluxgate: main field in body axes + B_ac + bias + white noise, at the scalar
+//   magnetometer's times.
+// Barometer: true height + FOGM bias + white noise.
+// Position fixes: truth + white noise (N, E, D), stamped at the exposure time,
+//   available after the latency; none over water or forest or under cloud
+//   (as configured), each outage reported with its reason.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "magvis/core/result.hpp"
+#include "magvis/ins/strapdown.hpp"
+#include "magvis/mag/main_field.hpp"
+#include "magvis/mag/map_stack.hpp"
+#include "magvis/sample/samples.hpp"
+#include "magvis/sim/flight_plan.hpp"
+#include "magvis/sim/scenario.hpp"
+#include "magvis/sim/sensors.hpp"
+#include "magvis/sim/terrain.hpp"
+
+namespace magvis::sim {
+
+struct ScalarMagTerms {
+  double main_nT = 0.0;       ///< |main field|
+  double anomaly_nT = 0.0;    ///< crustal anomaly at the aircraft
+  double temporal_nT = 0.0;   ///< FOGM temporal variation
+  double diurnal_nT = 0.0;    ///< diurnal variation
+  double aircraft_nT = 0.0;   ///< aircraft field along the Earth field
+  double noise_nT = 0.0;      ///< white noise
+};
+
+enum class FixOutageReason { kWater, kForest, kCloud };
+const char* toString(FixOutageReason r);
+
+/// Receives the simulated streams in time order. Default: ignore.
+class SimulationSink {
+ public:
+  virtual ~SimulationSink() = default;
+  virtual void imu(const ImuSample& /*measured*/) {}
+  /// Truth at the truth rate; `euler` = (roll, pitch, yaw) [rad]; `free_ins`
+  /// the strapdown INS run on the measured IMU from the true initial state.
+  virtual void truth(const TruthSample& /*t*/, const Vec3& /*euler*/, const ins::NavState& /*free_ins*/,
+                     std::size_t /*leg*/) {}
+  virtual void scalarMag(const ScalarMagSample& /*s*/, const ScalarMagTerms& /*terms*/) {}
+  virtual void vectorMag(const VectorMagSample& /*s*/, const Vec3& /*earth_b_nT*/, const Vec3& /*aircraft_b_nT*/) {}
+  virtual void baro(const BaroSample& /*s*/, double /*true_alt_m*/, double /*bias_m*/) {}
+  virtual void fix(const PositionFix& /*f*/) {}
+  virtual void fixOutage(Time /*t*/, FixOutageReason /*r*/) {}
+};
+
+/// Everything the simulation needs besides the options: loaded once.
+struct SimulationWorld {
+  Route route;
+  mag::MainField main_field;
+  std::shared_ptr<const mag::MapStack> maps;    ///< anomaly at altitude
+  std::shared_ptr<const TerrainMap> terrain;    ///< land cover and clouds
+  AircraftFieldModel aircraft;
+  VecX tl_coefficients;                         ///< equivalent Tolles-Lawson set (scalar_mag rate)
+  std::string map_source;                       ///< where the anomaly map came from
+};
+
+/// Builds the world for a scenario around an anomaly map (read or synthesized
+/// by the caller): the route, the map stack over the altitudes flown, the
+/// terrain raster over the map's area. Errors: route problems, a plan below the
+/// map altitude, a main field that cannot be loaded.
+Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& anomaly_map, const mag::MainField& field,
+                                   const std::string& map_source);
+
+struct SimulationSummary {
+  double duration_s = 0.0;
+  std::uint64_t imu = 0, truth = 0, scalar_mag = 0, vector_mag = 0, baro = 0, fixes = 0;
+  std::uint64_t outage_water = 0, outage_forest = 0, outage_cloud = 0;
+};
+
+/// Runs the scenario. Fails (with time and position) if the flight leaves the
+/// anomaly map. `progress` is called with the fraction done, about 100 times.
+Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, SimulationSink& sink,
+                                   const std::function<void(double)>& progress = {});
+
+}  // namespace magvis::sim
