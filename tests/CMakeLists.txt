@@ -41,6 +41,9 @@ magvis_test(sim_flight_plan_test SOURCES sim/flight_plan_test.cpp DEPS magvis::s
 magvis_test(sim_flight_simulator_test SOURCES sim/flight_simulator_test.cpp DEPS magvis::sim magvis::io
   LABELS integration)
 target_compile_definitions(sim_flight_simulator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+magvis_test(sim_sensor_statistics_test SOURCES sim/sensor_statistics_test.cpp DEPS magvis::sim magvis::io magvis_test_support
+  LABELS integration)
+target_compile_definitions(sim_sensor_statistics_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The command line: the demo with a perfect IMU must end both runs within
 # 0.5 m of the truth, horizontally and vertically; bad options are refused.
@@ -107,3 +110,23 @@ add_test(NAME app_calibrate_refuses_missing_dataset
   COMMAND sh -c "$<TARGET_FILE:magvis> calibrate ${TL_CLI_DIR}/flight.h5 --segment 0:300 --scalar mag_3_uc -o ${TL_CLI_DIR}/x.yaml 2>&1; test $? -eq 2")
 set_tests_properties(app_calibrate_refuses_missing_dataset PROPERTIES LABELS integration FIXTURES_REQUIRED tl_flight
   PASS_REGULAR_EXPRESSION "flight.h5: no dataset 'mag_3_uc'")
+
+# `magvis simulate`: bit-identical output for the same seed; the MagNav.jl
+# export of the default scenario's calibration box calibrates; malformed
+# scenarios list every problem.
+set(SIM_CLI_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_sim)
+file(MAKE_DIRECTORY ${SIM_CLI_DIR})
+set(DEFAULT_SCENARIO ${PROJECT_SOURCE_DIR}/scenarios/default.yaml)
+add_test(NAME app_simulate_is_deterministic
+  COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/a.h5 --duration 60 -q && $<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/b.h5 --duration 60 -q && cmp ${SIM_CLI_DIR}/a.h5 ${SIM_CLI_DIR}/b.h5 && $<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/c.h5 --duration 60 -q --seed 2 && ! cmp -s ${SIM_CLI_DIR}/a.h5 ${SIM_CLI_DIR}/c.h5 && echo deterministic")
+set_tests_properties(app_simulate_is_deterministic PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "samples      imu 24000, truth 601, scalar mag 601.*deterministic")
+add_test(NAME app_simulate_calibration_box_export
+  COMMAND sh -c "out=$($<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/box.h5 --magnav ${SIM_CLI_DIR}/box_magnav.h5 --duration 730 -q) || exit 1; seg=$(echo \"$out\" | sed -n 's/^item 1 *calibration_box: \\([0-9.]*\\) \\.\\. \\([0-9.]*\\) s$/\\1:\\2/p'); echo \"box segment $seg\"; $<TARGET_FILE:magvis> calibrate ${SIM_CLI_DIR}/box_magnav.h5 --segment \"$seg\" -o ${SIM_CLI_DIR}/box.yaml")
+set_tests_properties(app_simulate_calibration_box_export PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "box segment [0-9.]+:[0-9.]+.*improvement    ([2-9][0-9]|[1-9][0-9][0-9]+)\\.[0-9]+\n")
+file(WRITE ${SIM_CLI_DIR}/bad.yaml "seed: -3\ntrajectory:\n  rate_Hz: 400\n  items:\n    - {type: waypoint, north_m: 1000, east_m: 0, lapz: 2}\n    - {type: survey, north_m: 0}\nimu:\n  grade: superb\nbaro:\n  rate_Hz: 7\n")
+add_test(NAME app_simulate_lists_every_scenario_error
+  COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${SIM_CLI_DIR}/bad.yaml -o ${SIM_CLI_DIR}/bad.h5 2>&1; test $? -eq 2")
+set_tests_properties(app_simulate_lists_every_scenario_error PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "seed.*\n.*lapz.*\n.*items\\[1\\].*\n.*superb.*\n.*baro.rate_Hz")

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   magvis::app::addField(app);
   magvis::app::addCalibrate(app);
   magvis::app::addCompensate(app);
+  magvis::app::addSimulate(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

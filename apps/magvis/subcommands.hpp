@@ -8,5 +8,6 @@ void addMap(CLI::App& app);
 void addField(CLI::App& app);
 void addCalibrate(CLI::App& app);
 void addCompensate(CLI::App& app);
+void addSimulate(CLI::App& app);
 
 }  // namespace magvis::app

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -111,6 +112,8 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
   const Vec3 flux_bias(s.fluxgate.bias_nT[0], s.fluxgate.bias_nT[1], s.fluxgate.bias_nT[2]);
 
   SimulationSummary sum;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  sum.item_spans_s.assign(to.items.size(), {nan, nan});
   const double est = s.duration_s > 0.0 ? s.duration_s : std::max(1.0, w.route.estimatedDuration_s());
   double next_progress = 0.0;
 
@@ -122,6 +125,11 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
       TruthSample ts{tr.t, tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m, tr.v_eb_n, tr.q_n_b};
       sink.truth(ts, euler, free_ins.state(), synth.legIndex());
       ++sum.truth;
+    }
+    if (k % n_baro == 0) {
+      const double bias = k == 0 ? baro_bias.value() : baro_bias.step(dt_baro);
+      sink.baro(BaroSample{tr.t, tr.lla.h_m + bias + s.baro.noise_m * n01(rng_baro)}, tr.lla.h_m, bias);
+      ++sum.baro;
     }
     if (k % n_mag == 0) {
       const mag::MainFieldValue B = w.main_field.at(s.year, tr.lla);
@@ -150,11 +158,6 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
       sink.vectorMag(VectorMagSample{tr.t, B_b + B_ac + flux_bias + s.fluxgate.noise_nT * noise, 1}, B_b, B_ac);
       ++sum.scalar_mag;
       ++sum.vector_mag;
-    }
-    if (k % n_baro == 0) {
-      const double bias = k == 0 ? baro_bias.value() : baro_bias.step(dt_baro);
-      sink.baro(BaroSample{tr.t, tr.lla.h_m + bias + s.baro.noise_m * n01(rng_baro)}, tr.lla.h_m, bias);
-      ++sum.baro;
     }
     if (s.position_fix.enabled && k % n_fix == 0) {
       const TerrainClass tc = w.terrain->at(tr.lla.lat_rad, tr.lla.lon_rad);
@@ -196,6 +199,11 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
     free_ins.step(measured);
     sink.imu(measured);
     ++sum.imu;
+    if (synth.legIndex() < w.route.legs.size()) {
+      auto& span = sum.item_spans_s[w.route.legs[synth.legIndex()].item];
+      if (std::isnan(span.first)) span.first = synth.elapsed_s();
+      span.second = synth.elapsed_s();
+    }
     if (auto r = emitAt(k); !r) return r.error();
     if (progress && synth.elapsed_s() >= next_progress) {
       progress(std::min(1.0, synth.elapsed_s() / est));

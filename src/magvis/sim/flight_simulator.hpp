@@ -21,6 +21,8 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "magvis/core/result.hpp"
 #include "magvis/ins/strapdown.hpp"
@@ -46,7 +48,8 @@ struct ScalarMagTerms {
 enum class FixOutageReason { kWater, kForest, kCloud };
 const char* toString(FixOutageReason r);
 
-/// Receives the simulated streams in time order. Default: ignore.
+/// Receives the simulated streams in time order; at one time: imu, truth,
+/// baro, scalarMag, vectorMag, fix or fixOutage. Default: ignore.
 class SimulationSink {
  public:
   virtual ~SimulationSink() = default;
@@ -84,6 +87,9 @@ struct SimulationSummary {
   double duration_s = 0.0;
   std::uint64_t imu = 0, truth = 0, scalar_mag = 0, vector_mag = 0, baro = 0, fixes = 0;
   std::uint64_t outage_water = 0, outage_forest = 0, outage_cloud = 0;
+  /// Time span [s] flown on each plan item (first and last IMU time on its
+  /// legs); NaN for items not reached.
+  std::vector<std::pair<double, double>> item_spans_s;
 };
 
 /// Runs the scenario. Fails (with time and position) if the flight leaves the
