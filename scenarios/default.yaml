@@ -60,4 +60,4 @@ position_fix:
   rate_Hz: 1
   sigma_m: 3
   latency_s: 0.3
-truth_rate_Hz: 10
+truth_rate_Hz: 400            # the truth at the IMU rate (about 440 MB per hour of flight; 10 for small files)

@@ -38,6 +38,7 @@ magvis_test(sim_imu_error_sim_test SOURCES sim/imu_error_sim_test.cpp DEPS magvi
 magvis_test(sim_imu_statistics_test SOURCES sim/imu_statistics_test.cpp DEPS magvis::sim magvis_test_support LABELS integration)
 magvis_test(sim_calibration_flight_test SOURCES sim/calibration_flight_test.cpp DEPS magvis::sim)
 magvis_test(sim_flight_plan_test SOURCES sim/flight_plan_test.cpp DEPS magvis::sim LABELS integration)
+magvis_test(sim_terrain_test SOURCES sim/terrain_test.cpp DEPS magvis::sim)
 magvis_test(sim_flight_simulator_test SOURCES sim/flight_simulator_test.cpp DEPS magvis::sim magvis::io
   LABELS integration)
 target_compile_definitions(sim_flight_simulator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -120,7 +121,7 @@ set(DEFAULT_SCENARIO ${PROJECT_SOURCE_DIR}/scenarios/default.yaml)
 add_test(NAME app_simulate_is_deterministic
   COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/a.h5 --duration 60 -q && $<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/b.h5 --duration 60 -q && cmp ${SIM_CLI_DIR}/a.h5 ${SIM_CLI_DIR}/b.h5 && $<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/c.h5 --duration 60 -q --seed 2 && ! cmp -s ${SIM_CLI_DIR}/a.h5 ${SIM_CLI_DIR}/c.h5 && echo deterministic")
 set_tests_properties(app_simulate_is_deterministic PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "samples      imu 24000, truth 601, scalar mag 601.*deterministic")
+  PASS_REGULAR_EXPRESSION "samples      imu 24000, truth 24001, scalar mag 601.*deterministic")
 add_test(NAME app_simulate_calibration_box_export
   COMMAND sh -c "out=$($<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/box.h5 --magnav ${SIM_CLI_DIR}/box_magnav.h5 --duration 730 -q) || exit 1; seg=$(echo \"$out\" | sed -n 's/^item 1 *calibration_box: \\([0-9.]*\\) \\.\\. \\([0-9.]*\\) s$/\\1:\\2/p'); echo \"box segment $seg\"; $<TARGET_FILE:magvis> calibrate ${SIM_CLI_DIR}/box_magnav.h5 --segment \"$seg\" -o ${SIM_CLI_DIR}/box.yaml")
 set_tests_properties(app_simulate_calibration_box_export PROPERTIES LABELS integration

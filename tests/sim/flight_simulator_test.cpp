@@ -77,19 +77,6 @@ struct Recorder : SimulationSink {
   void fixOutage(Time t, FixOutageReason r) override { outages.emplace_back(t, r); }
 };
 
-// FOGM σ (sample std) and τ = −Δt / ln ρ₁ (lag-one autocorrelation).
-std::pair<double, double> fogmFit(const std::vector<double>& x, double dt) {
-  double m = 0.0;
-  for (double v : x) m += v;
-  m /= static_cast<double>(x.size());
-  double c0 = 0.0, c1 = 0.0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    c0 += (x[i] - m) * (x[i] - m);
-    if (i + 1 < x.size()) c1 += (x[i] - m) * (x[i + 1] - m);
-  }
-  return {std::sqrt(c0 / static_cast<double>(x.size() - 1)), -dt / std::log(c1 / c0)};
-}
-
 }  // namespace
 
 // The default scenario with a perfect IMU: our own strapdown mechanization

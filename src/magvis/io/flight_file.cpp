@@ -79,7 +79,8 @@ Result<std::unique_ptr<FlightFileWriter>> FlightFileWriter::create(const std::st
       {&out->imu_, "/imu", {"t_s", "dt_s", "dtheta_x", "dtheta_y", "dtheta_z", "dv_x", "dv_y", "dv_z"}},
       {&out->truth_, "/truth",
        {"t_s", "lat_rad", "lon_rad", "h_m", "vn", "ve", "vd", "qw", "qx", "qy", "qz", "roll", "pitch", "yaw", "leg",
-        "ins_lat_rad", "ins_lon_rad", "ins_h_m", "ins_vn", "ins_ve", "ins_vd", "ins_roll", "ins_pitch", "ins_yaw"}},
+        "f_x", "f_y", "f_z", "w_x", "w_y", "w_z", "ins_lat_rad", "ins_lon_rad", "ins_h_m", "ins_vn", "ins_ve",
+        "ins_vd", "ins_roll", "ins_pitch", "ins_yaw"}},
       {&out->scalar_, "/scalar_mag",
        {"t_s", "value_nT", "main_nT", "anomaly_nT", "temporal_nT", "diurnal_nT", "aircraft_nT", "noise_nT"}},
       {&out->vector_, "/vector_mag",
@@ -120,7 +121,8 @@ void FlightFileWriter::imu(const ImuSample& m) {
 void FlightFileWriter::truth(const TruthSample& t, const Vec3& e, const ins::NavState& i, std::size_t leg) {
   const Vec3 ie = geo::dcmToEuler(i.C_n_b());
   put(*truth_, {t.t.seconds(), t.lat_rad, t.lon_rad, t.h_m, t.v_eb_n.x(), t.v_eb_n.y(), t.v_eb_n.z(), t.q_n_b.w(),
-                t.q_n_b.x(), t.q_n_b.y(), t.q_n_b.z(), e.x(), e.y(), e.z(), static_cast<double>(leg), i.lla.lat_rad,
+                t.q_n_b.x(), t.q_n_b.y(), t.q_n_b.z(), e.x(), e.y(), e.z(), static_cast<double>(leg), t.f_ib_b.x(),
+                t.f_ib_b.y(), t.f_ib_b.z(), t.w_ib_b.x(), t.w_ib_b.y(), t.w_ib_b.z(), i.lla.lat_rad,
                 i.lla.lon_rad, i.lla.h_m, i.v_eb_n.x(), i.v_eb_n.y(), i.v_eb_n.z(), ie.x(), ie.y(), ie.z()});
 }
 

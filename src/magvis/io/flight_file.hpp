@@ -12,6 +12,7 @@
 //   /position_fix   t_s available_s lat_rad lon_rad h_m var_n_m2 var_e_m2 var_d_m2
 //   /position_fix_outage  t_s reason (0 water, 1 forest, 2 cloud)
 //   /truth          t_s lat_rad lon_rad h_m vn ve vd qw qx qy qz roll pitch yaw leg
+//                   f_x f_y f_z w_x w_y w_z (specific force, angular rate: interval means)
 //                   ins_lat_rad ins_lon_rad ins_h_m ins_vn ins_ve ins_vd ins_roll ins_pitch ins_yaw
 //                   (truth — for evaluation only — and the free-running INS on the measured IMU)
 //   /map/map (ny×nx nT), /map/yy (lat deg), /map/xx (lon deg), /map/alt (m): the anomaly map used

@@ -50,6 +50,8 @@ struct TruthSample {
   double lat_rad = 0.0, lon_rad = 0.0, h_m = 0.0;
   Vec3 v_eb_n = Vec3::Zero();  ///< [m/s]
   Quat q_n_b = Quat::Identity();
+  Vec3 f_ib_b = Vec3::Zero();  ///< specific force, mean over the IMU interval ending at t [m/s²]
+  Vec3 w_ib_b = Vec3::Zero();  ///< angular rate, mean over that interval [rad/s]
 };
 
 }  // namespace magvis

@@ -117,12 +117,17 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
   const double est = s.duration_s > 0.0 ? s.duration_s : std::max(1.0, w.route.estimatedDuration_s());
   double next_progress = 0.0;
 
+  ImuSample ideal;  // the last ideal increments (truth of the IMU)
   auto emitAt = [&](std::int64_t k) -> Result<void> {
     const ins::NavState& tr = synth.truth();
     const Vec3 euler = synth.truthEuler();
     const Mat3 C_n_b = tr.q_n_b.toRotationMatrix();
     if (k % n_truth == 0) {
-      TruthSample ts{tr.t, tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m, tr.v_eb_n, tr.q_n_b};
+      TruthSample ts{tr.t, tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m, tr.v_eb_n, tr.q_n_b, Vec3::Zero(), Vec3::Zero()};
+      if (k > 0) {
+        ts.f_ib_b = ideal.dv_b / ideal.dt.seconds();
+        ts.w_ib_b = ideal.dtheta_b / ideal.dt.seconds();
+      }
       sink.truth(ts, euler, free_ins.state(), synth.legIndex());
       ++sum.truth;
     }
@@ -194,7 +199,8 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
   std::int64_t k = 0;
   while (!synth.done()) {
     if (s.duration_s > 0.0 && synth.elapsed_s() >= s.duration_s - 1e-9) break;
-    const ImuSample measured = imu_err.corrupt(synth.next());
+    ideal = synth.next();
+    const ImuSample measured = imu_err.corrupt(ideal);
     ++k;
     free_ins.step(measured);
     sink.imu(measured);

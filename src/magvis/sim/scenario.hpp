@@ -143,7 +143,7 @@ struct Scenario {
   BaroOptions baro;
   TerrainOptions terrain;
   PositionFixOptions position_fix;
-  double truth_rate_Hz = 10.0;           ///< rate of the truth written to the flight file [Hz]
+  double truth_rate_Hz = 400.0;          ///< rate of the truth written to the flight file [Hz] (≤ the IMU rate)
 };
 
 /// Independent per-stream seed derived from the master seed (SplitMix64 of
