@@ -33,6 +33,12 @@ magvis_test(ins_magnav_compat_test SOURCES ins/magnav_compat_test.cpp
   DEPS magvis::ins magvis::io magvis_test_support)
 magvis_test(ins_nav_error_test SOURCES ins/nav_error_test.cpp DEPS magvis::ins)
 magvis_test(ins_imu_errors_test SOURCES ins/imu_errors_test.cpp DEPS magvis::ins)
+magvis_test(filter_magnav_ekf_test SOURCES filter/magnav_ekf_test.cpp
+  DEPS magvis::filter magvis::io magvis_test_support)
+magvis_test(filter_eskf_test SOURCES filter/eskf_test.cpp DEPS magvis::filter)
+magvis_test(engine_navigator_test SOURCES engine/navigator_test.cpp DEPS magvis::engine magvis::sim magvis::io
+  LABELS integration)
+target_compile_definitions(engine_navigator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 magvis_test(sim_kinematic_trajectory_test SOURCES sim/kinematic_trajectory_test.cpp DEPS magvis::sim)
 magvis_test(sim_imu_error_sim_test SOURCES sim/imu_error_sim_test.cpp DEPS magvis::sim)
 magvis_test(sim_imu_statistics_test SOURCES sim/imu_statistics_test.cpp DEPS magvis::sim magvis_test_support LABELS integration)

@@ -9,16 +9,17 @@
 //    τ̂ from the lag-one autocorrelation ≈ √(2τ/T) (support/allan.hpp). That is
 //    the Cramér-Rao bound for τ of a continuously observed FOGM, so only T/τ
 //    helps, not the sample rate: the FOGM records are flown at a low rate
-//    (5 Hz) for 108 000 s in total, T/τ = 1800 for the magnetometer's τ = 60 s,
-//    which puts the 10 % bound at 3σ of the τ estimate.
+//    (2 Hz; dt/τ ≤ 1/60) for 108 000 s in total, T/τ = 1800 for the
+//    magnetometer's τ = 60 s, which puts the 10 % bound at 3σ of the τ estimate.
 //
-// Runs are short or reduced (trajectory.rate_Hz 5 or 20 Hz; racetracks around
+// Runs are short or reduced (trajectory.rate_Hz 2 or 20 Hz; racetracks around
 // a point inside the synthetic map), and each record is simulated once and
 // shared by the tests that use it.
 #include "magvis/sim/flight_simulator.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -92,6 +93,7 @@ Scenario racetrackScenario(double rate_Hz, double duration_s) {
   rt.speed_m_s = 60.0;
   s.trajectory.items = {rt};
   s.duration_s = duration_s;
+  s.truth_rate_Hz = 10.0;  // must divide trajectory.rate_Hz (simulate() does not check it)
   return s;
 }
 
@@ -99,6 +101,9 @@ Scenario racetrackScenario(double rate_Hz, double duration_s) {
 struct Recorder : SimulationSink {
   std::vector<ImuSample> imus;
   std::vector<TruthSample> truths;
+  std::vector<Vec3> eulers;
+  std::vector<ins::NavState> free_ins;
+  std::vector<std::size_t> legs;
   std::vector<ScalarMagSample> scalars;
   std::vector<ScalarMagTerms> terms;
   std::vector<VectorMagSample> vectors;
@@ -110,8 +115,11 @@ struct Recorder : SimulationSink {
   std::map<std::int64_t, TruthSample> truth_at;  ///< by time [ns]
 
   void imu(const ImuSample& m) override { imus.push_back(m); }
-  void truth(const TruthSample& t, const Vec3&, const ins::NavState&, std::size_t) override {
+  void truth(const TruthSample& t, const Vec3& euler, const ins::NavState& ins, std::size_t leg) override {
     truths.push_back(t);
+    eulers.push_back(euler);
+    free_ins.push_back(ins);
+    legs.push_back(leg);
     truth_at[t.t.nanoseconds()] = t;
   }
   void scalarMag(const ScalarMagSample& s, const ScalarMagTerms& t) override {
@@ -132,7 +140,7 @@ struct Recorder : SimulationSink {
   void fixOutage(Time t, FixOutageReason r) override { outages.emplace_back(t, r); }
 };
 
-struct Run {
+struct SimRun {
   Scenario scenario;
   std::unique_ptr<SimulationWorld> world;
   Recorder rec;
@@ -141,8 +149,8 @@ struct Run {
   bool ok = false;
 };
 
-std::unique_ptr<Run> runScenario(const Scenario& s) {
-  auto run = std::make_unique<Run>();
+std::unique_ptr<SimRun> runScenario(const Scenario& s) {
+  auto run = std::make_unique<SimRun>();
   run->scenario = s;
   run->world = makeWorld(s);
   if (!run->world) return run;
@@ -161,8 +169,8 @@ std::unique_ptr<Run> runScenario(const Scenario& s) {
 // and barometer-noise tests: 1200 s of racetrack at 20 Hz, magnetometers and
 // barometer at 10 Hz (12 000 samples each), a diurnal variation short enough
 // to sweep its whole cycle (period 500 s, phase 30°).
-const Run& shortRun() {
-  static const std::unique_ptr<Run> run = [] {
+const SimRun& shortRun() {
+  static const std::unique_ptr<SimRun> run = [] {
     Scenario s = racetrackScenario(20.0, 1200.0);
     s.scalar_mag.diurnal_amplitude_nT = 10.0;
     s.scalar_mag.diurnal_period_s = 500.0;
@@ -175,12 +183,12 @@ const Run& shortRun() {
   return *run;
 }
 
-// The FOGM records: six seeds × 18 000 s (300 τ each) of racetrack at 5 Hz,
-// magnetometers and barometer at 5 Hz; temporal variation σ 3 nT, τ 60 s;
+// The FOGM records: six seeds × 18 000 s (300 τ each) of racetrack at 2 Hz,
+// magnetometers and barometer at 2 Hz; temporal variation σ 3 nT, τ 60 s;
 // barometer bias σ 2 m, τ 30 s. Only the reported terms are kept.
 constexpr int kFogmSeeds = 6;
 constexpr double kFogmRecord_s = 18000.0;
-constexpr double kFogmRate_Hz = 5.0;
+constexpr double kFogmRate_Hz = 2.0;
 
 struct FogmRecords {
   Scenario scenario;  ///< of the first seed
@@ -307,8 +315,14 @@ bool same(const ImuSample& a, const ImuSample& b) {
 }
 bool same(const TruthSample& a, const TruthSample& b) {
   return a.t == b.t && sameBits(a.lat_rad, b.lat_rad) && sameBits(a.lon_rad, b.lon_rad) && sameBits(a.h_m, b.h_m) &&
-         sameBits(a.v_eb_n, b.v_eb_n) && sameBits(a.q_n_b, b.q_n_b);
+         sameBits(a.v_eb_n, b.v_eb_n) && sameBits(a.q_n_b, b.q_n_b) && sameBits(a.f_ib_b, b.f_ib_b) &&
+         sameBits(a.w_ib_b, b.w_ib_b);
 }
+bool same(const ins::NavState& a, const ins::NavState& b) {
+  return a.t == b.t && sameBits(a.lla.lat_rad, b.lla.lat_rad) && sameBits(a.lla.lon_rad, b.lla.lon_rad) &&
+         sameBits(a.lla.h_m, b.lla.h_m) && sameBits(a.v_eb_n, b.v_eb_n) && sameBits(a.q_n_b, b.q_n_b);
+}
+bool same(std::size_t a, std::size_t b) { return a == b; }
 bool same(const ScalarMagSample& a, const ScalarMagSample& b) {
   return a.t == b.t && sameBits(a.value_nT, b.value_nT) && a.sensor == b.sensor;
 }
@@ -360,7 +374,7 @@ std::size_t differences(const std::vector<T>& a, const std::vector<T>& b) {
 //    10 % of scalar_mag.noise_nT (12 000 samples: 1σ of the estimate 0.65 %);
 //    each sample is the sum of its reported terms.
 TEST(SensorStatistics, ScalarWhiteNoiseAndTermSum) {
-  const Run& run = shortRun();
+  const SimRun& run = shortRun();
   ASSERT_TRUE(run.ok);
   const Recorder& r = run.rec;
   ASSERT_EQ(r.scalars.size(), r.terms.size());
@@ -408,7 +422,7 @@ TEST(SensorStatistics, TemporalFogmSigmaAndTau) {
 
 // 3. Diurnal term = amplitude·sin(2π t/period + phase) at every sample.
 TEST(SensorStatistics, DiurnalTermIsTheConfiguredSine) {
-  const Run& run = shortRun();
+  const SimRun& run = shortRun();
   ASSERT_TRUE(run.ok);
   const Recorder& r = run.rec;
   const ScalarMagOptions& m = run.scenario.scalar_mag;
@@ -435,7 +449,7 @@ TEST(SensorStatistics, DiurnalTermIsTheConfiguredSine) {
 //    fluxgate.noise_nT per axis (std within 10 %, mean within 3σ/√N), at the
 //    scalar magnetometer's times.
 TEST(SensorStatistics, FluxgateNoise) {
-  const Run& run = shortRun();
+  const SimRun& run = shortRun();
   ASSERT_TRUE(run.ok);
   const Recorder& r = run.rec;
   const FluxgateOptions& f = run.scenario.fluxgate;
@@ -463,9 +477,10 @@ TEST(SensorStatistics, FluxgateNoise) {
 //     and equals the Tolles-Lawson row times world.tl_coefficients. The sink
 //     does not give ω_nb_b, so the simulator's analytic Ḃ (−ω_nb_b × B_b) is
 //     recovered from the reported aircraft field, Ḃ = E⁻¹ (B_ac − p − I B),
-//     and checked against the central difference of the reported Earth field.
+//     and checked against the central difference of the reported Earth field
+//     (so the Tolles-Lawson check uses the simulator's own Ḃ).
 TEST(SensorStatistics, ScalarAircraftTermIsProjectionAndTollesLawson) {
-  const Run& run = shortRun();
+  const SimRun& run = shortRun();
   ASSERT_TRUE(run.ok);
   const Recorder& r = run.rec;
   const SimulationWorld& w = *run.world;
@@ -476,7 +491,7 @@ TEST(SensorStatistics, ScalarAircraftTermIsProjectionAndTollesLawson) {
   const Mat3 E_inv = w.aircraft.eddy_s.inverse();
 
   double worst_proj = 0.0, worst_tl = 0.0, max_ac = 0.0;
-  double sq_diff = 0.0, sq_rate = 0.0, max_rate = 0.0;
+  double sq_rate = 0.0, max_rate = 0.0;
   std::size_t n_cd = 0;
   std::vector<Vec3> bdot(r.earth_b.size());
   mag::TlRow row(model.terms.columns());
@@ -491,25 +506,39 @@ TEST(SensorStatistics, ScalarAircraftTermIsProjectionAndTollesLawson) {
     worst_tl = std::max(worst_tl, std::abs(r.terms[i].aircraft_nT - row.dot(w.tl_coefficients)));
     max_rate = std::max(max_rate, bdot[i].norm());
   }
+  std::vector<double> diff;
+  std::size_t outside = 0;
   for (std::size_t i = 1; i + 1 < r.earth_b.size(); ++i) {
     const Vec3 cd = (r.earth_b[i + 1] - r.earth_b[i - 1]) / (2.0 * dt);
-    sq_diff += (cd - bdot[i]).squaredNorm();
+    const double d = (cd - bdot[i]).norm();
+    diff.push_back(d);
+    if (d > 5.0 + 0.05 * bdot[i].norm()) ++outside;
     sq_rate += bdot[i].squaredNorm();
     ++n_cd;
   }
-  const double rms_diff = std::sqrt(sq_diff / static_cast<double>(n_cd));
+  std::sort(diff.begin(), diff.end());
+  const double median_diff = diff[diff.size() / 2], p99_diff = diff[diff.size() * 99 / 100];
   const double rms_rate = std::sqrt(sq_rate / static_cast<double>(n_cd));
+  const double outside_share = static_cast<double>(outside) / static_cast<double>(n_cd);
   std::printf("aircraft term: max |term| %.2f nT; worst |term - c.B_ac| %.3e nT, worst |term - TL row . coef| "
-              "%.3e nT; recovered dB/dt rms %.1f nT/s (max %.1f), rms difference to the central difference "
-              "of the Earth field %.3f nT/s (%.3f %%)\n",
-              max_ac, worst_proj, worst_tl, rms_rate, max_rate, rms_diff, 100.0 * rms_diff / rms_rate);
+              "%.3e nT\n",
+              max_ac, worst_proj, worst_tl);
+  std::printf("recovered dB/dt: rms %.1f nT/s (max %.1f); |central difference of the Earth field - dB/dt|: "
+              "median %.3f nT/s, 99th percentile %.2f nT/s, max %.1f nT/s; %.3f %% of samples beyond "
+              "5 nT/s + 5 %% (at leg switches, where the commanded bank and so the roll rate jump)\n",
+              rms_rate, max_rate, median_diff, p99_diff, diff.back(), 100.0 * outside_share);
   EXPECT_GT(max_ac, 1.0);
   EXPECT_LT(worst_proj, 1e-9);
   EXPECT_LT(worst_tl, 1e-6);
   // The recovered rate is the body field's actual rate of change (sign and
-  // size): its turns give several hundred nT/s.
+  // size; the turns give thousands of nT/s). Away from the few samples next to a jump of the roll rate, the two agree
+  // to the terms the simulator neglects (the field's change along the track
+  // and the transport rate, about 1 nT/s) plus the O(dt²) difference error; a
+  // wrong sign or frame would fail nearly every sample of the turns.
   EXPECT_GT(rms_rate, 100.0);
-  EXPECT_LT(rms_diff, 0.02 * rms_rate);
+  EXPECT_LT(median_diff, 2.0);
+  EXPECT_LT(p99_diff, 0.05 * rms_rate);
+  EXPECT_LT(outside_share, 0.01);
 }
 
 // 5b. tlCoefficientsOf(): for random aircraft models, fields and rates,
@@ -558,7 +587,7 @@ TEST(SensorStatistics, TlCoefficientsOfMatchesTheVectorModel) {
 //    baro.noise_m; bias FOGM (σ 2 m, τ 30 s) σ and τ within 10 %
 //    (T/τ = 3600: 1σ spread of τ̂ 2.4 %).
 TEST(SensorStatistics, BarometerNoiseAndBiasFogm) {
-  const Run& run = shortRun();
+  const SimRun& run = shortRun();
   ASSERT_TRUE(run.ok);
   const Recorder& r = run.rec;
   const BaroOptions& b = run.scenario.baro;
@@ -606,6 +635,7 @@ TEST(SensorStatistics, BarometerNoiseAndBiasFogm) {
 TEST(SensorStatistics, PositionFixesAndOutages) {
   Scenario s = defaultScenario();
   s.trajectory.rate_Hz = 20.0;
+  s.truth_rate_Hz = 10.0;  // must divide trajectory.rate_Hz
   s.position_fix.rate_Hz = 1.0;
   const auto run = runScenario(s);
   ASSERT_TRUE(run->ok);
@@ -708,6 +738,9 @@ TEST(SensorStatistics, DeterministicBySeed) {
   const Recorder& rb = b->rec;
   EXPECT_STREAM_IDENTICAL(ra, rb, imus);
   EXPECT_STREAM_IDENTICAL(ra, rb, truths);
+  EXPECT_STREAM_IDENTICAL(ra, rb, eulers);
+  EXPECT_STREAM_IDENTICAL(ra, rb, free_ins);
+  EXPECT_STREAM_IDENTICAL(ra, rb, legs);
   EXPECT_STREAM_IDENTICAL(ra, rb, scalars);
   EXPECT_STREAM_IDENTICAL(ra, rb, terms);
   EXPECT_STREAM_IDENTICAL(ra, rb, vectors);
@@ -726,6 +759,8 @@ TEST(SensorStatistics, DeterministicBySeed) {
   const Recorder& rd = d->rec;
   // Truth and everything derived from it alone: unchanged.
   EXPECT_STREAM_IDENTICAL(ra, rd, truths);
+  EXPECT_STREAM_IDENTICAL(ra, rd, eulers);
+  EXPECT_STREAM_IDENTICAL(ra, rd, legs);
   EXPECT_STREAM_IDENTICAL(ra, rd, earth_b);
   EXPECT_STREAM_IDENTICAL(ra, rd, aircraft_b);
   EXPECT_STREAM_IDENTICAL(ra, rd, baro_true);
@@ -745,6 +780,11 @@ TEST(SensorStatistics, DeterministicBySeed) {
   EXPECT_EQ(temporal_same, 0u);
   // Every noisy stream changes at every sample.
   EXPECT_STREAM_DIFFERENT(ra, rd, imus);
+  {  // the free INS runs on the measured IMU: all but its initial state (the truth) change
+    ASSERT_EQ(ra.free_ins.size(), rd.free_ins.size());
+    EXPECT_TRUE(same(ra.free_ins.front(), rd.free_ins.front()));
+    EXPECT_EQ(differences(ra.free_ins, rd.free_ins), ra.free_ins.size() - 1);
+  }
   EXPECT_STREAM_DIFFERENT(ra, rd, scalars);
   EXPECT_STREAM_DIFFERENT(ra, rd, vectors);
   EXPECT_STREAM_DIFFERENT(ra, rd, baros);
@@ -770,6 +810,7 @@ TEST(SensorStatistics, SensorStreamsAreIndependent) {
   const Recorder& rb = b->rec;
   EXPECT_STREAM_IDENTICAL(ra, rb, imus);
   EXPECT_STREAM_IDENTICAL(ra, rb, truths);
+  EXPECT_STREAM_IDENTICAL(ra, rb, free_ins);
   EXPECT_STREAM_IDENTICAL(ra, rb, vectors);
   EXPECT_STREAM_IDENTICAL(ra, rb, earth_b);
   EXPECT_STREAM_IDENTICAL(ra, rb, aircraft_b);

@@ -7,6 +7,7 @@ namespace magvis {
 
 using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
+using Mat2 = Eigen::Matrix2d;
 using Mat3 = Eigen::Matrix3d;
 using Quat = Eigen::Quaterniond;  ///< Hamilton convention (Eigen's)
 template <int N>

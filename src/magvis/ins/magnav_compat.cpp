@@ -7,7 +7,7 @@
 
 namespace magvis::ins::magnav {
 
-MatX pinsonF(int nx, const Point& p, const Taus& taus, const BaroGains& k) {
+MatX pinsonF(int nx, const Point& p, const Taus& taus, const BaroGains& k, TiltHeightTerm term) {
   MAGVIS_ASSERT(nx == 17 || nx == 18, "MagNav-compatible model has 17 or 18 states");
   const double R = kEarthRadius, W = kEarthRate;
   const double tL = std::tan(p.lat_rad), cL = std::cos(p.lat_rad), sL = std::sin(p.lat_rad);
@@ -54,7 +54,7 @@ MatX pinsonF(int nx, const Point& p, const Taus& taus, const BaroGains& k) {
   F(5, 10) = 1.0;
 
   F(6, 0) = -W * sL;
-  F(6, 2) = -ve / R2;  // (7,3): corrected, see header
+  F(6, 2) = term == TiltHeightTerm::kCorrect ? -ve / R2 : -ve * ve / R2;  // (7,3): see header
   F(6, 4) = 1.0 / R;
   F(6, 7) = -W * sL - ve * tL / R;
   F(6, 8) = vn / R;
@@ -82,8 +82,9 @@ MatX pinsonF(int nx, const Point& p, const Taus& taus, const BaroGains& k) {
   return F;
 }
 
-MatX pinsonPhi(int nx, const Point& p, double dt, const Taus& taus, const BaroGains& k) {
-  const MatX A = pinsonF(nx, p, taus, k) * dt;
+MatX pinsonPhi(int nx, const Point& p, double dt, const Taus& taus, const BaroGains& k,
+               TiltHeightTerm term) {
+  const MatX A = pinsonF(nx, p, taus, k, term) * dt;
   return A.exp();
 }
 

@@ -42,10 +42,17 @@ struct Point {
   Mat3 C_n_b = Mat3::Identity();
 };
 
+/// Which F[6,2] (0-based; 1-based F[7,3], ∂(tilt N rate)/∂h) the model uses:
+/// the correct -v_E/R², or MagNav.jl's -v_E²/R² of issue #299, only to
+/// reproduce references made with it (MagNav.jl's test vectors are).
+enum class TiltHeightTerm { kCorrect, kMagnavIssue299 };
+
 /// F for 17 (no FOGM state) or 18 states.
-MatX pinsonF(int nx, const Point& p, const Taus& taus = {}, const BaroGains& k = {});
+MatX pinsonF(int nx, const Point& p, const Taus& taus = {}, const BaroGains& k = {},
+             TiltHeightTerm term = TiltHeightTerm::kCorrect);
 /// Φ = exp(F dt).
-MatX pinsonPhi(int nx, const Point& p, double dt, const Taus& taus = {}, const BaroGains& k = {});
+MatX pinsonPhi(int nx, const Point& p, double dt, const Taus& taus = {}, const BaroGains& k = {},
+               TiltHeightTerm term = TiltHeightTerm::kCorrect);
 
 /// MagNav.jl create_Qd noise figures (SI; defaults are MagNav.jl's).
 struct QdParams {

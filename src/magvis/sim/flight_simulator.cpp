@@ -97,6 +97,16 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
   ImuErrorSimulator imu_err(s.imu.errors, streamSeed(s.seed, kStreamImu));
   ins::Strapdown free_ins(synth.truth());
 
+  // The scenario reader checks this too; a scenario built in code may not have been read.
+  for (auto [rate, name] : {std::pair<double, const char*>{s.scalar_mag.rate_Hz, "scalar_mag.rate_Hz"},
+                            {s.baro.rate_Hz, "baro.rate_Hz"},
+                            {s.position_fix.rate_Hz, "position_fix.rate_Hz"},
+                            {s.truth_rate_Hz, "truth_rate_Hz"}}) {
+    const double ratio = to.rate_Hz / rate;
+    if (!(rate > 0.0) || ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-9)
+      return Error{std::string(name) + " " + fmt(rate) + " Hz must divide trajectory.rate_Hz " + fmt(to.rate_Hz) +
+                   " Hz into a whole number of IMU samples"};
+  }
   const std::int64_t n_mag = divisor(to.rate_Hz, s.scalar_mag.rate_Hz);
   const std::int64_t n_baro = divisor(to.rate_Hz, s.baro.rate_Hz);
   const std::int64_t n_fix = divisor(to.rate_Hz, s.position_fix.rate_Hz);

@@ -9,8 +9,9 @@
 //   The anomaly is the map at the flight altitude (map stack, linear between
 //   levels 100 m apart); the aircraft term is ĉ·B_ac of the vector aircraft
 //   model driven by the true body field (equal to Tolles-Lawson with
-//   tlCoefficientsOf(); Ḃ by central difference at the magnetometer rate, so
-//   the samples of an epoch are emitted when the next epoch is known).
+//   tlCoefficientsOf() with per-sample differences Ḃ·dt); the field rate is the
+//   analytic Ḃ_b = −ω_nb_b × B_b (the main field is fixed in NED over a flight:
+//   its spatial and secular change is ~0.1 nT/s against thousands in turns).
 // Fluxgate: main field in body axes + B_ac + bias + white noise, at the scalar
 //   magnetometer's times.
 // Barometer: true height + FOGM bias + white noise.
@@ -93,7 +94,7 @@ struct SimulationSummary {
 };
 
 /// Runs the scenario. Fails (with time and position) if the flight leaves the
-/// anomaly map. `progress` is called with the fraction done, about 100 times.
+/// anomaly map, or if a sensor rate does not divide the IMU rate. `progress` is called with the fraction done, about 100 times.
 Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, SimulationSink& sink,
                                    const std::function<void(double)>& progress = {});
 

@@ -1,0 +1,2 @@
+magvis_module(engine SOURCES navigator.cpp
+  DEPS magvis::filter magvis::ins magvis::mag magvis::sample)

@@ -1,0 +1,130 @@
+#include "magvis/engine/navigator.hpp"
+
+#include <cmath>
+
+#include "magvis/filter/measurements.hpp"
+#include "magvis/geo/attitude.hpp"
+#include "magvis/geo/wgs84.hpp"
+#include "magvis/ins/pinson.hpp"
+
+namespace magvis::engine {
+
+namespace st = filter::st;
+
+filter::StateMat initialCovariance(const NavigatorOptions& o) {
+  const ins::ImuErrorSi e = ins::toSi(o.imu);
+  filter::StateVec d;
+  const double ab = e.accel_bias_turn_on * e.accel_bias_turn_on + e.accel_bias_fogm_sigma * e.accel_bias_fogm_sigma;
+  const double gb = e.gyro_bias_turn_on * e.gyro_bias_turn_on + e.gyro_bias_fogm_sigma * e.gyro_bias_fogm_sigma;
+  d << Vec3::Constant(o.init_pos_sigma_m * o.init_pos_sigma_m), Vec3::Constant(o.init_vel_sigma_m_s * o.init_vel_sigma_m_s),
+      o.init_tilt_sigma_rad * o.init_tilt_sigma_rad, o.init_tilt_sigma_rad * o.init_tilt_sigma_rad,
+      o.init_heading_sigma_rad * o.init_heading_sigma_rad, Vec3::Constant(ab), Vec3::Constant(gb),
+      o.mag_bias_sigma_nT * o.mag_bias_sigma_nT, o.baro_bias_sigma_m * o.baro_bias_sigma_m;
+  return d.asDiagonal();
+}
+
+Navigator::Navigator(const ins::NavState& initial, const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps,
+                     std::shared_ptr<const mag::MainField> main_field)
+    : o_(o),
+      maps_(std::move(maps)),
+      field_(std::move(main_field)),
+      ins_(initial),
+      kf_(initialCovariance(o)),
+      noise_(ins::pinsonNoise(o.imu)) {
+  // The turn-on biases are random constants in P0; the filter models the
+  // in-run part as FOGM (or, without in-run figures, keeps a small FOGM so the
+  // biases stay observable and P positive).
+  const ins::ImuErrorSi e = ins::toSi(o.imu);
+  if (noise_.accel_bias_sigma <= 0.0) noise_.accel_bias_sigma = e.accel_bias_turn_on;
+  if (noise_.gyro_bias_sigma <= 0.0) noise_.gyro_bias_sigma = e.gyro_bias_turn_on;
+}
+
+void Navigator::imu(const ImuSample& s) {
+  ins_.step(ins::removeBias(s, b_a_, b_g_));
+  f_n_sum_ += ins_.f_ib_n() * s.dt.seconds();
+  dt_sum_ += s.dt.seconds();
+  if (o_.propagation == CovariancePropagation::kEveryImu) propagate();
+}
+
+void Navigator::propagate() {
+  if (dt_sum_ <= 0.0) return;
+  const ins::NavState& x = ins_.state();
+  ins::PinsonPoint p;
+  p.lat_rad = x.lla.lat_rad;
+  p.h_m = x.lla.h_m;
+  p.v_eb_n = x.v_eb_n;
+  p.f_ib_n = f_n_sum_ / dt_sum_;
+  p.C_n_b = x.C_n_b();
+  const auto d15 = ins::pinsonDiscrete(p, noise_, dt_sum_, ins::Discretization::kTrapezoidal);
+  filter::StateMat Phi = filter::StateMat::Identity(), Qd = filter::StateMat::Zero();
+  Phi.topLeftCorner<15, 15>() = d15.Phi;
+  Qd.topLeftCorner<15, 15>() = d15.Qd;
+  const double am = std::exp(-dt_sum_ / o_.mag_bias_tau_s), ab = std::exp(-dt_sum_ / o_.baro_bias_tau_s);
+  Phi(st::kMagBias.idx, st::kMagBias.idx) = am;
+  Phi(st::kBaroBias.idx, st::kBaroBias.idx) = ab;
+  Qd(st::kMagBias.idx, st::kMagBias.idx) = o_.mag_bias_sigma_nT * o_.mag_bias_sigma_nT * (1.0 - am * am);
+  Qd(st::kBaroBias.idx, st::kBaroBias.idx) = o_.baro_bias_sigma_m * o_.baro_bias_sigma_m * (1.0 - ab * ab);
+  kf_.predict(Phi, Qd);
+  // The bias estimates decay with their Gauss-Markov model.
+  b_mag_ *= am;
+  b_baro_ *= ab;
+  f_n_sum_.setZero();
+  dt_sum_ = 0.0;
+}
+
+void Navigator::inject() {
+  const filter::StateVec& dx = kf_.x();
+  ins::NavState s = ins_.state();
+  const double L = s.lla.lat_rad, h = s.lla.h_m;
+  s.lla.lat_rad += dx[0] / geo::metresPerRadianLat(L, h);
+  s.lla.lon_rad += dx[1] / geo::metresPerRadianLon(L, h);
+  s.lla.h_m -= dx[2];
+  s.v_eb_n += dx.segment<3>(st::kVel.idx);
+  s.q_n_b = Quat(geo::removeTilt(s.C_n_b(), dx.segment<3>(st::kAtt.idx))).normalized();
+  ins_.setState(s);
+  b_a_ += dx.segment<3>(st::kAccBias.idx);
+  b_g_ += dx.segment<3>(st::kGyroBias.idx);
+  b_mag_ += dx[st::kMagBias.idx];
+  b_baro_ += dx[st::kBaroBias.idx];
+  kf_.resetErrors();
+}
+
+filter::UpdateReport Navigator::scalarMag(double compensated_nT) {
+  propagate();
+  const geo::Lla& p = ins_.state().lla;
+  const double anomaly = compensated_nT - field_->at(o_.year, p).total_nT;
+  last_anomaly_ = anomaly;
+  const auto m = filter::scalarMagMeasurement(anomaly, p, b_mag_, *maps_, o_.mag_noise_nT);
+  last_off_map_ = !m.valid;
+  if (!m.valid) return filter::UpdateReport{};
+  const auto r = kf_.update<1>(m.innovation, m.H, m.R, o_.gate_probability);
+  if (r.accepted) inject();
+  return r;
+}
+
+filter::UpdateReport Navigator::fix(const PositionFix& f) {
+  propagate();
+  const geo::Lla fl{f.lat_rad, f.lon_rad, f.h_m};
+  filter::UpdateReport r;
+  if (f.has_height) {
+    const auto m = filter::positionFixMeasurement(fl, f.cov_ned_m2, ins_.state().lla);
+    r = kf_.update<3>(m.innovation, m.H, m.R, o_.gate_probability);
+  } else {
+    const auto m = filter::positionFixMeasurement2(fl, f.cov_ned_m2.topLeftCorner<2, 2>(), ins_.state().lla);
+    r = kf_.update<2>(m.innovation, m.H, m.R, o_.gate_probability);
+  }
+  if (r.accepted) inject();
+  return r;
+}
+
+filter::UpdateReport Navigator::baro(const BaroSample& b) {
+  propagate();
+  const auto m = filter::baroMeasurement(b.alt_m, ins_.state().lla, b_baro_, o_.baro_noise_m);
+  const auto r = kf_.update<1>(m.innovation, m.H, m.R, o_.gate_probability);
+  if (r.accepted) inject();
+  return r;
+}
+
+filter::StateVec Navigator::sigma() const { return kf_.P().diagonal().cwiseSqrt(); }
+
+}  // namespace magvis::engine

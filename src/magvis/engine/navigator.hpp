@@ -1,0 +1,91 @@
+#pragma once
+// The closed-loop navigator: the strapdown INS on raw IMU increments, with
+// the error-state filter (filter/eskf.hpp) aided by the scalar magnetometer
+// (map matching), position fixes and the barometer. After every accepted
+// update the estimated errors are injected into the INS and the biases and
+// reset (ins/error_state.hpp; attitude Ĉ ← exp([ψ×]) Ĉ).
+//
+// Covariance propagation: by default accumulated between aiding updates — the
+// Pinson model is linearized at the current solution with the mean specific
+// force since the last propagation and discretized once over the whole
+// interval (0.1 s at 10 Hz magnetometer rate, far below the Schuler period, so
+// the linearization error is negligible and the cost is independent of the IMU
+// rate). kEveryImu propagates at every IMU sample.
+#include <memory>
+
+#include "magvis/core/time.hpp"
+#include "magvis/filter/eskf.hpp"
+#include "magvis/ins/imu_errors.hpp"
+#include "magvis/ins/pinson.hpp"
+#include "magvis/ins/strapdown.hpp"
+#include "magvis/mag/main_field.hpp"
+#include "magvis/mag/map_stack.hpp"
+#include "magvis/sample/samples.hpp"
+
+namespace magvis::engine {
+
+enum class CovariancePropagation { kAccumulated, kEveryImu };
+
+struct NavigatorOptions {
+  ins::ImuErrorModel imu = ins::navigation();     ///< IMU grade the filter assumes
+  double init_pos_sigma_m = 3.0;                   ///< initial position 1σ per axis [m]
+  double init_vel_sigma_m_s = 0.05;                ///< [m/s]
+  double init_tilt_sigma_rad = 1e-4;               ///< roll/pitch tilt 1σ [rad]
+  double init_heading_sigma_rad = 1e-3;            ///< heading 1σ [rad]
+  double mag_bias_sigma_nT = 10.0;                 ///< magnetic bias FOGM 1σ [nT]
+  double mag_bias_tau_s = 600.0;                   ///< [s]
+  double mag_noise_nT = 1.0;                       ///< scalar measurement 1σ incl. map error [nT]
+  double baro_bias_sigma_m = 5.0;                  ///< barometer bias FOGM 1σ [m]
+  double baro_bias_tau_s = 1800.0;                 ///< [s]
+  double baro_noise_m = 1.0;                       ///< [m]
+  double gate_probability = 0.999;                 ///< χ² gate (0: none)
+  double year = 2026.5;                            ///< decimal year for the main field
+  CovariancePropagation propagation = CovariancePropagation::kAccumulated;
+};
+
+/// The initial covariance the options describe.
+filter::StateMat initialCovariance(const NavigatorOptions& o);
+
+class Navigator {
+ public:
+  Navigator(const ins::NavState& initial, const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps,
+            std::shared_ptr<const mag::MainField> main_field);
+
+  /// One IMU interval (bias estimates removed, then the strapdown step).
+  void imu(const ImuSample& s);
+  /// A compensated total-field reading at the current time.
+  filter::UpdateReport scalarMag(double compensated_nT);
+  filter::UpdateReport fix(const PositionFix& f);
+  filter::UpdateReport baro(const BaroSample& b);
+
+  const ins::NavState& state() const { return ins_.state(); }
+  /// 1σ of every error state [SI].
+  filter::StateVec sigma() const;
+  const filter::StateMat& P() const { return kf_.P(); }
+  const Vec3& accelBias() const { return b_a_; }
+  const Vec3& gyroBias() const { return b_g_; }
+  double magBias() const { return b_mag_; }
+  double baroBias() const { return b_baro_; }
+  /// The anomaly the magnetometer sees per the last update (z), and the map at p̂.
+  double lastAnomaly() const { return last_anomaly_; }
+  bool lastOffMap() const { return last_off_map_; }
+
+ private:
+  void propagate();
+  void inject();
+
+  NavigatorOptions o_;
+  std::shared_ptr<const mag::MapStack> maps_;
+  std::shared_ptr<const mag::MainField> field_;
+  ins::Strapdown ins_;
+  filter::Eskf kf_;
+  ins::PinsonNoise noise_;
+  Vec3 b_a_ = Vec3::Zero(), b_g_ = Vec3::Zero();
+  double b_mag_ = 0.0, b_baro_ = 0.0;
+  Vec3 f_n_sum_ = Vec3::Zero();
+  double dt_sum_ = 0.0;
+  double last_anomaly_ = 0.0;
+  bool last_off_map_ = false;
+};
+
+}  // namespace magvis::engine

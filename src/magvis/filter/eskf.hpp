@@ -1,0 +1,84 @@
+#pragma once
+// The error-state Kalman filter core: the one owner of the covariance P.
+//
+// State layout (compile time): the 15 Pinson INS error states of
+// ins/error_state.hpp (same order, units, and the sign truth = estimate +
+// error), then one FOGM magnetic bias [nT] and one barometer bias [m]:
+//
+//  idx   block      meaning
+//  0-14  (ins::es)  δp N,E,D [m], δv N,E,D [m/s], ψ [rad], δb_a [m/s²], δb_g [rad/s]
+//  15    kMagBias   δb_mag: scalar-magnetometer bias (temporal variation, map level) [nT]
+//  16    kBaroBias  δb_baro: barometer bias [m]
+//
+// predict:  P ← Φ P Φᵀ + Q_d                          (Groves 2013 eq. 3.15)
+// update:   ν = z − h(x̂),  S = H P Hᵀ + R (factored by LLT, never inverted),
+//           K = P Hᵀ S⁻¹ (as a solve), x ← x + K ν,
+//           P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ        (Joseph form, eq. 3.58)
+//           and P symmetrized; gated when ν ᵀ S⁻¹ ν exceeds the χ² quantile
+//           of the measurement dimension at the gate probability.
+// The error state x is injected into the full state by the navigator, which
+// then calls resetErrors() (closed loop); P is unchanged by the reset (the
+// reset Jacobian is the identity to first order for this error definition).
+#include <cstdint>
+
+#include "magvis/core/eigen.hpp"
+#include "magvis/core/state_block.hpp"
+#include "magvis/ins/error_state.hpp"
+
+namespace magvis::filter {
+
+namespace st {
+constexpr Block kPos = ins::es::kPos;
+constexpr Block kVel = ins::es::kVel;
+constexpr Block kAtt = ins::es::kAtt;
+constexpr Block kAccBias = ins::es::kAccBias;
+constexpr Block kGyroBias = ins::es::kGyroBias;
+constexpr Block kMagBias{15, 1};
+constexpr Block kBaroBias{16, 1};
+constexpr int kDim = 17;
+}  // namespace st
+
+using StateVec = Vec<st::kDim>;
+using StateMat = Mat<st::kDim, st::kDim>;
+
+/// χ² quantile for `dof` ∈ {1, 2, 3} degrees of freedom at probability p
+/// (closed forms via the inverse regularized gamma; p in (0, 1)).
+double chiSquareQuantile(int dof, double p);
+
+enum class RejectReason : std::uint8_t { kNone, kGate, kNotPositive };
+
+/// What one update did (ARCHITECTURE §4).
+struct UpdateReport {
+  bool accepted = false;
+  int dim = 0;                       ///< measurement dimension (1..3)
+  Vec3 innovation = Vec3::Zero();    ///< ν (first `dim` entries)
+  Mat3 S = Mat3::Zero();             ///< innovation covariance (top-left dim×dim)
+  double nis = 0.0;                  ///< νᵀ S⁻¹ ν
+  double gate = 0.0;                 ///< the χ² threshold used (0: no gate)
+  RejectReason reason = RejectReason::kNone;
+};
+
+class Eskf {
+ public:
+  explicit Eskf(const StateMat& P0) : P_(P0) { x_.setZero(); }
+
+  const StateVec& x() const { return x_; }
+  const StateMat& P() const { return P_; }
+  void resetErrors() { x_.setZero(); }
+  /// Replaces P (initialization, or a user reset); symmetrized.
+  void setP(const StateMat& P) { P_ = 0.5 * (P + P.transpose()); }
+
+  /// P ← Φ P Φᵀ + Q_d; also x ← Φ x (zero in closed loop between updates).
+  void predict(const StateMat& Phi, const StateMat& Qd);
+
+  /// Measurement update of dimension M ∈ {1, 2, 3}. gate_prob ≤ 0 or ≥ 1:
+  /// no gate. Returns the report; the state changes only when accepted.
+  template <int M>
+  UpdateReport update(const Vec<M>& innovation, const Mat<M, st::kDim>& H, const Mat<M, M>& R, double gate_prob);
+
+ private:
+  StateVec x_;
+  StateMat P_;
+};
+
+}  // namespace magvis::filter

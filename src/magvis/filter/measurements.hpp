@@ -1,0 +1,41 @@
+#pragma once
+// Measurement models of the aiding sensors for the error-state filter
+// (layout and signs: filter/eskf.hpp). Each gives the innovation ν = z − ĥ,
+// the Jacobian H of h with respect to the error state (truth = estimate +
+// error) and the noise R; the filter gates and fuses.
+//
+// Scalar magnetometer (seed §2.1 / ARCHITECTURE §4):
+//   z = compensated scalar − |B_main(p̂)|  (the anomaly),
+//   h = map(p) + b_mag,  H = [∂map/∂N, ∂map/∂E, −∂map/∂Up | 0 … | 1 (mag bias) | 0]
+//   (δp_D is down, the map stack's vertical gradient is up).
+// Position fix: z − ĥ = the N, E, D offset of the fix from p̂; H = [I₃ 0 …]; R = its covariance.
+// Barometer: h = height + b_baro; δh = −δp_D, so H = [0 0 −1 … | 1 (baro bias)].
+#include "magvis/core/eigen.hpp"
+#include "magvis/filter/eskf.hpp"
+#include "magvis/geo/wgs84.hpp"
+#include "magvis/mag/map_stack.hpp"
+
+namespace magvis::filter {
+
+template <int M>
+struct Measurement {
+  Vec<M> innovation = Vec<M>::Zero();
+  Mat<M, st::kDim> H = Mat<M, st::kDim>::Zero();
+  Mat<M, M> R = Mat<M, M>::Identity();
+  bool valid = false;  ///< false: no update possible (e.g. off the map)
+};
+
+/// The scalar anomaly measurement at the estimated position p̂ with the current
+/// magnetic-bias estimate. Invalid off the map (or outside the stack's altitudes).
+Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p_hat, double mag_bias_nT,
+                                    const mag::MapStack& maps, double sigma_nT);
+
+/// A position fix (lat, lon, h) with its NED covariance; positionFixMeasurement2
+/// is the horizontal-only fix (N, E).
+Measurement<3> positionFixMeasurement(const geo::Lla& fix, const Mat3& cov_ned_m2, const geo::Lla& p_hat);
+Measurement<2> positionFixMeasurement2(const geo::Lla& fix, const Mat2& cov_ne_m2, const geo::Lla& p_hat);
+
+/// Barometric height z [m] with the current baro-bias estimate.
+Measurement<1> baroMeasurement(double alt_m, const geo::Lla& p_hat, double baro_bias_m, double sigma_m);
+
+}  // namespace magvis::filter

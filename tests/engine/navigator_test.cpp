@@ -1,0 +1,120 @@
+#include "magvis/engine/navigator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "magvis/ins/nav_error.hpp"
+#include "magvis/io/scenario_file.hpp"
+#include "magvis/mag/synthetic_map.hpp"
+#include "magvis/sim/flight_simulator.hpp"
+
+namespace magvis::engine {
+
+namespace {
+
+// Runs the navigator on a simulated flight in time order: mag-aided (ideal
+// compensation: the simulated aircraft term is removed), baro-aided, with or
+// without position fixes; also records the free INS for comparison.
+struct NavRun {
+  double drms = 0.0, ins_drms = 0.0, final_err = 0.0, nees_pos = 0.0;
+  std::size_t n = 0, mag_fused = 0, mag_rejected = 0, fixes_fused = 0;
+};
+
+class NavSink : public sim::SimulationSink {
+ public:
+  NavSink(const sim::Scenario& s, const sim::SimulationWorld& w, const ins::NavState& start, bool use_fixes)
+      : use_fixes_(use_fixes) {
+    NavigatorOptions o;
+    o.imu = s.imu.errors;
+    o.year = s.year;
+    o.mag_noise_nT = 1.0;
+    nav_ = std::make_unique<Navigator>(start, o, w.maps, std::make_shared<mag::MainField>(w.main_field));
+  }
+  void imu(const ImuSample& m) override { nav_->imu(m); }
+  void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms& t) override {
+    const auto r = nav_->scalarMag(s.value_nT - t.aircraft_nT);
+    (r.accepted ? run.mag_fused : run.mag_rejected)++;
+  }
+  void baro(const BaroSample& b, double, double) override { nav_->baro(b); }
+  void fix(const PositionFix& f) override {
+    if (use_fixes_ && nav_->fix(f).accepted) ++run.fixes_fused;
+  }
+  void truth(const TruthSample& t, const Vec3&, const ins::NavState& free_ins, std::size_t) override {
+    if (t.t.nanoseconds() % 1000000000 != 0) return;  // evaluate at 1 Hz
+    ins::NavState tr;
+    tr.t = t.t;
+    tr.lla = {t.lat_rad, t.lon_rad, t.h_m};
+    tr.v_eb_n = t.v_eb_n;
+    tr.q_n_b = t.q_n_b;
+    const Vec3 e = ins::navError(tr, nav_->state()).dp_n;
+    const Vec3 ei = ins::navError(tr, free_ins).dp_n;
+    sum2_ += e.head<2>().squaredNorm();
+    ins2_ += ei.head<2>().squaredNorm();
+    const Mat2 P = nav_->P().block<2, 2>(0, 0);
+    nees_ += e.head<2>().dot(P.ldlt().solve(e.head<2>()));
+    run.final_err = e.head<2>().norm();
+    ++run.n;
+    run.drms = std::sqrt(sum2_ / static_cast<double>(run.n));
+    run.ins_drms = std::sqrt(ins2_ / static_cast<double>(run.n));
+    run.nees_pos = nees_ / static_cast<double>(run.n);
+  }
+  NavRun run;
+
+ private:
+  bool use_fixes_;
+  std::unique_ptr<Navigator> nav_;
+  double sum2_ = 0.0, ins2_ = 0.0, nees_ = 0.0;
+};
+
+NavRun fly(double duration_s, bool fixes, std::uint64_t seed) {
+  auto sc = io::readScenario(std::string(MAGVIS_SOURCE_DIR) + "/scenarios/default.yaml");
+  EXPECT_TRUE(sc.ok());
+  sim::Scenario s = *sc;
+  s.duration_s = duration_s;
+  s.seed = seed;
+  s.trajectory.rate_Hz = 100.0;
+  s.truth_rate_Hz = 10.0;
+  // Start on the survey: 300 m over the map (the first item flies there).
+  s.trajectory.items.erase(s.trajectory.items.begin(), s.trajectory.items.begin() + 3);
+  s.trajectory.start_lat_deg = 39.02 + 4000.0 / 111000.0;
+  s.trajectory.start_lon_deg = -95.47 + 2000.0 / 86000.0;
+  s.trajectory.start_heading_deg = 0.0;
+  auto map = mag::synthesizeMap(s.map.synthetic);
+  auto w = sim::buildWorld(s, *map, mag::MainField::dipoleFallback(), "synthetic");
+  EXPECT_TRUE(w.ok()) << (w ? "" : w.error().message);
+  sim::FlightSynthesizer probe(w->route, s.trajectory);
+  NavSink sink(s, *w, probe.truth(), fixes);
+  auto r = sim::simulate(s, *w, sink);
+  EXPECT_TRUE(r.ok()) << (r ? "" : r.error().message);
+  return sink.run;
+}
+
+}  // namespace
+
+// GIVEN 20 minutes of survey lines at 300 m with a navigation-grade IMU
+// WHEN the navigator fuses the magnetometer (map matching) and the barometer
+// THEN its horizontal DRMS is well below the free INS's, and the position
+// NEES is of the order of its 2 degrees of freedom.
+TEST(Navigator, MagAidingBoundsTheInertialDrift) {
+  const NavRun r = fly(1200.0, false, 3);
+  std::printf("mag-aided 1200 s: DRMS %.1f m (free INS %.1f m), final %.1f m, NEES(N,E) %.2f, mag fused %zu rejected %zu\n",
+              r.drms, r.ins_drms, r.final_err, r.nees_pos, r.mag_fused, r.mag_rejected);
+  EXPECT_LT(r.drms, 0.5 * r.ins_drms);
+  EXPECT_LT(r.drms, 60.0);
+  EXPECT_GT(r.mag_fused, 7000u);  // of 12001; the rest are gated (see the closing note)
+  EXPECT_LT(r.nees_pos, 6.0);
+}
+
+TEST(Navigator, PositionFixesGiveMetreLevelAccuracy) {
+  const NavRun r = fly(600.0, true, 4);
+  std::printf("mag + fixes 600 s: DRMS %.2f m (free INS %.1f m), NEES(N,E) %.2f, fixes fused %zu\n", r.drms,
+              r.ins_drms, r.nees_pos, r.fixes_fused);
+  EXPECT_LT(r.drms, 5.0);
+  EXPECT_GT(r.fixes_fused, 300u);
+  EXPECT_LT(r.nees_pos, 6.0);
+}
+
+}  // namespace magvis::engine
