@@ -129,9 +129,9 @@ add_test(NAME app_simulate_is_deterministic
 set_tests_properties(app_simulate_is_deterministic PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "samples      imu 24000, truth 24001, scalar mag 601.*deterministic")
 add_test(NAME app_simulate_calibration_box_export
-  COMMAND sh -c "out=$($<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/box.h5 --magnav ${SIM_CLI_DIR}/box_magnav.h5 --duration 730 -q) || exit 1; seg=$(echo \"$out\" | sed -n 's/^item 1 *calibration_box: \\([0-9.]*\\) \\.\\. \\([0-9.]*\\) s$/\\1:\\2/p'); echo \"box segment $seg\"; $<TARGET_FILE:magvis> calibrate ${SIM_CLI_DIR}/box_magnav.h5 --segment \"$seg\" -o ${SIM_CLI_DIR}/box.yaml")
+  COMMAND sh -c "out=$($<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/box.h5 --magnav ${SIM_CLI_DIR}/box_magnav.h5 --duration 730 -q) || exit 1; seg=$(echo \"$out\" | sed -n 's/^item 1 *calibration_box: \\([0-9.]*\\) \\.\\. \\([0-9.]*\\) s$/\\1:\\2/p'); echo \"box segment $seg\"; $<TARGET_FILE:magvis> calibrate ${SIM_CLI_DIR}/box_magnav.h5 --segment \"$seg\" -o ${SIM_CLI_DIR}/box.yaml && $<TARGET_FILE:magvis> calibrate ${SIM_CLI_DIR}/box.h5 --segment \"$seg\" -o ${SIM_CLI_DIR}/box2.yaml")
 set_tests_properties(app_simulate_calibration_box_export PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "box segment [0-9.]+:[0-9.]+.*improvement    ([2-9][0-9]|[1-9][0-9][0-9]+)\\.[0-9]+\n")
+  PASS_REGULAR_EXPRESSION "box segment [0-9.]+:[0-9.]+.*improvement    ([2-9][0-9]|[1-9][0-9][0-9]+)\\.[0-9]+\n.*improvement    ([2-9][0-9]|[1-9][0-9][0-9]+)\\.[0-9]+\n")
 file(WRITE ${SIM_CLI_DIR}/bad.yaml "seed: -3\ntrajectory:\n  rate_Hz: 400\n  items:\n    - {type: waypoint, north_m: 1000, east_m: 0, lapz: 2}\n    - {type: survey, north_m: 0}\nimu:\n  grade: superb\nbaro:\n  rate_Hz: 7\n")
 add_test(NAME app_simulate_lists_every_scenario_error
   COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${SIM_CLI_DIR}/bad.yaml -o ${SIM_CLI_DIR}/bad.h5 2>&1; test $? -eq 2")

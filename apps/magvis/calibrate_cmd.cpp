@@ -11,6 +11,7 @@
 
 #include "cli_util.hpp"
 #include "magvis/io/flat_flight.hpp"
+#include "magvis/io/flight_file.hpp"
 #include "magvis/io/tl_coefficients.hpp"
 #include "magvis/mag/tolles_lawson.hpp"
 #include "subcommands.hpp"
@@ -69,7 +70,7 @@ void run(const CalArgs& a) {
     fail("--total-field '" + a.total_field + "': expected vector (|fluxgate|) or scalar (modified Tolles-Lawson)");
 
   const std::vector<std::string> names{a.flux + "_x", a.flux + "_y", a.flux + "_z", a.scalar};
-  auto f = io::readFlatColumns(a.flight, names);
+  auto f = io::readMagnetometerColumns(a.flight, names[0].substr(0, names[0].size() - 2), names[3]);
   if (!f) fail(f.error().message);
   auto seg = io::timeSegment(f->tt, t0, t1, a.flight);
   if (!seg) fail(seg.error().message);
@@ -144,11 +145,11 @@ void addCalibrate(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "calibrate",
       "Fit Tolles-Lawson aircraft compensation coefficients on a calibration segment of a flight.\n"
-      "FLIGHT.h5 is in the MagNav.jl/SGL flat layout (tt, <flux>_x/_y/_z, <scalar>). The segment should be\n"
+      "FLIGHT.h5 is in the MagNav.jl/SGL flat layout (tt, <flux>_x/_y/_z, <scalar>) or a magvis-flight file. The segment should be\n"
       "a calibration box (four headings with pitch, roll and yaw manoeuvres) at altitude over a quiet area.\n"
       "The fit band-passes A and the scalar (zero-phase Butterworth), trims the ends and solves the ridge\n"
       "problem by QR; it prints the fit statistics and writes a versioned coefficient file.");
-  cmd->add_option("FLIGHT", a->flight, "Flight file (.h5, MagNav.jl/SGL flat layout)")->required();
+  cmd->add_option("FLIGHT", a->flight, "Flight file (.h5: MagNav.jl/SGL flat layout, or magvis-flight from `magvis simulate`)")->required();
   cmd->add_option("--segment", a->segment, "Calibration segment t0:t1 [s, the file's tt]")->required();
   cmd->add_option("-o,--output", a->out, "Coefficient file to write (.yaml)")->required();
   cmd->add_option("--flux", a->flux, "Vector magnetometer: datasets <flux>_x, _y, _z [nT]")->capture_default_str();

@@ -10,6 +10,7 @@
 
 #include "cli_util.hpp"
 #include "magvis/io/flat_flight.hpp"
+#include "magvis/io/flight_file.hpp"
 #include "magvis/io/h5.hpp"
 #include "magvis/io/tl_coefficients.hpp"
 #include "magvis/mag/tolles_lawson.hpp"
@@ -40,7 +41,7 @@ void run(const CompArgs& a) {
   const std::string flux = a.flux.empty() ? c->vector_sensor : a.flux;
   const std::string scalar = a.scalar.empty() ? c->scalar_sensor : a.scalar;
   const std::vector<std::string> names{flux + "_x", flux + "_y", flux + "_z", scalar};
-  auto f = io::readFlatColumns(a.flight, names);
+  auto f = io::readMagnetometerColumns(a.flight, names[0].substr(0, names[0].size() - 2), names[3]);
   if (!f) fail(f.error().message);
   auto base = io::timeBase(f->tt, a.flight);
   if (!base) fail(base.error().message);
@@ -126,7 +127,7 @@ void addCompensate(CLI::App& app) {
       "streaming compensator. Writes OUT.h5 with tt, the raw scalar, <base>_c = scalar - aircraft field and\n"
       "<base>_tl = aircraft field (<base> is the scalar name without _uc). Samples with NaN/Inf are written\n"
       "as NaN and counted; a time gap restarts the difference chain and is counted.");
-  cmd->add_option("FLIGHT", a->flight, "Flight file (.h5, MagNav.jl/SGL flat layout)")->required();
+  cmd->add_option("FLIGHT", a->flight, "Flight file (.h5: MagNav.jl/SGL flat layout, or magvis-flight from `magvis simulate`)")->required();
   cmd->add_option("COEFFS", a->coeffs, "Coefficient file (.yaml)")->required();
   cmd->add_option("-o,--output", a->out, "Output file (.h5)")->required();
   cmd->add_option("--flux", a->flux, "Vector magnetometer (default: the one in COEFFS)");

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "magvis/core/result.hpp"
+#include "magvis/io/flat_flight.hpp"
 #include "magvis/io/h5.hpp"
 #include "magvis/mag/map.hpp"
 #include "magvis/sim/flight_simulator.hpp"
@@ -93,6 +94,13 @@ class MagnavExportWriter : public sim::SimulationSink {
   bool have_scalar_ = false;
   double baro_ = 0.0;
 };
+
+/// The magnetometer columns of a flight file as flat columns named
+/// <flux>_x/_y/_z and <scalar> with `tt`: from the MagNav.jl/SGL flat layout
+/// directly, or from a magvis-flight file (its /vector_mag and /scalar_mag
+/// streams, which share their times; there <flux> and <scalar> are only names).
+Result<FlatColumns> readMagnetometerColumns(const std::string& path, const std::string& flux,
+                                            const std::string& scalar);
 
 /// The two writers side by side (either may be null).
 class SinkPair : public sim::SimulationSink {
