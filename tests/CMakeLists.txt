@@ -36,6 +36,7 @@ magvis_test(ins_imu_errors_test SOURCES ins/imu_errors_test.cpp DEPS magvis::ins
 magvis_test(filter_magnav_ekf_test SOURCES filter/magnav_ekf_test.cpp
   DEPS magvis::filter magvis::io magvis_test_support)
 magvis_test(filter_eskf_test SOURCES filter/eskf_test.cpp DEPS magvis::filter)
+magvis_test(eval_metrics_test SOURCES eval/metrics_test.cpp DEPS magvis::eval)
 magvis_test(engine_navigator_test SOURCES engine/navigator_test.cpp DEPS magvis::engine magvis::sim magvis::io
   LABELS integration)
 target_compile_definitions(engine_navigator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -137,3 +138,10 @@ add_test(NAME app_simulate_lists_every_scenario_error
   COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${SIM_CLI_DIR}/bad.yaml -o ${SIM_CLI_DIR}/bad.h5 2>&1; test $? -eq 2")
 set_tests_properties(app_simulate_lists_every_scenario_error PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "seed.*\n.*lapz.*\n.*items\\[1\\].*\n.*superb.*\n.*baro.rate_Hz")
+
+# `magvis demo` on the first 900 s (GNSS is lost at ~718 s): the table, the
+# files, and metre-level accuracy with position fixes.
+add_test(NAME app_demo_short
+  COMMAND sh -c "$<TARGET_FILE:magvis> demo --duration 900 -o ${SIM_CLI_DIR}/demo && test -s ${SIM_CLI_DIR}/demo/summary.json && grep -q '\"drms_m\"' ${SIM_CLI_DIR}/demo/summary.json && test -s ${SIM_CLI_DIR}/demo/solution.csv && echo files-ok")
+set_tests_properties(app_demo_short PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "improvement ratio ([2-9][0-9]|[1-9][0-9][0-9]+)\\.[0-9].*mag \\+ fixes +[0-4]\\.[0-9] .*files-ok")

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   magvis::app::addCalibrate(app);
   magvis::app::addCompensate(app);
   magvis::app::addSimulate(app);
+  magvis::app::addDemo(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

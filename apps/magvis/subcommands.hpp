@@ -9,5 +9,6 @@ void addField(CLI::App& app);
 void addCalibrate(CLI::App& app);
 void addCompensate(CLI::App& app);
 void addSimulate(CLI::App& app);
+void addDemo(CLI::App& app);
 
 }  // namespace magvis::app

@@ -104,7 +104,7 @@ TEST(Navigator, MagAidingBoundsTheInertialDrift) {
               r.drms, r.ins_drms, r.final_err, r.nees_pos, r.mag_fused, r.mag_rejected);
   EXPECT_LT(r.drms, 0.5 * r.ins_drms);
   EXPECT_LT(r.drms, 60.0);
-  EXPECT_GT(r.mag_fused, 7000u);  // of 12001; the rest are gated (see the closing note)
+  EXPECT_GT(r.mag_fused, 11900u);  // of 12001
   EXPECT_LT(r.nees_pos, 6.0);
 }
 

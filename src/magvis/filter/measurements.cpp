@@ -1,11 +1,18 @@
 #include "magvis/filter/measurements.hpp"
 
+#include <algorithm>
+
 namespace magvis::filter {
 
 Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p, double mag_bias_nT,
                                     const mag::MapStack& maps, double sigma_nT) {
   Measurement<1> m;
-  const mag::StackSample s = maps.at(p.lat_rad, p.lon_rad, p.h_m);
+  // A flight at (or just below) the lowest level, or above the highest, reads
+  // the nearest level: the height error is metres, the levels 100 m apart, and
+  // the vertical gradient still enters H.
+  const auto& lv = maps.levels();
+  const double h = std::clamp(p.h_m, lv.front().grid().alt_m, lv.back().grid().alt_m);
+  const mag::StackSample s = maps.at(p.lat_rad, p.lon_rad, h);
   if (!s.valid) return m;
   m.innovation[0] = anomaly_nT - (s.map.value_nT + mag_bias_nT);
   m.H(0, st::kPos.idx + 0) = s.map.dN_nT_per_m;

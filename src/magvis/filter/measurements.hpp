@@ -26,7 +26,8 @@ struct Measurement {
 };
 
 /// The scalar anomaly measurement at the estimated position p̂ with the current
-/// magnetic-bias estimate. Invalid off the map (or outside the stack's altitudes).
+/// magnetic-bias estimate. Invalid off the map; heights outside the stack's
+/// levels read the nearest level.
 Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p_hat, double mag_bias_nT,
                                     const mag::MapStack& maps, double sigma_nT);
 

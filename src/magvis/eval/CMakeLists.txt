@@ -1,0 +1,1 @@
+magvis_module(eval SOURCES metrics.cpp DEPS magvis::core)

@@ -1,0 +1,54 @@
+#pragma once
+// Accuracy figures of a navigation run against the truth:
+//   DRMS = √(mean |e_h|²) of the horizontal error e_h (2-D RMS), CEP50/CEP95 the
+//   50th/95th percentiles of |e_h|, max and final |e_h|;
+//   NEES = eᵀ P⁻¹ e (consistency: its time average should lie near the state
+//   dimension) and NIS = νᵀ S⁻¹ ν of the measurement updates, each with the
+//   two-sided 95 % interval of the mean of N independent χ²(dof) values
+//   (Bar-Shalom, Li & Kirubarajan 2001 §5.4; consecutive samples are
+//   correlated, so the interval is a guide, not a test).
+#include <cstddef>
+#include <utility>
+#include <vector>
+
+namespace magvis::eval {
+
+class HorizontalErrors {
+ public:
+  void add(double north_m, double east_m);
+  std::size_t count() const { return norms_.size(); }
+  double drms() const;
+  double cep(double percentile) const;  ///< percentile in (0, 100)
+  double max() const;
+  double final() const;
+
+ private:
+  std::vector<double> norms_;
+  double sum2_ = 0.0;
+};
+
+/// Running mean of χ² statistics of one dimension.
+class ChiSquareMean {
+ public:
+  explicit ChiSquareMean(int dof) : dof_(dof) {}
+  void add(double v) {
+    sum_ += v;
+    ++n_;
+  }
+  std::size_t count() const { return n_; }
+  int dof() const { return dof_; }
+  double mean() const { return n_ ? sum_ / static_cast<double>(n_) : 0.0; }
+  /// 95 % interval of the mean of count() independent χ²(dof) values.
+  std::pair<double, double> bounds95() const;
+
+ private:
+  int dof_;
+  double sum_ = 0.0;
+  std::size_t n_ = 0;
+};
+
+/// Quantile of χ²(k) at probability p, any k ≥ 1 (Wilson-Hilferty for large k,
+/// exact inversion otherwise).
+double chiSquareQuantile(double k, double p);
+
+}  // namespace magvis::eval
