@@ -1,11 +1,15 @@
 #include "magvis/eval/metrics.hpp"
 
+#include "magvis/core/chi_square.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
 namespace magvis::eval {
+
+using magvis::chiSquareQuantile;
 
 TEST(Metrics, DrmsCepMaxFinal) {
   HorizontalErrors e;

@@ -1,1 +1,1 @@
-magvis_module(core SOURCES time.cpp assert.cpp EXTERNAL Eigen3::Eigen)
+magvis_module(core SOURCES time.cpp assert.cpp chi_square.cpp EXTERNAL Eigen3::Eigen)

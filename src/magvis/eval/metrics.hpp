@@ -47,8 +47,4 @@ class ChiSquareMean {
   std::size_t n_ = 0;
 };
 
-/// Quantile of χ²(k) at probability p, any k ≥ 1 (Wilson-Hilferty for large k,
-/// exact inversion otherwise).
-double chiSquareQuantile(double k, double p);
-
 }  // namespace magvis::eval

@@ -41,8 +41,7 @@ constexpr int kDim = 17;
 using StateVec = Vec<st::kDim>;
 using StateMat = Mat<st::kDim, st::kDim>;
 
-/// χ² quantile for `dof` ∈ {1, 2, 3} degrees of freedom at probability p
-/// (closed forms via the inverse regularized gamma; p in (0, 1)).
+/// χ² quantile for the gate (core/chi_square.hpp).
 double chiSquareQuantile(int dof, double p);
 
 enum class RejectReason : std::uint8_t { kNone, kGate, kNotPositive };
