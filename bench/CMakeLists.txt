@@ -5,3 +5,6 @@ target_link_libraries(bench_mag PRIVATE magvis::mag benchmark::benchmark magvis_
 target_include_directories(bench_mag PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_executable(bench_tl bench_tl.cpp)
 target_link_libraries(bench_tl PRIVATE magvis::mag magvis::sim benchmark::benchmark magvis_warnings)
+add_executable(bench_nav bench_nav.cpp)
+target_link_libraries(bench_nav PRIVATE magvis::engine magvis::sim magvis::io benchmark::benchmark magvis_warnings)
+target_compile_definitions(bench_nav PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
