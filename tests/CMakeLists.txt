@@ -40,6 +40,9 @@ magvis_test(eval_metrics_test SOURCES eval/metrics_test.cpp DEPS magvis::eval)
 magvis_test(engine_navigator_test SOURCES engine/navigator_test.cpp DEPS magvis::engine magvis::sim magvis::io
   LABELS integration)
 target_compile_definitions(engine_navigator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+magvis_test(engine_engine_test SOURCES engine/engine_test.cpp DEPS magvis::engine magvis::sim magvis::io
+  LABELS integration)
+target_compile_definitions(engine_engine_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 magvis_test(sim_kinematic_trajectory_test SOURCES sim/kinematic_trajectory_test.cpp DEPS magvis::sim)
 magvis_test(sim_imu_error_sim_test SOURCES sim/imu_error_sim_test.cpp DEPS magvis::sim)
 magvis_test(sim_imu_statistics_test SOURCES sim/imu_statistics_test.cpp DEPS magvis::sim magvis_test_support LABELS integration)

@@ -21,7 +21,7 @@
 
 #include "cli_util.hpp"
 #include "magvis/core/constants.hpp"
-#include "magvis/engine/navigator.hpp"
+#include "magvis/engine/engine.hpp"
 #include "magvis/eval/metrics.hpp"
 #include "magvis/geo/attitude.hpp"
 #include "magvis/ins/nav_error.hpp"
@@ -49,28 +49,13 @@ struct DemoArgs {
   double imu_rate_Hz = 100.0;
 };
 
-struct Counts {
-  std::uint64_t fused = 0, gated = 0, off_map = 0, other = 0;
-  void add(const filter::UpdateReport& r, bool off_map_now) {
-    if (r.accepted)
-      ++fused;
-    else if (off_map_now)
-      ++off_map;
-    else if (r.reason == filter::RejectReason::kGate)
-      ++gated;
-    else
-      ++other;
-  }
-};
-
-// One navigator with its evaluation after the GNSS loss.
+// One engine with its evaluation after the GNSS loss.
 struct Lane {
   std::string name;
   bool use_mag = false, use_fixes = false;
-  std::unique_ptr<engine::Navigator> nav;
+  std::unique_ptr<engine::Engine> engine;
   eval::HorizontalErrors errors;
   eval::ChiSquareMean nees{9}, nis{1};
-  Counts mag, fix, baro;
 };
 
 class DemoSink : public sim::SimulationSink {
@@ -82,22 +67,25 @@ class DemoSink : public sim::SimulationSink {
         box_item_ = i;
         break;
       }
-    engine::NavigatorOptions o;
-    o.imu = s.imu.errors;
-    o.year = s.year;
-    o.mag_noise_nT = 1.0;
+    engine::EngineOptions o;
+    o.navigator.imu = s.imu.errors;
+    o.navigator.year = s.year;
+    o.navigator.mag_noise_nT = 1.0;
+    o.imu_period_s = 1.0 / s.trajectory.rate_Hz;
     auto field = std::make_shared<mag::MainField>(w.main_field);
     const char* names[] = {"mag + fixes", "mag only", "INS only"};
     for (int k = 0; k < 3; ++k) {
-      lanes_[k].name = names[k];
-      lanes_[k].use_mag = k < 2;
-      lanes_[k].use_fixes = k == 0;
-      lanes_[k].nav = std::make_unique<engine::Navigator>(start, o, w.maps, field);
+      Lane& l = lanes_[k];
+      l.name = names[k];
+      l.use_mag = k < 2;
+      l.use_fixes = k == 0;
+      l.engine = std::make_unique<engine::Engine>(start, o, w.maps, field);
+      l.engine->setAids(false, true, true);  // GNSS (the fixes) until it is lost; no compensation yet
     }
   }
 
   void imu(const ImuSample& m) override {
-    for (Lane& l : lanes_) l.nav->imu(m);
+    for (Lane& l : lanes_) l.engine->push(m);
   }
 
   void truth(const TruthSample& t, const Vec3&, const ins::NavState&, std::size_t leg) override {
@@ -110,56 +98,54 @@ class DemoSink : public sim::SimulationSink {
     tr.v_eb_n = t.v_eb_n;
     tr.q_n_b = t.q_n_b;
     for (Lane& l : lanes_) {
-      const ins::NavError e = ins::navError(tr, l.nav->state());
+      const engine::Navigator& nav = l.engine->navigator();
+      const ins::NavError e = ins::navError(tr, nav.state());
       l.errors.add(e.dp_n.x(), e.dp_n.y());
       Vec<9> x;
       x << e.dp_n, e.dv_n, e.psi;
-      const Mat<9, 9> P = l.nav->P().topLeftCorner<9, 9>();
+      const Mat<9, 9> P = nav.P().topLeftCorner<9, 9>();
       l.nees.add(x.dot(P.ldlt().solve(x)));
     }
     if (csv_) {
-      const Lane& l = lanes_[0];
-      const ins::NavState& x = l.nav->state();
+      const engine::Navigator& nav = lanes_[0].engine->navigator();
+      const ins::NavState& x = nav.state();
       const Vec3 eul = geo::dcmToEuler(x.C_n_b()) * c::kRadToDeg;
-      const filter::StateVec sd = l.nav->sigma();
+      const filter::StateVec sd = nav.sigma();
       const ins::NavError e = ins::navError(tr, x);
       *csv_ << t.t.seconds() << ',' << x.lla.lat_rad * c::kRadToDeg << ',' << x.lla.lon_rad * c::kRadToDeg << ','
             << x.lla.h_m << ',' << x.v_eb_n.x() << ',' << x.v_eb_n.y() << ',' << x.v_eb_n.z() << ',' << eul.x() << ','
             << eul.y() << ',' << eul.z() << ',' << sd[0] << ',' << sd[1] << ',' << sd[2] << ',' << e.dp_n.x() << ','
-            << e.dp_n.y() << ',' << e.dp_n.z() << ',' << l.nav->magBias() << '\n';
+            << e.dp_n.y() << ',' << e.dp_n.z() << ',' << nav.magBias() << '\n';
     }
   }
 
   void baro(const BaroSample& b, double, double) override {
-    for (Lane& l : lanes_) l.baro.add(l.nav->baro(b), false);
+    for (Lane& l : lanes_) l.engine->push(b);
   }
 
-  void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms&) override { scalar_ = s; }
+  void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms&) override {
+    if (!lost_ && in_box_) box_scalar_.push_back(s.value_nT);
+    for (Lane& l : lanes_) {
+      const std::uint64_t before = l.engine->accounting().count(engine::Sensor::kScalarMag, engine::Outcome::kFused) +
+                                   l.engine->accounting().count(engine::Sensor::kScalarMag, engine::Outcome::kGate);
+      l.engine->push(s);
+      pending_nis_[&l - lanes_] = before;
+    }
+  }
 
   void vectorMag(const VectorMagSample& v, const Vec3&, const Vec3&) override {
-    // The scalar sample of the same time arrived just before.
-    if (!lost_) {
-      if (in_box_) {
-        box_t_.push_back(v.t);
-        box_flux_.push_back(v.B_b_nT);
-        box_scalar_.push_back(scalar_.value_nT);
-      }
-      return;
-    }
-    if (!compensator_) return;
-    const auto o = compensator_->push(v.t, v.B_b_nT, scalar_.value_nT);
-    if (!o) return;
+    if (!lost_ && in_box_) box_flux_.push_back(v.B_b_nT);
     for (Lane& l : lanes_) {
-      if (!l.use_mag) continue;
-      const auto r = l.nav->scalarMag(o->compensated_nT);
-      l.mag.add(r, l.nav->lastOffMap());
-      if (r.accepted || r.reason == filter::RejectReason::kGate) l.nis.add(r.nis);
+      l.engine->push(v);
+      const auto& a = l.engine->accounting();
+      const std::uint64_t now =
+          a.count(engine::Sensor::kScalarMag, engine::Outcome::kFused) + a.count(engine::Sensor::kScalarMag, engine::Outcome::kGate);
+      if (now > pending_nis_[&l - lanes_]) l.nis.add(l.engine->lastMagReport().nis);
     }
   }
 
   void fix(const PositionFix& f) override {
-    for (Lane& l : lanes_)
-      if (!lost_ || l.use_fixes) l.fix.add(l.nav->fix(f), false);
+    for (Lane& l : lanes_) l.engine->push(f);
   }
 
   void markBox(bool in) { in_box_ = in; }
@@ -177,7 +163,8 @@ class DemoSink : public sim::SimulationSink {
   void loseGnss(Time t) {
     lost_ = true;
     loss_t_ = t;
-    const auto n = static_cast<Eigen::Index>(box_flux_.size());
+    for (Lane& l : lanes_) l.engine->setAids(l.use_mag, l.use_fixes, true);
+    const auto n = static_cast<Eigen::Index>(std::min(box_flux_.size(), box_scalar_.size()));
     VecX x(n), y(n), z(n), m(n);
     for (Eigen::Index i = 0; i < n; ++i) {
       const auto k = static_cast<std::size_t>(i);
@@ -195,23 +182,24 @@ class DemoSink : public sim::SimulationSink {
       return;
     }
     fit_ = *fit;
-    auto comp = mag::TlCompensator::create(o.model, fit->coef, Time::fromSeconds(1.0 / s_.scalar_mag.rate_Hz), false);
-    if (comp) compensator_ = std::make_unique<mag::TlCompensator>(std::move(*comp));
+    for (Lane& l : lanes_)
+      if (l.use_mag)
+        if (auto r = l.engine->setCompensation(o.model, fit->coef, Time::fromSeconds(1.0 / s_.scalar_mag.rate_Hz), false);
+            !r)
+          fit_error_ = r.error().message;
   }
 
   const sim::Scenario& s_;
   const sim::SimulationWorld& w_;
   Lane lanes_[3];
+  std::uint64_t pending_nis_[3] = {0, 0, 0};
   std::size_t box_item_ = kNone;
   bool in_box_ = false, lost_ = false;
   Time loss_t_;
-  ScalarMagSample scalar_;
-  std::vector<Time> box_t_;
   std::vector<Vec3> box_flux_;
   std::vector<double> box_scalar_;
   mag::TlFit fit_;
   std::string fit_error_;
-  std::unique_ptr<mag::TlCompensator> compensator_;
   std::ofstream* csv_ = nullptr;
 };
 
@@ -243,6 +231,25 @@ std::string num(double v) {
   return s.str();
 }
 
+std::string accountingJson(const engine::Accounting& a) {
+  std::ostringstream j;
+  j << "{";
+  for (int k = 0; k < static_cast<int>(engine::Sensor::kCount); ++k) {
+    const auto sensor = static_cast<engine::Sensor>(k);
+    j << (k ? ", " : "") << "\"" << engine::toString(sensor) << "\": {\"fused\": "
+      << a.count(sensor, engine::Outcome::kFused) << ", \"rejected\": {";
+    bool first = true;
+    for (int o = 1; o < static_cast<int>(engine::Outcome::kCount); ++o) {
+      const auto outcome = static_cast<engine::Outcome>(o);
+      j << (first ? "" : ", ") << "\"" << engine::toString(outcome) << "\": " << a.count(sensor, outcome);
+      first = false;
+    }
+    j << "}}";
+  }
+  j << "}";
+  return j.str();
+}
+
 std::string laneJson(const Lane& l, const char* indent) {
   std::ostringstream j;
   const auto nb = l.nees.bounds95();
@@ -255,11 +262,7 @@ std::string laneJson(const Lane& l, const char* indent) {
     << indent << "\"nees_dof\": 9,\n"
     << indent << "\"nees_bounds\": [" << num(nb.first) << ", " << num(nb.second) << "],\n"
     << indent << "\"nis_mean\": " << (l.nis.count() ? num(l.nis.mean()) : "null") << ",\n"
-    << indent << "\"samples\": {\"scalar_mag\": {\"fused\": " << l.mag.fused << ", \"rejected\": {\"chi2_gate\": "
-    << l.mag.gated << ", \"off_map\": " << l.mag.off_map << ", \"other\": " << l.mag.other
-    << "}}, \"position_fix\": {\"fused\": " << l.fix.fused << ", \"rejected\": {\"chi2_gate\": " << l.fix.gated
-    << ", \"other\": " << l.fix.other << "}}, \"baro\": {\"fused\": " << l.baro.fused
-    << ", \"rejected\": {\"chi2_gate\": " << l.baro.gated << ", \"other\": " << l.baro.other << "}}}";
+    << indent << "\"samples\": " << accountingJson(l.engine->accounting());
   return j.str();
 }
 
@@ -324,9 +327,14 @@ void run(const DemoArgs& a) {
                 l.nis.count() ? num(l.nis.mean()).c_str() : "-");
   }
   const Lane& m = demo.lane(1);
-  std::printf("\nmag only: %llu magnetometer samples fused, %llu gated, %llu off the map\n",
-              static_cast<unsigned long long>(m.mag.fused), static_cast<unsigned long long>(m.mag.gated),
-              static_cast<unsigned long long>(m.mag.off_map));
+  const engine::Accounting& acc = m.engine->accounting();
+  using engine::Outcome;
+  using engine::Sensor;
+  std::printf("\nmag only: %llu magnetometer samples fused, %llu gated, %llu off the map, %llu before calibration\n",
+              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kFused)),
+              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kGate)),
+              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kOffMap)),
+              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kDisabled)));
   std::printf("NEES(9) 95 %% interval for the mean: %.2f .. %.2f; CRLB: not computed yet\n", m.nees.bounds95().first,
               m.nees.bounds95().second);
 

@@ -1,0 +1,112 @@
+#include "magvis/engine/engine.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "magvis/io/scenario_file.hpp"
+#include "magvis/mag/synthetic_map.hpp"
+#include "magvis/sim/flight_simulator.hpp"
+
+namespace magvis::engine {
+
+namespace {
+
+struct Recorded {
+  std::vector<Sample> samples;
+  ins::NavState start;
+  sim::SimulationWorld world;
+  sim::Scenario scenario;
+};
+
+// 300 s of the default plan at 100 Hz, every stream recorded in time order.
+Recorded record() {
+  auto sc = io::readScenario(std::string(MAGVIS_SOURCE_DIR) + "/scenarios/default.yaml");
+  EXPECT_TRUE(sc.ok());
+  sim::Scenario s = *sc;
+  s.duration_s = 300.0;
+  s.trajectory.rate_Hz = 100.0;
+  s.truth_rate_Hz = 10.0;
+  auto map = mag::synthesizeMap(s.map.synthetic);
+  auto w = sim::buildWorld(s, *map, mag::MainField::dipoleFallback(), "synthetic");
+  struct Sink : sim::SimulationSink {
+    std::vector<Sample>* out;
+    void imu(const ImuSample& m) override { out->emplace_back(m); }
+    void scalarMag(const ScalarMagSample& m, const sim::ScalarMagTerms&) override { out->emplace_back(m); }
+    void vectorMag(const VectorMagSample& m, const Vec3&, const Vec3&) override { out->emplace_back(m); }
+    void baro(const BaroSample& b, double, double) override { out->emplace_back(b); }
+    void fix(const PositionFix& f) override { out->emplace_back(f); }
+  } sink;
+  Recorded r{{}, sim::FlightSynthesizer(w->route, s.trajectory).truth(), *w, s};
+  sink.out = &r.samples;
+  EXPECT_TRUE(sim::simulate(s, *w, sink).ok());
+  return r;
+}
+
+}  // namespace
+
+// GIVEN a recorded flight with bad samples mixed in (NaN IMU, a repeated IMU
+// time, a NaN scalar, an unpaired scalar, a NaN fix)
+// WHEN it is pushed through the engine
+// THEN each bad sample is rejected with its reason, every sample is counted
+// exactly once, a solution comes out per fused IMU sample, and the run goes on.
+TEST(Engine, EverySampleIsAccountedForAndBadOnesAreRejected) {
+  const Recorded r = record();
+  EngineOptions o;
+  o.imu_period_s = 0.01;
+  o.navigator.imu = r.scenario.imu.errors;
+  Engine e(r.start, o, r.world.maps, std::make_shared<mag::MainField>(r.world.main_field));
+  ASSERT_TRUE(e.setCompensation(mag::TlModel{mag::TlTerms{}, 50000.0, mag::TlDerivative::kBackward},
+                                r.world.tl_coefficients, Time::fromSeconds(0.1), false)
+                  .ok());
+  std::uint64_t solutions = 0;
+  e.onSolution([&](const Solution&) { ++solutions; });
+  std::array<std::uint64_t, static_cast<std::size_t>(Sensor::kCount)> pushed{};
+  int imu_seen = 0, scalar_seen = 0;
+  bool extra_scalar_done = false;
+  for (const Sample& s0 : r.samples) {
+    Sample s = s0;
+    if (auto* m = std::get_if<ImuSample>(&s)) {
+      ++imu_seen;
+      if (imu_seen == 1000) m->dv_b.x() = std::numeric_limits<double>::quiet_NaN();
+    }
+    if (auto* m = std::get_if<ScalarMagSample>(&s)) {
+      ++scalar_seen;
+      if (scalar_seen == 500) m->value_nT = std::numeric_limits<double>::infinity();
+    }
+    if (auto* f = std::get_if<PositionFix>(&s); f && f->t.seconds() > 100.0 && f->t.seconds() < 101.5)
+      f->lat_rad = std::numeric_limits<double>::quiet_NaN();
+    e.push(s);
+    ++pushed[s.index()];
+    if (imu_seen == 2000 && std::holds_alternative<ImuSample>(s)) {
+      e.push(s);  // the same IMU sample again: a time reversal
+      ++pushed[0];
+    }
+    if (!extra_scalar_done && scalar_seen == 800 && std::holds_alternative<VectorMagSample>(s)) {
+      // A scalar sample with no vector partner, between two magnetometer epochs.
+      ScalarMagSample lone;
+      lone.t = std::get<VectorMagSample>(s).t + Time::fromSeconds(0.05);
+      lone.value_nT = 50000.0;
+      e.push(lone);
+      ++pushed[1];
+      extra_scalar_done = true;
+    }
+  }
+  const Accounting& a = e.accounting();
+  for (std::size_t k = 0; k < pushed.size(); ++k)
+    EXPECT_EQ(a.total(static_cast<Sensor>(k)), pushed[k]) << toString(static_cast<Sensor>(k));
+  EXPECT_EQ(a.count(Sensor::kImu, Outcome::kNonFinite), 1u);
+  EXPECT_EQ(a.count(Sensor::kImu, Outcome::kTimeReversal), 1u);
+  EXPECT_EQ(a.count(Sensor::kScalarMag, Outcome::kNonFinite), 1u);
+  EXPECT_EQ(a.count(Sensor::kScalarMag, Outcome::kNotCompensated), 1u);
+  EXPECT_EQ(a.count(Sensor::kPositionFix, Outcome::kNonFinite), 1u);
+  EXPECT_EQ(solutions, a.count(Sensor::kImu, Outcome::kFused));
+  EXPECT_GT(a.count(Sensor::kScalarMag, Outcome::kFused), 2900u);
+  // The run went on to the end with a sane solution.
+  EXPECT_NEAR(e.navigator().state().t.seconds(), 300.0, 1e-9);
+  EXPECT_LT(e.navigator().sigma().head<2>().norm(), 20.0);
+}
+
+}  // namespace magvis::engine
