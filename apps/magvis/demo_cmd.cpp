@@ -21,6 +21,7 @@
 
 #include "cli_util.hpp"
 #include "magvis/core/constants.hpp"
+#include "magvis/engine/crlb.hpp"
 #include "magvis/engine/engine.hpp"
 #include "magvis/eval/metrics.hpp"
 #include "magvis/geo/attitude.hpp"
@@ -82,6 +83,8 @@ class DemoSink : public sim::SimulationSink {
       l.engine = std::make_unique<engine::Engine>(start, o, w.maps, field);
       l.engine->setAids(false, true, true);  // GNSS (the fixes) until it is lost; no compensation yet
     }
+    crlb_ = std::make_unique<engine::Crlb>(o.navigator, w.maps);
+    dt_ = 1.0 / s.trajectory.rate_Hz;
   }
 
   void imu(const ImuSample& m) override {
@@ -91,7 +94,10 @@ class DemoSink : public sim::SimulationSink {
   void truth(const TruthSample& t, const Vec3&, const ins::NavState&, std::size_t leg) override {
     const std::size_t item = w_.route.legs[std::min(leg, w_.route.legs.size() - 1)].item;
     if (!lost_ && box_item_ != kNone && item > box_item_) loseGnss(t.t);
+    if (t.t.nanoseconds() > 0) crlb_->truth(t, dt_);
     if (!lost_ || t.t.nanoseconds() % 1000000000 != 0) return;
+    crlb_sum2_ += crlb_->horizontal() * crlb_->horizontal();
+    ++crlb_n_;
     ins::NavState tr;
     tr.t = t.t;
     tr.lla = {t.lat_rad, t.lon_rad, t.h_m};
@@ -121,6 +127,7 @@ class DemoSink : public sim::SimulationSink {
 
   void baro(const BaroSample& b, double, double) override {
     for (Lane& l : lanes_) l.engine->push(b);
+    crlb_->baro();
   }
 
   void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms&) override {
@@ -135,6 +142,7 @@ class DemoSink : public sim::SimulationSink {
 
   void vectorMag(const VectorMagSample& v, const Vec3&, const Vec3&) override {
     if (!lost_ && in_box_) box_flux_.push_back(v.B_b_nT);
+    if (lost_ && fit_error_.empty()) crlb_->magnetometer();
     for (Lane& l : lanes_) {
       l.engine->push(v);
       const auto& a = l.engine->accounting();
@@ -146,7 +154,10 @@ class DemoSink : public sim::SimulationSink {
 
   void fix(const PositionFix& f) override {
     for (Lane& l : lanes_) l.engine->push(f);
+    if (!lost_) crlb_->positionFix(f.cov_ned_m2);
   }
+  /// The bound on the mag-only lane's horizontal DRMS after the GNSS loss.
+  double crlbDrms() const { return crlb_n_ ? std::sqrt(crlb_sum2_ / static_cast<double>(crlb_n_)) : std::nan(""); }
 
   void markBox(bool in) { in_box_ = in; }
   void setCsv(std::ofstream* csv) { csv_ = csv; }
@@ -201,6 +212,9 @@ class DemoSink : public sim::SimulationSink {
   mag::TlFit fit_;
   std::string fit_error_;
   std::ofstream* csv_ = nullptr;
+  std::unique_ptr<engine::Crlb> crlb_;
+  double dt_ = 0.01, crlb_sum2_ = 0.0;
+  std::size_t crlb_n_ = 0;
 };
 
 // The box flag follows the truth's plan item (set from the truth callback's leg).
@@ -335,18 +349,19 @@ void run(const DemoArgs& a) {
               static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kGate)),
               static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kOffMap)),
               static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kDisabled)));
-  std::printf("NEES(9) 95 %% interval for the mean: %.2f .. %.2f; CRLB: not computed yet\n", m.nees.bounds95().first,
-              m.nees.bounds95().second);
+  std::printf("NEES(9) 95 %% interval for the mean: %.2f .. %.2f\n", m.nees.bounds95().first, m.nees.bounds95().second);
+  std::printf("mag only: CRLB DRMS %.1f m (the same model at the truth); filter DRMS / CRLB %.2f; free INS / filter %.1f\n",
+              demo.crlbDrms(), m.errors.drms() / demo.crlbDrms(), demo.lane(2).errors.drms() / m.errors.drms());
 
   std::ofstream j(a.out + "/summary.json");
   const Lane& top = demo.lane(0);
   j << "{\n  \"scenario\": \"" << s.name << "\",\n  \"seed\": " << s.seed << ",\n  \"aiding\": \"mag + fixes\",\n"
     << laneJson(top, "  ") << ",\n  \"ins_drms_m\": " << num(demo.lane(2).errors.drms())
-    << ",\n  \"crlb_drms_m\": null,\n  \"duration_s\": " << num(sum->duration_s)
+    << ",\n  \"crlb_drms_m\": null,\n  \"crlb_note\": \"the CRLB is computed for the mag-only lane: mag_only.crlb_drms_m\",\n  \"duration_s\": " << num(sum->duration_s)
     << ",\n  \"evaluated_from_s\": " << num(demo.lossTime().seconds()) << ",\n  \"wall_s\": " << num(wall)
     << ",\n  \"realtime_factor\": " << num(sum->duration_s / wall) << ",\n  \"tolles_lawson\": {\"improvement_ratio\": "
     << num(fit.improvement_ratio) << ", \"std_after_nT\": " << num(fit.std_after_nT) << "},\n  \"mag_only\": {\n"
-    << laneJson(m, "    ") << "\n  },\n  \"ins_only\": {\n"
+    << laneJson(m, "    ") << ",\n    \"crlb_drms_m\": " << num(demo.crlbDrms()) << "\n  },\n  \"ins_only\": {\n"
     << laneJson(demo.lane(2), "    ") << "\n  }\n}\n";
   if (!j) fail(a.out + "/summary.json: write failed");
   std::printf("wrote %s/summary.json and %s/solution.csv\n", a.out.c_str(), a.out.c_str());

@@ -1,0 +1,72 @@
+#include "magvis/engine/crlb.hpp"
+
+#include <cmath>
+
+#include "magvis/filter/measurements.hpp"
+#include "magvis/ins/pinson.hpp"
+
+namespace magvis::engine {
+
+namespace st = filter::st;
+
+Crlb::Crlb(const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps)
+    : o_(o), maps_(std::move(maps)), kf_(initialCovariance(o)), noise_(ins::pinsonNoise(o.imu)) {
+  // The same bias model as the navigator (navigator.cpp).
+  const ins::ImuErrorSi e = ins::toSi(o.imu);
+  if (noise_.accel_bias_sigma <= 0.0) noise_.accel_bias_sigma = e.accel_bias_turn_on;
+  if (noise_.gyro_bias_sigma <= 0.0) noise_.gyro_bias_sigma = e.gyro_bias_turn_on;
+}
+
+void Crlb::truth(const TruthSample& t, double dt_s) {
+  truth_ = t;
+  f_n_sum_ += t.q_n_b.toRotationMatrix() * t.f_ib_b * dt_s;
+  dt_sum_ += dt_s;
+  if (o_.propagation == CovariancePropagation::kEveryImu) propagate();
+}
+
+void Crlb::propagate() {
+  if (dt_sum_ <= 0.0) return;
+  ins::PinsonPoint p;
+  p.lat_rad = truth_.lat_rad;
+  p.h_m = truth_.h_m;
+  p.v_eb_n = truth_.v_eb_n;
+  p.f_ib_n = f_n_sum_ / dt_sum_;
+  p.C_n_b = truth_.q_n_b.toRotationMatrix();
+  const auto d15 = ins::pinsonDiscrete(p, noise_, dt_sum_, ins::Discretization::kTrapezoidal);
+  filter::StateMat Phi = filter::StateMat::Identity(), Qd = filter::StateMat::Zero();
+  Phi.topLeftCorner<15, 15>() = d15.Phi;
+  Qd.topLeftCorner<15, 15>() = d15.Qd;
+  const double am = std::exp(-dt_sum_ / o_.mag_bias_tau_s), ab = std::exp(-dt_sum_ / o_.baro_bias_tau_s);
+  Phi(st::kMagBias.idx, st::kMagBias.idx) = am;
+  Phi(st::kBaroBias.idx, st::kBaroBias.idx) = ab;
+  Qd(st::kMagBias.idx, st::kMagBias.idx) = o_.mag_bias_sigma_nT * o_.mag_bias_sigma_nT * (1.0 - am * am);
+  Qd(st::kBaroBias.idx, st::kBaroBias.idx) = o_.baro_bias_sigma_m * o_.baro_bias_sigma_m * (1.0 - ab * ab);
+  kf_.predict(Phi, Qd);
+  f_n_sum_.setZero();
+  dt_sum_ = 0.0;
+}
+
+void Crlb::magnetometer() {
+  propagate();
+  const geo::Lla p{truth_.lat_rad, truth_.lon_rad, truth_.h_m};
+  const auto m = filter::scalarMagMeasurement(0.0, p, 0.0, *maps_, o_.mag_noise_nT);
+  if (!m.valid) return;
+  (void)kf_.update<1>(Vec<1>::Zero(), m.H, m.R, 0.0);
+}
+
+void Crlb::positionFix(const Mat3& cov) {
+  propagate();
+  Mat<3, st::kDim> H = Mat<3, st::kDim>::Zero();
+  H.block<3, 3>(0, st::kPos.idx).setIdentity();
+  (void)kf_.update<3>(Vec3::Zero(), H, cov, 0.0);
+}
+
+void Crlb::baro() {
+  propagate();
+  const auto m = filter::baroMeasurement(0.0, geo::Lla{truth_.lat_rad, truth_.lon_rad, truth_.h_m}, 0.0, o_.baro_noise_m);
+  (void)kf_.update<1>(Vec<1>::Zero(), m.H, m.R, 0.0);
+}
+
+double Crlb::horizontal() const { return std::sqrt(kf_.P()(0, 0) + kf_.P()(1, 1)); }
+
+}  // namespace magvis::engine
