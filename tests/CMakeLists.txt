@@ -148,3 +148,10 @@ add_test(NAME app_demo_short
   COMMAND sh -c "$<TARGET_FILE:magvis> demo --duration 900 -o ${SIM_CLI_DIR}/demo && test -s ${SIM_CLI_DIR}/demo/summary.json && grep -q '\"drms_m\"' ${SIM_CLI_DIR}/demo/summary.json && test -s ${SIM_CLI_DIR}/demo/solution.csv && echo files-ok")
 set_tests_properties(app_demo_short PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "improvement ratio ([2-9][0-9]|[1-9][0-9][0-9]+)\\.[0-9].*mag \\+ fixes +[0-4]\\.[0-9] .*files-ok")
+
+# `magvis run` replays a simulated flight: in-flight calibration on the box,
+# the level fixed against the map, then magnetometer-only navigation.
+add_test(NAME app_run_replays_a_simulated_flight
+  COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/run.h5 --duration 900 -q >/dev/null && $<TARGET_FILE:magvis> run ${SIM_CLI_DIR}/run.h5 --calibrate 284.1:718.1 --mag-from 718.1 --fixes-until 718.1 -o ${SIM_CLI_DIR}/run_out && test -s ${SIM_CLI_DIR}/run_out/summary.json && echo files-ok")
+set_tests_properties(app_run_replays_a_simulated_flight PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "imu +fused 360000\n.*scalar_mag +fused 18[0-9][0-9],.*accuracy +DRMS [0-9]\\.[0-9]+ m.*files-ok")

@@ -20,7 +20,9 @@
 #include <vector>
 
 #include "cli_util.hpp"
+#include "run_eval.hpp"
 #include "magvis/core/constants.hpp"
+#include "magvis/engine/calibration.hpp"
 #include "magvis/engine/crlb.hpp"
 #include "magvis/engine/engine.hpp"
 #include "magvis/eval/metrics.hpp"
@@ -50,13 +52,21 @@ struct DemoArgs {
   double imu_rate_Hz = 100.0;
 };
 
+// The fit options of the in-flight calibration: backward differences, so the
+// streaming compensation has no latency.
+mag::TlFitOptions calibrationOptions(const sim::Scenario& s) {
+  mag::TlFitOptions o;
+  o.band.fs_Hz = s.scalar_mag.rate_Hz;
+  o.model.derivative = mag::TlDerivative::kBackward;
+  return o;
+}
+
 // One engine with its evaluation after the GNSS loss.
 struct Lane {
   std::string name;
   bool use_mag = false, use_fixes = false;
   std::unique_ptr<engine::Engine> engine;
-  eval::HorizontalErrors errors;
-  eval::ChiSquareMean nees{9}, nis{1};
+  RunEvaluation eval;
 };
 
 class DemoSink : public sim::SimulationSink {
@@ -103,15 +113,7 @@ class DemoSink : public sim::SimulationSink {
     tr.lla = {t.lat_rad, t.lon_rad, t.h_m};
     tr.v_eb_n = t.v_eb_n;
     tr.q_n_b = t.q_n_b;
-    for (Lane& l : lanes_) {
-      const engine::Navigator& nav = l.engine->navigator();
-      const ins::NavError e = ins::navError(tr, nav.state());
-      l.errors.add(e.dp_n.x(), e.dp_n.y());
-      Vec<9> x;
-      x << e.dp_n, e.dv_n, e.psi;
-      const Mat<9, 9> P = nav.P().topLeftCorner<9, 9>();
-      l.nees.add(x.dot(P.ldlt().solve(x)));
-    }
+    for (Lane& l : lanes_) l.eval.add(t, l.engine->navigator());
     if (csv_) {
       const engine::Navigator& nav = lanes_[0].engine->navigator();
       const ins::NavState& x = nav.state();
@@ -131,7 +133,7 @@ class DemoSink : public sim::SimulationSink {
   }
 
   void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms&) override {
-    if (!lost_ && in_box_) box_scalar_.push_back(s.value_nT);
+    last_scalar_ = s.value_nT;
     for (Lane& l : lanes_) {
       const std::uint64_t before = l.engine->accounting().count(engine::Sensor::kScalarMag, engine::Outcome::kFused) +
                                    l.engine->accounting().count(engine::Sensor::kScalarMag, engine::Outcome::kGate);
@@ -141,14 +143,14 @@ class DemoSink : public sim::SimulationSink {
   }
 
   void vectorMag(const VectorMagSample& v, const Vec3&, const Vec3&) override {
-    if (!lost_ && in_box_) box_flux_.push_back(v.B_b_nT);
+    if (!lost_ && in_box_) calibration_.add(v.t, v.B_b_nT, last_scalar_, lanes_[0].engine->navigator().state().lla);
     if (lost_ && fit_error_.empty()) crlb_->magnetometer();
     for (Lane& l : lanes_) {
       l.engine->push(v);
       const auto& a = l.engine->accounting();
       const std::uint64_t now =
           a.count(engine::Sensor::kScalarMag, engine::Outcome::kFused) + a.count(engine::Sensor::kScalarMag, engine::Outcome::kGate);
-      if (now > pending_nis_[&l - lanes_]) l.nis.add(l.engine->lastMagReport().nis);
+      if (now > pending_nis_[&l - lanes_]) l.eval.nis.add(l.engine->lastMagReport().nis);
     }
   }
 
@@ -165,6 +167,7 @@ class DemoSink : public sim::SimulationSink {
   bool lost() const { return lost_; }
   Time lossTime() const { return loss_t_; }
   const mag::TlFit& fit() const { return fit_; }
+  double level() const { return level_; }
   const std::string& fitError() const { return fit_error_; }
   std::size_t boxItem() const { return box_item_; }
 
@@ -175,29 +178,21 @@ class DemoSink : public sim::SimulationSink {
     lost_ = true;
     loss_t_ = t;
     for (Lane& l : lanes_) l.engine->setAids(l.use_mag, l.use_fixes, true);
-    const auto n = static_cast<Eigen::Index>(std::min(box_flux_.size(), box_scalar_.size()));
-    VecX x(n), y(n), z(n), m(n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      x[i] = box_flux_[k].x();
-      y[i] = box_flux_[k].y();
-      z[i] = box_flux_[k].z();
-      m[i] = box_scalar_[k];
-    }
-    mag::TlFitOptions o;
-    o.band.fs_Hz = s_.scalar_mag.rate_Hz;
-    o.model.derivative = mag::TlDerivative::kBackward;  // no latency in the real-time path
-    auto fit = mag::fitTollesLawson(x, y, z, m, o);
-    if (!fit) {
-      fit_error_ = fit.error().message;
+    auto r = calibration_.finish(w_.main_field, s_.year, *w_.maps);
+    if (!r) {
+      fit_error_ = r.error().message;
       return;
     }
-    fit_ = *fit;
+    fit_ = r->fit;
+    level_ = r->level_offset_nT;
+    const mag::TlFitOptions& o = calibration_.options();
     for (Lane& l : lanes_)
-      if (l.use_mag)
-        if (auto r = l.engine->setCompensation(o.model, fit->coef, Time::fromSeconds(1.0 / s_.scalar_mag.rate_Hz), false);
-            !r)
-          fit_error_ = r.error().message;
+      if (l.use_mag) {
+        if (auto ok = l.engine->setCompensation(o.model, fit_.coef, Time::fromSeconds(1.0 / s_.scalar_mag.rate_Hz), false);
+            !ok)
+          fit_error_ = ok.error().message;
+        l.engine->setMagBias(level_);
+      }
   }
 
   const sim::Scenario& s_;
@@ -207,8 +202,8 @@ class DemoSink : public sim::SimulationSink {
   std::size_t box_item_ = kNone;
   bool in_box_ = false, lost_ = false;
   Time loss_t_;
-  std::vector<Vec3> box_flux_;
-  std::vector<double> box_scalar_;
+  engine::InFlightCalibration calibration_{Time::fromSeconds(0.0), Time::fromSeconds(1e9), calibrationOptions(s_)};
+  double last_scalar_ = 0.0, level_ = 0.0;
   mag::TlFit fit_;
   std::string fit_error_;
   std::ofstream* csv_ = nullptr;
@@ -237,48 +232,11 @@ class BoxTracker : public sim::SimulationSink {
   const sim::SimulationWorld& w_;
 };
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
-
-std::string accountingJson(const engine::Accounting& a) {
-  std::ostringstream j;
-  j << "{";
-  for (int k = 0; k < static_cast<int>(engine::Sensor::kCount); ++k) {
-    const auto sensor = static_cast<engine::Sensor>(k);
-    j << (k ? ", " : "") << "\"" << engine::toString(sensor) << "\": {\"fused\": "
-      << a.count(sensor, engine::Outcome::kFused) << ", \"rejected\": {";
-    bool first = true;
-    for (int o = 1; o < static_cast<int>(engine::Outcome::kCount); ++o) {
-      const auto outcome = static_cast<engine::Outcome>(o);
-      j << (first ? "" : ", ") << "\"" << engine::toString(outcome) << "\": " << a.count(sensor, outcome);
-      first = false;
-    }
-    j << "}}";
-  }
-  j << "}";
-  return j.str();
-}
-
 std::string laneJson(const Lane& l, const char* indent) {
-  std::ostringstream j;
-  const auto nb = l.nees.bounds95();
-  j << indent << "\"drms_m\": " << num(l.errors.drms()) << ",\n"
-    << indent << "\"cep50_m\": " << num(l.errors.cep(50.0)) << ",\n"
-    << indent << "\"cep95_m\": " << num(l.errors.cep(95.0)) << ",\n"
-    << indent << "\"max_err_m\": " << num(l.errors.max()) << ",\n"
-    << indent << "\"final_err_m\": " << num(l.errors.final()) << ",\n"
-    << indent << "\"nees_mean\": " << num(l.nees.mean()) << ",\n"
-    << indent << "\"nees_dof\": 9,\n"
-    << indent << "\"nees_bounds\": [" << num(nb.first) << ", " << num(nb.second) << "],\n"
-    << indent << "\"nis_mean\": " << (l.nis.count() ? num(l.nis.mean()) : "null") << ",\n"
-    << indent << "\"samples\": " << accountingJson(l.engine->accounting());
-  return j.str();
+  return evaluationJson(l.eval, l.engine->accounting(), indent);
 }
+
+std::string num(double v) { return jsonNumber(v); }
 
 void run(const DemoArgs& a) {
   auto sc = a.scenario.empty() ? io::parseScenario(kDefaultScenarioYaml, "scenarios/default.yaml (embedded)")
@@ -328,17 +286,18 @@ void run(const DemoArgs& a) {
   std::printf("magvis demo: %s, seed %llu, %.0f s of flight (IMU %.0f Hz) in %.1f s of computing (%.0fx real time)\n",
               s.name.c_str(), static_cast<unsigned long long>(s.seed), sum->duration_s, a.imu_rate_Hz, wall,
               sum->duration_s / wall);
-  std::printf("calibration box: %zu samples, improvement ratio %.1f (std %.2f -> %.3f nT), condition %.3g\n",
-              fit.samples, fit.improvement_ratio, fit.std_before_nT, fit.std_after_nT, fit.condition_number_excited);
+  std::printf("calibration box: %zu samples, improvement ratio %.1f (std %.2f -> %.3f nT), condition %.3g, level %.1f nT\n",
+              fit.samples, fit.improvement_ratio, fit.std_before_nT, fit.std_after_nT, fit.condition_number_excited,
+              demo.level());
   std::printf("GNSS lost at %.1f s; evaluated over the %.0f s after it at 1 Hz\n\n", demo.lossTime().seconds(),
               sum->duration_s - demo.lossTime().seconds());
   std::printf("%-12s %9s %9s %9s %9s %9s %10s %9s\n", "aiding", "DRMS m", "CEP50 m", "CEP95 m", "max m", "final m",
               "NEES(9)", "mag NIS");
   for (int k = 0; k < 3; ++k) {
     const Lane& l = demo.lane(k);
-    std::printf("%-12s %9.1f %9.1f %9.1f %9.1f %9.1f %10.2f %9s\n", l.name.c_str(), l.errors.drms(), l.errors.cep(50),
-                l.errors.cep(95), l.errors.max(), l.errors.final(), l.nees.mean(),
-                l.nis.count() ? num(l.nis.mean()).c_str() : "-");
+    std::printf("%-12s %9.1f %9.1f %9.1f %9.1f %9.1f %10.2f %9s\n", l.name.c_str(), l.eval.errors.drms(),
+                l.eval.errors.cep(50), l.eval.errors.cep(95), l.eval.errors.max(), l.eval.errors.final(),
+                l.eval.nees.mean(), l.eval.nis.count() ? num(l.eval.nis.mean()).c_str() : "-");
   }
   const Lane& m = demo.lane(1);
   const engine::Accounting& acc = m.engine->accounting();
@@ -349,14 +308,14 @@ void run(const DemoArgs& a) {
               static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kGate)),
               static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kOffMap)),
               static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kDisabled)));
-  std::printf("NEES(9) 95 %% interval for the mean: %.2f .. %.2f\n", m.nees.bounds95().first, m.nees.bounds95().second);
+  std::printf("NEES(9) 95 %% interval for the mean: %.2f .. %.2f\n", m.eval.nees.bounds95().first, m.eval.nees.bounds95().second);
   std::printf("mag only: CRLB DRMS %.1f m (the same model at the truth); filter DRMS / CRLB %.2f; free INS / filter %.1f\n",
-              demo.crlbDrms(), m.errors.drms() / demo.crlbDrms(), demo.lane(2).errors.drms() / m.errors.drms());
+              demo.crlbDrms(), m.eval.errors.drms() / demo.crlbDrms(), demo.lane(2).eval.errors.drms() / m.eval.errors.drms());
 
   std::ofstream j(a.out + "/summary.json");
   const Lane& top = demo.lane(0);
   j << "{\n  \"scenario\": \"" << s.name << "\",\n  \"seed\": " << s.seed << ",\n  \"aiding\": \"mag + fixes\",\n"
-    << laneJson(top, "  ") << ",\n  \"ins_drms_m\": " << num(demo.lane(2).errors.drms())
+    << laneJson(top, "  ") << ",\n  \"ins_drms_m\": " << num(demo.lane(2).eval.errors.drms())
     << ",\n  \"crlb_drms_m\": null,\n  \"crlb_note\": \"the CRLB is computed for the mag-only lane: mag_only.crlb_drms_m\",\n  \"duration_s\": " << num(sum->duration_s)
     << ",\n  \"evaluated_from_s\": " << num(demo.lossTime().seconds()) << ",\n  \"wall_s\": " << num(wall)
     << ",\n  \"realtime_factor\": " << num(sum->duration_s / wall) << ",\n  \"tolles_lawson\": {\"improvement_ratio\": "

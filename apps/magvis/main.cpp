@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   magvis::app::addCompensate(app);
   magvis::app::addSimulate(app);
   magvis::app::addDemo(app);
+  magvis::app::addRun(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -10,5 +10,6 @@ void addCalibrate(CLI::App& app);
 void addCompensate(CLI::App& app);
 void addSimulate(CLI::App& app);
 void addDemo(CLI::App& app);
+void addRun(CLI::App& app);
 
 }  // namespace magvis::app

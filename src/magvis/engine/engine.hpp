@@ -93,6 +93,8 @@ class Engine {
   void onSolution(std::function<void(const Solution&)> f) { on_solution_ = std::move(f); }
   /// Sets (or replaces) the Tolles-Lawson compensation of the scalar magnetometer.
   Result<void> setCompensation(const mag::TlModel& model, const VecX& coef, Time period, bool use_scalar_as_bt);
+  /// Seeds the navigator's magnetic bias estimate [nT].
+  void setMagBias(double b_nT) { nav_.setMagBias(b_nT); }
   /// Switches aids on or off (e.g. GNSS lost).
   void setAids(bool use_mag, bool use_fixes, bool use_baro);
 

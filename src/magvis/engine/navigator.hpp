@@ -62,6 +62,9 @@ class Navigator {
   /// 1σ of every error state [SI].
   filter::StateVec sigma() const;
   const filter::StateMat& P() const { return kf_.P(); }
+  /// Sets the magnetic bias estimate (e.g. the compensation level from an
+  /// in-flight calibration); its uncertainty stays as it is.
+  void setMagBias(double b_nT) { b_mag_ = b_nT; }
   const Vec3& accelBias() const { return b_a_; }
   const Vec3& gyroBias() const { return b_g_; }
   double magBias() const { return b_mag_; }

@@ -1,0 +1,249 @@
+// `magvis run FLIGHT.h5 -o OUT/`: replays a recorded flight through the
+// engine in time order (closed loop on the raw IMU) and, when the file has the
+// truth, evaluates the solution against it.
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include "cli_util.hpp"
+#include "magvis/core/constants.hpp"
+#include "magvis/engine/calibration.hpp"
+#include "magvis/engine/engine.hpp"
+#include "magvis/geo/attitude.hpp"
+#include "magvis/io/flight_reader.hpp"
+#include "magvis/io/map_file.hpp"
+#include "magvis/io/tl_coefficients.hpp"
+#include "magvis/mag/tolles_lawson.hpp"
+#include "run_eval.hpp"
+#include "subcommands.hpp"
+
+namespace magvis::app {
+
+namespace {
+
+namespace c = magvis::constants;
+
+[[noreturn]] void fail(const std::string& msg) { app::fail("run", msg); }
+
+struct RunArgs {
+  std::string flight, out = "magvis-run", map, tl, calibrate;
+  double fixes_until_s = -1.0;  // < 0: fixes throughout
+  double mag_from_s = 0.0;
+  bool no_fixes = false, no_mag = false;
+};
+
+std::pair<double, double> parseSpan(const std::string& s) {
+  const auto colon = s.find(':');
+  if (colon == std::string::npos) fail("--calibrate '" + s + "': expected t0:t1 [s]");
+  try {
+    return {std::stod(s.substr(0, colon)), std::stod(s.substr(colon + 1))};
+  } catch (const std::exception&) {
+    fail("--calibrate '" + s + "': expected t0:t1 [s]");
+  }
+}
+
+void run(const RunArgs& a) {
+  auto fl = io::readFlight(a.flight);
+  if (!fl)
+    fail(fl.error().message +
+         "\n(`magvis run` replays magvis-flight files; MagNav.jl/SGL flat files are read by calibrate/compensate)");
+  const io::RecordedFlight& f = *fl;
+  if (f.truth.empty()) fail(a.flight + ": no /truth: the initial state is taken from it");
+  if (f.imu.size() < 2) fail(a.flight + ": fewer than 2 IMU samples");
+
+  // Map and main field.
+  std::optional<mag::Map> map_opt;
+  std::string map_source;
+  if (!a.map.empty()) {
+    auto m = io::readMap(a.map);
+    if (!m) fail(m.error().message);
+    map_opt = std::move(*m);
+    map_source = a.map;
+  } else if (f.map) {
+    map_opt = f.map;
+    map_source = a.flight + " /map";
+  } else {
+    fail(a.flight + ": no /map in the file: give --map");
+  }
+  const mag::Map& map = *map_opt;
+  double hi = map.grid().alt_m;
+  for (const auto& t : f.truth) hi = std::max(hi, t.h_m);
+  std::vector<double> levels;
+  for (double h = map.grid().alt_m; h < hi + 200.0; h += 100.0) levels.push_back(h);
+  if (levels.size() < 2) levels.push_back(map.grid().alt_m + 100.0);
+  auto stack = mag::MapStack::build(map, levels);
+  if (!stack) fail(map_source + ": " + stack.error().message);
+  std::string warning;
+  auto field = mag::loadMainField(f.scenario.main_field, &warning);
+  if (!field) fail("main field: " + field.error().message);
+  if (!warning.empty()) std::fprintf(stderr, "magvis run: warning: %s\n", warning.c_str());
+
+  engine::EngineOptions o;
+  o.navigator.imu = f.scenario.imu.errors;
+  o.navigator.year = f.scenario.year;
+  o.imu_period_s = f.imu[1].t.seconds() - f.imu[0].t.seconds();
+  ins::NavState start;
+  start.t = f.truth.front().t;
+  start.lla = {f.truth.front().lat_rad, f.truth.front().lon_rad, f.truth.front().h_m};
+  start.v_eb_n = f.truth.front().v_eb_n;
+  start.q_n_b = f.truth.front().q_n_b;
+  const auto maps = std::make_shared<const mag::MapStack>(std::move(*stack));
+  engine::Engine e(start, o, maps, std::make_shared<mag::MainField>(*field));
+
+  // Tolles-Lawson compensation: a coefficient file, or a fit on a segment.
+  const Time mag_period = Time::fromSeconds(1.0 / f.scenario.scalar_mag.rate_Hz);
+  std::string tl_source = "none (the scalar is taken as compensated)";
+  if (!a.tl.empty()) {
+    auto coef = io::readTlCoefficients(a.tl);
+    if (!coef) fail(coef.error().message);
+    if (std::abs(coef->rate_Hz / f.scenario.scalar_mag.rate_Hz - 1.0) > 5e-3)
+      fail(a.tl + ": coefficients for " + std::to_string(coef->rate_Hz) + " Hz, the flight's magnetometer runs at " +
+           std::to_string(f.scenario.scalar_mag.rate_Hz) + " Hz");
+    if (auto r = e.setCompensation(coef->model, coef->fit.coef, mag_period, coef->use_scalar_as_bt); !r)
+      fail(a.tl + ": " + r.error().message);
+    tl_source = a.tl;
+  }
+  // In flight: fitted when the segment ends, with the level fixed against the map.
+  std::optional<engine::InFlightCalibration> calibration;
+  if (!a.calibrate.empty()) {
+    const auto [t0, t1] = parseSpan(a.calibrate);
+    if (a.no_mag || a.mag_from_s < t1)
+      fail("--calibrate " + a.calibrate + " needs the magnetometer to start after the segment: --mag-from " +
+           std::to_string(t1) + " or later");
+    mag::TlFitOptions fo;
+    fo.band.fs_Hz = f.scenario.scalar_mag.rate_Hz;
+    fo.model.derivative = mag::TlDerivative::kBackward;  // no latency in the real-time path
+    calibration.emplace(Time::fromSeconds(t0), Time::fromSeconds(t1), fo);
+    tl_source = "fitted in flight on " + a.calibrate + " s";
+  }
+  const mag::MapStack& maps_ref = *maps;
+
+  ::mkdir(a.out.c_str(), 0755);
+  std::ofstream csv(a.out + "/solution.csv");
+  if (!csv) fail(a.out + "/solution.csv: cannot open for writing");
+  csv.precision(10);
+  csv << "t_s,lat_deg,lon_deg,h_m,vn,ve,vd,roll_deg,pitch_deg,yaw_deg,sigma_n_m,sigma_e_m,sigma_d_m,health\n";
+  // Solutions at 10 Hz into the CSV.
+  e.onSolution([&](const engine::Solution& s) {
+    if (s.t.nanoseconds() % 100000000 != 0) return;
+    const Vec3 eul = geo::dcmToEuler(s.state.C_n_b()) * c::kRadToDeg;
+    csv << s.t.seconds() << ',' << s.state.lla.lat_rad * c::kRadToDeg << ',' << s.state.lla.lon_rad * c::kRadToDeg
+        << ',' << s.state.lla.h_m << ',' << s.state.v_eb_n.x() << ',' << s.state.v_eb_n.y() << ','
+        << s.state.v_eb_n.z() << ',' << eul.x() << ',' << eul.y() << ',' << eul.z() << ',' << s.sigma[0] << ','
+        << s.sigma[1] << ',' << s.sigma[2] << ',' << s.health << '\n';
+  });
+
+  RunEvaluation ev;
+  std::size_t next_truth = 0;
+  const auto t_start = std::chrono::steady_clock::now();
+  const auto order = io::mergeInTimeOrder(f);
+  bool fixes_on = !a.no_fixes, mag_on = !a.no_mag && a.mag_from_s <= 0.0;
+  double last_scalar = 0.0;
+  e.setAids(mag_on, fixes_on, true);
+  for (const io::RecordedSample& r : order) {
+    const double t = r.t.seconds();
+    if (fixes_on && a.fixes_until_s >= 0.0 && t > a.fixes_until_s) {
+      fixes_on = false;
+      e.setAids(mag_on, false, true);
+    }
+    if (!mag_on && !a.no_mag && t >= a.mag_from_s) {
+      mag_on = true;
+      e.setAids(true, fixes_on, true);
+    }
+    using K = io::RecordedSample::Kind;
+    switch (r.kind) {
+      case K::kImu: e.push(f.imu[r.index]); break;
+      case K::kBaro: e.push(f.baro[r.index]); break;
+      case K::kScalarMag:
+        last_scalar = f.scalar_mag[r.index].value_nT;
+        e.push(f.scalar_mag[r.index]);
+        break;
+      case K::kVectorMag:
+        if (calibration) {
+          if (calibration->due(r.t)) {
+            auto cal = calibration->finish(*field, f.scenario.year, maps_ref);
+            if (!cal) fail(a.flight + " (--calibrate " + a.calibrate + "): " + cal.error().message);
+            if (auto ok = e.setCompensation(calibration->options().model, cal->fit.coef, mag_period, false); !ok)
+              fail(ok.error().message);
+            e.setMagBias(cal->level_offset_nT);
+            std::ostringstream d;
+            d << "fitted in flight on " << a.calibrate << " s: improvement ratio " << cal->fit.improvement_ratio
+              << ", level " << cal->level_offset_nT << " nT";
+            tl_source = d.str();
+          } else {
+            calibration->add(r.t, f.vector_mag[r.index].B_b_nT, last_scalar, e.navigator().state().lla);
+          }
+        }
+        e.push(f.vector_mag[r.index]);
+        break;
+      case K::kFix: e.push(f.fixes[r.index]); break;
+    }
+    if (r.kind == K::kImu) {
+      // Truth at 1 Hz, at the navigator's current time.
+      while (next_truth < f.truth.size() && f.truth[next_truth].t < r.t) ++next_truth;
+      if (next_truth < f.truth.size() && f.truth[next_truth].t == r.t && r.t.nanoseconds() % 1000000000 == 0)
+        ev.add(f.truth[next_truth], e.navigator());
+    }
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  const double duration = f.imu.back().t.seconds() - f.imu.front().t.seconds() + o.imu_period_s;
+  const engine::Accounting& acc = e.accounting();
+  using engine::Outcome;
+  using engine::Sensor;
+  std::printf("flight        %s: %.1f s, IMU %.4g Hz (closed loop on the raw IMU)\n", a.flight.c_str(), duration,
+              1.0 / o.imu_period_s);
+  std::printf("map           %s\n", map_source.c_str());
+  std::printf("compensation  %s\n", tl_source.c_str());
+  std::printf("processed in  %.2f s (%.0fx real time)\n", wall, duration / wall);
+  for (int k = 0; k < static_cast<int>(Sensor::kCount); ++k) {
+    const auto s = static_cast<Sensor>(k);
+    std::printf("%-13s fused %llu", engine::toString(s), static_cast<unsigned long long>(acc.count(s, Outcome::kFused)));
+    for (int oc = 1; oc < static_cast<int>(Outcome::kCount); ++oc)
+      if (acc.count(s, static_cast<Outcome>(oc)))
+        std::printf(", %s %llu", engine::toString(static_cast<Outcome>(oc)),
+                    static_cast<unsigned long long>(acc.count(s, static_cast<Outcome>(oc))));
+    std::printf("\n");
+  }
+  std::printf("accuracy      DRMS %.2f m, CEP50 %.2f m, CEP95 %.2f m, max %.2f m, final %.2f m, NEES(9) %.2f\n",
+              ev.errors.drms(), ev.errors.cep(50), ev.errors.cep(95), ev.errors.max(), ev.errors.final(),
+              ev.nees.mean());
+  std::ofstream j(a.out + "/summary.json");
+  j << "{\n  \"flight\": \"" << a.flight << "\",\n" << evaluationJson(ev, acc, "  ")
+    << ",\n  \"ins_drms_m\": null,\n  \"crlb_drms_m\": null,\n  \"duration_s\": " << jsonNumber(duration)
+    << ",\n  \"wall_s\": " << jsonNumber(wall) << ",\n  \"realtime_factor\": " << jsonNumber(duration / wall)
+    << "\n}\n";
+  if (!j) fail(a.out + "/summary.json: write failed");
+  std::printf("wrote %s/summary.json and %s/solution.csv\n", a.out.c_str(), a.out.c_str());
+}
+
+}  // namespace
+
+void addRun(CLI::App& app) {
+  auto a = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "run",
+      "Replay a recorded flight (magvis-flight file from `magvis simulate`) through the engine: the strapdown\n"
+      "INS on the raw IMU, closed loop, aided by the magnetometer (on the map), the barometer and position\n"
+      "fixes, in time order. With the truth in the file, prints and writes the accuracy (OUT/summary.json),\n"
+      "and the solution at 10 Hz (OUT/solution.csv). Every input sample is counted as fused or rejected.");
+  cmd->add_option("FLIGHT", a->flight, "Flight file (.h5, magvis-flight)")->required();
+  cmd->add_option("-o,--output", a->out, "Output folder")->capture_default_str();
+  cmd->add_option("--map", a->map, "Anomaly map (.h5 or CSV folder); default: the one in the flight file");
+  auto* tl = cmd->add_option("--tl", a->tl, "Tolles-Lawson coefficient file (from `magvis calibrate`)");
+  cmd->add_option("--calibrate", a->calibrate, "Fit Tolles-Lawson coefficients on this segment t0:t1 [s] first")
+      ->excludes(tl);
+  cmd->add_option("--fixes-until", a->fixes_until_s, "Stop using position fixes after this time [s] (GNSS loss)");
+  cmd->add_option("--mag-from", a->mag_from_s, "Start using the magnetometer at this time [s]");
+  cmd->add_flag("--no-fixes", a->no_fixes, "Do not use position fixes");
+  cmd->add_flag("--no-mag", a->no_mag, "Do not use the magnetometer");
+  cmd->callback([a] { run(*a); });
+}
+
+}  // namespace magvis::app
