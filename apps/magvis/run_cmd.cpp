@@ -19,6 +19,7 @@
 #include "magvis/geo/attitude.hpp"
 #include "magvis/io/flight_reader.hpp"
 #include "magvis/io/map_file.hpp"
+#include "magvis/io/solution_writer.hpp"
 #include "magvis/io/tl_coefficients.hpp"
 #include "magvis/mag/tolles_lawson.hpp"
 #include "run_eval.hpp"
@@ -126,18 +127,24 @@ void run(const RunArgs& a) {
   const mag::MapStack& maps_ref = *maps;
 
   ::mkdir(a.out.c_str(), 0755);
-  std::ofstream csv(a.out + "/solution.csv");
-  if (!csv) fail(a.out + "/solution.csv: cannot open for writing");
-  csv.precision(10);
-  csv << "t_s,lat_deg,lon_deg,h_m,vn,ve,vd,roll_deg,pitch_deg,yaw_deg,sigma_n_m,sigma_e_m,sigma_d_m,health\n";
-  // Solutions at 10 Hz into the CSV.
+  // Every solution into HDF5; the CSV at 10 Hz.
+  const auto every = static_cast<std::size_t>(std::max(1.0, std::round(0.1 / o.imu_period_s)));
+  auto writer = io::SolutionWriter::create(a.out + "/solution.h5", a.out + "/solution.csv", every);
+  if (!writer) fail(writer.error().message);
+  Result<void> write_status;
   e.onSolution([&](const engine::Solution& s) {
-    if (s.t.nanoseconds() % 100000000 != 0) return;
-    const Vec3 eul = geo::dcmToEuler(s.state.C_n_b()) * c::kRadToDeg;
-    csv << s.t.seconds() << ',' << s.state.lla.lat_rad * c::kRadToDeg << ',' << s.state.lla.lon_rad * c::kRadToDeg
-        << ',' << s.state.lla.h_m << ',' << s.state.v_eb_n.x() << ',' << s.state.v_eb_n.y() << ','
-        << s.state.v_eb_n.z() << ',' << eul.x() << ',' << eul.y() << ',' << eul.z() << ',' << s.sigma[0] << ','
-        << s.sigma[1] << ',' << s.sigma[2] << ',' << s.health << '\n';
+    io::SolutionRow row;
+    row.t = s.t;
+    row.lat_rad = s.state.lla.lat_rad;
+    row.lon_rad = s.state.lla.lon_rad;
+    row.h_m = s.state.lla.h_m;
+    row.v_eb_n = s.state.v_eb_n;
+    row.euler_rad = geo::dcmToEuler(s.state.C_n_b());
+    row.sigma = s.sigma.head<9>();
+    row.mag_bias_nT = s.mag_bias_nT;
+    row.health = s.health;
+    if (write_status)
+      if (auto r = (*writer)->write(row); !r) write_status = r;
   });
 
   RunEvaluation ev;
@@ -193,6 +200,8 @@ void run(const RunArgs& a) {
     }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  if (!write_status) fail(write_status.error().message);
+  if (auto r = (*writer)->finish(); !r) fail(r.error().message);
   const double duration = f.imu.back().t.seconds() - f.imu.front().t.seconds() + o.imu_period_s;
   const engine::Accounting& acc = e.accounting();
   using engine::Outcome;
@@ -220,7 +229,8 @@ void run(const RunArgs& a) {
     << ",\n  \"wall_s\": " << jsonNumber(wall) << ",\n  \"realtime_factor\": " << jsonNumber(duration / wall)
     << "\n}\n";
   if (!j) fail(a.out + "/summary.json: write failed");
-  std::printf("wrote %s/summary.json and %s/solution.csv\n", a.out.c_str(), a.out.c_str());
+  std::printf("wrote %s/summary.json, %s/solution.h5 (%zu solutions) and %s/solution.csv\n", a.out.c_str(),
+              a.out.c_str(), (*writer)->rows(), a.out.c_str());
 }
 
 }  // namespace
@@ -232,7 +242,8 @@ void addRun(CLI::App& app) {
       "Replay a recorded flight (magvis-flight file from `magvis simulate`) through the engine: the strapdown\n"
       "INS on the raw IMU, closed loop, aided by the magnetometer (on the map), the barometer and position\n"
       "fixes, in time order. With the truth in the file, prints and writes the accuracy (OUT/summary.json),\n"
-      "and the solution at 10 Hz (OUT/solution.csv). Every input sample is counted as fused or rejected.");
+      "the solution at every IMU sample (OUT/solution.h5) and at 10 Hz (OUT/solution.csv). Every input sample\n"
+      "is counted as fused or rejected by reason.");
   cmd->add_option("FLIGHT", a->flight, "Flight file (.h5, magvis-flight)")->required();
   cmd->add_option("-o,--output", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--map", a->map, "Anomaly map (.h5 or CSV folder); default: the one in the flight file");

@@ -1,0 +1,47 @@
+#pragma once
+// Navigation solution files: HDF5 at every solution (chunked, never held in
+// memory whole) and CSV decimated for a quick look.
+//   /solution  t_s lat_rad lon_rad h_m vn ve vd roll pitch yaw
+//              sigma_n_m sigma_e_m sigma_d_m sigma_vn sigma_ve sigma_vd
+//              sigma_roll sigma_pitch sigma_yaw mag_bias_nT health
+// (σ's are the filter's 1σ; attitude in rad; health the engine's flags.)
+// CSV: the same columns with angles in degrees.
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "magvis/core/eigen.hpp"
+#include "magvis/core/result.hpp"
+#include "magvis/core/time.hpp"
+#include "magvis/io/h5.hpp"
+
+namespace magvis::io {
+
+struct SolutionRow {
+  Time t;
+  double lat_rad = 0.0, lon_rad = 0.0, h_m = 0.0;
+  Vec3 v_eb_n = Vec3::Zero();
+  Vec3 euler_rad = Vec3::Zero();   ///< roll, pitch, yaw
+  Vec<9> sigma = Vec<9>::Zero();   ///< position [m], velocity [m/s], tilt [rad]
+  double mag_bias_nT = 0.0;
+  std::uint32_t health = 0;
+};
+
+class SolutionWriter {
+ public:
+  /// HDF5 at `h5_path`; CSV at `csv_path` keeping every `csv_every`-th row (0: no CSV).
+  static Result<std::unique_ptr<SolutionWriter>> create(const std::string& h5_path, const std::string& csv_path,
+                                                        std::size_t csv_every);
+  Result<void> write(const SolutionRow& r);
+  Result<void> finish();
+  std::size_t rows() const { return rows_; }
+
+ private:
+  SolutionWriter(H5File f, std::unique_ptr<H5RowWriter> w) : file_(std::move(f)), h5_(std::move(w)) {}
+  H5File file_;
+  std::unique_ptr<H5RowWriter> h5_;
+  std::ofstream csv_;
+  std::size_t csv_every_ = 0, rows_ = 0;
+};
+
+}  // namespace magvis::io
