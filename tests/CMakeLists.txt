@@ -18,7 +18,7 @@ magvis_test(mag_butterworth_test SOURCES mag/butterworth_test.cpp DEPS magvis::m
 magvis_test(mag_tolles_lawson_test SOURCES mag/tolles_lawson_test.cpp
   DEPS magvis::mag magvis::io magvis::sim magvis_test_support)
 target_link_options(mag_tolles_lawson_test PRIVATE -Wl,--wrap=malloc)
-magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io)
+magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io magvis_test_support)
 magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
 magvis_test(io_config_test SOURCES io/config_test.cpp DEPS magvis::io)
 magvis_test(io_tl_coefficients_test SOURCES io/tl_coefficients_test.cpp DEPS magvis::io)

@@ -12,30 +12,7 @@
 
 // Counts operator new calls, to show H5RowWriter::append allocates nothing on
 // the C++ heap (HDF5 itself allocates with malloc, only when a chunk is written).
-// The whole unaligned family is replaced so every pointer is freed by the
-// allocator that made it (AddressSanitizer checks this); GCC cannot see that
-// the replaced new and delete pair malloc with free.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::size_t g_news = 0;
-}  // namespace
-void* operator new(std::size_t n) {
-  ++g_news;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  ++g_news;
-  return std::malloc(n ? n : 1);
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+#include "support/alloc_hook.hpp"
 
 namespace magvis::io {
 
@@ -156,13 +133,13 @@ TEST_F(H5RowWriterTest, AppendsTenThousandRowsInChunksAndReadsBackExactly) {
     ASSERT_TRUE(w) << w.error().message;
     EXPECT_EQ(w->columns(), kCols);
     double row[kCols];
-    const std::size_t news_before = g_news;
+    const std::size_t news_before = magvis::test::g_allocations;
     for (std::size_t i = 0; i < kRows; ++i) {
       for (std::size_t c = 0; c < kCols; ++c) row[c] = static_cast<double>(i * 10 + c);
       auto r = w->append(row);
       ASSERT_TRUE(r) << r.error().message;
     }
-    EXPECT_EQ(g_news, news_before) << "append allocated";
+    EXPECT_EQ(magvis::test::g_allocations, news_before) << "append allocated";
     EXPECT_EQ(w->rows(), kRows);
     auto r = w->flush();
     ASSERT_TRUE(r) << r.error().message;

@@ -12,37 +12,14 @@
 #include "support/shared_dir.hpp"
 
 // Counts heap allocations, to show the streaming compensator makes none per
-// sample: operator new here, and malloc (Eigen's allocator) through the linker's
-// --wrap=malloc on this test executable.
-// GCC cannot see that the replaced operator new and delete pair malloc with free.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::size_t g_allocations = 0;
-}  // namespace
+// sample: operator new (support/alloc_hook.hpp), and malloc (Eigen's
+// allocator) through the linker's --wrap=malloc on this test executable.
+#include "support/alloc_hook.hpp"
 extern "C" void* __real_malloc(std::size_t n);
 extern "C" void* __wrap_malloc(std::size_t n) {
-  ++g_allocations;
+  ++magvis::test::g_allocations;
   return __real_malloc(n);
 }
-// The whole unaligned family is replaced, so that every pointer is freed by
-// the allocator that made it (AddressSanitizer checks this).
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  ++g_allocations;
-  return std::malloc(n ? n : 1);
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace magvis::mag {
 
@@ -545,7 +522,7 @@ TEST(TlCompensator, NoHeapAllocationPerSample) {
     auto comp = TlCompensator::create(model, sim::exampleTlCoefficients(), Time::fromSeconds(0.1), false);
     ASSERT_TRUE(comp.ok());
     double sink = 0.0;
-    const std::size_t before = g_allocations;
+    const std::size_t before = magvis::test::g_allocations;
     for (Eigen::Index i = 0; i < v.t_s.size(); ++i) {
       // Includes a gap and a bad sample: the restart paths allocate nothing either.
       const double t = v.t_s[i] + (i > 1000 ? 1.0 : 0.0);
@@ -554,14 +531,14 @@ TEST(TlCompensator, NoHeapAllocationPerSample) {
         sink += o->compensated_nT;
     }
     if (auto o = comp->flush()) sink += o->compensated_nT;
-    EXPECT_EQ(g_allocations - before, 0u) << toString(scheme);
+    EXPECT_EQ(magvis::test::g_allocations - before, 0u) << toString(scheme);
     EXPECT_TRUE(std::isfinite(sink));
   }
   // The hook sees Eigen's allocations (so the zero above means something).
-  const std::size_t before = g_allocations;
+  const std::size_t before = magvis::test::g_allocations;
   const VecX probe = VecX::Constant(1000, 1.0);
   asm volatile("" : : "g"(probe.data()) : "memory");  // keep the allocation
-  EXPECT_GE(g_allocations - before, 1u);
+  EXPECT_GE(magvis::test::g_allocations - before, 1u);
   EXPECT_EQ(probe.sum(), 1000.0);
 }
 

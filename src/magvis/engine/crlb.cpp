@@ -10,12 +10,7 @@ namespace magvis::engine {
 namespace st = filter::st;
 
 Crlb::Crlb(const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps)
-    : o_(o), maps_(std::move(maps)), kf_(initialCovariance(o)), noise_(ins::pinsonNoise(o.imu)) {
-  // The same bias model as the navigator (navigator.cpp).
-  const ins::ImuErrorSi e = ins::toSi(o.imu);
-  if (noise_.accel_bias_sigma <= 0.0) noise_.accel_bias_sigma = e.accel_bias_turn_on;
-  if (noise_.gyro_bias_sigma <= 0.0) noise_.gyro_bias_sigma = e.gyro_bias_turn_on;
-}
+    : o_(o), maps_(std::move(maps)), kf_(initialCovariance(o)), noise_(filterNoise(o)) {}
 
 void Crlb::truth(const TruthSample& t, double dt_s) {
   truth_ = t;
@@ -32,16 +27,8 @@ void Crlb::propagate() {
   p.v_eb_n = truth_.v_eb_n;
   p.f_ib_n = f_n_sum_ / dt_sum_;
   p.C_n_b = truth_.q_n_b.toRotationMatrix();
-  const auto d15 = ins::pinsonDiscrete(p, noise_, dt_sum_, ins::Discretization::kTrapezoidal);
-  filter::StateMat Phi = filter::StateMat::Identity(), Qd = filter::StateMat::Zero();
-  Phi.topLeftCorner<15, 15>() = d15.Phi;
-  Qd.topLeftCorner<15, 15>() = d15.Qd;
-  const double am = std::exp(-dt_sum_ / o_.mag_bias_tau_s), ab = std::exp(-dt_sum_ / o_.baro_bias_tau_s);
-  Phi(st::kMagBias.idx, st::kMagBias.idx) = am;
-  Phi(st::kBaroBias.idx, st::kBaroBias.idx) = ab;
-  Qd(st::kMagBias.idx, st::kMagBias.idx) = o_.mag_bias_sigma_nT * o_.mag_bias_sigma_nT * (1.0 - am * am);
-  Qd(st::kBaroBias.idx, st::kBaroBias.idx) = o_.baro_bias_sigma_m * o_.baro_bias_sigma_m * (1.0 - ab * ab);
-  kf_.predict(Phi, Qd);
+  const auto d = errorStateDiscrete(p, noise_, o_, dt_sum_);
+  kf_.predict(d.Phi, d.Qd);
   f_n_sum_.setZero();
   dt_sum_ = 0.0;
 }

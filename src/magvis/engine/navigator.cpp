@@ -23,6 +23,30 @@ filter::StateMat initialCovariance(const NavigatorOptions& o) {
   return d.asDiagonal();
 }
 
+ins::PinsonNoise filterNoise(const NavigatorOptions& o) {
+  ins::PinsonNoise n = ins::pinsonNoise(o.imu);
+  const ins::ImuErrorSi e = ins::toSi(o.imu);
+  if (n.accel_bias_sigma <= 0.0) n.accel_bias_sigma = e.accel_bias_turn_on;
+  if (n.gyro_bias_sigma <= 0.0) n.gyro_bias_sigma = e.gyro_bias_turn_on;
+  return n;
+}
+
+ins::Discrete<st::kDim> errorStateDiscrete(const ins::PinsonPoint& p, const ins::PinsonNoise& n,
+                                           const NavigatorOptions& o, double dt) {
+  const auto d15 = ins::pinsonDiscrete(p, n, dt, ins::Discretization::kTrapezoidal);
+  ins::Discrete<st::kDim> d;
+  d.Phi.setIdentity();
+  d.Qd.setZero();
+  d.Phi.topLeftCorner<15, 15>() = d15.Phi;
+  d.Qd.topLeftCorner<15, 15>() = d15.Qd;
+  const double am = std::exp(-dt / o.mag_bias_tau_s), ab = std::exp(-dt / o.baro_bias_tau_s);
+  d.Phi(st::kMagBias.idx, st::kMagBias.idx) = am;
+  d.Phi(st::kBaroBias.idx, st::kBaroBias.idx) = ab;
+  d.Qd(st::kMagBias.idx, st::kMagBias.idx) = o.mag_bias_sigma_nT * o.mag_bias_sigma_nT * (1.0 - am * am);
+  d.Qd(st::kBaroBias.idx, st::kBaroBias.idx) = o.baro_bias_sigma_m * o.baro_bias_sigma_m * (1.0 - ab * ab);
+  return d;
+}
+
 Navigator::Navigator(const ins::NavState& initial, const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps,
                      std::shared_ptr<const mag::MainField> main_field)
     : o_(o),
@@ -30,14 +54,7 @@ Navigator::Navigator(const ins::NavState& initial, const NavigatorOptions& o, st
       field_(std::move(main_field)),
       ins_(initial),
       kf_(initialCovariance(o)),
-      noise_(ins::pinsonNoise(o.imu)) {
-  // The turn-on biases are random constants in P0; the filter models the
-  // in-run part as FOGM (or, without in-run figures, keeps a small FOGM so the
-  // biases stay observable and P positive).
-  const ins::ImuErrorSi e = ins::toSi(o.imu);
-  if (noise_.accel_bias_sigma <= 0.0) noise_.accel_bias_sigma = e.accel_bias_turn_on;
-  if (noise_.gyro_bias_sigma <= 0.0) noise_.gyro_bias_sigma = e.gyro_bias_turn_on;
-}
+      noise_(filterNoise(o)) {}
 
 void Navigator::imu(const ImuSample& s) {
   ins_.step(ins::removeBias(s, b_a_, b_g_));
@@ -55,19 +72,11 @@ void Navigator::propagate() {
   p.v_eb_n = x.v_eb_n;
   p.f_ib_n = f_n_sum_ / dt_sum_;
   p.C_n_b = x.C_n_b();
-  const auto d15 = ins::pinsonDiscrete(p, noise_, dt_sum_, ins::Discretization::kTrapezoidal);
-  filter::StateMat Phi = filter::StateMat::Identity(), Qd = filter::StateMat::Zero();
-  Phi.topLeftCorner<15, 15>() = d15.Phi;
-  Qd.topLeftCorner<15, 15>() = d15.Qd;
-  const double am = std::exp(-dt_sum_ / o_.mag_bias_tau_s), ab = std::exp(-dt_sum_ / o_.baro_bias_tau_s);
-  Phi(st::kMagBias.idx, st::kMagBias.idx) = am;
-  Phi(st::kBaroBias.idx, st::kBaroBias.idx) = ab;
-  Qd(st::kMagBias.idx, st::kMagBias.idx) = o_.mag_bias_sigma_nT * o_.mag_bias_sigma_nT * (1.0 - am * am);
-  Qd(st::kBaroBias.idx, st::kBaroBias.idx) = o_.baro_bias_sigma_m * o_.baro_bias_sigma_m * (1.0 - ab * ab);
-  kf_.predict(Phi, Qd);
+  const auto d = errorStateDiscrete(p, noise_, o_, dt_sum_);
+  kf_.predict(d.Phi, d.Qd);
   // The bias estimates decay with their Gauss-Markov model.
-  b_mag_ *= am;
-  b_baro_ *= ab;
+  b_mag_ *= d.Phi(st::kMagBias.idx, st::kMagBias.idx);
+  b_baro_ *= d.Phi(st::kBaroBias.idx, st::kBaroBias.idx);
   f_n_sum_.setZero();
   dt_sum_ = 0.0;
 }

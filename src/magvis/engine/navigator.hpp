@@ -46,6 +46,16 @@ struct NavigatorOptions {
 /// The initial covariance the options describe.
 filter::StateMat initialCovariance(const NavigatorOptions& o);
 
+/// The filter's INS noise model: white noise from ARW/VRW and FOGM biases from
+/// the in-run figures, or (a grade without in-run figures) FOGM with the turn-on
+/// σ, so the biases stay observable and P positive.
+ins::PinsonNoise filterNoise(const NavigatorOptions& o);
+
+/// Φ and Q_d of the 17-state error model over dt [s], linearized at p: the
+/// Pinson 15 (trapezoidal discretization) and the two FOGM biases (exact).
+ins::Discrete<filter::st::kDim> errorStateDiscrete(const ins::PinsonPoint& p, const ins::PinsonNoise& n,
+                                                   const NavigatorOptions& o, double dt_s);
+
 class Navigator {
  public:
   Navigator(const ins::NavState& initial, const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps,

@@ -111,16 +111,8 @@ void ImuSynthesizer::updateTruth() {
 
 ImuSample ImuSynthesizer::next() {
   const double dt = dt_.seconds();
-  const double h = dt / substeps_;
   y_.segment<6>(4).setZero();
-  for (int i = 0; i < substeps_; ++i) {
-    const double t = t_ + i * h;
-    const State k1 = derivative(t, y_);
-    const State k2 = derivative(t + 0.5 * h, y_ + 0.5 * h * k1);
-    const State k3 = derivative(t + 0.5 * h, y_ + 0.5 * h * k2);
-    const State k4 = derivative(t + h, y_ + h * k3);
-    y_ += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  }
+  rk4Integrate(y_, t_, dt, substeps_, [this](double t, const State& y) { return derivative(t, y); });
   ++k_;
   t_ = static_cast<double>(k_) * dt;
   updateTruth();

@@ -53,6 +53,20 @@ struct KinematicRates {
 KinematicRates kinematicRates(double L, double h, double V, double Vdot, double gam, double gamdot, double psi,
                               double psidot, const Vec3& euler, const Vec3& euler_rate);
 
+/// `substeps` classical Runge-Kutta steps of y' = f(t, y) from t0 over dt.
+template <typename State, typename F>
+void rk4Integrate(State& y, double t0, double dt, int substeps, const F& f) {
+  const double h = dt / substeps;
+  for (int i = 0; i < substeps; ++i) {
+    const double t = t0 + i * h;
+    const State k1 = f(t, y);
+    const State k2 = f(t + 0.5 * h, State(y + 0.5 * h * k1));
+    const State k3 = f(t + 0.5 * h, State(y + 0.5 * h * k2));
+    const State k4 = f(t + h, State(y + h * k3));
+    y += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+}
+
 /// Bank angle [rad] of a coordinated turn at load factor n (n = 1/cos φ).
 double bankForLoadFactor(double n);
 
