@@ -246,36 +246,34 @@ void MagnavExportWriter::vectorMag(const VectorMagSample& v, const Vec3&, const 
 Result<FlatColumns> readMagnetometerColumns(const std::string& path, const std::string& flux,
                                             const std::string& scalar) {
   const std::vector<std::string> names{flux + "_x", flux + "_y", flux + "_z", scalar};
-  {
-    auto f = H5File::open(path);
-    if (!f) return f.error();
-    auto fmt = f->readStringAttribute("/", "format");
-    if (!fmt || *fmt != kFormat) return readFlatColumns(path, names);
-    auto v = f->read("/vector_mag");
-    auto s = f->read("/scalar_mag");
-    if (!v) return v.error();
-    if (!s) return s.error();
-    if (v->dims.size() != 2 || v->dims[1] < 4 || s->dims.size() != 2 || s->dims[1] < 2 || v->dims[0] != s->dims[0])
-      return Error{path + ": /vector_mag and /scalar_mag do not have the magvis-flight layout"};
-    const auto n = static_cast<Eigen::Index>(v->dims[0]);
-    const std::size_t vc = v->dims[1], sc = s->dims[1];
-    FlatColumns out;
-    out.path = path;
-    out.tt.resize(n);
-    VecX x(n), y(n), z(n), m(n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const auto r = static_cast<std::size_t>(i);
-      out.tt[i] = v->data[r * vc];
-      if (s->data[r * sc] != out.tt[i])
-        return Error{path + ": /vector_mag and /scalar_mag times differ at row " + std::to_string(i)};
-      x[i] = v->data[r * vc + 1];
-      y[i] = v->data[r * vc + 2];
-      z[i] = v->data[r * vc + 3];
-      m[i] = s->data[r * sc + 1];
-    }
-    out.columns = {{names[0], x}, {names[1], y}, {names[2], z}, {names[3], m}};
-    return out;
+  auto f = H5File::open(path);
+  if (!f) return f.error();
+  auto fmt = f->readStringAttribute("/", "format");
+  if (!fmt || *fmt != kFormat) return readFlatColumns(path, names);
+  auto v = f->read("/vector_mag");
+  auto s = f->read("/scalar_mag");
+  if (!v) return v.error();
+  if (!s) return s.error();
+  if (v->dims.size() != 2 || v->dims[1] < 4 || s->dims.size() != 2 || s->dims[1] < 2 || v->dims[0] != s->dims[0])
+    return Error{path + ": /vector_mag and /scalar_mag do not have the magvis-flight layout"};
+  const auto n = static_cast<Eigen::Index>(v->dims[0]);
+  const std::size_t vc = v->dims[1], sc = s->dims[1];
+  FlatColumns out;
+  out.path = path;
+  out.tt.resize(n);
+  VecX x(n), y(n), z(n), m(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto r = static_cast<std::size_t>(i);
+    out.tt[i] = v->data[r * vc];
+    if (s->data[r * sc] != out.tt[i])
+      return Error{path + ": /vector_mag and /scalar_mag times differ at row " + std::to_string(i)};
+    x[i] = v->data[r * vc + 1];
+    y[i] = v->data[r * vc + 2];
+    z[i] = v->data[r * vc + 3];
+    m[i] = s->data[r * sc + 1];
   }
+  out.columns = {{names[0], x}, {names[1], y}, {names[2], z}, {names[3], m}};
+  return out;
 }
 
 void SinkPair::imu(const ImuSample& m) {

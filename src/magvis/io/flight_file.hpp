@@ -19,8 +19,8 @@
 //   /terrain/classes, /terrain/clouds (ny×nx), attributes north0_m, east0_m, cell_m
 //   /tolles_lawson_true  the aircraft field's equivalent Tolles-Lawson coefficients (18)
 //   /scenario       the effective scenario (YAML text, every default filled in)
-// Root attributes: format, version, start_time_utc is not stored (the file is
-// a function of the scenario only: the same scenario gives the same bytes).
+// Root attributes: format, version. No wall-clock time is stored: the file is a
+// function of the scenario only, and the same scenario gives the same bytes.
 #include <memory>
 #include <string>
 #include <vector>

@@ -217,15 +217,24 @@ Result<std::string> H5File::readString(const std::string& dataset) const {
   }, where);
 }
 
+namespace {
+// Opens attribute `name` of `object` (an id ≥ 0), or explains why it cannot.
+Result<std::int64_t> openAttribute(std::int64_t file, const std::string& path, const std::string& object,
+                                   const std::string& name, bool object_exists, const std::string& where) {
+  if (object != "/" && !object_exists) return Error{path + ": '" + object + "' not found"};
+  if (H5Aexists_by_name(static_cast<hid_t>(file), object.c_str(), name.c_str(), H5P_DEFAULT) <= 0)
+    return Error{where + " not found"};
+  const hid_t a = H5Aopen_by_name(static_cast<hid_t>(file), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+  if (a < 0) return Error{where + " cannot be opened"};
+  return static_cast<std::int64_t>(a);
+}
+}  // namespace
+
 Result<std::string> H5File::readStringAttribute(const std::string& object, const std::string& name) const {
   const std::string where = path_ + ": attribute '" + name + "' of '" + object + "'";
-  if (object != "/" && !has(object)) return Error{path_ + ": '" + object + "' not found"};
-  if (H5Aexists_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT) <= 0) {
-    return Error{where + " not found"};
-  }
-  Handle a(H5Aopen_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
-           H5Aclose);
-  if (!a.valid()) return Error{where + " cannot be opened"};
+  auto id = openAttribute(id_, path_, object, name, object == "/" || has(object), where);
+  if (!id) return id.error();
+  Handle a(static_cast<hid_t>(*id), H5Aclose);
   Handle t(H5Aget_type(a.get()), H5Tclose);
   Handle sp(H5Aget_space(a.get()), H5Sclose);
   return readStringValue(t.get(), sp.get(), [&](hid_t mt, void* buf) { return H5Aread(a.get(), mt, buf); },
@@ -309,13 +318,9 @@ Result<void> H5File::writeScalarAttribute(const std::string& object, const std::
 
 Result<double> H5File::readScalarAttribute(const std::string& object, const std::string& name) const {
   const std::string where = path_ + ": attribute '" + name + "' of '" + object + "'";
-  if (object != "/" && !has(object)) return Error{path_ + ": '" + object + "' not found"};
-  if (H5Aexists_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT) <= 0) {
-    return Error{where + " not found"};
-  }
-  Handle a(H5Aopen_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
-           H5Aclose);
-  if (!a.valid()) return Error{where + " cannot be opened"};
+  auto id = openAttribute(id_, path_, object, name, object == "/" || has(object), where);
+  if (!id) return id.error();
+  Handle a(static_cast<hid_t>(*id), H5Aclose);
   Handle t(H5Aget_type(a.get()), H5Tclose);
   const H5T_class_t cls = H5Tget_class(t.get());
   if (cls != H5T_FLOAT && cls != H5T_INTEGER) return Error{where + " is not numeric"};
