@@ -145,7 +145,7 @@ set_tests_properties(app_simulate_lists_every_scenario_error PROPERTIES LABELS i
 # `magvis demo` on the first 900 s (GNSS is lost at ~718 s): the table, the
 # files, and metre-level accuracy with position fixes.
 add_test(NAME app_demo_short
-  COMMAND sh -c "$<TARGET_FILE:magvis> demo --duration 900 -o ${SIM_CLI_DIR}/demo && test -s ${SIM_CLI_DIR}/demo/summary.json && grep -q '\"drms_m\"' ${SIM_CLI_DIR}/demo/summary.json && test -s ${SIM_CLI_DIR}/demo/solution.csv && echo files-ok")
+  COMMAND sh -c "$<TARGET_FILE:magvis> demo --duration 900 -o ${SIM_CLI_DIR}/demo && test -s ${SIM_CLI_DIR}/demo/summary.json && grep -q '\"drms_m\"' ${SIM_CLI_DIR}/demo/summary.json && test -s ${SIM_CLI_DIR}/demo/solution.csv && test `wc -l < ${SIM_CLI_DIR}/demo/errors.csv` -eq 902 && test `wc -l < ${SIM_CLI_DIR}/demo/mag_only/solution.csv` -eq 9001 && head -1 ${SIM_CLI_DIR}/demo/mag_only/errors.csv | grep -q '^t_s,err_n_m,err_e_m,sigma_n_m,sigma_e_m,crlb_sigma_n_m,crlb_sigma_e_m,ins_err_h_m$' && grep -c ',1$' ${SIM_CLI_DIR}/demo/mag_only/innovations.csv | grep -q '^1[0-9][0-9][0-9]$' && echo files-ok")
 set_tests_properties(app_demo_short PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "improvement ratio ([2-9][0-9]|[1-9][0-9][0-9]+)\\.[0-9].*mag \\+ fixes +[0-4]\\.[0-9] .*files-ok")
 

@@ -21,6 +21,7 @@
 
 #include "cli_util.hpp"
 #include "run_eval.hpp"
+#include "magvis/core/chi_square.hpp"
 #include "magvis/core/constants.hpp"
 #include "magvis/engine/calibration.hpp"
 #include "magvis/engine/crlb.hpp"
@@ -50,6 +51,8 @@ struct DemoArgs {
   long long seed = -1;
   double duration_s = -1.0;
   double imu_rate_Hz = 100.0;
+  int runs = 1;
+  bool no_report = false;
 };
 
 // The fit options of the in-flight calibration: backward differences, so the
@@ -61,18 +64,36 @@ mag::TlFitOptions calibrationOptions(const sim::Scenario& s) {
   return o;
 }
 
-// One engine with its evaluation after the GNSS loss.
+constexpr int kLanes = 3;
+const char* const kLaneNames[kLanes] = {"mag + fixes", "mag only", "INS only"};
+const char* const kLaneKeys[kLanes] = {"mag_fixes", "mag_only", "ins_only"};
+
+// One engine with its evaluation after the GNSS loss, the CRLB of its aiding
+// (none for the INS alone) and, optionally, its output folder.
 struct Lane {
-  std::string name;
   bool use_mag = false, use_fixes = false;
   std::unique_ptr<engine::Engine> engine;
+  std::unique_ptr<engine::Crlb> crlb;
+  std::unique_ptr<RunOutput> out;
   RunEvaluation eval;
+  std::vector<double> nees;  // per evaluated epoch
+  double crlb_sum2 = 0.0;
+  std::size_t crlb_n = 0;
+  double crlbDrms() const { return crlb_n ? std::sqrt(crlb_sum2 / static_cast<double>(crlb_n)) : std::nan(""); }
 };
+
+ins::NavState truthState(const TruthSample& t) {
+  ins::NavState tr;
+  tr.t = t.t;
+  tr.lla = {t.lat_rad, t.lon_rad, t.h_m};
+  tr.v_eb_n = t.v_eb_n;
+  tr.q_n_b = t.q_n_b;
+  return tr;
+}
 
 class DemoSink : public sim::SimulationSink {
  public:
-  DemoSink(const sim::Scenario& s, const sim::SimulationWorld& w, const ins::NavState& start)
-      : s_(s), w_(w) {
+  DemoSink(const sim::Scenario& s, const sim::SimulationWorld& w, const ins::NavState& start) : s_(s), w_(w) {
     for (std::size_t i = 0; i < s.trajectory.items.size(); ++i)
       if (s.trajectory.items[i].type == sim::PlanItemType::kCalibrationBox) {
         box_item_ = i;
@@ -81,20 +102,38 @@ class DemoSink : public sim::SimulationSink {
     engine::EngineOptions o;
     o.navigator.imu = s.imu.errors;
     o.navigator.year = s.year;
-    o.navigator.mag_noise_nT = 1.0;
     o.imu_period_s = 1.0 / s.trajectory.rate_Hz;
     auto field = std::make_shared<mag::MainField>(w.main_field);
-    const char* names[] = {"mag + fixes", "mag only", "INS only"};
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < kLanes; ++k) {
       Lane& l = lanes_[k];
-      l.name = names[k];
       l.use_mag = k < 2;
       l.use_fixes = k == 0;
       l.engine = std::make_unique<engine::Engine>(start, o, w.maps, field);
       l.engine->setAids(false, true, true);  // GNSS (the fixes) until it is lost; no compensation yet
+      if (k < 2) l.crlb = std::make_unique<engine::Crlb>(o.navigator, w.maps);
+      l.engine->onMagUpdate([this, &l](Time t, const filter::UpdateReport& r) {
+        if (lost_) l.eval.nis.add(r.nis);
+        if (l.out) l.out->magUpdate(t, r);
+      });
     }
-    crlb_ = std::make_unique<engine::Crlb>(o.navigator, w.maps);
     dt_ = 1.0 / s.trajectory.rate_Hz;
+  }
+
+  /// Writes lane k's solution, errors and innovations into `dir`.
+  Result<void> writeLane(int k, const std::string& dir) {
+    ::mkdir(dir.c_str(), 0755);
+    const auto every = static_cast<std::size_t>(std::max(1.0, std::round(0.1 / dt_)));
+    auto o = RunOutput::create(dir, every, 1);  // 10 Hz in both files
+    if (!o) return o.error();
+    lanes_[k].out = std::move(*o);
+    lanes_[k].engine->onSolution([l = &lanes_[k]](const engine::Solution& x) { l->out->solution(x); });
+    return writeMapCsv(dir + "/map.csv", w_.maps->levels().front());
+  }
+  Result<void> finish() {
+    for (Lane& l : lanes_)
+      if (l.out)
+        if (auto r = l.out->finish(); !r) return r;
+    return {};
   }
 
   void imu(const ImuSample& m) override {
@@ -103,73 +142,66 @@ class DemoSink : public sim::SimulationSink {
 
   void truth(const TruthSample& t, const Vec3&, const ins::NavState&, std::size_t leg) override {
     const std::size_t item = w_.route.legs[std::min(leg, w_.route.legs.size() - 1)].item;
+    in_box_ = item == box_item_;
     if (!lost_ && box_item_ != kNone && item > box_item_) loseGnss(t.t);
-    if (t.t.nanoseconds() > 0) crlb_->truth(t, dt_);
-    if (!lost_ || t.t.nanoseconds() % 1000000000 != 0) return;
-    crlb_sum2_ += crlb_->horizontal() * crlb_->horizontal();
-    ++crlb_n_;
-    ins::NavState tr;
-    tr.t = t.t;
-    tr.lla = {t.lat_rad, t.lon_rad, t.h_m};
-    tr.v_eb_n = t.v_eb_n;
-    tr.q_n_b = t.q_n_b;
-    for (Lane& l : lanes_) l.eval.add(t, l.engine->navigator());
-    if (csv_) {
-      const engine::Navigator& nav = lanes_[0].engine->navigator();
-      const ins::NavState& x = nav.state();
-      const Vec3 eul = geo::dcmToEuler(x.C_n_b()) * c::kRadToDeg;
-      const filter::StateVec sd = nav.sigma();
-      const ins::NavError e = ins::navError(tr, x);
-      *csv_ << t.t.seconds() << ',' << x.lla.lat_rad * c::kRadToDeg << ',' << x.lla.lon_rad * c::kRadToDeg << ','
-            << x.lla.h_m << ',' << x.v_eb_n.x() << ',' << x.v_eb_n.y() << ',' << x.v_eb_n.z() << ',' << eul.x() << ','
-            << eul.y() << ',' << eul.z() << ',' << sd[0] << ',' << sd[1] << ',' << sd[2] << ',' << e.dp_n.x() << ','
-            << e.dp_n.y() << ',' << e.dp_n.z() << ',' << nav.magBias() << '\n';
+    if (t.t.nanoseconds() > 0)
+      for (Lane& l : lanes_)
+        if (l.crlb) l.crlb->truth(t, dt_);
+    if (t.t.nanoseconds() % 1000000000 != 0) return;
+    const ins::NavState tr = truthState(t);
+    const double ins_err = ins::navError(tr, lanes_[2].engine->navigator().state()).horizontal();
+    for (Lane& l : lanes_) {
+      const engine::Navigator& nav = l.engine->navigator();
+      if (l.out) {
+        const Mat2 c = l.crlb ? Mat2(l.crlb->P().topLeftCorner<2, 2>()) : Mat2::Zero();
+        l.out->truth(t, nav.state(), nav.P().topLeftCorner<2, 2>(), l.crlb ? &c : nullptr, ins_err);
+      }
+      if (!lost_) continue;
+      const std::size_t before = l.eval.nees.count();
+      const double sum_before = l.eval.nees.mean() * static_cast<double>(before);
+      l.eval.add(t, nav);
+      l.nees.push_back(l.eval.nees.mean() * static_cast<double>(before + 1) - sum_before);
+      if (l.crlb) {
+        l.crlb_sum2 += l.crlb->horizontal() * l.crlb->horizontal();
+        ++l.crlb_n;
+      }
     }
   }
 
   void baro(const BaroSample& b, double, double) override {
-    for (Lane& l : lanes_) l.engine->push(b);
-    crlb_->baro();
+    for (Lane& l : lanes_) {
+      l.engine->push(b);
+      if (l.crlb) l.crlb->baro();
+    }
   }
 
   void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms&) override {
     last_scalar_ = s.value_nT;
-    for (Lane& l : lanes_) {
-      const std::uint64_t before = l.engine->accounting().count(engine::Sensor::kScalarMag, engine::Outcome::kFused) +
-                                   l.engine->accounting().count(engine::Sensor::kScalarMag, engine::Outcome::kGate);
-      l.engine->push(s);
-      pending_nis_[&l - lanes_] = before;
-    }
+    for (Lane& l : lanes_) l.engine->push(s);
   }
 
   void vectorMag(const VectorMagSample& v, const Vec3&, const Vec3&) override {
     if (!lost_ && in_box_) calibration_.add(v.t, v.B_b_nT, last_scalar_, lanes_[0].engine->navigator().state().lla);
-    if (lost_ && fit_error_.empty()) crlb_->magnetometer();
     for (Lane& l : lanes_) {
       l.engine->push(v);
-      const auto& a = l.engine->accounting();
-      const std::uint64_t now =
-          a.count(engine::Sensor::kScalarMag, engine::Outcome::kFused) + a.count(engine::Sensor::kScalarMag, engine::Outcome::kGate);
-      if (now > pending_nis_[&l - lanes_]) l.eval.nis.add(l.engine->lastMagReport().nis);
+      if (lost_ && l.use_mag && fit_error_.empty() && l.crlb) l.crlb->magnetometer();
     }
   }
 
   void fix(const PositionFix& f) override {
-    for (Lane& l : lanes_) l.engine->push(f);
-    if (!lost_) crlb_->positionFix(f.cov_ned_m2);
+    for (Lane& l : lanes_) {
+      l.engine->push(f);
+      if (l.crlb && (!lost_ || l.use_fixes)) l.crlb->positionFix(f.cov_ned_m2);
+    }
   }
-  /// The bound on the mag-only lane's horizontal DRMS after the GNSS loss.
-  double crlbDrms() const { return crlb_n_ ? std::sqrt(crlb_sum2_ / static_cast<double>(crlb_n_)) : std::nan(""); }
 
-  void markBox(bool in) { in_box_ = in; }
-  void setCsv(std::ofstream* csv) { csv_ = csv; }
+  Lane& lane(int k) { return lanes_[k]; }
   const Lane& lane(int k) const { return lanes_[k]; }
   bool lost() const { return lost_; }
   Time lossTime() const { return loss_t_; }
   const mag::TlFit& fit() const { return fit_; }
   double level() const { return level_; }
   const std::string& fitError() const { return fit_error_; }
-  std::size_t boxItem() const { return box_item_; }
 
  private:
   static constexpr std::size_t kNone = static_cast<std::size_t>(-1);
@@ -197,8 +229,7 @@ class DemoSink : public sim::SimulationSink {
 
   const sim::Scenario& s_;
   const sim::SimulationWorld& w_;
-  Lane lanes_[3];
-  std::uint64_t pending_nis_[3] = {0, 0, 0};
+  Lane lanes_[kLanes];
   std::size_t box_item_ = kNone;
   bool in_box_ = false, lost_ = false;
   Time loss_t_;
@@ -206,37 +237,172 @@ class DemoSink : public sim::SimulationSink {
   double last_scalar_ = 0.0, level_ = 0.0;
   mag::TlFit fit_;
   std::string fit_error_;
-  std::ofstream* csv_ = nullptr;
-  std::unique_ptr<engine::Crlb> crlb_;
-  double dt_ = 0.01, crlb_sum2_ = 0.0;
-  std::size_t crlb_n_ = 0;
+  double dt_ = 0.01;
 };
-
-// The box flag follows the truth's plan item (set from the truth callback's leg).
-class BoxTracker : public sim::SimulationSink {
- public:
-  BoxTracker(DemoSink& d, const sim::SimulationWorld& w) : d_(d), w_(w) {}
-  void imu(const ImuSample& m) override { d_.imu(m); }
-  void truth(const TruthSample& t, const Vec3& e, const ins::NavState& i, std::size_t leg) override {
-    const std::size_t item = w_.route.legs[std::min(leg, w_.route.legs.size() - 1)].item;
-    d_.markBox(item == d_.boxItem());
-    d_.truth(t, e, i, leg);
-  }
-  void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms& t) override { d_.scalarMag(s, t); }
-  void vectorMag(const VectorMagSample& s, const Vec3& e, const Vec3& a) override { d_.vectorMag(s, e, a); }
-  void baro(const BaroSample& s, double t, double b) override { d_.baro(s, t, b); }
-  void fix(const PositionFix& f) override { d_.fix(f); }
-
- private:
-  DemoSink& d_;
-  const sim::SimulationWorld& w_;
-};
-
-std::string laneJson(const Lane& l, const char* indent) {
-  return evaluationJson(l.eval, l.engine->accounting(), indent);
-}
 
 std::string num(double v) { return jsonNumber(v); }
+
+// The figures of one simulated flight.
+struct LaneResult {
+  RunEvaluation eval;
+  engine::Accounting accounting;
+  std::vector<double> nees;
+  double crlb_drms = std::nan("");
+};
+struct DemoRun {
+  std::uint64_t seed = 0;
+  double duration_s = 0.0, wall_s = 0.0, loss_s = 0.0, level_nT = 0.0;
+  mag::TlFit fit;
+  LaneResult lanes[kLanes];
+};
+
+// Simulates and navigates one flight; with `out` non-empty, writes the
+// mag + fixes lane into out/ and the mag-only lane into out/mag_only/.
+DemoRun runOnce(const sim::Scenario& s, const DemoArgs& a, const std::string& out, bool progress) {
+  auto map = mag::synthesizeMap(s.map.synthetic);
+  if (!map) fail("map: " + map.error().message);
+  std::string warning;
+  auto field = mag::loadMainField(s.main_field, &warning);
+  if (!field) fail("main_field: " + field.error().message);
+  if (!warning.empty() && progress) std::fprintf(stderr, "magvis demo: warning: %s\n", warning.c_str());
+  auto world = sim::buildWorld(s, *map, *field, "synthetic");
+  if (!world) fail(world.error().message);
+
+  sim::FlightSynthesizer probe(world->route, s.trajectory);
+  DemoSink demo(s, *world, probe.truth());
+  if (!out.empty()) {
+    ::mkdir(out.c_str(), 0755);
+    if (auto r = demo.writeLane(0, out); !r) fail(r.error().message);
+    if (auto r = demo.writeLane(1, out + "/mag_only"); !r) fail(r.error().message);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  int last = -10;
+  auto sum = sim::simulate(s, *world, demo, [&](double f) {
+    const int pct = static_cast<int>(f * 100.0);
+    if (progress && pct >= last + 10) {
+      std::fprintf(stderr, "magvis demo: %d %%\n", pct);
+      last = pct - pct % 10;
+    }
+  });
+  if (!sum) fail(sum.error().message);
+  DemoRun r;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!demo.lost()) fail("the flight ended before the calibration box was completed: no GNSS-denied part to evaluate");
+  if (!demo.fitError().empty()) fail("Tolles-Lawson fit on the calibration box: " + demo.fitError());
+  if (auto f = demo.finish(); !f) fail(f.error().message);
+  (void)a;
+  r.seed = s.seed;
+  r.duration_s = sum->duration_s;
+  r.loss_s = demo.lossTime().seconds();
+  r.fit = demo.fit();
+  r.level_nT = demo.level();
+  for (int k = 0; k < kLanes; ++k) {
+    Lane& l = demo.lane(k);
+    r.lanes[k].eval = l.eval;
+    r.lanes[k].accounting = l.engine->accounting();
+    r.lanes[k].nees = std::move(l.nees);
+    r.lanes[k].crlb_drms = l.crlbDrms();
+  }
+  return r;
+}
+
+std::string laneJson(const LaneResult& l, const char* indent) {
+  return evaluationJson(l.eval, l.accounting, indent) + ",\n" + indent + "\"crlb_drms_m\": " + num(l.crlb_drms);
+}
+
+void printRun(const DemoRun& r, const sim::Scenario& s, double imu_rate_Hz) {
+  const mag::TlFit& fit = r.fit;
+  std::printf("magvis demo: %s, seed %llu, %.0f s of flight (IMU %.0f Hz) in %.1f s of computing (%.0fx real time)\n",
+              s.name.c_str(), static_cast<unsigned long long>(r.seed), r.duration_s, imu_rate_Hz, r.wall_s,
+              r.duration_s / r.wall_s);
+  std::printf("calibration box: %zu samples, improvement ratio %.1f (std %.2f -> %.3f nT), condition %.3g, level %.1f nT\n",
+              fit.samples, fit.improvement_ratio, fit.std_before_nT, fit.std_after_nT, fit.condition_number_excited,
+              r.level_nT);
+  std::printf("GNSS lost at %.1f s; evaluated over the %.0f s after it at 1 Hz\n\n", r.loss_s, r.duration_s - r.loss_s);
+  std::printf("%-12s %9s %9s %9s %9s %9s %9s %10s %9s\n", "aiding", "DRMS m", "CEP50 m", "CEP95 m", "max m", "final m",
+              "CRLB m", "NEES(9)", "mag NIS");
+  for (int k = 0; k < kLanes; ++k) {
+    const LaneResult& l = r.lanes[k];
+    std::printf("%-12s %9.1f %9.1f %9.1f %9.1f %9.1f %9s %10.2f %9s\n", kLaneNames[k], l.eval.errors.drms(),
+                l.eval.errors.cep(50), l.eval.errors.cep(95), l.eval.errors.max(), l.eval.errors.final(),
+                std::isfinite(l.crlb_drms) ? num(std::round(l.crlb_drms * 10.0) / 10.0).c_str() : "-",
+                l.eval.nees.mean(), l.eval.nis.count() ? num(l.eval.nis.mean()).c_str() : "-");
+  }
+  const LaneResult& m = r.lanes[1];
+  using engine::Outcome;
+  using engine::Sensor;
+  const engine::Accounting& acc = m.accounting;
+  std::printf("\nmag only: %llu magnetometer samples fused, %llu gated, %llu off the map, %llu before calibration\n",
+              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kFused)),
+              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kGate)),
+              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kOffMap)),
+              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kDisabled)));
+  std::printf("NEES(9) 95 %% interval for the mean of independent samples: %.2f .. %.2f\n",
+              m.eval.nees.bounds95().first, m.eval.nees.bounds95().second);
+  std::printf("mag only: filter DRMS / CRLB %.2f; free INS / filter %.1f\n", m.eval.errors.drms() / m.crlb_drms,
+              r.lanes[2].eval.errors.drms() / m.eval.errors.drms());
+}
+
+void writeSummary(const std::string& path, const DemoRun& r, const sim::Scenario& s) {
+  std::ofstream j(path);
+  const LaneResult& top = r.lanes[0];
+  j << "{\n  \"scenario\": \"" << s.name << "\",\n  \"seed\": " << r.seed << ",\n  \"aiding\": \"mag + fixes\",\n"
+    << laneJson(top, "  ") << ",\n  \"ins_drms_m\": " << num(r.lanes[2].eval.errors.drms())
+    << ",\n  \"duration_s\": " << num(r.duration_s) << ",\n  \"evaluated_from_s\": " << num(r.loss_s)
+    << ",\n  \"wall_s\": " << num(r.wall_s) << ",\n  \"realtime_factor\": " << num(r.duration_s / r.wall_s)
+    << ",\n  \"tolles_lawson\": {\"improvement_ratio\": " << num(r.fit.improvement_ratio)
+    << ", \"std_after_nT\": " << num(r.fit.std_after_nT) << ", \"level_nT\": " << num(r.level_nT)
+    << "},\n  \"mag_only\": {\n"
+    << laneJson(r.lanes[1], "    ") << "\n  },\n  \"ins_only\": {\n"
+    << laneJson(r.lanes[2], "    ") << "\n  }\n}\n";
+  if (!j) fail(path + ": write failed");
+}
+
+// Monte Carlo over seeds: per lane the mean DRMS and the average NEES over
+// the runs at each epoch (ANEES), whose 95 % interval for M runs is
+// [χ²(9M, 0.025), χ²(9M, 0.975)] / M (Bar-Shalom, Li & Kirubarajan 2001 §5.4.2).
+void monteCarlo(const std::vector<DemoRun>& runs, const std::string& path) {
+  const auto M = static_cast<double>(runs.size());
+  const double lo = chiSquareQuantile(9.0 * M, 0.025) / M, hi = chiSquareQuantile(9.0 * M, 0.975) / M;
+  std::ofstream j(path);
+  j << "{\n  \"runs\": " << runs.size() << ",\n  \"seeds\": [";
+  for (std::size_t i = 0; i < runs.size(); ++i) j << (i ? ", " : "") << runs[i].seed;
+  j << "],\n  \"anees_bounds\": [" << num(lo) << ", " << num(hi) << "]";
+  std::printf("\nMonte Carlo over %zu seeds (after the GNSS loss):\n", runs.size());
+  std::printf("%-12s %10s %10s %11s %10s %16s\n", "aiding", "DRMS m", "CRLB m", "DRMS/CRLB", "ANEES", "epochs in 95 %");
+  for (int k = 0; k < kLanes; ++k) {
+    std::size_t n = runs.front().lanes[k].nees.size();
+    double drms2 = 0.0, crlb2 = 0.0;
+    for (const DemoRun& r : runs) {
+      n = std::min(n, r.lanes[k].nees.size());
+      drms2 += r.lanes[k].eval.errors.drms() * r.lanes[k].eval.errors.drms();
+      crlb2 += r.lanes[k].crlb_drms * r.lanes[k].crlb_drms;
+    }
+    const double drms = std::sqrt(drms2 / M), crlb = std::sqrt(crlb2 / M);
+    double sum = 0.0;
+    std::size_t inside = 0;
+    for (std::size_t e = 0; e < n; ++e) {
+      double a = 0.0;
+      for (const DemoRun& r : runs) a += r.lanes[k].nees[e];
+      a /= M;
+      sum += a;
+      if (a >= lo && a <= hi) ++inside;
+    }
+    const double anees = n ? sum / static_cast<double>(n) : std::nan("");
+    const double frac = n ? static_cast<double>(inside) / static_cast<double>(n) : std::nan("");
+    std::printf("%-12s %10.1f %10s %11s %10.2f %15.1f%%\n", kLaneNames[k], drms,
+                std::isfinite(crlb) ? num(crlb).c_str() : "-", std::isfinite(crlb) ? num(drms / crlb).c_str() : "-",
+                anees, 100.0 * frac);
+    j << ",\n  \"" << kLaneKeys[k] << "\": {\"drms_m\": " << num(drms) << ", \"crlb_drms_m\": " << num(crlb)
+      << ", \"anees_mean\": " << num(anees) << ", \"anees_fraction_inside\": " << num(frac) << ", \"epochs\": " << n
+      << ", \"drms_per_seed_m\": [";
+    for (std::size_t i = 0; i < runs.size(); ++i) j << (i ? ", " : "") << num(runs[i].lanes[k].eval.errors.drms());
+    j << "]}";
+  }
+  std::printf("ANEES 95 %% interval for %zu runs: %.2f .. %.2f\n", runs.size(), lo, hi);
+  j << "\n}\n";
+  if (!j) fail(path + ": write failed");
+}
 
 void run(const DemoArgs& a) {
   auto sc = a.scenario.empty() ? io::parseScenario(kDefaultScenarioYaml, "scenarios/default.yaml (embedded)")
@@ -248,82 +414,28 @@ void run(const DemoArgs& a) {
   s.trajectory.rate_Hz = a.imu_rate_Hz;
   s.truth_rate_Hz = std::min(s.truth_rate_Hz, a.imu_rate_Hz);
 
-  auto map = mag::synthesizeMap(s.map.synthetic);
-  if (!map) fail("map: " + map.error().message);
-  std::string warning;
-  auto field = mag::loadMainField(s.main_field, &warning);
-  if (!field) fail("main_field: " + field.error().message);
-  if (!warning.empty()) std::fprintf(stderr, "magvis demo: warning: %s\n", warning.c_str());
-  auto world = sim::buildWorld(s, *map, *field, "synthetic");
-  if (!world) fail(world.error().message);
-
   ::mkdir(a.out.c_str(), 0755);
-  std::ofstream csv(a.out + "/solution.csv");
-  if (!csv) fail(a.out + "/solution.csv: cannot open for writing");
-  csv.precision(10);
-  csv << "t_s,lat_deg,lon_deg,h_m,vn,ve,vd,roll_deg,pitch_deg,yaw_deg,sigma_n_m,sigma_e_m,sigma_d_m,err_n_m,err_e_m,"
-         "err_d_m,mag_bias_nT\n";
-
-  sim::FlightSynthesizer probe(world->route, s.trajectory);
-  DemoSink demo(s, *world, probe.truth());
-  demo.setCsv(&csv);
-  BoxTracker sink(demo, *world);
-  const auto t0 = std::chrono::steady_clock::now();
-  int last = -10;
-  auto sum = sim::simulate(s, *world, sink, [&](double f) {
-    const int pct = static_cast<int>(f * 100.0);
-    if (pct >= last + 10) {
-      std::fprintf(stderr, "magvis demo: %d %%\n", pct);
-      last = pct - pct % 10;
+  std::vector<DemoRun> runs;
+  const std::uint64_t seed0 = s.seed;
+  for (int i = 0; i < a.runs; ++i) {
+    s.seed = seed0 + static_cast<std::uint64_t>(i);
+    runs.push_back(runOnce(s, a, i == 0 ? a.out : std::string(), a.runs == 1));
+    if (i == 0) {
+      printRun(runs.back(), s, a.imu_rate_Hz);
+      writeSummary(a.out + "/summary.json", runs.back(), s);
+    } else {
+      const DemoRun& r = runs.back();
+      std::printf("seed %llu: DRMS mag + fixes %.1f m, mag only %.1f m (CRLB %.1f m), INS only %.1f m; NEES mag only %.2f\n",
+                  static_cast<unsigned long long>(r.seed), r.lanes[0].eval.errors.drms(), r.lanes[1].eval.errors.drms(),
+                  r.lanes[1].crlb_drms, r.lanes[2].eval.errors.drms(), r.lanes[1].eval.nees.mean());
     }
-  });
-  if (!sum) fail(sum.error().message);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!demo.lost()) fail("the flight ended before the calibration box was completed: no GNSS-denied part to evaluate");
-  if (!demo.fitError().empty()) fail("Tolles-Lawson fit on the calibration box: " + demo.fitError());
-
-  const mag::TlFit& fit = demo.fit();
-  std::printf("magvis demo: %s, seed %llu, %.0f s of flight (IMU %.0f Hz) in %.1f s of computing (%.0fx real time)\n",
-              s.name.c_str(), static_cast<unsigned long long>(s.seed), sum->duration_s, a.imu_rate_Hz, wall,
-              sum->duration_s / wall);
-  std::printf("calibration box: %zu samples, improvement ratio %.1f (std %.2f -> %.3f nT), condition %.3g, level %.1f nT\n",
-              fit.samples, fit.improvement_ratio, fit.std_before_nT, fit.std_after_nT, fit.condition_number_excited,
-              demo.level());
-  std::printf("GNSS lost at %.1f s; evaluated over the %.0f s after it at 1 Hz\n\n", demo.lossTime().seconds(),
-              sum->duration_s - demo.lossTime().seconds());
-  std::printf("%-12s %9s %9s %9s %9s %9s %10s %9s\n", "aiding", "DRMS m", "CEP50 m", "CEP95 m", "max m", "final m",
-              "NEES(9)", "mag NIS");
-  for (int k = 0; k < 3; ++k) {
-    const Lane& l = demo.lane(k);
-    std::printf("%-12s %9.1f %9.1f %9.1f %9.1f %9.1f %10.2f %9s\n", l.name.c_str(), l.eval.errors.drms(),
-                l.eval.errors.cep(50), l.eval.errors.cep(95), l.eval.errors.max(), l.eval.errors.final(),
-                l.eval.nees.mean(), l.eval.nis.count() ? num(l.eval.nis.mean()).c_str() : "-");
+    std::fflush(stdout);
   }
-  const Lane& m = demo.lane(1);
-  const engine::Accounting& acc = m.engine->accounting();
-  using engine::Outcome;
-  using engine::Sensor;
-  std::printf("\nmag only: %llu magnetometer samples fused, %llu gated, %llu off the map, %llu before calibration\n",
-              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kFused)),
-              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kGate)),
-              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kOffMap)),
-              static_cast<unsigned long long>(acc.count(Sensor::kScalarMag, Outcome::kDisabled)));
-  std::printf("NEES(9) 95 %% interval for the mean: %.2f .. %.2f\n", m.eval.nees.bounds95().first, m.eval.nees.bounds95().second);
-  std::printf("mag only: CRLB DRMS %.1f m (the same model at the truth); filter DRMS / CRLB %.2f; free INS / filter %.1f\n",
-              demo.crlbDrms(), m.eval.errors.drms() / demo.crlbDrms(), demo.lane(2).eval.errors.drms() / m.eval.errors.drms());
-
-  std::ofstream j(a.out + "/summary.json");
-  const Lane& top = demo.lane(0);
-  j << "{\n  \"scenario\": \"" << s.name << "\",\n  \"seed\": " << s.seed << ",\n  \"aiding\": \"mag + fixes\",\n"
-    << laneJson(top, "  ") << ",\n  \"ins_drms_m\": " << num(demo.lane(2).eval.errors.drms())
-    << ",\n  \"crlb_drms_m\": null,\n  \"crlb_note\": \"the CRLB is computed for the mag-only lane: mag_only.crlb_drms_m\",\n  \"duration_s\": " << num(sum->duration_s)
-    << ",\n  \"evaluated_from_s\": " << num(demo.lossTime().seconds()) << ",\n  \"wall_s\": " << num(wall)
-    << ",\n  \"realtime_factor\": " << num(sum->duration_s / wall) << ",\n  \"tolles_lawson\": {\"improvement_ratio\": "
-    << num(fit.improvement_ratio) << ", \"std_after_nT\": " << num(fit.std_after_nT) << "},\n  \"mag_only\": {\n"
-    << laneJson(m, "    ") << ",\n    \"crlb_drms_m\": " << num(demo.crlbDrms()) << "\n  },\n  \"ins_only\": {\n"
-    << laneJson(demo.lane(2), "    ") << "\n  }\n}\n";
-  if (!j) fail(a.out + "/summary.json: write failed");
-  std::printf("wrote %s/summary.json and %s/solution.csv\n", a.out.c_str(), a.out.c_str());
+  if (a.runs > 1) monteCarlo(runs, a.out + "/montecarlo.json");
+  std::printf("wrote %s/summary.json%s; solutions, errors and innovations of the mag + fixes lane in %s/ and of\n"
+              "the mag-only lane in %s/mag_only/\n",
+              a.out.c_str(), a.runs > 1 ? (" and " + a.out + "/montecarlo.json").c_str() : "", a.out.c_str(),
+              a.out.c_str());
 }
 
 }  // namespace
@@ -334,8 +446,13 @@ void addDemo(CLI::App& app) {
       "demo",
       "Simulate the embedded default scenario (an hour: climb, Tolles-Lawson calibration box at 3 km, then\n"
       "GNSS-denied survey lines at 300 m) and navigate it three ways: magnetometer + position fixes,\n"
-      "magnetometer only, INS only. Prints the accuracy table and writes OUT/summary.json and\n"
-      "OUT/solution.csv (the mag + fixes solution at 1 Hz with its errors against the truth).");
+      "magnetometer only, INS only, with the Cramer-Rao bound of each aiding beside the filter. Prints the\n"
+      "accuracy table and writes OUT/summary.json, the mag + fixes lane's solution (solution.h5/.csv at 10 Hz),\n"
+      "errors against the truth with the filter's and the CRLB's 1-sigma (errors.csv), magnetometer innovations\n"
+      "(innovations.csv), truth.csv and map.csv into OUT/, the same for the mag-only lane into OUT/mag_only/,\n"
+      "and the plots of `magvis report` for both. --runs N repeats the flight over N seeds and adds the Monte\n"
+      "Carlo figures (mean DRMS, average NEES over the runs against its chi-square bounds) in\n"
+      "OUT/montecarlo.json.");
   cmd->add_option("-o,--output", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--scenario", a->scenario, "Another scenario file instead of the embedded default");
   cmd->add_option("--seed", a->seed, "Override the scenario's seed")->check(CLI::NonNegativeNumber);
@@ -343,6 +460,10 @@ void addDemo(CLI::App& app) {
   cmd->add_option("--imu-rate", a->imu_rate_Hz, "IMU rate of the simulation [Hz] (a multiple of 10)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--runs", a->runs, "Monte Carlo: fly the scenario with N seeds (seed, seed+1, ...)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_flag("--no-report", a->no_report, "Do not render the plots");
   cmd->callback([a] { run(*a); });
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -129,23 +130,10 @@ void run(const RunArgs& a) {
   ::mkdir(a.out.c_str(), 0755);
   // Every solution into HDF5; the CSV at 10 Hz.
   const auto every = static_cast<std::size_t>(std::max(1.0, std::round(0.1 / o.imu_period_s)));
-  auto writer = io::SolutionWriter::create(a.out + "/solution.h5", a.out + "/solution.csv", every);
-  if (!writer) fail(writer.error().message);
-  Result<void> write_status;
-  e.onSolution([&](const engine::Solution& s) {
-    io::SolutionRow row;
-    row.t = s.t;
-    row.lat_rad = s.state.lla.lat_rad;
-    row.lon_rad = s.state.lla.lon_rad;
-    row.h_m = s.state.lla.h_m;
-    row.v_eb_n = s.state.v_eb_n;
-    row.euler_rad = geo::dcmToEuler(s.state.C_n_b());
-    row.sigma = s.sigma.head<9>();
-    row.mag_bias_nT = s.mag_bias_nT;
-    row.health = s.health;
-    if (write_status)
-      if (auto r = (*writer)->write(row); !r) write_status = r;
-  });
+  auto output = RunOutput::create(a.out, 1, every);
+  if (!output) fail(output.error().message);
+  (*output)->attach(e);
+  if (auto r = writeMapCsv(a.out + "/map.csv", map); !r) fail(r.error().message);
 
   RunEvaluation ev;
   std::size_t next_truth = 0;
@@ -195,13 +183,15 @@ void run(const RunArgs& a) {
     if (r.kind == K::kImu) {
       // Truth at 1 Hz, at the navigator's current time.
       while (next_truth < f.truth.size() && f.truth[next_truth].t < r.t) ++next_truth;
-      if (next_truth < f.truth.size() && f.truth[next_truth].t == r.t && r.t.nanoseconds() % 1000000000 == 0)
+      if (next_truth < f.truth.size() && f.truth[next_truth].t == r.t && r.t.nanoseconds() % 1000000000 == 0) {
         ev.add(f.truth[next_truth], e.navigator());
+        (*output)->truth(f.truth[next_truth], e.navigator().state(), e.navigator().P().topLeftCorner<2, 2>(), nullptr,
+                         std::numeric_limits<double>::quiet_NaN());
+      }
     }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  if (!write_status) fail(write_status.error().message);
-  if (auto r = (*writer)->finish(); !r) fail(r.error().message);
+  if (auto r = (*output)->finish(); !r) fail(r.error().message);
   const double duration = f.imu.back().t.seconds() - f.imu.front().t.seconds() + o.imu_period_s;
   const engine::Accounting& acc = e.accounting();
   using engine::Outcome;
@@ -229,8 +219,9 @@ void run(const RunArgs& a) {
     << ",\n  \"wall_s\": " << jsonNumber(wall) << ",\n  \"realtime_factor\": " << jsonNumber(duration / wall)
     << "\n}\n";
   if (!j) fail(a.out + "/summary.json: write failed");
-  std::printf("wrote %s/summary.json, %s/solution.h5 (%zu solutions) and %s/solution.csv\n", a.out.c_str(),
-              a.out.c_str(), (*writer)->rows(), a.out.c_str());
+  std::printf("wrote %s/summary.json, %s/solution.h5 (%zu solutions), solution.csv, errors.csv, innovations.csv,\n"
+              "truth.csv and map.csv\n",
+              a.out.c_str(), a.out.c_str(), (*output)->solutions());
 }
 
 }  // namespace

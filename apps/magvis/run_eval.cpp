@@ -1,23 +1,137 @@
 #include "run_eval.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
+#include "magvis/core/constants.hpp"
+#include "magvis/geo/attitude.hpp"
 #include "magvis/ins/nav_error.hpp"
 
 namespace magvis::app {
 
-void RunEvaluation::add(const TruthSample& t, const engine::Navigator& nav) {
+namespace {
+ins::NavState truthState(const TruthSample& t) {
   ins::NavState tr;
   tr.t = t.t;
   tr.lla = {t.lat_rad, t.lon_rad, t.h_m};
   tr.v_eb_n = t.v_eb_n;
   tr.q_n_b = t.q_n_b;
-  const ins::NavError e = ins::navError(tr, nav.state());
+  return tr;
+}
+}  // namespace
+
+Result<std::unique_ptr<RunOutput>> RunOutput::create(const std::string& dir, std::size_t h5_every,
+                                                     std::size_t csv_every) {
+  std::unique_ptr<RunOutput> o(new RunOutput());
+  o->dir_ = dir;
+  o->h5_every_ = std::max<std::size_t>(1, h5_every);
+  auto w = io::SolutionWriter::create(dir + "/solution.h5", dir + "/solution.csv", csv_every);
+  if (!w) return w.error();
+  o->writer_ = std::move(*w);
+  const auto open = [&](std::ofstream& f, const char* name, const char* header) -> Result<void> {
+    f.open(dir + "/" + name);
+    if (!f) return Error{dir + "/" + name + ": cannot open for writing"};
+    f.precision(10);
+    f << header << '\n';
+    return {};
+  };
+  if (auto r = open(o->errors_, "errors.csv",
+                    "t_s,err_n_m,err_e_m,sigma_n_m,sigma_e_m,crlb_sigma_n_m,crlb_sigma_e_m,ins_err_h_m");
+      !r)
+    return r.error();
+  if (auto r = open(o->truth_, "truth.csv", "t_s,lat_deg,lon_deg,h_m"); !r) return r.error();
+  if (auto r = open(o->innovations_, "innovations.csv", "t_s,innovation_nT,sqrt_s_nT,accepted"); !r)
+    return r.error();
+  return o;
+}
+
+void RunOutput::attach(engine::Engine& e) {
+  e.onSolution([this](const engine::Solution& s) { solution(s); });
+  e.onMagUpdate([this](Time t, const filter::UpdateReport& r) { magUpdate(t, r); });
+}
+
+void RunOutput::solution(const engine::Solution& s) {
+  if (seen_++ % h5_every_ != 0 || !status_) return;
+  io::SolutionRow row;
+  row.t = s.t;
+  row.lat_rad = s.state.lla.lat_rad;
+  row.lon_rad = s.state.lla.lon_rad;
+  row.h_m = s.state.lla.h_m;
+  row.v_eb_n = s.state.v_eb_n;
+  row.euler_rad = geo::dcmToEuler(s.state.C_n_b());
+  row.sigma = s.sigma.head<9>();
+  row.mag_bias_nT = s.mag_bias_nT;
+  row.health = s.health;
+  row.mag_innovation_nT = innovation_;
+  row.mag_sqrt_s_nT = sqrt_s_;
+  status_ = writer_->write(row);
+}
+
+void RunOutput::magUpdate(Time t, const filter::UpdateReport& r) {
+  if (r.dim < 1) return;
+  innovation_ = r.innovation[0];
+  sqrt_s_ = std::sqrt(r.S(0, 0));
+  innovations_ << t.seconds() << ',' << innovation_ << ',' << sqrt_s_ << ',' << (r.accepted ? 1 : 0) << '\n';
+}
+
+void RunOutput::truth(const TruthSample& t, const ins::NavState& estimate, const Mat2& P_ne, const Mat2* crlb_ne,
+                      double ins_err_h_m) {
+  const ins::NavError e = ins::navError(truthState(t), estimate);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // estimate − truth (navError gives truth − estimate)
+  errors_ << t.t.seconds() << ',' << -e.dp_n.x() << ',' << -e.dp_n.y() << ',' << std::sqrt(P_ne(0, 0)) << ','
+          << std::sqrt(P_ne(1, 1)) << ',' << (crlb_ne ? std::sqrt((*crlb_ne)(0, 0)) : nan) << ','
+          << (crlb_ne ? std::sqrt((*crlb_ne)(1, 1)) : nan) << ',' << ins_err_h_m << '\n';
+  truth_ << t.t.seconds() << ',' << t.lat_rad * constants::kRadToDeg << ',' << t.lon_rad * constants::kRadToDeg
+         << ',' << t.h_m << '\n';
+}
+
+Result<void> RunOutput::finish() {
+  if (!status_) return status_;
+  if (auto r = writer_->finish(); !r) return r;
+  for (auto* f : {&errors_, &truth_, &innovations_}) {
+    f->flush();
+    if (!*f) return Error{dir_ + ": writing the run's CSV files failed"};
+  }
+  return {};
+}
+
+Result<void> writeMapCsv(const std::string& path, const mag::Map& map, int max_per_axis) {
+  std::ofstream f(path);
+  if (!f) return Error{path + ": cannot open for writing"};
+  const mag::MapGrid& g = map.grid();
+  const int si = std::max(1, (g.ny + max_per_axis - 1) / max_per_axis);
+  const int sj = std::max(1, (g.nx + max_per_axis - 1) / max_per_axis);
+  f.precision(10);
+  f << "lat_deg,lon_deg,anomaly_nT\n";
+  for (int i = 0; i < g.ny; i += si) {
+    for (int j = 0; j < g.nx; j += sj) {
+      const std::size_t k = static_cast<std::size_t>(i) * static_cast<std::size_t>(g.nx) + static_cast<std::size_t>(j);
+      const bool valid = g.mask.empty() || g.mask[k];
+      f << (g.lat0_rad + i * g.dlat_rad) * constants::kRadToDeg << ','
+        << (g.lon0_rad + j * g.dlon_rad) * constants::kRadToDeg << ',';
+      if (valid && std::isfinite(map.value(i, j)))
+        f << map.value(i, j) << '\n';
+      else
+        f << "nan\n";
+    }
+    f << '\n';
+  }
+  f.flush();
+  if (!f) return Error{path + ": write failed"};
+  return {};
+}
+
+void RunEvaluation::add(const TruthSample& t, const engine::Navigator& nav) {
+  add(t, nav.state(), nav.P().topLeftCorner<9, 9>());
+}
+
+void RunEvaluation::add(const TruthSample& t, const ins::NavState& estimate, const Mat<9, 9>& P) {
+  const ins::NavError e = ins::navError(truthState(t), estimate);
   errors.add(e.dp_n.x(), e.dp_n.y());
   Vec<9> x;
   x << e.dp_n, e.dv_n, e.psi;
-  const Mat<9, 9> P = nav.P().topLeftCorner<9, 9>();
   nees.add(x.dot(P.ldlt().solve(x)));
 }
 

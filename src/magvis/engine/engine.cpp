@@ -181,6 +181,7 @@ void Engine::fuseMag(Time t, double compensated_nT) {
   const Outcome o = outcomeOf(last_mag_);
   if (o == Outcome::kFused) last_mag_update_ = t;
   count(Sensor::kScalarMag, o);
+  if (on_mag_) on_mag_(t, last_mag_);
 }
 
 void Engine::baro(const BaroSample& s) {

@@ -91,6 +91,9 @@ class Engine {
   void push(const Sample& s);
   /// Called after every fused IMU sample.
   void onSolution(std::function<void(const Solution&)> f) { on_solution_ = std::move(f); }
+  /// Called after every scalar magnetometer sample that reached the filter
+  /// (fused, or rejected by the gate or numerically), with its time and report.
+  void onMagUpdate(std::function<void(Time, const filter::UpdateReport&)> f) { on_mag_ = std::move(f); }
   /// Sets (or replaces) the Tolles-Lawson compensation of the scalar magnetometer.
   Result<void> setCompensation(const mag::TlModel& model, const VecX& coef, Time period, bool use_scalar_as_bt);
   /// Seeds the navigator's magnetic bias estimate [nT].
@@ -123,6 +126,7 @@ class Engine {
   Accounting acc_;
   std::array<std::optional<Time>, static_cast<std::size_t>(Sensor::kCount)> last_t_{};
   std::function<void(const Solution&)> on_solution_;
+  std::function<void(Time, const filter::UpdateReport&)> on_mag_;
   filter::UpdateReport last_mag_;
   Time last_mag_update_;
   std::uint32_t health_ = 0;

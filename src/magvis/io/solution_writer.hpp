@@ -4,9 +4,13 @@
 //   /solution  t_s lat_rad lon_rad h_m vn ve vd roll pitch yaw
 //              sigma_n_m sigma_e_m sigma_d_m sigma_vn sigma_ve sigma_vd
 //              sigma_roll sigma_pitch sigma_yaw mag_bias_nT health
-// (σ's are the filter's 1σ; attitude in rad; health the engine's flags.)
+//              mag_innovation_nT mag_sqrt_s_nT
+// (σ's are the filter's 1σ; attitude in rad; health the engine's flags; the
+// innovation and √S of the last scalar magnetometer update that reached the
+// filter, NaN before the first.)
 // CSV: the same columns with angles in degrees.
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -25,6 +29,8 @@ struct SolutionRow {
   Vec<9> sigma = Vec<9>::Zero();   ///< position [m], velocity [m/s], tilt [rad]
   double mag_bias_nT = 0.0;
   std::uint32_t health = 0;
+  double mag_innovation_nT = std::numeric_limits<double>::quiet_NaN();
+  double mag_sqrt_s_nT = std::numeric_limits<double>::quiet_NaN();
 };
 
 class SolutionWriter {
