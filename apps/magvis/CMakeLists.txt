@@ -5,7 +5,7 @@ file(READ ${DEFAULT_SCENARIO_FILE} MAGVIS_DEFAULT_SCENARIO)
 configure_file(default_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp @ONLY)
 
 add_executable(magvis main.cpp ins_demo.cpp map_cmd.cpp field_cmd.cpp calibrate_cmd.cpp
-  compensate_cmd.cpp simulate_cmd.cpp demo_cmd.cpp run_cmd.cpp run_eval.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp)
+  compensate_cmd.cpp simulate_cmd.cpp demo_cmd.cpp run_cmd.cpp run_flat.cpp run_eval.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp)
 target_include_directories(magvis PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(magvis PRIVATE magvis::ins magvis::sim magvis::mag magvis::io magvis::engine magvis::eval
   CLI11::CLI11 magvis_warnings)

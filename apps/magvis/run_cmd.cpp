@@ -18,12 +18,14 @@
 #include "magvis/engine/calibration.hpp"
 #include "magvis/engine/engine.hpp"
 #include "magvis/geo/attitude.hpp"
+#include "magvis/io/flat_ins.hpp"
 #include "magvis/io/flight_reader.hpp"
 #include "magvis/io/map_file.hpp"
 #include "magvis/io/solution_writer.hpp"
 #include "magvis/io/tl_coefficients.hpp"
 #include "magvis/mag/tolles_lawson.hpp"
 #include "run_eval.hpp"
+#include "run_flat.hpp"
 #include "subcommands.hpp"
 
 namespace magvis::app {
@@ -38,7 +40,9 @@ struct RunArgs {
   std::string flight, out = "magvis-run", map, tl, calibrate;
   double fixes_until_s = -1.0;  // < 0: fixes throughout
   double mag_from_s = 0.0;
-  bool no_fixes = false, no_mag = false;
+  bool no_fixes = false, no_mag = false, no_baro = false;
+  std::string mode = "auto";
+  FlatRunOptions flat;  // the options only flat files use
 };
 
 std::pair<double, double> parseSpan(const std::string& s) {
@@ -52,10 +56,29 @@ std::pair<double, double> parseSpan(const std::string& s) {
 }
 
 void run(const RunArgs& a) {
+  if (a.mode != "auto" && a.mode != "closed" && a.mode != "open" && a.mode != "magnav")
+    fail("--mode " + a.mode + ": expected auto, closed, open or magnav");
+  if (io::isFlatInsFlight(a.flight)) {
+    if (a.mode == "closed") fail(a.flight + ": a flat flight has only an INS solution, no raw IMU: --mode open or magnav");
+    if (!a.tl.empty() || !a.calibrate.empty() || a.fixes_until_s >= 0.0 || a.mag_from_s > 0.0)
+      fail(a.flight + ": --tl, --calibrate, --fixes-until and --mag-from apply to magvis-flight files; give a compensated "
+                      "scalar with --mag");
+    FlatRunOptions o = a.flat;
+    o.flight = a.flight;
+    o.out = a.out;
+    o.map = a.map;
+    o.mode = a.mode == "auto" ? "open" : a.mode;
+    o.no_mag = a.no_mag;
+    o.no_baro = a.no_baro;
+    runFlat(o);
+    return;
+  }
+  if (a.mode == "open" || a.mode == "magnav")
+    fail(a.flight + ": --mode " + a.mode + " runs on flat files with an INS solution (ins_lat, …); this file is not one");
   auto fl = io::readFlight(a.flight);
   if (!fl)
     fail(fl.error().message +
-         "\n(`magvis run` replays magvis-flight files; MagNav.jl/SGL flat files are read by calibrate/compensate)");
+         "\n(`magvis run` reads magvis-flight files and MagNav.jl/SGL flat files with ins_* datasets)");
   const io::RecordedFlight& f = *fl;
   if (f.truth.empty()) fail(a.flight + ": no /truth: the initial state is taken from it");
   if (f.imu.size() < 2) fail(a.flight + ": fewer than 2 IMU samples");
@@ -77,10 +100,7 @@ void run(const RunArgs& a) {
   const mag::Map& map = *map_opt;
   double hi = map.grid().alt_m;
   for (const auto& t : f.truth) hi = std::max(hi, t.h_m);
-  std::vector<double> levels;
-  for (double h = map.grid().alt_m; h < hi + 200.0; h += 100.0) levels.push_back(h);
-  if (levels.size() < 2) levels.push_back(map.grid().alt_m + 100.0);
-  auto stack = mag::MapStack::build(map, levels);
+  auto stack = mapStackFor(map, hi);
   if (!stack) fail(map_source + ": " + stack.error().message);
   std::string warning;
   auto field = mag::loadMainField(f.scenario.main_field, &warning);
@@ -132,25 +152,25 @@ void run(const RunArgs& a) {
   const auto every = static_cast<std::size_t>(std::max(1.0, std::round(0.1 / o.imu_period_s)));
   auto output = RunOutput::create(a.out, 1, every);
   if (!output) fail(output.error().message);
-  (*output)->attach(e);
+  RunEvaluation ev;
+  (*output)->attach(e, &ev.nis);
   if (auto r = writeMapCsv(a.out + "/map.csv", map); !r) fail(r.error().message);
 
-  RunEvaluation ev;
   std::size_t next_truth = 0;
   const auto t_start = std::chrono::steady_clock::now();
   const auto order = io::mergeInTimeOrder(f);
   bool fixes_on = !a.no_fixes, mag_on = !a.no_mag && a.mag_from_s <= 0.0;
   double last_scalar = 0.0;
-  e.setAids(mag_on, fixes_on, true);
+  e.setAids(mag_on, fixes_on, !a.no_baro);
   for (const io::RecordedSample& r : order) {
     const double t = r.t.seconds();
     if (fixes_on && a.fixes_until_s >= 0.0 && t > a.fixes_until_s) {
       fixes_on = false;
-      e.setAids(mag_on, false, true);
+      e.setAids(mag_on, false, !a.no_baro);
     }
     if (!mag_on && !a.no_mag && t >= a.mag_from_s) {
       mag_on = true;
-      e.setAids(true, fixes_on, true);
+      e.setAids(true, fixes_on, !a.no_baro);
     }
     using K = io::RecordedSample::Kind;
     switch (r.kind) {
@@ -194,22 +214,12 @@ void run(const RunArgs& a) {
   if (auto r = (*output)->finish(); !r) fail(r.error().message);
   const double duration = f.imu.back().t.seconds() - f.imu.front().t.seconds() + o.imu_period_s;
   const engine::Accounting& acc = e.accounting();
-  using engine::Outcome;
-  using engine::Sensor;
   std::printf("flight        %s: %.1f s, IMU %.4g Hz (closed loop on the raw IMU)\n", a.flight.c_str(), duration,
               1.0 / o.imu_period_s);
   std::printf("map           %s\n", map_source.c_str());
   std::printf("compensation  %s\n", tl_source.c_str());
   std::printf("processed in  %.2f s (%.0fx real time)\n", wall, duration / wall);
-  for (int k = 0; k < static_cast<int>(Sensor::kCount); ++k) {
-    const auto s = static_cast<Sensor>(k);
-    std::printf("%-13s fused %llu", engine::toString(s), static_cast<unsigned long long>(acc.count(s, Outcome::kFused)));
-    for (int oc = 1; oc < static_cast<int>(Outcome::kCount); ++oc)
-      if (acc.count(s, static_cast<Outcome>(oc)))
-        std::printf(", %s %llu", engine::toString(static_cast<Outcome>(oc)),
-                    static_cast<unsigned long long>(acc.count(s, static_cast<Outcome>(oc))));
-    std::printf("\n");
-  }
+  printAccounting(acc);
   std::printf("accuracy      DRMS %.2f m, CEP50 %.2f m, CEP95 %.2f m, max %.2f m, final %.2f m, NEES(9) %.2f\n",
               ev.errors.drms(), ev.errors.cep(50), ev.errors.cep(95), ev.errors.max(), ev.errors.final(),
               ev.nees.mean());
@@ -230,12 +240,22 @@ void addRun(CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* cmd = app.add_subcommand(
       "run",
-      "Replay a recorded flight (magvis-flight file from `magvis simulate`) through the engine: the strapdown\n"
-      "INS on the raw IMU, closed loop, aided by the magnetometer (on the map), the barometer and position\n"
-      "fixes, in time order. With the truth in the file, prints and writes the accuracy (OUT/summary.json),\n"
-      "the solution at every IMU sample (OUT/solution.h5) and at 10 Hz (OUT/solution.csv). Every input sample\n"
-      "is counted as fused or rejected by reason.");
-  cmd->add_option("FLIGHT", a->flight, "Flight file (.h5, magvis-flight)")->required();
+      "Replay a recorded flight through the engine, in time order, and say how it was run.\n"
+      "  magvis-flight files (`magvis simulate`): closed loop, the strapdown INS on the raw IMU aided by the\n"
+      "    magnetometer (on the map), the barometer and position fixes.\n"
+      "  MagNav.jl / SGL flat files with an INS solution (ins_lat, ins_lon, ins_alt, ins_roll/pitch/yaw and the\n"
+      "    INS velocity): open loop on that INS. The convention is detected from the velocity datasets and\n"
+      "    checked: MagNav.jl minimal files (ins_lat/ins_lon in degrees, ins_vn/ins_ve/ins_vd) or SGL files\n"
+      "    (ins_lat/ins_lon in radians, ins_vn/ins_vw/ins_vu). --mode magnav runs MagNav.jl's own 18-state\n"
+      "    EKF instead of magvis's filter (MagnavCompat, to compare with MagNav.jl).\n"
+      "With the truth in the file, prints and writes the accuracy (OUT/summary.json) and the errors against it\n"
+      "(OUT/errors.csv); writes the solution at every sample (OUT/solution.h5) and at 10 Hz (OUT/solution.csv),\n"
+      "the magnetometer innovations (OUT/innovations.csv), the map (OUT/map.csv); `magvis report OUT` plots\n"
+      "them. Every input sample is counted as fused or rejected by reason.");
+  cmd->add_option("FLIGHT", a->flight, "Flight file (.h5): magvis-flight, or MagNav.jl/SGL flat with ins_*")->required();
+  cmd->add_option("--mode", a->mode,
+                  "auto (closed on raw IMU, open on an INS solution), closed, open, or magnav (MagNav.jl's EKF)")
+      ->capture_default_str();
   cmd->add_option("-o,--output", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--map", a->map, "Anomaly map (.h5 or CSV folder); default: the one in the flight file");
   auto* tl = cmd->add_option("--tl", a->tl, "Tolles-Lawson coefficient file (from `magvis calibrate`)");
@@ -245,6 +265,19 @@ void addRun(CLI::App& app) {
   cmd->add_option("--mag-from", a->mag_from_s, "Start using the magnetometer at this time [s]");
   cmd->add_flag("--no-fixes", a->no_fixes, "Do not use position fixes");
   cmd->add_flag("--no-mag", a->no_mag, "Do not use the magnetometer");
+  cmd->add_flag("--no-baro", a->no_baro, "Do not use the barometer");
+  cmd->add_option("--mag", a->flat.mag, "Flat files: the compensated scalar magnetometer dataset")->capture_default_str();
+  cmd->add_option("--core", a->flat.core,
+                  "Flat files: core field to remove: auto (dataset igrf if present, else wmm), wmm, none (the data\n"
+                  "are an anomaly), or a dataset name")
+      ->capture_default_str();
+  cmd->add_option("--diurnal", a->flat.diurnal, "Flat files: a measured temporal-variation dataset to subtract");
+  cmd->add_option("--year", a->flat.year, "Flat files: decimal year for the WMM (with --core wmm)");
+  cmd->add_option("--imu-grade", a->flat.imu_grade,
+                  "Flat files: grade of the recorded INS for the error model: navigation, tactical, consumer, perfect")
+      ->capture_default_str();
+  cmd->add_option("--mag-noise", a->flat.mag_noise_nT, "Flat files: magnetometer measurement 1-sigma incl. map error [nT]")
+      ->capture_default_str();
   cmd->callback([a] { run(*a); });
 }
 

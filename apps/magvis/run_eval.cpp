@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "magvis/core/constants.hpp"
@@ -46,9 +47,34 @@ Result<std::unique_ptr<RunOutput>> RunOutput::create(const std::string& dir, std
   return o;
 }
 
-void RunOutput::attach(engine::Engine& e) {
+void RunOutput::attach(engine::Engine& e, eval::ChiSquareMean* nis) {
   e.onSolution([this](const engine::Solution& s) { solution(s); });
-  e.onMagUpdate([this](Time t, const filter::UpdateReport& r) { magUpdate(t, r); });
+  e.onMagUpdate([this, nis](Time t, const filter::UpdateReport& r) {
+    magUpdate(t, r);
+    if (nis) nis->add(r.nis);
+  });
+}
+
+Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m) {
+  std::vector<double> levels;
+  for (double h = map.grid().alt_m; h < max_alt_m + 200.0; h += 100.0) levels.push_back(h);
+  if (levels.size() < 2) levels.push_back(map.grid().alt_m + 100.0);
+  return mag::MapStack::build(map, levels);
+}
+
+void printAccounting(const engine::Accounting& acc) {
+  using engine::Outcome;
+  using engine::Sensor;
+  for (int k = 0; k < static_cast<int>(Sensor::kCount); ++k) {
+    const auto s = static_cast<Sensor>(k);
+    if (acc.total(s) == 0) continue;
+    std::printf("%-13s fused %llu", engine::toString(s), static_cast<unsigned long long>(acc.count(s, Outcome::kFused)));
+    for (int oc = 1; oc < static_cast<int>(Outcome::kCount); ++oc)
+      if (acc.count(s, static_cast<Outcome>(oc)))
+        std::printf(", %s %llu", engine::toString(static_cast<Outcome>(oc)),
+                    static_cast<unsigned long long>(acc.count(s, static_cast<Outcome>(oc))));
+    std::printf("\n");
+  }
 }
 
 void RunOutput::solution(const engine::Solution& s) {
@@ -130,6 +156,11 @@ void RunEvaluation::add(const TruthSample& t, const engine::Navigator& nav) {
 void RunEvaluation::add(const TruthSample& t, const ins::NavState& estimate, const Mat<9, 9>& P) {
   const ins::NavError e = ins::navError(truthState(t), estimate);
   errors.add(e.dp_n.x(), e.dp_n.y());
+  if (nees.dof() == 2) {
+    const Vec2 x = e.dp_n.head<2>();
+    nees.add(x.dot(P.topLeftCorner<2, 2>().ldlt().solve(x)));
+    return;
+  }
   Vec<9> x;
   x << e.dp_n, e.dv_n, e.psi;
   nees.add(x.dot(P.ldlt().solve(x)));
@@ -170,7 +201,7 @@ std::string evaluationJson(const RunEvaluation& e, const engine::Accounting& a, 
     << indent << "\"max_err_m\": " << jsonNumber(e.errors.max()) << ",\n"
     << indent << "\"final_err_m\": " << jsonNumber(e.errors.final()) << ",\n"
     << indent << "\"nees_mean\": " << jsonNumber(e.nees.mean()) << ",\n"
-    << indent << "\"nees_dof\": 9,\n"
+    << indent << "\"nees_dof\": " << e.nees.dof() << ",\n"
     << indent << "\"nees_bounds\": [" << jsonNumber(nb.first) << ", " << jsonNumber(nb.second) << "],\n"
     << indent << "\"nis_mean\": " << (e.nis.count() ? jsonNumber(e.nis.mean()) : "null") << ",\n"
     << indent << "\"nis_bounds\": [" << jsonNumber(ib.first) << ", " << jsonNumber(ib.second) << "],\n"

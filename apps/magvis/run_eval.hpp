@@ -17,8 +17,11 @@
 namespace magvis::app {
 
 struct RunEvaluation {
+  /// NEES over 9 states (position, velocity, tilt) or 2 (horizontal position,
+  /// when the truth has no velocity and attitude).
+  explicit RunEvaluation(int nees_dof = 9) : nees(nees_dof) {}
   eval::HorizontalErrors errors;
-  eval::ChiSquareMean nees{9};  ///< position, velocity, tilt
+  eval::ChiSquareMean nees;
   eval::ChiSquareMean nis{1};   ///< magnetometer updates
   /// Adds the error of `nav` against `truth` (horizontal, and the 9-state NEES).
   void add(const TruthSample& truth, const engine::Navigator& nav);
@@ -35,8 +38,9 @@ class RunOutput {
   /// of those in solution.csv.
   static Result<std::unique_ptr<RunOutput>> create(const std::string& dir, std::size_t h5_every,
                                                    std::size_t csv_every);
-  /// Writes the engine's solutions and magnetometer updates from now on.
-  void attach(engine::Engine& e);
+  /// Writes the engine's solutions and magnetometer updates from now on (and
+  /// adds each update's NIS to `nis` when given).
+  void attach(engine::Engine& e, eval::ChiSquareMean* nis = nullptr);
   void solution(const engine::Solution& s);
   void magUpdate(Time t, const filter::UpdateReport& r);
   /// One truth epoch: the error of `estimate` with the filter's horizontal
@@ -62,6 +66,13 @@ class RunOutput {
 /// other with an empty line between them (gnuplot's grid layout), decimated to
 /// at most `max_per_axis` nodes per axis; masked cells are `nan`.
 Result<void> writeMapCsv(const std::string& path, const mag::Map& map, int max_per_axis = 300);
+
+/// The map stack a run navigates on: 100 m levels from the map's altitude to
+/// 200 m above `max_alt_m`.
+Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m);
+
+/// Prints the fused/rejected counts per sensor (the lines of `magvis run`).
+void printAccounting(const engine::Accounting& a);
 
 /// "null" for non-finite values, else 6 significant digits.
 std::string jsonNumber(double v);

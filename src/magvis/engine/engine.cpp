@@ -11,6 +11,7 @@ const char* toString(Sensor s) {
     case Sensor::kVectorMag: return "vector_mag";
     case Sensor::kBaro: return "baro";
     case Sensor::kPositionFix: return "position_fix";
+    case Sensor::kInsSolution: return "ins_solution";
     case Sensor::kCount: break;
   }
   return "?";
@@ -80,6 +81,7 @@ void Engine::push(const Sample& s) {
         if constexpr (std::is_same_v<T, VectorMagSample>) vector(x);
         if constexpr (std::is_same_v<T, BaroSample>) baro(x);
         if constexpr (std::is_same_v<T, PositionFix>) fix(x);
+        if constexpr (std::is_same_v<T, InsSolutionSample>) externalIns(x);
       },
       s);
 }
@@ -92,17 +94,41 @@ void Engine::imu(const ImuSample& s) {
   const auto& last = last_t_[static_cast<std::size_t>(Sensor::kImu)];
   const bool gap = last && (s.t - *last).seconds() > 1.5 * o_.imu_period_s;
   if (!inOrder(Sensor::kImu, s.t)) return;
+  if (nav_.openLoop()) {
+    count(Sensor::kImu, Outcome::kDisabled);
+    return;
+  }
   health_ &= ~static_cast<std::uint32_t>(kHealthImuGap);
   if (gap) health_ |= kHealthImuGap;
   nav_.imu(s);
   count(Sensor::kImu, Outcome::kFused);
-  if ((s.t - last_mag_update_).seconds() > o_.mag_timeout_s)
+  emitSolution(s.t);
+}
+
+void Engine::externalIns(const InsSolutionSample& s) {
+  if (!std::isfinite(s.lat_rad) || !std::isfinite(s.lon_rad) || !std::isfinite(s.h_m) || !s.v_eb_n.allFinite() ||
+      !s.q_n_b.coeffs().allFinite() || !s.f_ib_n.allFinite()) {
+    count(Sensor::kInsSolution, Outcome::kNonFinite);
+    return;
+  }
+  if (!inOrder(Sensor::kInsSolution, s.t)) return;
+  if (!nav_.openLoop()) {
+    count(Sensor::kInsSolution, Outcome::kDisabled);
+    return;
+  }
+  nav_.externalIns(s);
+  count(Sensor::kInsSolution, Outcome::kFused);
+  emitSolution(s.t);
+}
+
+void Engine::emitSolution(Time t) {
+  if ((t - last_mag_update_).seconds() > o_.mag_timeout_s)
     health_ |= kHealthMagTimeout;
   else
     health_ &= ~static_cast<std::uint32_t>(kHealthMagTimeout);
   if (on_solution_) {
     Solution sol;
-    sol.t = s.t;
+    sol.t = t;
     sol.state = nav_.state();
     sol.sigma = nav_.sigma();
     sol.health = health_;

@@ -10,6 +10,11 @@
 // the INS restarts its coning/sculling history on the next one, flagged in the
 // solution's health.
 //
+// Closed loop (the default) the IMU drives the INS and external INS samples
+// are rejected as disabled; open loop (navigator.loop = Loop::kOpen) the
+// external INS drives the filter, a solution comes out after each of its
+// samples, and IMU samples are rejected as disabled.
+//
 // Scalar magnetometer: with Tolles-Lawson coefficients set, each scalar sample
 // is paired with the vector magnetometer sample of the same time (either may
 // come first) and compensated by the streaming compensator (use backward
@@ -29,9 +34,9 @@
 
 namespace magvis::engine {
 
-using Sample = std::variant<ImuSample, ScalarMagSample, VectorMagSample, BaroSample, PositionFix>;
+using Sample = std::variant<ImuSample, ScalarMagSample, VectorMagSample, BaroSample, PositionFix, InsSolutionSample>;
 
-enum class Sensor : std::uint8_t { kImu, kScalarMag, kVectorMag, kBaro, kPositionFix, kCount };
+enum class Sensor : std::uint8_t { kImu, kScalarMag, kVectorMag, kBaro, kPositionFix, kInsSolution, kCount };
 const char* toString(Sensor s);
 
 enum class Outcome : std::uint8_t {
@@ -113,6 +118,8 @@ class Engine {
   void vector(const VectorMagSample& s);
   void baro(const BaroSample& s);
   void fix(const PositionFix& s);
+  void externalIns(const InsSolutionSample& s);
+  void emitSolution(Time t);
   void pairMag();
   void fuseMag(Time t, double compensated_nT);
   Outcome outcomeOf(const filter::UpdateReport& r) const;

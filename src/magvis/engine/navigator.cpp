@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "magvis/core/assert.hpp"
 #include "magvis/filter/measurements.hpp"
 #include "magvis/geo/attitude.hpp"
 #include "magvis/geo/wgs84.hpp"
@@ -57,6 +58,7 @@ Navigator::Navigator(const ins::NavState& initial, const NavigatorOptions& o, st
       noise_(filterNoise(o)) {}
 
 void Navigator::imu(const ImuSample& s) {
+  MAGVIS_ASSERT(!openLoop(), "imu() needs Loop::kClosed");
   ins_.step(ins::removeBias(s, b_a_, b_g_));
   f_n_sum_ += ins_.f_ib_n() * s.dt.seconds();
   dt_sum_ += s.dt.seconds();
@@ -81,16 +83,58 @@ void Navigator::propagate() {
   dt_sum_ = 0.0;
 }
 
-void Navigator::inject() {
-  const filter::StateVec& dx = kf_.x();
-  ins::NavState s = ins_.state();
+namespace {
+// The navigation state corrected by the error state dx (truth = estimate + error).
+ins::NavState applyErrors(ins::NavState s, const filter::StateVec& dx) {
   const double L = s.lla.lat_rad, h = s.lla.h_m;
   s.lla.lat_rad += dx[0] / geo::metresPerRadianLat(L, h);
   s.lla.lon_rad += dx[1] / geo::metresPerRadianLon(L, h);
   s.lla.h_m -= dx[2];
   s.v_eb_n += dx.segment<3>(st::kVel.idx);
   s.q_n_b = Quat(geo::removeTilt(s.C_n_b(), dx.segment<3>(st::kAtt.idx))).normalized();
-  ins_.setState(s);
+  return s;
+}
+
+ins::NavState navState(const InsSolutionSample& e) {
+  ins::NavState s;
+  s.t = e.t;
+  s.lla = {e.lat_rad, e.lon_rad, e.h_m};
+  s.v_eb_n = e.v_eb_n;
+  s.q_n_b = e.q_n_b;
+  return s;
+}
+}  // namespace
+
+void Navigator::externalIns(const InsSolutionSample& e) {
+  MAGVIS_ASSERT(openLoop(), "externalIns() needs Loop::kOpen");
+  if (ext_) {
+    const double dt = (e.t - ext_->t).seconds();
+    ins::PinsonPoint p;
+    p.lat_rad = ext_->lat_rad;
+    p.h_m = ext_->h_m;
+    p.v_eb_n = ext_->v_eb_n;
+    p.f_ib_n = ext_->f_ib_n;
+    p.C_n_b = ext_->q_n_b.toRotationMatrix();
+    const auto d = errorStateDiscrete(p, noise_, o_, dt);
+    kf_.predict(d.Phi, d.Qd);
+    b_mag_ *= d.Phi(st::kMagBias.idx, st::kMagBias.idx);
+    b_baro_ *= d.Phi(st::kBaroBias.idx, st::kBaroBias.idx);
+  }
+  ext_ = e;
+  corrected_ = applyErrors(navState(e), kf_.x());
+}
+
+void Navigator::corrected() {
+  if (openLoop()) {
+    if (ext_) corrected_ = applyErrors(navState(*ext_), kf_.x());
+  } else {
+    inject();
+  }
+}
+
+void Navigator::inject() {
+  const filter::StateVec& dx = kf_.x();
+  ins_.setState(applyErrors(ins_.state(), dx));
   b_a_ += dx.segment<3>(st::kAccBias.idx);
   b_g_ += dx.segment<3>(st::kGyroBias.idx);
   b_mag_ += dx[st::kMagBias.idx];
@@ -100,14 +144,14 @@ void Navigator::inject() {
 
 filter::UpdateReport Navigator::scalarMag(double compensated_nT) {
   propagate();
-  const geo::Lla& p = ins_.state().lla;
-  const double anomaly = compensated_nT - field_->at(o_.year, p).total_nT;
+  const geo::Lla& p = state().lla;
+  const double anomaly = o_.mag_is_anomaly ? compensated_nT : compensated_nT - field_->at(o_.year, p).total_nT;
   last_anomaly_ = anomaly;
-  const auto m = filter::scalarMagMeasurement(anomaly, p, b_mag_, *maps_, o_.mag_noise_nT);
+  const auto m = filter::scalarMagMeasurement(anomaly, p, magBias(), *maps_, o_.mag_noise_nT);
   last_off_map_ = !m.valid;
   if (!m.valid) return filter::UpdateReport{};
   const auto r = kf_.update<1>(m.innovation, m.H, m.R, o_.gate_probability);
-  if (r.accepted) inject();
+  if (r.accepted) corrected();
   return r;
 }
 
@@ -116,21 +160,21 @@ filter::UpdateReport Navigator::fix(const PositionFix& f) {
   const geo::Lla fl{f.lat_rad, f.lon_rad, f.h_m};
   filter::UpdateReport r;
   if (f.has_height) {
-    const auto m = filter::positionFixMeasurement(fl, f.cov_ned_m2, ins_.state().lla);
+    const auto m = filter::positionFixMeasurement(fl, f.cov_ned_m2, state().lla);
     r = kf_.update<3>(m.innovation, m.H, m.R, o_.gate_probability);
   } else {
-    const auto m = filter::positionFixMeasurement2(fl, f.cov_ned_m2.topLeftCorner<2, 2>(), ins_.state().lla);
+    const auto m = filter::positionFixMeasurement2(fl, f.cov_ned_m2.topLeftCorner<2, 2>(), state().lla);
     r = kf_.update<2>(m.innovation, m.H, m.R, o_.gate_probability);
   }
-  if (r.accepted) inject();
+  if (r.accepted) corrected();
   return r;
 }
 
 filter::UpdateReport Navigator::baro(const BaroSample& b) {
   propagate();
-  const auto m = filter::baroMeasurement(b.alt_m, ins_.state().lla, b_baro_, o_.baro_noise_m);
+  const auto m = filter::baroMeasurement(b.alt_m, state().lla, baroBias(), o_.baro_noise_m);
   const auto r = kf_.update<1>(m.innovation, m.H, m.R, o_.gate_probability);
-  if (r.accepted) inject();
+  if (r.accepted) corrected();
   return r;
 }
 

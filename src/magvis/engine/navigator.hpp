@@ -11,7 +11,17 @@
 // interval (0.1 s at 10 Hz magnetometer rate, far below the Schuler period, so
 // the linearization error is negligible and the cost is independent of the IMU
 // rate). kEveryImu propagates at every IMU sample.
+//
+// Open loop (Loop::kOpen): the navigator follows an external INS solution
+// (InsSolutionSample) instead of integrating the IMU. The error state x is
+// propagated with the Pinson model linearized at the external INS between its
+// samples and updated by the aids, but never fed back: the solution is the
+// external INS corrected by x (truth = INS + x, ins/error_state.hpp), and the
+// measurement models are evaluated at that corrected solution, with the bias
+// estimates seed + x. This is how flights that recorded only an INS output
+// (the public SGL data, MagNav.jl's examples) are navigated.
 #include <memory>
+#include <optional>
 
 #include "magvis/core/time.hpp"
 #include "magvis/filter/eskf.hpp"
@@ -25,6 +35,7 @@
 namespace magvis::engine {
 
 enum class CovariancePropagation { kAccumulated, kEveryImu };
+enum class Loop { kClosed, kOpen };
 
 struct NavigatorOptions {
   ins::ImuErrorModel imu = ins::navigation();     ///< IMU grade the filter assumes
@@ -40,7 +51,9 @@ struct NavigatorOptions {
   double baro_noise_m = 1.0;                       ///< [m]
   double gate_probability = 0.999;                 ///< χ² gate (0: none)
   double year = 2026.5;                            ///< decimal year for the main field
+  bool mag_is_anomaly = false;                     ///< the scalar input has the core field removed already
   CovariancePropagation propagation = CovariancePropagation::kAccumulated;
+  Loop loop = Loop::kClosed;                       ///< kOpen: on an external INS solution
 };
 
 /// The initial covariance the options describe.
@@ -61,24 +74,29 @@ class Navigator {
   Navigator(const ins::NavState& initial, const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps,
             std::shared_ptr<const mag::MainField> main_field);
 
-  /// One IMU interval (bias estimates removed, then the strapdown step).
+  /// One IMU interval (bias estimates removed, then the strapdown step). Closed loop only.
   void imu(const ImuSample& s);
+  /// The external INS at its next sample: the error state is propagated from
+  /// the previous sample (linearized there) to this one. Open loop only.
+  void externalIns(const InsSolutionSample& s);
+  bool openLoop() const { return o_.loop == Loop::kOpen; }
   /// A compensated total-field reading at the current time.
   filter::UpdateReport scalarMag(double compensated_nT);
   filter::UpdateReport fix(const PositionFix& f);
   filter::UpdateReport baro(const BaroSample& b);
 
-  const ins::NavState& state() const { return ins_.state(); }
+  /// The solution: the INS (closed loop), or the external INS corrected by x (open loop).
+  const ins::NavState& state() const { return openLoop() ? corrected_ : ins_.state(); }
   /// 1σ of every error state [SI].
   filter::StateVec sigma() const;
   const filter::StateMat& P() const { return kf_.P(); }
   /// Sets the magnetic bias estimate (e.g. the compensation level from an
   /// in-flight calibration); its uncertainty stays as it is.
   void setMagBias(double b_nT) { b_mag_ = b_nT; }
-  const Vec3& accelBias() const { return b_a_; }
-  const Vec3& gyroBias() const { return b_g_; }
-  double magBias() const { return b_mag_; }
-  double baroBias() const { return b_baro_; }
+  Vec3 accelBias() const { return b_a_ + (openLoop() ? Vec3(kf_.x().segment<3>(filter::st::kAccBias.idx)) : Vec3::Zero()); }
+  Vec3 gyroBias() const { return b_g_ + (openLoop() ? Vec3(kf_.x().segment<3>(filter::st::kGyroBias.idx)) : Vec3::Zero()); }
+  double magBias() const { return b_mag_ + (openLoop() ? kf_.x()[filter::st::kMagBias.idx] : 0.0); }
+  double baroBias() const { return b_baro_ + (openLoop() ? kf_.x()[filter::st::kBaroBias.idx] : 0.0); }
   /// The anomaly the magnetometer sees per the last update (z), and the map at p̂.
   double lastAnomaly() const { return last_anomaly_; }
   bool lastOffMap() const { return last_off_map_; }
@@ -86,6 +104,8 @@ class Navigator {
  private:
   void propagate();
   void inject();
+  /// After an accepted update: inject and reset (closed loop) or correct the external INS (open loop).
+  void corrected();
 
   NavigatorOptions o_;
   std::shared_ptr<const mag::MapStack> maps_;
@@ -99,6 +119,8 @@ class Navigator {
   double dt_sum_ = 0.0;
   double last_anomaly_ = 0.0;
   bool last_off_map_ = false;
+  std::optional<InsSolutionSample> ext_;  // open loop: the last external INS sample
+  ins::NavState corrected_;              // open loop: ext_ corrected by x
 };
 
 }  // namespace magvis::engine

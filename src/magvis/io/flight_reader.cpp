@@ -25,6 +25,32 @@ Result<H5Array> stream(const H5File& f, const std::string& name, std::size_t min
 
 }  // namespace
 
+static Result<mag::Map> flightMap(const H5File& file, const std::string& path) {
+  const H5File* f = &file;
+  auto m = f->read("/map/map");
+  auto xx = f->read("/map/xx");
+  auto yy = f->read("/map/yy");
+  auto alt = f->readScalar("/map/alt");
+  if (!m || !xx || !yy || !alt) return Error{path + ": /map is incomplete (map, xx, yy, alt)"};
+  mag::MapGrid g;
+  g.ny = static_cast<int>(yy->size());
+  g.nx = static_cast<int>(xx->size());
+  if (g.ny < 2 || g.nx < 2 || m->size() != static_cast<std::size_t>(g.ny) * static_cast<std::size_t>(g.nx))
+    return Error{path + ": /map/map does not match /map/xx and /map/yy"};
+  g.lat0_rad = yy->data[0] * constants::kDegToRad;
+  g.lon0_rad = xx->data[0] * constants::kDegToRad;
+  g.dlat_rad = (yy->data[1] - yy->data[0]) * constants::kDegToRad;
+  g.dlon_rad = (xx->data[1] - xx->data[0]) * constants::kDegToRad;
+  g.alt_m = *alt;
+  g.values_nT = m->data;
+  if (f->has("/map/mask")) {
+    auto mask = f->read("/map/mask");
+    if (!mask) return mask.error();
+    g.mask.assign(mask->data.begin(), mask->data.end());
+  }
+  return mag::Map::create(std::move(g), path + " /map");
+}
+
 Result<RecordedFlight> readFlight(const std::string& path) {
   auto f = H5File::open(path);
   if (!f) return f.error();
@@ -103,28 +129,7 @@ Result<RecordedFlight> readFlight(const std::string& path) {
     }
   }
   if (f->has("/map/map")) {
-    auto m = f->read("/map/map");
-    auto xx = f->read("/map/xx");
-    auto yy = f->read("/map/yy");
-    auto alt = f->readScalar("/map/alt");
-    if (!m || !xx || !yy || !alt) return Error{path + ": /map is incomplete (map, xx, yy, alt)"};
-    mag::MapGrid g;
-    g.ny = static_cast<int>(yy->size());
-    g.nx = static_cast<int>(xx->size());
-    if (g.ny < 2 || g.nx < 2 || m->size() != static_cast<std::size_t>(g.ny) * static_cast<std::size_t>(g.nx))
-      return Error{path + ": /map/map does not match /map/xx and /map/yy"};
-    g.lat0_rad = yy->data[0] * constants::kDegToRad;
-    g.lon0_rad = xx->data[0] * constants::kDegToRad;
-    g.dlat_rad = (yy->data[1] - yy->data[0]) * constants::kDegToRad;
-    g.dlon_rad = (xx->data[1] - xx->data[0]) * constants::kDegToRad;
-    g.alt_m = *alt;
-    g.values_nT = m->data;
-    if (f->has("/map/mask")) {
-      auto mask = f->read("/map/mask");
-      if (!mask) return mask.error();
-      g.mask.assign(mask->data.begin(), mask->data.end());
-    }
-    auto map = mag::Map::create(std::move(g), path + " /map");
+    auto map = flightMap(*f, path);
     if (!map) return map.error();
     out.map = std::move(*map);
   }
@@ -144,6 +149,13 @@ std::vector<RecordedSample> mergeInTimeOrder(const RecordedFlight& f) {
     return a.t < b.t || (a.t == b.t && static_cast<int>(a.kind) < static_cast<int>(b.kind));
   });
   return s;
+}
+
+Result<mag::Map> readFlightMap(const std::string& path) {
+  auto f = H5File::open(path);
+  if (!f) return f.error();
+  if (!f->has("/map/map")) return Error{path + ": no /map group (not a magvis-flight file with a map)"};
+  return flightMap(*f, path);
 }
 
 }  // namespace magvis::io

@@ -42,4 +42,7 @@ struct RecordedSample {
 /// All samples in time order (ties: IMU, baro, scalar, vector, fix).
 std::vector<RecordedSample> mergeInTimeOrder(const RecordedFlight& f);
 
+/// The anomaly map a magvis-flight file carries (/map).
+Result<mag::Map> readFlightMap(const std::string& path);
+
 }  // namespace magvis::io

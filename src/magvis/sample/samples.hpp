@@ -44,6 +44,17 @@ struct PositionFix {
   std::uint32_t source = 1;
 };
 
+/// A navigation solution from an external INS (a flight that recorded only
+/// the INS output, as the public SGL flights): the filter runs open loop on it,
+/// estimating its errors without feeding them back.
+struct InsSolutionSample {
+  Time t;
+  double lat_rad = 0.0, lon_rad = 0.0, h_m = 0.0;
+  Vec3 v_eb_n = Vec3::Zero();    ///< [m/s]
+  Quat q_n_b = Quat::Identity();
+  Vec3 f_ib_n = Vec3::Zero();    ///< specific force resolved in NED [m/s²] (the Pinson linearization)
+};
+
 /// True state, for evaluation only; never fused.
 struct TruthSample {
   Time t;
