@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   magvis::app::addSimulate(app);
   magvis::app::addDemo(app);
   magvis::app::addRun(app);
+  magvis::app::addReport(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

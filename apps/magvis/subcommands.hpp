@@ -11,5 +11,6 @@ void addCompensate(CLI::App& app);
 void addSimulate(CLI::App& app);
 void addDemo(CLI::App& app);
 void addRun(CLI::App& app);
+void addReport(CLI::App& app);
 
 }  // namespace magvis::app
