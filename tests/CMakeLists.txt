@@ -155,3 +155,9 @@ add_test(NAME app_run_replays_a_simulated_flight
   COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/run.h5 --duration 900 -q >/dev/null && $<TARGET_FILE:magvis> run ${SIM_CLI_DIR}/run.h5 --calibrate 284.1:718.1 --mag-from 718.1 --fixes-until 718.1 -o ${SIM_CLI_DIR}/run_out && test -s ${SIM_CLI_DIR}/run_out/summary.json && echo files-ok")
 set_tests_properties(app_run_replays_a_simulated_flight PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "imu +fused 360000\n.*scalar_mag +fused 18[0-9][0-9],.*accuracy +DRMS [0-9]\\.[0-9]+ m.*files-ok")
+
+# `magvis report`: plots through gnuplot (skipped without it), the KML, the
+# refusals; through writeReport and through the command line.
+magvis_test(app_report_test SOURCES app/report_test.cpp DEPS magvis_report LABELS integration)
+add_dependencies(app_report_test magvis)
+target_compile_definitions(app_report_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>")
