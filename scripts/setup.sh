@@ -10,6 +10,7 @@ packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libgeographiclib-dev libfftw3-dev libhdf5-dev libyaml-cpp-dev
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
+  gnuplot-nox
 )
 
 missing=()
