@@ -23,6 +23,7 @@ magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
 magvis_test(io_config_test SOURCES io/config_test.cpp DEPS magvis::io)
 magvis_test(io_tl_coefficients_test SOURCES io/tl_coefficients_test.cpp DEPS magvis::io)
 magvis_test(io_flat_flight_test SOURCES io/flat_flight_test.cpp DEPS magvis::io)
+magvis_test(io_flat_ins_test SOURCES io/flat_ins_test.cpp DEPS magvis::io magvis::geo)
 magvis_test(io_scenario_file_test SOURCES io/scenario_file_test.cpp DEPS magvis::io)
 magvis_test(ins_strapdown_test SOURCES ins/strapdown_test.cpp
   DEPS magvis::ins magvis::sim LABELS integration)
@@ -158,6 +159,13 @@ set_tests_properties(app_run_replays_a_simulated_flight PROPERTIES LABELS integr
 
 # `magvis report`: plots through gnuplot (skipped without it), the KML, the
 # refusals; through writeReport and through the command line.
-magvis_test(app_report_test SOURCES app/report_test.cpp DEPS magvis_report LABELS integration)
+magvis_test(app_report_test SOURCES app/report_test.cpp DEPS magvis_report magvis_test_support LABELS integration)
 add_dependencies(app_report_test magvis)
 target_compile_definitions(app_report_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>")
+
+# `magvis run` on MagNav.jl / SGL flat files with an INS solution: open loop,
+# MagnavCompat, the SGL convention, bad rows counted.
+magvis_test(app_run_flat_test SOURCES app/run_flat_test.cpp DEPS magvis::io magvis_test_support LABELS integration)
+add_dependencies(app_run_flat_test magvis)
+target_compile_definitions(app_run_flat_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "cli_util.hpp"
+#include "report.hpp"
 #include "run_eval.hpp"
 #include "magvis/core/chi_square.hpp"
 #include "magvis/core/constants.hpp"
@@ -53,6 +54,7 @@ struct DemoArgs {
   double imu_rate_Hz = 100.0;
   int runs = 1;
   bool no_report = false;
+  double mag_noise_nT = -1.0;  // < 0: the navigator's default
 };
 
 // The fit options of the in-flight calibration: backward differences, so the
@@ -93,7 +95,8 @@ ins::NavState truthState(const TruthSample& t) {
 
 class DemoSink : public sim::SimulationSink {
  public:
-  DemoSink(const sim::Scenario& s, const sim::SimulationWorld& w, const ins::NavState& start) : s_(s), w_(w) {
+  DemoSink(const sim::Scenario& s, const sim::SimulationWorld& w, const ins::NavState& start, double mag_noise_nT)
+      : s_(s), w_(w) {
     for (std::size_t i = 0; i < s.trajectory.items.size(); ++i)
       if (s.trajectory.items[i].type == sim::PlanItemType::kCalibrationBox) {
         box_item_ = i;
@@ -103,6 +106,7 @@ class DemoSink : public sim::SimulationSink {
     o.navigator.imu = s.imu.errors;
     o.navigator.year = s.year;
     o.imu_period_s = 1.0 / s.trajectory.rate_Hz;
+    if (mag_noise_nT > 0.0) o.navigator.mag_noise_nT = mag_noise_nT;
     auto field = std::make_shared<mag::MainField>(w.main_field);
     for (int k = 0; k < kLanes; ++k) {
       Lane& l = lanes_[k];
@@ -269,7 +273,7 @@ DemoRun runOnce(const sim::Scenario& s, const DemoArgs& a, const std::string& ou
   if (!world) fail(world.error().message);
 
   sim::FlightSynthesizer probe(world->route, s.trajectory);
-  DemoSink demo(s, *world, probe.truth());
+  DemoSink demo(s, *world, probe.truth(), a.mag_noise_nT);
   if (!out.empty()) {
     ::mkdir(out.c_str(), 0755);
     if (auto r = demo.writeLane(0, out); !r) fail(r.error().message);
@@ -290,7 +294,6 @@ DemoRun runOnce(const sim::Scenario& s, const DemoArgs& a, const std::string& ou
   if (!demo.lost()) fail("the flight ended before the calibration box was completed: no GNSS-denied part to evaluate");
   if (!demo.fitError().empty()) fail("Tolles-Lawson fit on the calibration box: " + demo.fitError());
   if (auto f = demo.finish(); !f) fail(f.error().message);
-  (void)a;
   r.seed = s.seed;
   r.duration_s = sum->duration_s;
   r.loss_s = demo.lossTime().seconds();
@@ -432,6 +435,17 @@ void run(const DemoArgs& a) {
     std::fflush(stdout);
   }
   if (a.runs > 1) monteCarlo(runs, a.out + "/montecarlo.json");
+  if (!a.no_report) {
+    for (const std::string& dir : {a.out, a.out + "/mag_only"}) {
+      auto r = writeReport(dir);
+      if (!r) {
+        std::fprintf(stderr, "magvis demo: report not drawn: %s\n", r.error().message.c_str());
+        break;
+      }
+      std::printf("plots in %s/: track.png, error_ne.png, innovations.png, track.kml\n", dir.c_str());
+      for (const std::string& n : r->notes) std::printf("  note: %s\n", n.c_str());
+    }
+  }
   std::printf("wrote %s/summary.json%s; solutions, errors and innovations of the mag + fixes lane in %s/ and of\n"
               "the mag-only lane in %s/mag_only/\n",
               a.out.c_str(), a.runs > 1 ? (" and " + a.out + "/montecarlo.json").c_str() : "", a.out.c_str(),
@@ -464,6 +478,10 @@ void addDemo(CLI::App& app) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_flag("--no-report", a->no_report, "Do not render the plots");
+  cmd->add_option("--mag-noise", a->mag_noise_nT,
+                  "Magnetometer measurement 1-sigma the filter (and the CRLB) assume, incl. map and linearization\n"
+                  "error [nT] (default: the navigator's, 1 nT)")
+      ->check(CLI::PositiveNumber);
   cmd->callback([a] { run(*a); });
 }
 

@@ -230,8 +230,8 @@ void run(const RunArgs& a) {
     << "\n}\n";
   if (!j) fail(a.out + "/summary.json: write failed");
   std::printf("wrote %s/summary.json, %s/solution.h5 (%zu solutions), solution.csv, errors.csv, innovations.csv,\n"
-              "truth.csv and map.csv\n",
-              a.out.c_str(), a.out.c_str(), (*output)->solutions());
+              "truth.csv and map.csv; plot them with `magvis report %s`\n",
+              a.out.c_str(), a.out.c_str(), (*output)->solutions(), a.out.c_str());
 }
 
 }  // namespace

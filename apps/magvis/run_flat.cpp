@@ -337,8 +337,8 @@ void runFlat(const FlatRunOptions& a) {
     << jsonNumber(wall) << ",\n  \"realtime_factor\": " << jsonNumber(duration / wall) << "\n}\n";
   if (!j) fail(a.out + "/summary.json: write failed");
   std::printf("wrote %s/summary.json, solution.h5 (%zu solutions), solution.csv, errors.csv, innovations.csv,\n"
-              "truth.csv and map.csv\n",
-              a.out.c_str(), out.solutions());
+              "truth.csv and map.csv; plot them with `magvis report %s`\n",
+              a.out.c_str(), out.solutions(), a.out.c_str());
 }
 
 }  // namespace magvis::app

@@ -2,6 +2,7 @@
 // skipped plots, and the refusals of bad folders, both through writeReport and
 // through the command line.
 #include "report.hpp"
+#include "support/run_magvis.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -206,25 +207,8 @@ std::vector<KmlTrack> parseKml(const std::string& kml) {
   return out;
 }
 
-struct Command {
-  int status = -1;
-  std::string output;
-};
-
-// Runs the magvis executable with `args` (and the environment prefix `env`),
-// stdout and stderr together.
-Command runMagvis(const std::string& args, const std::string& env = "") {
-  const std::string cmd = env + (env.empty() ? "" : " ") + "'" MAGVIS_EXE "' " + args + " 2>&1";
-  Command c;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return c;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) c.output.append(buf, n);
-  const int st = ::pclose(p);
-  c.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return c;
-}
+using magvis::test::Command;
+using magvis::test::runMagvis;
 
 ReportOptions kmlOnly() {
   ReportOptions o;

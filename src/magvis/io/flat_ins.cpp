@@ -61,6 +61,16 @@ std::vector<Vec3> specificForceFromVelocity(const std::vector<double>& t, const 
     const Vec3 w = 2.0 * geo::earthRateNed(lat_rad[i]) + geo::transportRateNed(lat_rad[i], h_m[i], v_n[i]);
     f[i] = dv + w.cross(v_n[i]) - geo::gravityNed(lat_rad[i], h_m[i]);
   }
+  // A finite row left out only for its time (a reversal) takes the specific
+  // force of the good row before it, so that it reaches the engine as what it
+  // is, a time reversal, not as a non-finite sample.
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    while (k + 1 < good.size() && good[k + 1] <= i) ++k;
+    if (!f[i].allFinite() && std::isfinite(t[i]) && std::isfinite(lat_rad[i]) && std::isfinite(h_m[i]) &&
+        v_n[i].allFinite())
+      f[i] = f[good[k]];
+  }
   return f;
 }
 

@@ -54,8 +54,9 @@ struct FlatInsFlight {
 
 /// Specific force resolved in NED [m/s²] from a velocity series: central
 /// differences of v through the navigation equation f = dv/dt + (2ω_ie + ω_en)
-/// × v − g (one-sided at the ends). Rows with a non-finite or non-increasing
-/// time, position or velocity are skipped by their neighbours and get NaN.
+/// × v − g (one-sided at the ends). Rows with a non-finite time, position or
+/// velocity are skipped by their neighbours and get NaN; a finite row out of
+/// time order is skipped too and takes the value of the good row before it.
 std::vector<Vec3> specificForceFromVelocity(const std::vector<double>& t_s, const std::vector<double>& lat_rad,
                                             const std::vector<double>& h_m, const std::vector<Vec3>& v_n);
 

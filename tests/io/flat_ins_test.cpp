@@ -1,0 +1,174 @@
+#include "magvis/io/flat_ins.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <unistd.h>
+
+#include "magvis/core/constants.hpp"
+#include "magvis/geo/wgs84.hpp"
+#include "magvis/io/flat_flight.hpp"
+
+namespace magvis::io {
+
+namespace {
+
+namespace c = magvis::constants;
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// 60 s at 10 Hz of level flight at constant NED velocity (dv/dt = 0), the INS
+// 20 m north of the truth, in the MagNav.jl minimal layout (degrees, NED) or
+// the SGL one (radians, north-west-up).
+FlatColumns flight(bool sgl) {
+  const int n = 601;
+  const double lat0 = 39.1 * c::kDegToRad, lon0 = -95.3 * c::kDegToRad, h = 1000.0;
+  const Vec3 v(60.0, -80.0, 0.0);
+  FlatColumns f;
+  f.tt = VecX::LinSpaced(n, 1000.0, 1060.0);
+  VecX lat(n), lon(n), ilat(n), ilon(n), alt = VecX::Constant(n, h);
+  for (int i = 0; i < n; ++i) {
+    const double t = f.tt[i] - f.tt[0];
+    lat[i] = lat0 + v.x() * t / geo::metresPerRadianLat(lat0, h);
+    lon[i] = lon0 + v.y() * t / geo::metresPerRadianLon(lat0, h);
+    ilat[i] = lat[i] + 20.0 / geo::metresPerRadianLat(lat0, h);
+    ilon[i] = lon[i];
+  }
+  const double to = sgl ? 1.0 : c::kRadToDeg;
+  f.columns = {{"ins_lat", ilat * to},
+               {"ins_lon", ilon * to},
+               {"ins_alt", alt},
+               {"ins_roll", VecX::Constant(n, 2.0)},
+               {"ins_pitch", VecX::Constant(n, 1.0)},
+               {"ins_yaw", VecX::Constant(n, -53.13)},
+               {"ins_vn", VecX::Constant(n, v.x())},
+               {sgl ? "ins_vw" : "ins_ve", VecX::Constant(n, sgl ? -v.y() : v.y())},
+               {sgl ? "ins_vu" : "ins_vd", VecX::Constant(n, -0.0)},
+               {"lat", lat * c::kRadToDeg},
+               {"lon", lon * c::kRadToDeg},
+               {"alt", alt},
+               {"mag_1_c", VecX::LinSpaced(n, 52000.0, 52060.0)},
+               {"igrf", VecX::Constant(n, 51900.0)}};
+  return f;
+}
+
+void set(FlatColumns& f, const std::string& name, Eigen::Index i, double v) {
+  for (auto& [n, col] : f.columns)
+    if (n == name) col[i] = v;
+}
+
+}  // namespace
+
+class FlatInsTest : public ::testing::Test {
+ protected:
+  std::string path_ = (std::filesystem::temp_directory_path() /
+                       ("magvis_flat_ins_test_" + std::to_string(::getpid()) + ".h5"))
+                          .string();
+  void TearDown() override { std::remove(path_.c_str()); }
+  Result<FlatInsFlight> write(const FlatColumns& f, const FlatInsOptions& o = {}) {
+    EXPECT_TRUE(writeFlatColumns(path_, f).ok());
+    return readFlatInsFlight(path_, o);
+  }
+};
+
+// GIVEN a minimal-layout flight in degrees WHEN read THEN the INS is in
+// radians, NED, the convention is named, and the specific force is the
+// navigation equation's for a constant velocity: (2ω_ie + ω_en) × v − g.
+TEST_F(FlatInsTest, ReadsTheMagnavMinimalLayout) {
+  FlatInsOptions o;
+  o.core = "igrf";
+  auto r = write(flight(false), o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->convention, FlatInsConvention::kMagnavMinimal);
+  EXPECT_FALSE(r->specific_force_in_file);
+  ASSERT_EQ(r->ins.size(), 601u);
+  EXPECT_NEAR(r->period_s, 0.1, 1e-12);
+  EXPECT_NEAR(r->ins[0].lat_rad, 39.1 * c::kDegToRad + 20.0 / geo::metresPerRadianLat(39.1 * c::kDegToRad, 1000.0),
+              1e-12);
+  EXPECT_NEAR(r->ins[7].v_eb_n.y(), -80.0, 1e-12);
+  for (std::size_t i : {std::size_t{0}, std::size_t{300}, std::size_t{600}}) {
+    const InsSolutionSample& s = r->ins[i];
+    const Vec3 w = 2.0 * geo::earthRateNed(s.lat_rad) + geo::transportRateNed(s.lat_rad, s.h_m, s.v_eb_n);
+    const Vec3 expected = w.cross(s.v_eb_n) - geo::gravityNed(s.lat_rad, s.h_m);
+    EXPECT_LT((s.f_ib_n - expected).norm(), 1e-9) << i;
+    EXPECT_NEAR(s.f_ib_n.z(), -9.80, 0.01);
+  }
+  // The core field dataset is subtracted, nothing else changed.
+  EXPECT_NEAR(r->mag_nT[0], 100.0, 1e-9);
+  EXPECT_NEAR(r->mag_nT[600], 160.0, 1e-9);
+  ASSERT_EQ(r->truth.size(), 601u);
+  EXPECT_FALSE(r->truth_has_velocity);
+}
+
+// GIVEN the same flight in the SGL layout (radians, north-west-up)
+// THEN it reads to the same samples as the minimal layout.
+TEST_F(FlatInsTest, SglLayoutReadsToTheSameSamples) {
+  auto a = write(flight(false));
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  auto b = write(flight(true));
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  EXPECT_EQ(b->convention, FlatInsConvention::kSgl);
+  ASSERT_EQ(a->ins.size(), b->ins.size());
+  for (std::size_t i = 0; i < a->ins.size(); i += 37) {
+    EXPECT_NEAR(a->ins[i].lat_rad, b->ins[i].lat_rad, 1e-14);
+    EXPECT_NEAR(a->ins[i].lon_rad, b->ins[i].lon_rad, 1e-14);
+    EXPECT_LT((a->ins[i].v_eb_n - b->ins[i].v_eb_n).norm(), 1e-12);
+    EXPECT_LT((a->ins[i].f_ib_n - b->ins[i].f_ib_n).norm(), 1e-9);
+    EXPECT_LT(a->ins[i].q_n_b.angularDistance(b->ins[i].q_n_b), 1e-12);
+  }
+}
+
+// GIVEN units that contradict the layout THEN the read fails naming the dataset
+// and the unit, and nothing is converted silently.
+TEST_F(FlatInsTest, UnitsThatContradictTheLayoutAreRefused) {
+  FlatColumns sgl_in_degrees = flight(true);
+  for (auto& [n, col] : sgl_in_degrees.columns)
+    if (n == "ins_lat" || n == "ins_lon") col *= c::kRadToDeg;
+  auto r = write(sgl_in_degrees);
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(contains(r.error().message, "'ins_lat'")) << r.error().message;
+  EXPECT_TRUE(contains(r.error().message, "radian")) << r.error().message;
+
+  // Minimal layout whose INS is in radians: in range for degrees, but it agrees
+  // with the truth only in radians.
+  FlatColumns minimal_in_radians = flight(false);
+  for (auto& [n, col] : minimal_in_radians.columns)
+    if (n == "ins_lat" || n == "ins_lon") col *= c::kDegToRad;
+  auto m = write(minimal_in_radians);
+  ASSERT_FALSE(m.ok());
+  EXPECT_TRUE(contains(m.error().message, "'ins_lat' agrees with 'lat' [deg] only if it is in radians"))
+      << m.error().message;
+}
+
+TEST_F(FlatInsTest, AMissingDatasetIsNamed) {
+  FlatColumns f = flight(false);
+  f.columns.erase(f.columns.begin() + 8);  // ins_vd
+  auto r = write(f);
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(contains(r.error().message, "no dataset 'ins_vd'")) << r.error().message;
+  EXPECT_TRUE(contains(r.error().message, "MagNav.jl minimal layout")) << r.error().message;
+}
+
+// GIVEN a NaN velocity on one row, a NaN magnetometer value and a time
+// reversal THEN the rows stay as they are for the engine to reject: the NaN
+// row's specific force is NaN, its neighbours' are still finite and right.
+TEST_F(FlatInsTest, BadRowsAreKeptNotRepaired) {
+  FlatColumns f = flight(false);
+  set(f, "ins_vn", 100, std::numeric_limits<double>::quiet_NaN());
+  set(f, "mag_1_c", 200, std::numeric_limits<double>::quiet_NaN());
+  std::swap(f.tt[300], f.tt[301]);
+  auto r = write(f);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(std::isfinite(r->ins[100].v_eb_n.x()));
+  EXPECT_FALSE(r->ins[100].f_ib_n.allFinite());
+  EXPECT_NEAR(r->ins[99].f_ib_n.z(), -9.80, 0.01);
+  EXPECT_NEAR(r->ins[101].f_ib_n.z(), -9.80, 0.01);
+  EXPECT_FALSE(std::isfinite(r->mag_nT[200]));
+  EXPECT_GT(r->ins[300].t, r->ins[301].t);
+  EXPECT_NEAR(r->period_s, 0.1, 1e-12);
+}
+
+}  // namespace magvis::io
