@@ -155,7 +155,7 @@ set_tests_properties(app_demo_short PROPERTIES LABELS integration
 add_test(NAME app_run_replays_a_simulated_flight
   COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/run.h5 --duration 900 -q >/dev/null && $<TARGET_FILE:magvis> run ${SIM_CLI_DIR}/run.h5 --calibrate 284.1:718.1 --mag-from 718.1 --fixes-until 718.1 -o ${SIM_CLI_DIR}/run_out && test -s ${SIM_CLI_DIR}/run_out/summary.json && echo files-ok")
 set_tests_properties(app_run_replays_a_simulated_flight PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "imu +fused 360000\n.*scalar_mag +fused 18[0-9][0-9],.*accuracy +DRMS [0-9]\\.[0-9]+ m.*files-ok")
+  PASS_REGULAR_EXPRESSION "imu +fused 360000\n.*scalar_mag +fused 1[78][0-9][0-9],.*accuracy +DRMS [0-9]\\.[0-9]+ m.*files-ok")
 
 # `magvis report`: plots through gnuplot (skipped without it), the KML, the
 # refusals; through writeReport and through the command line.
@@ -169,3 +169,13 @@ magvis_test(app_run_flat_test SOURCES app/run_flat_test.cpp DEPS magvis::io magv
 add_dependencies(app_run_flat_test magvis)
 target_compile_definitions(app_run_flat_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# `magvis demo --runs N`: two seeds as a smoke test; the 20-seed acceptance is slow.
+magvis_test(app_demo_montecarlo_smoke_test SOURCES app/demo_montecarlo_test.cpp DEPS magvis_test_support
+  LABELS integration)
+add_dependencies(app_demo_montecarlo_smoke_test magvis)
+target_compile_definitions(app_demo_montecarlo_smoke_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>")
+magvis_test(app_demo_montecarlo_slow_test SOURCES app/demo_montecarlo_test.cpp DEPS magvis_test_support LABELS slow)
+add_dependencies(app_demo_montecarlo_slow_test magvis)
+target_compile_definitions(app_demo_montecarlo_slow_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_MONTE_CARLO_SLOW)

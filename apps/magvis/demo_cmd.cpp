@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -67,6 +68,8 @@ mag::TlFitOptions calibrationOptions(const sim::Scenario& s) {
 }
 
 constexpr int kLanes = 3;
+// streamSeed() stream of the initial alignment error (the simulator's streams are 1..7).
+constexpr std::uint64_t kStreamInitialError = 100;
 const char* const kLaneNames[kLanes] = {"mag + fixes", "mag only", "INS only"};
 const char* const kLaneKeys[kLanes] = {"mag_fixes", "mag_only", "ins_only"};
 
@@ -272,8 +275,19 @@ DemoRun runOnce(const sim::Scenario& s, const DemoArgs& a, const std::string& ou
   auto world = sim::buildWorld(s, *map, *field, "synthetic");
   if (!world) fail(world.error().message);
 
+  // The navigators start with an alignment error drawn from their own initial
+  // covariance (its own seeded stream), as a real INS would: a filter started
+  // at the exact truth looks conservative in the states the aiding barely
+  // observes (heading) and its NEES says nothing.
   sim::FlightSynthesizer probe(world->route, s.trajectory);
-  DemoSink demo(s, *world, probe.truth(), a.mag_noise_nT);
+  const engine::NavigatorOptions no;
+  std::mt19937_64 rng(sim::streamSeed(s.seed, kStreamInitialError));
+  std::normal_distribution<double> n01;
+  const auto draw = [&](double sx, double sy, double sz) { return Vec3(sx * n01(rng), sy * n01(rng), sz * n01(rng)); };
+  const Vec3 dp = draw(no.init_pos_sigma_m, no.init_pos_sigma_m, no.init_pos_sigma_m);
+  const Vec3 dv = draw(no.init_vel_sigma_m_s, no.init_vel_sigma_m_s, no.init_vel_sigma_m_s);
+  const Vec3 psi = draw(no.init_tilt_sigma_rad, no.init_tilt_sigma_rad, no.init_heading_sigma_rad);
+  DemoSink demo(s, *world, ins::perturb(probe.truth(), dp, dv, psi), a.mag_noise_nT);
   if (!out.empty()) {
     ::mkdir(out.c_str(), 0755);
     if (auto r = demo.writeLane(0, out); !r) fail(r.error().message);
@@ -480,7 +494,7 @@ void addDemo(CLI::App& app) {
   cmd->add_flag("--no-report", a->no_report, "Do not render the plots");
   cmd->add_option("--mag-noise", a->mag_noise_nT,
                   "Magnetometer measurement 1-sigma the filter (and the CRLB) assume, incl. map and linearization\n"
-                  "error [nT] (default: the navigator's, 1 nT)")
+                  "error [nT] (default: the navigator's, 0.4 nT)")
       ->check(CLI::PositiveNumber);
   cmd->callback([a] { run(*a); });
 }

@@ -276,8 +276,9 @@ void addRun(CLI::App& app) {
   cmd->add_option("--imu-grade", a->flat.imu_grade,
                   "Flat files: grade of the recorded INS for the error model: navigation, tactical, consumer, perfect")
       ->capture_default_str();
-  cmd->add_option("--mag-noise", a->flat.mag_noise_nT, "Flat files: magnetometer measurement 1-sigma incl. map error [nT]")
-      ->capture_default_str();
+  cmd->add_option("--mag-noise", a->flat.mag_noise_nT,
+                  "Flat files: magnetometer measurement 1-sigma incl. map error [nT] (default: the filter's 0.4 nT;\n"
+                  "MagNav.jl's 1 nT with --mode magnav)");
   cmd->callback([a] { run(*a); });
 }
 

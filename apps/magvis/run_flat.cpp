@@ -157,7 +157,7 @@ void runFlat(const FlatRunOptions& a) {
     o.navigator.imu = grade(a.imu_grade);
     o.navigator.year = a.year;
     o.navigator.mag_is_anomaly = !wmm;
-    o.navigator.mag_noise_nT = a.mag_noise_nT;
+    if (a.mag_noise_nT > 0.0) o.navigator.mag_noise_nT = a.mag_noise_nT;
     o.imu_period_s = f.period_s;
     std::size_t first = 0;
     while (first < f.ins.size() && !finite(f.ins[first])) ++first;
@@ -203,7 +203,8 @@ void runFlat(const FlatRunOptions& a) {
   } else {
     namespace mn = filter::magnav;
     mn::EkfOptions eo;
-    eo.R_nT2 = a.mag_noise_nT * a.mag_noise_nT;
+    const double sigma = a.mag_noise_nT > 0.0 ? a.mag_noise_nT : 1.0;  // MagNav.jl's meas_var = 1 nT²
+    eo.R_nT2 = sigma * sigma;
     eo.dt_s = f.period_s;
     // MagNav.jl's measurement is a 2-D map at the flight altitude (its map
     // cache picks the upward-continued level nearest the altitude): here the

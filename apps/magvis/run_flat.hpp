@@ -15,7 +15,7 @@ struct FlatRunOptions {
   std::string diurnal;        ///< dataset to subtract, or empty
   std::string imu_grade = "navigation";
   double year = -1.0;         ///< decimal year for the WMM (needed when the core field is computed)
-  double mag_noise_nT = 1.0;
+  double mag_noise_nT = -1.0;  ///< < 0: the navigator's default (open), MagNav.jl's 1 nT (magnav)
   bool no_mag = false, no_baro = false;
 };
 

@@ -45,7 +45,13 @@ struct NavigatorOptions {
   double init_heading_sigma_rad = 1e-3;            ///< heading 1σ [rad]
   double mag_bias_sigma_nT = 10.0;                 ///< magnetic bias FOGM 1σ [nT]
   double mag_bias_tau_s = 600.0;                   ///< [s]
-  double mag_noise_nT = 1.0;                       ///< scalar measurement 1σ incl. map error [nT]
+  /// Scalar measurement 1σ [nT]: sensor noise, compensation residual, map
+  /// error and the linearization error of the map at the position σ. 0.4 nT
+  /// is the value for which the default scenario (sensor 0.05 nT,
+  /// compensation residual ≈ 0.1 nT) is consistent over 20 seeds: average
+  /// NEES 7.51 inside its 95 % bounds 7.24 … 10.95; 1 nT gave 6.59 (too
+  /// conservative), 0.5 nT 7.06.
+  double mag_noise_nT = 0.4;
   double baro_bias_sigma_m = 5.0;                  ///< barometer bias FOGM 1σ [m]
   double baro_bias_tau_s = 1800.0;                 ///< [s]
   double baro_noise_m = 1.0;                       ///< [m]
