@@ -87,15 +87,6 @@ struct Lane {
   double crlbDrms() const { return crlb_n ? std::sqrt(crlb_sum2 / static_cast<double>(crlb_n)) : std::nan(""); }
 };
 
-ins::NavState truthState(const TruthSample& t) {
-  ins::NavState tr;
-  tr.t = t.t;
-  tr.lla = {t.lat_rad, t.lon_rad, t.h_m};
-  tr.v_eb_n = t.v_eb_n;
-  tr.q_n_b = t.q_n_b;
-  return tr;
-}
-
 class DemoSink : public sim::SimulationSink {
  public:
   DemoSink(const sim::Scenario& s, const sim::SimulationWorld& w, const ins::NavState& start, double mag_noise_nT)

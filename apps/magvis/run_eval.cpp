@@ -11,7 +11,6 @@
 
 namespace magvis::app {
 
-namespace {
 ins::NavState truthState(const TruthSample& t) {
   ins::NavState tr;
   tr.t = t.t;
@@ -20,7 +19,6 @@ ins::NavState truthState(const TruthSample& t) {
   tr.q_n_b = t.q_n_b;
   return tr;
 }
-}  // namespace
 
 Result<std::unique_ptr<RunOutput>> RunOutput::create(const std::string& dir, std::size_t h5_every,
                                                      std::size_t csv_every) {

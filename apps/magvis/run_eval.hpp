@@ -16,6 +16,9 @@
 
 namespace magvis::app {
 
+/// The navigation state of a truth sample.
+ins::NavState truthState(const TruthSample& t);
+
 struct RunEvaluation {
   /// NEES over 9 states (position, velocity, tilt) or 2 (horizontal position,
   /// when the truth has no velocity and attitude).

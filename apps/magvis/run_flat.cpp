@@ -44,15 +44,6 @@ ins::ImuErrorModel grade(const std::string& g) {
   fail("--imu-grade '" + g + "': expected navigation, tactical, consumer or perfect");
 }
 
-ins::NavState navState(const InsSolutionSample& e) {
-  ins::NavState s;
-  s.t = e.t;
-  s.lla = {e.lat_rad, e.lon_rad, e.h_m};
-  s.v_eb_n = e.v_eb_n;
-  s.q_n_b = e.q_n_b;
-  return s;
-}
-
 filter::magnav::NavPoint navPoint(const InsSolutionSample& e) {
   filter::magnav::NavPoint p;
   p.lat_rad = e.lat_rad;
@@ -162,7 +153,7 @@ void runFlat(const FlatRunOptions& a) {
     std::size_t first = 0;
     while (first < f.ins.size() && !finite(f.ins[first])) ++first;
     if (first == f.ins.size()) fail(a.flight + ": no row has a finite INS solution");
-    engine::Engine e(navState(f.ins[first]), o, maps, field);
+    engine::Engine e(engine::toNavState(f.ins[first]), o, maps, field);
     e.setAids(!a.no_mag, false, f.baro_m.has_value());
     out.attach(e, &res.ev.nis);
     std::optional<engine::Crlb> crlb;
@@ -186,11 +177,7 @@ void runFlat(const FlatRunOptions& a) {
       if (f.truth.empty() || !finite(f.ins[i])) continue;
       const engine::Navigator& nav = e.navigator();
       const Mat2 cr = crlb ? Mat2(crlb->P().topLeftCorner<2, 2>()) : Mat2::Zero();
-      ins::NavState tr;
-      tr.lla = {f.truth[i].lat_rad, f.truth[i].lon_rad, f.truth[i].h_m};
-      tr.v_eb_n = f.truth[i].v_eb_n;
-      tr.q_n_b = f.truth[i].q_n_b;
-      const ins::NavError ie = ins::navError(tr, navState(f.ins[i]));
+      const ins::NavError ie = ins::navError(truthState(f.truth[i]), engine::toNavState(f.ins[i]));
       res.ins_errors.add(ie.dp_n.x(), ie.dp_n.y());
       out.truth(f.truth[i], nav.state(), nav.P().topLeftCorner<2, 2>(), crlb ? &cr : nullptr, ie.horizontal());
       res.ev.add(f.truth[i], nav.state(), nav.P().topLeftCorner<9, 9>());
@@ -266,7 +253,7 @@ void runFlat(const FlatRunOptions& a) {
       const double mlat = geo::metresPerRadianLat(p.lat_rad, p.alt_m), mlon = geo::metresPerRadianLon(p.lat_rad, p.alt_m);
       engine::Solution sol;
       sol.t = s.t;
-      sol.state = navState(s);
+      sol.state = engine::toNavState(s);
       sol.state.lla = {p.lat_rad + x[0], p.lon_rad + x[1], p.alt_m + x[2]};
       sol.state.v_eb_n += x.segment<3>(3);
       sol.sigma.setZero();
@@ -301,11 +288,7 @@ void runFlat(const FlatRunOptions& a) {
           ++res.crlb_n;
           if (tp.f_n.allFinite()) crlb->propagate(tp);
         }
-        ins::NavState tr;
-        tr.lla = {f.truth[i].lat_rad, f.truth[i].lon_rad, f.truth[i].h_m};
-        tr.v_eb_n = f.truth[i].v_eb_n;
-        tr.q_n_b = f.truth[i].q_n_b;
-        const ins::NavError ie = ins::navError(tr, navState(s));
+        const ins::NavError ie = ins::navError(truthState(f.truth[i]), engine::toNavState(s));
         res.ins_errors.add(ie.dp_n.x(), ie.dp_n.y());
         out.truth(f.truth[i], sol.state, Pne, crlb ? &cr : nullptr, ie.horizontal());
         Mat<9, 9> P9 = Mat<9, 9>::Identity();

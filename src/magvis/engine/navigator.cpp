@@ -94,8 +94,9 @@ ins::NavState applyErrors(ins::NavState s, const filter::StateVec& dx) {
   s.q_n_b = Quat(geo::removeTilt(s.C_n_b(), dx.segment<3>(st::kAtt.idx))).normalized();
   return s;
 }
+}  // namespace
 
-ins::NavState navState(const InsSolutionSample& e) {
+ins::NavState toNavState(const InsSolutionSample& e) {
   ins::NavState s;
   s.t = e.t;
   s.lla = {e.lat_rad, e.lon_rad, e.h_m};
@@ -103,7 +104,6 @@ ins::NavState navState(const InsSolutionSample& e) {
   s.q_n_b = e.q_n_b;
   return s;
 }
-}  // namespace
 
 void Navigator::externalIns(const InsSolutionSample& e) {
   MAGVIS_ASSERT(openLoop(), "externalIns() needs Loop::kOpen");
@@ -121,12 +121,12 @@ void Navigator::externalIns(const InsSolutionSample& e) {
     b_baro_ *= d.Phi(st::kBaroBias.idx, st::kBaroBias.idx);
   }
   ext_ = e;
-  corrected_ = applyErrors(navState(e), kf_.x());
+  corrected_ = applyErrors(toNavState(e), kf_.x());
 }
 
 void Navigator::corrected() {
   if (openLoop()) {
-    if (ext_) corrected_ = applyErrors(navState(*ext_), kf_.x());
+    if (ext_) corrected_ = applyErrors(toNavState(*ext_), kf_.x());
   } else {
     inject();
   }

@@ -62,6 +62,9 @@ struct NavigatorOptions {
   Loop loop = Loop::kClosed;                       ///< kOpen: on an external INS solution
 };
 
+/// The navigation state an external INS sample describes.
+ins::NavState toNavState(const InsSolutionSample& s);
+
 /// The initial covariance the options describe.
 filter::StateMat initialCovariance(const NavigatorOptions& o);
 
