@@ -18,6 +18,7 @@
 #include "magvis/engine/calibration.hpp"
 #include "magvis/engine/engine.hpp"
 #include "magvis/geo/attitude.hpp"
+#include "magvis/io/filter_config.hpp"
 #include "magvis/io/flat_ins.hpp"
 #include "magvis/io/flight_reader.hpp"
 #include "magvis/io/map_file.hpp"
@@ -109,6 +110,8 @@ void run(const RunArgs& a) {
 
   engine::EngineOptions o;
   o.navigator.imu = f.scenario.imu.errors;
+  if (!a.flat.config.empty())
+    if (auto r = io::readFilterConfig(a.flat.config, o.navigator); !r) fail(r.error().message);
   o.navigator.year = f.scenario.year;
   o.imu_period_s = f.imu[1].t.seconds() - f.imu[0].t.seconds();
   ins::NavState start;
@@ -162,7 +165,11 @@ void run(const RunArgs& a) {
   bool fixes_on = !a.no_fixes, mag_on = !a.no_mag && a.mag_from_s <= 0.0;
   double last_scalar = 0.0;
   e.setAids(mag_on, fixes_on, !a.no_baro);
-  for (const io::RecordedSample& r : order) {
+  std::fflush(stdout);
+  Progress progress("run", order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const io::RecordedSample& r = order[k];
+    progress.at(k + 1);
     const double t = r.t.seconds();
     if (fixes_on && a.fixes_until_s >= 0.0 && t > a.fixes_until_s) {
       fixes_on = false;
@@ -257,6 +264,9 @@ void addRun(CLI::App& app) {
                   "auto (closed on raw IMU, open on an INS solution), closed, open, or magnav (MagNav.jl's EKF)")
       ->capture_default_str();
   cmd->add_option("-o,--output", a->out, "Output folder")->capture_default_str();
+  cmd->add_option("--config", a->flat.config,
+                  "Filter configuration (YAML, `filter:` section: initial sigmas, bias models, noise, gate,\n"
+                  "covariance propagation, IMU grade; docs/file-formats.md)");
   cmd->add_option("--map", a->map, "Anomaly map (.h5 or CSV folder); default: the one in the flight file");
   auto* tl = cmd->add_option("--tl", a->tl, "Tolles-Lawson coefficient file (from `magvis calibrate`)");
   cmd->add_option("--calibrate", a->calibrate, "Fit Tolles-Lawson coefficients on this segment t0:t1 [s] first")
@@ -274,8 +284,8 @@ void addRun(CLI::App& app) {
   cmd->add_option("--diurnal", a->flat.diurnal, "Flat files: a measured temporal-variation dataset to subtract");
   cmd->add_option("--year", a->flat.year, "Flat files: decimal year for the WMM (with --core wmm)");
   cmd->add_option("--imu-grade", a->flat.imu_grade,
-                  "Flat files: grade of the recorded INS for the error model: navigation, tactical, consumer, perfect")
-      ->capture_default_str();
+                  "Flat files: grade of the recorded INS for the error model: navigation (default), tactical,\n"
+                  "consumer, perfect");
   cmd->add_option("--mag-noise", a->flat.mag_noise_nT,
                   "Flat files: magnetometer measurement 1-sigma incl. map error [nT] (default: the filter's 0.4 nT;\n"
                   "MagNav.jl's 1 nT with --mode magnav)");

@@ -60,6 +60,14 @@ Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m) {
   return mag::MapStack::build(map, levels);
 }
 
+void Progress::at(std::size_t done) {
+  if (total_ == 0) return;
+  const int pct = static_cast<int>(100.0 * static_cast<double>(done) / static_cast<double>(total_));
+  if (pct < last_ + 10) return;
+  last_ = pct - pct % 10;
+  std::fprintf(stderr, "magvis %s: %d %%\n", command_.c_str(), last_);
+}
+
 void printAccounting(const engine::Accounting& acc) {
   using engine::Outcome;
   using engine::Sensor;

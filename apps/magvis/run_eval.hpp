@@ -74,6 +74,18 @@ Result<void> writeMapCsv(const std::string& path, const mag::Map& map, int max_p
 /// 200 m above `max_alt_m`.
 Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m);
 
+/// A progress line on stderr every 10 % ("magvis run: 40 %").
+class Progress {
+ public:
+  Progress(std::string command, std::size_t total) : command_(std::move(command)), total_(total) {}
+  void at(std::size_t done);
+
+ private:
+  std::string command_;
+  std::size_t total_;
+  int last_ = -10;
+};
+
 /// Prints the fused/rejected counts per sensor (the lines of `magvis run`).
 void printAccounting(const engine::Accounting& a);
 

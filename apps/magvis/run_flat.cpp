@@ -21,6 +21,7 @@
 #include "magvis/geo/wgs84.hpp"
 #include "magvis/ins/magnav_compat.hpp"
 #include "magvis/ins/nav_error.hpp"
+#include "magvis/io/filter_config.hpp"
 #include "magvis/io/flat_ins.hpp"
 #include "magvis/io/flight_reader.hpp"
 #include "magvis/io/h5.hpp"
@@ -37,11 +38,9 @@ namespace c = magvis::constants;
 [[noreturn]] void fail(const std::string& msg) { app::fail("run", msg); }
 
 ins::ImuErrorModel grade(const std::string& g) {
-  if (g == "navigation") return ins::navigation();
-  if (g == "tactical") return ins::tactical();
-  if (g == "consumer") return ins::consumerMems();
-  if (g == "perfect") return ins::perfect();
-  fail("--imu-grade '" + g + "': expected navigation, tactical, consumer or perfect");
+  auto m = ins::gradePreset(g);
+  if (!m) fail("--imu-grade '" + g + "': expected one of " + ins::kGradeNames);
+  return *m;
 }
 
 filter::magnav::NavPoint navPoint(const InsSolutionSample& e) {
@@ -81,6 +80,8 @@ struct FlatResult {
 void runFlat(const FlatRunOptions& a) {
   if (a.mode != "open" && a.mode != "magnav")
     fail("--mode " + a.mode + ": a flat file has no raw IMU samples; use open or magnav");
+  if (a.mode == "magnav" && (!a.config.empty() || !a.imu_grade.empty()))
+    fail("--config and --imu-grade set magvis's filter; --mode magnav runs MagNav.jl's with its own defaults");
   // Which core field: a dataset in the file, the WMM, or none (the data are an anomaly).
   io::FlatInsOptions fo;
   fo.mag = a.mag;
@@ -144,8 +145,11 @@ void runFlat(const FlatRunOptions& a) {
 
   if (a.mode == "open") {
     engine::EngineOptions o;
+    o.navigator.imu = ins::navigation();
+    if (!a.config.empty())
+      if (auto r = io::readFilterConfig(a.config, o.navigator); !r) fail(r.error().message);
     o.navigator.loop = engine::Loop::kOpen;
-    o.navigator.imu = grade(a.imu_grade);
+    if (!a.imu_grade.empty()) o.navigator.imu = grade(a.imu_grade);
     o.navigator.year = a.year;
     o.navigator.mag_is_anomaly = !wmm;
     if (a.mag_noise_nT > 0.0) o.navigator.mag_noise_nT = a.mag_noise_nT;
@@ -158,7 +162,10 @@ void runFlat(const FlatRunOptions& a) {
     out.attach(e, &res.ev.nis);
     std::optional<engine::Crlb> crlb;
     if (full_truth) crlb.emplace(o.navigator, maps);
+    std::fflush(stdout);
+    Progress progress("run", f.ins.size());
     for (std::size_t i = 0; i < f.ins.size(); ++i) {
+      progress.at(i + 1);
       const Time t = f.ins[i].t;
       e.push(f.ins[i]);
       if (crlb && i > 0 && f.truth[i].t > f.truth[i - 1].t && f.truth[i].f_ib_b.allFinite())
@@ -215,7 +222,10 @@ void runFlat(const FlatRunOptions& a) {
     std::optional<Time> last_t;
     using engine::Outcome;
     using engine::Sensor;
+    std::fflush(stdout);
+    Progress progress("run", f.ins.size());
     for (std::size_t i = first; i < f.ins.size(); ++i) {
+      progress.at(i + 1);
       const InsSolutionSample& s = f.ins[i];
       if (!finite(s)) {
         count(res.acc, Sensor::kInsSolution, Outcome::kNonFinite);

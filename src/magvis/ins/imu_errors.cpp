@@ -41,6 +41,14 @@ ImuErrorModel perfect() {
   return m;
 }
 
+std::optional<ImuErrorModel> gradePreset(const std::string& grade) {
+  if (grade == "consumer") return consumerMems();
+  if (grade == "tactical") return tactical();
+  if (grade == "navigation") return navigation();
+  if (grade == "perfect") return perfect();
+  return std::nullopt;
+}
+
 ImuErrorSi toSi(const ImuErrorModel& m) {
   const double per_rt_hr = 1.0 / std::sqrt(c::kSecondsPerHour);  // 1/√h in 1/√s
   const double deg_per_hr = c::kDegToRad / c::kSecondsPerHour;   // °/h in rad/s

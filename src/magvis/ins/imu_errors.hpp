@@ -8,6 +8,9 @@
 // holds the per-axis scale-factor errors, its off-diagonal elements the axis
 // misalignments (small angles), each a turn-on random constant. The grade
 // presets leave them at 0.
+#include <optional>
+#include <string>
+
 namespace magvis::ins {
 
 struct ImuErrorModel {
@@ -38,6 +41,9 @@ ImuErrorModel tactical();
 ImuErrorModel navigation();
 /// No errors at all.
 ImuErrorModel perfect();
+/// The grade presets by name: consumer, tactical, navigation, perfect (nullopt otherwise).
+std::optional<ImuErrorModel> gradePreset(const std::string& name);
+constexpr const char* kGradeNames = "consumer, tactical, navigation, perfect";
 
 /// The same model in SI, as the filter and simulator use it.
 struct ImuErrorSi {

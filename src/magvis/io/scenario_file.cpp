@@ -94,7 +94,6 @@ constexpr TypeName kTypeNames[] = {
     {PlanItemType::kCalibrationBox, "calibration_box"},
 };
 constexpr const char* kTypeList = "waypoint, straight, racetrack, survey, calibration_box";
-constexpr const char* kGradeList = "consumer, tactical, navigation, perfect";
 
 const char* typeName(PlanItemType t) {
   for (const auto& n : kTypeNames) {
@@ -107,14 +106,6 @@ std::optional<PlanItemType> typeFromName(const std::string& name) {
   for (const auto& n : kTypeNames) {
     if (name == n.name) return n.type;
   }
-  return std::nullopt;
-}
-
-std::optional<ins::ImuErrorModel> gradePreset(const std::string& grade) {
-  if (grade == "consumer") return ins::consumerMems();
-  if (grade == "tactical") return ins::tactical();
-  if (grade == "navigation") return ins::navigation();
-  if (grade == "perfect") return ins::perfect();
   return std::nullopt;
 }
 
@@ -710,11 +701,11 @@ void ScenarioReader::readImu(const YAML::Node& n, const std::string& path, sim::
     const YAML::Node g = n["grade"];
     std::string grade;
     if (g && readString(g, path + ".grade", grade)) {
-      if (const auto preset = gradePreset(grade)) {
+      if (const auto preset = ins::gradePreset(grade)) {
         imu.grade = grade;
         imu.errors = *preset;
       } else {
-        fail(path + ".grade", "unknown grade '" + grade + "' (expected one of " + kGradeList + ")");
+        fail(path + ".grade", "unknown grade '" + grade + "' (expected one of " + ins::kGradeNames + ")");
       }
     }
   }
