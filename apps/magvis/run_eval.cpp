@@ -81,6 +81,9 @@ void printAccounting(const engine::Accounting& acc) {
                     static_cast<unsigned long long>(acc.count(s, static_cast<Outcome>(oc))));
     std::printf("\n");
   }
+  if (acc.imu_gaps)
+    std::printf("%-13s %llu, %.3f s bridged on held rates\n", "imu gaps", static_cast<unsigned long long>(acc.imu_gaps),
+                acc.imu_gap_s);
 }
 
 void RunOutput::solution(const engine::Solution& s) {
@@ -193,7 +196,7 @@ std::string accountingJson(const engine::Accounting& a) {
     }
     j << "}}";
   }
-  j << "}";
+  j << ", \"imu_gaps\": {\"count\": " << a.imu_gaps << ", \"seconds\": " << jsonNumber(a.imu_gap_s) << "}}";
   return j.str();
 }
 

@@ -51,10 +51,11 @@ Recorded record() {
 }  // namespace
 
 // GIVEN a recorded flight with bad samples mixed in (NaN IMU, a repeated IMU
-// time, a NaN scalar, an unpaired scalar, a NaN fix)
+// time, a 0.5 s IMU gap, a NaN scalar, an unpaired scalar, a NaN fix)
 // WHEN it is pushed through the engine
 // THEN each bad sample is rejected with its reason, every sample is counted
-// exactly once, a solution comes out per fused IMU sample, and the run goes on.
+// exactly once, a solution comes out per fused IMU sample and after the gap
+// (flagged), and the run goes on.
 TEST(Engine, EverySampleIsAccountedForAndBadOnesAreRejected) {
   const Recorded r = record();
   EngineOptions o;
@@ -64,8 +65,11 @@ TEST(Engine, EverySampleIsAccountedForAndBadOnesAreRejected) {
   ASSERT_TRUE(e.setCompensation(mag::TlModel{mag::TlTerms{}, 50000.0, mag::TlDerivative::kBackward},
                                 r.world.tl_coefficients, Time::fromSeconds(0.1), false)
                   .ok());
-  std::uint64_t solutions = 0;
-  e.onSolution([&](const Solution&) { ++solutions; });
+  std::uint64_t solutions = 0, flagged = 0;
+  e.onSolution([&](const Solution& x) {
+    ++solutions;
+    if (x.health & kHealthImuGap) ++flagged;
+  });
   std::array<std::uint64_t, static_cast<std::size_t>(Sensor::kCount)> pushed{};
   int imu_seen = 0, scalar_seen = 0;
   bool extra_scalar_done = false;
@@ -74,6 +78,7 @@ TEST(Engine, EverySampleIsAccountedForAndBadOnesAreRejected) {
     if (auto* m = std::get_if<ImuSample>(&s)) {
       ++imu_seen;
       if (imu_seen == 1000) m->dv_b.x() = std::numeric_limits<double>::quiet_NaN();
+      if (imu_seen > 15000 && imu_seen <= 15050) continue;  // the gap: 50 samples never arrive
     }
     if (auto* m = std::get_if<ScalarMagSample>(&s)) {
       ++scalar_seen;
@@ -102,6 +107,10 @@ TEST(Engine, EverySampleIsAccountedForAndBadOnesAreRejected) {
     EXPECT_EQ(a.total(static_cast<Sensor>(k)), pushed[k]) << toString(static_cast<Sensor>(k));
   EXPECT_EQ(a.count(Sensor::kImu, Outcome::kNonFinite), 1u);
   EXPECT_EQ(a.count(Sensor::kImu, Outcome::kTimeReversal), 1u);
+  // The NaN sample left a one-period gap, the 50 missing samples a 0.5 s one.
+  EXPECT_EQ(a.imu_gaps, 2u);
+  EXPECT_NEAR(a.imu_gap_s, 0.51, 1e-9);
+  EXPECT_EQ(flagged, 2u);
   EXPECT_EQ(a.count(Sensor::kScalarMag, Outcome::kNonFinite), 1u);
   EXPECT_EQ(a.count(Sensor::kScalarMag, Outcome::kNotCompensated), 1u);
   EXPECT_EQ(a.count(Sensor::kPositionFix, Outcome::kNonFinite), 1u);

@@ -22,7 +22,6 @@ const char* toString(Outcome o) {
     case Outcome::kFused: return "fused";
     case Outcome::kNonFinite: return "non_finite";
     case Outcome::kTimeReversal: return "time_reversal";
-    case Outcome::kImuGap: return "imu_gap";
     case Outcome::kGate: return "chi2_gate";
     case Outcome::kOffMap: return "off_map";
     case Outcome::kNotCompensated: return "not_compensated";
@@ -99,7 +98,15 @@ void Engine::imu(const ImuSample& s) {
     return;
   }
   health_ &= ~static_cast<std::uint32_t>(kHealthImuGap);
-  if (gap) health_ |= kHealthImuGap;
+  if (gap) {
+    // The interval before this sample's own is missing: coast over it on the
+    // held rates (covariance grown for them), then integrate the sample.
+    health_ |= kHealthImuGap;
+    const Time start = s.t - s.dt;
+    acc_.imu_gap_s += (start - nav_.state().t).seconds();
+    ++acc_.imu_gaps;
+    nav_.bridge(start);
+  }
   nav_.imu(s);
   count(Sensor::kImu, Outcome::kFused);
   emitSolution(s.t);

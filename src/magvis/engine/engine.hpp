@@ -6,9 +6,12 @@
 // Each input sample ends in exactly one of: fused, or rejected with a reason
 // (non-finite values, time reversal or duplicate, IMU gap, χ² gate, off the
 // map, not yet compensated, …), counted per sensor. An IMU gap (an interval
-// longer than 1.5 nominal periods) is never filled: the sample is rejected and
-// the INS restarts its coning/sculling history on the next one, flagged in the
-// solution's health.
+// longer than 1.5 nominal periods, e.g. samples lost or rejected) is not
+// filled with data: the INS coasts over the missing time on the last rates
+// held, with the covariance grown for what that may miss and the
+// coning/sculling history restarted (Navigator::bridge); the sample after it is
+// then integrated as usual. Gaps are counted (Accounting::imu_gaps, and the
+// seconds bridged) and flagged in the solution's health.
 //
 // Closed loop (the default) the IMU drives the INS and external INS samples
 // are rejected as disabled; open loop (navigator.loop = Loop::kOpen) the
@@ -43,7 +46,6 @@ enum class Outcome : std::uint8_t {
   kFused,
   kNonFinite,
   kTimeReversal,  ///< earlier than, or equal to, the previous sample of the sensor
-  kImuGap,        ///< IMU interval longer than 1.5 nominal periods (not filled)
   kGate,          ///< χ² gate
   kOffMap,
   kNotCompensated,  ///< scalar sample without its vector sample (or before coefficients)
@@ -57,6 +59,8 @@ struct Accounting {
   std::array<std::array<std::uint64_t, static_cast<std::size_t>(Outcome::kCount)>,
              static_cast<std::size_t>(Sensor::kCount)>
       counts{};
+  std::uint64_t imu_gaps = 0;  ///< IMU gaps bridged (not samples: the time between two samples)
+  double imu_gap_s = 0.0;      ///< their total length [s]
   std::uint64_t count(Sensor s, Outcome o) const {
     return counts[static_cast<std::size_t>(s)][static_cast<std::size_t>(o)];
   }

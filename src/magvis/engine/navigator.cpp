@@ -60,9 +60,39 @@ Navigator::Navigator(const ins::NavState& initial, const NavigatorOptions& o, st
 void Navigator::imu(const ImuSample& s) {
   MAGVIS_ASSERT(!openLoop(), "imu() needs Loop::kClosed");
   ins_.step(ins::removeBias(s, b_a_, b_g_));
+  last_imu_ = s;
   f_n_sum_ += ins_.f_ib_n() * s.dt.seconds();
   dt_sum_ += s.dt.seconds();
   if (o_.propagation == CovariancePropagation::kEveryImu) propagate();
+}
+
+void Navigator::bridge(Time t) {
+  MAGVIS_ASSERT(!openLoop(), "bridge() needs Loop::kClosed");
+  const double gap = (t - ins_.state().t).seconds();
+  if (!(gap > 0.0) || !last_imu_) return;
+  ImuSample held;
+  held.t = t;
+  held.dt = t - ins_.state().t;
+  const double scale = gap / last_imu_->dt.seconds();
+  held.dtheta_b = last_imu_->dtheta_b * scale;
+  held.dv_b = last_imu_->dv_b * scale;
+  ins_.resetHistory();
+  ins_.step(ins::removeBias(held, b_a_, b_g_));
+  ins_.resetHistory();
+  f_n_sum_ += ins_.f_ib_n() * gap;
+  dt_sum_ += gap;
+  propagate();
+  // What holding the rates may miss: white acceleration and angular rate over
+  // the gap (velocity σ_a·T, position σ_a·T²/2, tilt σ_ω·T, fully correlated).
+  filter::StateMat Q = filter::StateMat::Zero();
+  const double sa = o_.gap_accel_sigma_m_s2, sw = o_.gap_rate_sigma_rad_s;
+  for (int k = 0; k < 3; ++k) {
+    Q(st::kPos.idx + k, st::kPos.idx + k) = sa * sa * gap * gap * gap * gap / 4.0;
+    Q(st::kVel.idx + k, st::kVel.idx + k) = sa * sa * gap * gap;
+    Q(st::kPos.idx + k, st::kVel.idx + k) = Q(st::kVel.idx + k, st::kPos.idx + k) = sa * sa * gap * gap * gap / 2.0;
+    Q(st::kAtt.idx + k, st::kAtt.idx + k) = sw * sw * gap * gap;
+  }
+  kf_.predict(filter::StateMat::Identity(), Q);
 }
 
 void Navigator::propagate() {

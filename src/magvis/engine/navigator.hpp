@@ -59,6 +59,11 @@ struct NavigatorOptions {
   double year = 2026.5;                            ///< decimal year for the main field
   bool mag_is_anomaly = false;                     ///< the scalar input has the core field removed already
   CovariancePropagation propagation = CovariancePropagation::kAccumulated;
+  /// Across an IMU gap the last sample's rates are held (bridge()), and the
+  /// covariance grows by what holding them may miss: this acceleration and
+  /// angular-rate 1σ over the gap.
+  double gap_accel_sigma_m_s2 = 1.0;
+  double gap_rate_sigma_rad_s = 0.01;
   Loop loop = Loop::kClosed;                       ///< kOpen: on an external INS solution
 };
 
@@ -85,6 +90,11 @@ class Navigator {
 
   /// One IMU interval (bias estimates removed, then the strapdown step). Closed loop only.
   void imu(const ImuSample& s);
+  /// An IMU gap up to time t: the INS coasts on the last sample's rates held
+  /// over the gap (coning/sculling history restarted), and the covariance is
+  /// propagated over it with the extra uncertainty of the held rates
+  /// (gap_accel_sigma_m_s2, gap_rate_sigma_rad_s). Closed loop only.
+  void bridge(Time t);
   /// The external INS at its next sample: the error state is propagated from
   /// the previous sample (linearized there) to this one. Open loop only.
   void externalIns(const InsSolutionSample& s);
@@ -128,6 +138,7 @@ class Navigator {
   double dt_sum_ = 0.0;
   double last_anomaly_ = 0.0;
   bool last_off_map_ = false;
+  std::optional<ImuSample> last_imu_;     // closed loop: the last integrated sample
   std::optional<InsSolutionSample> ext_;  // open loop: the last external INS sample
   ins::NavState corrected_;              // open loop: ext_ corrected by x
 };
