@@ -84,6 +84,8 @@ struct Lane {
   std::vector<double> nees;  // per evaluated epoch
   double crlb_sum2 = 0.0;
   std::size_t crlb_n = 0;
+  std::size_t water_epochs = 0;  // evaluated epochs over water (no position fixes there)
+  double water_max_err = 0.0;
   double crlbDrms() const { return crlb_n ? std::sqrt(crlb_sum2 / static_cast<double>(crlb_n)) : std::nan(""); }
 };
 
@@ -158,6 +160,10 @@ class DemoSink : public sim::SimulationSink {
       const std::size_t before = l.eval.nees.count();
       const double sum_before = l.eval.nees.mean() * static_cast<double>(before);
       l.eval.add(t, nav);
+      if (w_.terrain && w_.terrain->at(t.lat_rad, t.lon_rad) == sim::TerrainClass::kWater) {
+        ++l.water_epochs;
+        l.water_max_err = std::max(l.water_max_err, ins::navError(tr, nav.state()).horizontal());
+      }
       l.nees.push_back(l.eval.nees.mean() * static_cast<double>(before + 1) - sum_before);
       if (l.crlb) {
         l.crlb_sum2 += l.crlb->horizontal() * l.crlb->horizontal();
@@ -246,6 +252,8 @@ struct LaneResult {
   engine::Accounting accounting;
   std::vector<double> nees;
   double crlb_drms = std::nan("");
+  std::size_t water_epochs = 0;
+  double water_max_err = std::nan("");
 };
 struct DemoRun {
   std::uint64_t seed = 0;
@@ -310,12 +318,16 @@ DemoRun runOnce(const sim::Scenario& s, const DemoArgs& a, const std::string& ou
     r.lanes[k].accounting = l.engine->accounting();
     r.lanes[k].nees = std::move(l.nees);
     r.lanes[k].crlb_drms = l.crlbDrms();
+    r.lanes[k].water_epochs = l.water_epochs;
+    if (l.water_epochs) r.lanes[k].water_max_err = l.water_max_err;
   }
   return r;
 }
 
 std::string laneJson(const LaneResult& l, const char* indent) {
-  return evaluationJson(l.eval, l.accounting, indent) + ",\n" + indent + "\"crlb_drms_m\": " + num(l.crlb_drms);
+  return evaluationJson(l.eval, l.accounting, indent) + ",\n" + indent + "\"crlb_drms_m\": " + num(l.crlb_drms) +
+         ",\n" + indent + "\"over_water\": {\"epochs\": " + std::to_string(l.water_epochs) +
+         ", \"max_err_m\": " + num(l.water_max_err) + "}";
 }
 
 void printRun(const DemoRun& r, const sim::Scenario& s, double imu_rate_Hz) {
@@ -349,6 +361,8 @@ void printRun(const DemoRun& r, const sim::Scenario& s, double imu_rate_Hz) {
               m.eval.nees.bounds95().first, m.eval.nees.bounds95().second);
   std::printf("mag only: filter DRMS / CRLB %.2f; free INS / filter %.1f\n", m.eval.errors.drms() / m.crlb_drms,
               r.lanes[2].eval.errors.drms() / m.eval.errors.drms());
+  std::printf("over the lake (no position fixes): %zu s; mag + fixes max error there %.1f m\n", r.lanes[0].water_epochs,
+              r.lanes[0].water_max_err);
 }
 
 void writeSummary(const std::string& path, const DemoRun& r, const sim::Scenario& s) {
@@ -380,8 +394,9 @@ void monteCarlo(const std::vector<DemoRun>& runs, const std::string& path) {
   std::printf("%-12s %10s %10s %11s %10s %16s\n", "aiding", "DRMS m", "CRLB m", "DRMS/CRLB", "ANEES", "epochs in 95 %");
   for (int k = 0; k < kLanes; ++k) {
     std::size_t n = runs.front().lanes[k].nees.size();
-    double drms2 = 0.0, crlb2 = 0.0;
+    double drms2 = 0.0, crlb2 = 0.0, water_max = 0.0;
     for (const DemoRun& r : runs) {
+      if (r.lanes[k].water_epochs) water_max = std::max(water_max, r.lanes[k].water_max_err);
       n = std::min(n, r.lanes[k].nees.size());
       drms2 += r.lanes[k].eval.errors.drms() * r.lanes[k].eval.errors.drms();
       crlb2 += r.lanes[k].crlb_drms * r.lanes[k].crlb_drms;
@@ -403,6 +418,7 @@ void monteCarlo(const std::vector<DemoRun>& runs, const std::string& path) {
                 anees, 100.0 * frac);
     j << ",\n  \"" << kLaneKeys[k] << "\": {\"drms_m\": " << num(drms) << ", \"crlb_drms_m\": " << num(crlb)
       << ", \"anees_mean\": " << num(anees) << ", \"anees_fraction_inside\": " << num(frac) << ", \"epochs\": " << n
+      << ", \"over_water_max_err_m\": " << num(water_max)
       << ", \"drms_per_seed_m\": [";
     for (std::size_t i = 0; i < runs.size(); ++i) j << (i ? ", " : "") << num(runs[i].lanes[k].eval.errors.drms());
     j << "]}";

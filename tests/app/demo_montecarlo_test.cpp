@@ -71,6 +71,8 @@ TEST(DemoMonteCarlo, TwentySeedsMeetTheAcceptance) {
   EXPECT_LE(drms, 1.25 * crlb);
   EXPECT_LE(drms, ins / 10.0);
   EXPECT_LE(laneValue(mc.json, "mag_fixes", "drms_m"), 5.0);
+  // Over the lake (no fixes) the magnetometer keeps the error bounded.
+  EXPECT_LE(laneValue(mc.json, "mag_fixes", "over_water_max_err_m"), 10.0);
   const double anees = laneValue(mc.json, "mag_only", "anees_mean");
   EXPECT_GE(anees, mc.lo);
   EXPECT_LE(anees, mc.hi);
@@ -89,6 +91,7 @@ TEST(DemoMonteCarlo, SmokeTwoSeeds) {
     EXPECT_NEAR(laneValue(mc.json, lane, "epochs"), 782.0, 2.0) << lane;
   }
   EXPECT_LT(laneValue(mc.json, "mag_fixes", "drms_m"), 5.0);
+  EXPECT_LE(laneValue(mc.json, "mag_fixes", "over_water_max_err_m"), 10.0);
   EXPECT_LT(laneValue(mc.json, "mag_only", "drms_m"), laneValue(mc.json, "ins_only", "drms_m"));
   EXPECT_TRUE(std::isfinite(laneValue(mc.json, "mag_only", "crlb_drms_m")));
 }
