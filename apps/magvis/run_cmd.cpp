@@ -16,6 +16,8 @@
 #include "cli_util.hpp"
 #include "magvis/core/constants.hpp"
 #include "magvis/engine/calibration.hpp"
+#include "magvis/engine/crlb.hpp"
+#include "magvis/ins/nav_error.hpp"
 #include "magvis/engine/engine.hpp"
 #include "magvis/geo/attitude.hpp"
 #include "magvis/io/filter_config.hpp"
@@ -159,12 +161,24 @@ void run(const RunArgs& a) {
   (*output)->attach(e, &ev.nis);
   if (auto r = writeMapCsv(a.out + "/map.csv", map); !r) fail(r.error().message);
 
+  // References beside the filter: the INS alone (the same fixes while they
+  // last, the barometer, no magnetometer) and the CRLB at the truth with the
+  // measurements the filter is offered (needs the truth's specific force).
+  engine::Engine ins_only(start, o, maps, std::make_shared<mag::MainField>(*field));
+  const bool truth_has_force = !f.truth.empty() && f.truth.back().f_ib_b.squaredNorm() > 0.0;
+  std::optional<engine::Crlb> crlb;
+  if (truth_has_force) crlb.emplace(o.navigator, maps);
+  eval::HorizontalErrors ins_errors;
+  double crlb_sum2 = 0.0;
+  std::size_t crlb_n = 0, crlb_truth = 0;
+
   std::size_t next_truth = 0;
-  const auto t_start = std::chrono::steady_clock::now();
+  double engine_s = 0.0;  // time spent in the filter's engine alone
   const auto order = io::mergeInTimeOrder(f);
   bool fixes_on = !a.no_fixes, mag_on = !a.no_mag && a.mag_from_s <= 0.0;
   double last_scalar = 0.0;
   e.setAids(mag_on, fixes_on, !a.no_baro);
+  ins_only.setAids(false, fixes_on, !a.no_baro);
   std::fflush(stdout);
   Progress progress("run", order.size());
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -174,18 +188,42 @@ void run(const RunArgs& a) {
     if (fixes_on && a.fixes_until_s >= 0.0 && t > a.fixes_until_s) {
       fixes_on = false;
       e.setAids(mag_on, false, !a.no_baro);
+      ins_only.setAids(false, false, !a.no_baro);
     }
     if (!mag_on && !a.no_mag && t >= a.mag_from_s) {
       mag_on = true;
       e.setAids(true, fixes_on, !a.no_baro);
     }
     using K = io::RecordedSample::Kind;
+    const auto mag_reached = [&] {
+      const engine::Accounting& c = e.accounting();
+      return c.count(engine::Sensor::kScalarMag, engine::Outcome::kFused) +
+             c.count(engine::Sensor::kScalarMag, engine::Outcome::kGate);
+    };
+    const std::uint64_t mag_before = mag_reached();
+    const auto t0 = std::chrono::steady_clock::now();
     switch (r.kind) {
       case K::kImu: e.push(f.imu[r.index]); break;
       case K::kBaro: e.push(f.baro[r.index]); break;
       case K::kScalarMag:
         last_scalar = f.scalar_mag[r.index].value_nT;
         e.push(f.scalar_mag[r.index]);
+        break;
+      default: break;
+    }
+    engine_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    switch (r.kind) {
+      case K::kImu:
+        ins_only.push(f.imu[r.index]);
+        if (crlb)
+          for (; crlb_truth < f.truth.size() && f.truth[crlb_truth].t <= r.t; ++crlb_truth)
+            if (crlb_truth > 0) crlb->truth(f.truth[crlb_truth], (f.truth[crlb_truth].t - f.truth[crlb_truth - 1].t).seconds());
+        break;
+      case K::kBaro:
+        ins_only.push(f.baro[r.index]);
+        if (crlb && !a.no_baro) crlb->baro();
+        break;
+      case K::kScalarMag:
         break;
       case K::kVectorMag:
         if (calibration) {
@@ -203,21 +241,42 @@ void run(const RunArgs& a) {
             calibration->add(r.t, f.vector_mag[r.index].B_b_nT, last_scalar, e.navigator().state().lla);
           }
         }
-        e.push(f.vector_mag[r.index]);
+        {
+          const auto tv = std::chrono::steady_clock::now();
+          e.push(f.vector_mag[r.index]);
+          engine_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tv).count();
+        }
         break;
-      case K::kFix: e.push(f.fixes[r.index]); break;
+      case K::kFix: {
+        const auto tf = std::chrono::steady_clock::now();
+        e.push(f.fixes[r.index]);
+        engine_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
+        ins_only.push(f.fixes[r.index]);
+        if (crlb && fixes_on) crlb->positionFix(f.fixes[r.index].cov_ned_m2);
+        break;
+      }
     }
+    if (crlb && mag_reached() > mag_before) crlb->magnetometer();
     if (r.kind == K::kImu) {
       // Truth at 1 Hz, at the navigator's current time.
       while (next_truth < f.truth.size() && f.truth[next_truth].t < r.t) ++next_truth;
       if (next_truth < f.truth.size() && f.truth[next_truth].t == r.t && r.t.nanoseconds() % 1000000000 == 0) {
-        ev.add(f.truth[next_truth], e.navigator());
-        (*output)->truth(f.truth[next_truth], e.navigator().state(), e.navigator().P().topLeftCorner<2, 2>(), nullptr,
-                         std::numeric_limits<double>::quiet_NaN());
+        const TruthSample& tr = f.truth[next_truth];
+        ev.add(tr, e.navigator());
+        const ins::NavError ie = ins::navError(truthState(tr), ins_only.navigator().state());
+        ins_errors.add(ie.dp_n.x(), ie.dp_n.y());
+        const Mat2 cr = crlb ? Mat2(crlb->P().topLeftCorner<2, 2>()) : Mat2::Zero();
+        if (crlb) {
+          crlb_sum2 += cr.trace();
+          ++crlb_n;
+        }
+        (*output)->truth(tr, e.navigator().state(), e.navigator().P().topLeftCorner<2, 2>(), crlb ? &cr : nullptr,
+                         ie.horizontal());
       }
     }
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  const double wall = engine_s;
+  const double crlb_drms = crlb_n ? std::sqrt(crlb_sum2 / static_cast<double>(crlb_n)) : std::nan("");
   if (auto r = (*output)->finish(); !r) fail(r.error().message);
   const double duration = f.imu.back().t.seconds() - f.imu.front().t.seconds() + o.imu_period_s;
   const engine::Accounting& acc = e.accounting();
@@ -225,14 +284,17 @@ void run(const RunArgs& a) {
               1.0 / o.imu_period_s);
   std::printf("map           %s\n", map_source.c_str());
   std::printf("compensation  %s\n", tl_source.c_str());
-  std::printf("processed in  %.2f s (%.0fx real time)\n", wall, duration / wall);
+  std::printf("processed in  %.2f s (%.0fx real time; the engine alone, without the INS-only and CRLB references)\n",
+              wall, duration / wall);
   printAccounting(acc);
-  std::printf("accuracy      DRMS %.2f m, CEP50 %.2f m, CEP95 %.2f m, max %.2f m, final %.2f m, NEES(9) %.2f\n",
+  std::printf("accuracy      DRMS %.2f m, CEP50 %.2f m, CEP95 %.2f m, max %.2f m, final %.2f m, NEES(9) %.2f\n"
+              "              INS alone DRMS %.2f m; CRLB DRMS %s m\n",
               ev.errors.drms(), ev.errors.cep(50), ev.errors.cep(95), ev.errors.max(), ev.errors.final(),
-              ev.nees.mean());
+              ev.nees.mean(), ins_errors.drms(), jsonNumber(crlb_drms).c_str());
   std::ofstream j(a.out + "/summary.json");
   j << "{\n  \"flight\": \"" << a.flight << "\",\n" << evaluationJson(ev, acc, "  ")
-    << ",\n  \"ins_drms_m\": null,\n  \"crlb_drms_m\": null,\n  \"duration_s\": " << jsonNumber(duration)
+    << ",\n  \"ins_drms_m\": " << jsonNumber(ins_errors.drms()) << ",\n  \"crlb_drms_m\": " << jsonNumber(crlb_drms)
+    << ",\n  \"duration_s\": " << jsonNumber(duration)
     << ",\n  \"wall_s\": " << jsonNumber(wall) << ",\n  \"realtime_factor\": " << jsonNumber(duration / wall)
     << "\n}\n";
   if (!j) fail(a.out + "/summary.json: write failed");
