@@ -29,7 +29,117 @@ StateMat randomSpd(std::mt19937_64& rng) {
     for (int j = 0; j < st::kDim; ++j) A(i, j) = n(rng);
   return A * A.transpose() + StateMat::Identity();
 }
+
+// The textbook dense evaluation, for comparison with the filter's.
+void densePredict(StateVec& x, StateMat& P, const StateMat& Phi, const StateMat& Qd) {
+  x = Phi * x;
+  const StateMat Y = Phi * P * Phi.transpose() + Qd;
+  P = 0.5 * (Y + Y.transpose());
+}
+
+template <int M>
+void denseUpdate(StateVec& x, StateMat& P, const Vec<M>& nu, const Mat<M, st::kDim>& H, const Mat<M, M>& R) {
+  const Mat<M, M> S = H * P * H.transpose() + R;
+  const Mat<st::kDim, M> K = P * H.transpose() * S.inverse();
+  x += K * nu;
+  const StateMat IKH = StateMat::Identity() - K * H;
+  const StateMat Y = IKH * P * IKH.transpose() + K * R * K.transpose();
+  P = 0.5 * (Y + Y.transpose());
+}
+
+double relativeDiff(const StateMat& a, const StateMat& b) {
+  return (a - b).cwiseAbs().maxCoeff() / b.cwiseAbs().maxCoeff();
+}
+
+template <int M>
+Mat<M, M> randomSpdM(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Mat<M, M> A;
+  for (int i = 0; i < M; ++i)
+    for (int j = 0; j < M; ++j) A(i, j) = n(rng);
+  return A * A.transpose() + Mat<M, M>::Identity();
+}
+
+// Random Φ: dense, or of the error-state form the filter evaluates by blocks
+// (rows 9-16 diagonal, columns 15-16 zero in rows 0-8), or with fewer
+// diagonal rows than that form.
+StateMat randomPhi(std::mt19937_64& rng, int diagonal_from, int zero_columns_from) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  StateMat Phi = StateMat::Zero();
+  for (int i = 0; i < st::kDim; ++i)
+    for (int j = 0; j < st::kDim; ++j) {
+      if (i >= diagonal_from && j != i) continue;
+      if (i < diagonal_from && j >= zero_columns_from) continue;
+      Phi(i, j) = (i == j ? 1.0 : 0.0) + 0.3 * n(rng);
+    }
+  return Phi;
+}
+
+template <int M>
+Mat<M, st::kDim> randomH(std::mt19937_64& rng, bool sparse) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Mat<M, st::kDim> H = Mat<M, st::kDim>::Zero();
+  for (int r = 0; r < M; ++r)
+    for (int j = 0; j < st::kDim; ++j)
+      if (!sparse || (j + 2 * r) % 5 == 0) H(r, j) = n(rng);
+  return H;
+}
+
+template <int M>
+void checkUpdateAgainstDense(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const StateMat P0 = randomSpd(rng);
+    const Mat<M, st::kDim> H = randomH<M>(rng, trial % 2 == 1);
+    const Mat<M, M> R = randomSpdM<M>(rng);
+    Vec<M> nu;
+    for (int r = 0; r < M; ++r) nu[r] = n(rng);
+    Eskf f(P0);
+    const UpdateReport rep = f.update<M>(nu, H, R, 0.0);
+    ASSERT_TRUE(rep.accepted);
+    StateVec x = StateVec::Zero();
+    StateMat P = P0;
+    denseUpdate<M>(x, P, nu, H, R);
+    EXPECT_LE(relativeDiff(f.P(), P), 1e-12) << "M = " << M << ", trial " << trial;
+    EXPECT_LE((f.x() - x).cwiseAbs().maxCoeff(), 1e-12 * x.cwiseAbs().maxCoeff()) << "M = " << M;
+    EXPECT_EQ((f.P() - f.P().transpose()).cwiseAbs().maxCoeff(), 0.0);
+  }
+}
+
 }  // namespace
+
+// predict and update (evaluated by blocks and in O(n² m)) equal the dense
+// textbook products on random SPD P, random Φ, Q_d, H, R, for M = 1, 2, 3.
+TEST(Eskf, PredictAndUpdateEqualTheDenseReference) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const int forms[][2] = {{st::kDim, st::kDim}, {9, 15}, {12, 15}, {9, 17}, {15, 17}, {0, 0}};
+  for (const auto& form : forms) {
+    for (int trial = 0; trial < 10; ++trial) {
+      const StateMat P0 = randomSpd(rng);
+      const StateMat Phi = randomPhi(rng, form[0], form[1]);
+      const StateMat Qd = randomSpd(rng);
+      StateVec x0;
+      for (int i = 0; i < st::kDim; ++i) x0[i] = n(rng);
+      Eskf f(P0);
+      // A nonzero error state, to check x ← Φ x too: one unit-noise update of
+      // the last state moves x by K ν.
+      Mat<1, st::kDim> H = Mat<1, st::kDim>::Zero();
+      H(0, st::kDim - 1) = 1.0;
+      ASSERT_TRUE(f.update<1>(Vec<1>::Constant(1.0), H, Mat<1, 1>::Constant(1.0), 0.0).accepted);
+      StateVec x = f.x();
+      StateMat P = f.P();
+      f.predict(Phi, Qd);
+      densePredict(x, P, Phi, Qd);
+      EXPECT_LE(relativeDiff(f.P(), P), 1e-12) << "form " << form[0] << "/" << form[1] << ", trial " << trial;
+      EXPECT_LE((f.x() - x).cwiseAbs().maxCoeff(), 1e-12 * x.cwiseAbs().maxCoeff());
+      EXPECT_EQ((f.P() - f.P().transpose()).cwiseAbs().maxCoeff(), 0.0);
+    }
+  }
+  checkUpdateAgainstDense<1>(rng);
+  checkUpdateAgainstDense<2>(rng);
+  checkUpdateAgainstDense<3>(rng);
+}
 
 // The Joseph form equals the textbook (I − KH)P for the optimal gain, and the
 // state moves by K ν.

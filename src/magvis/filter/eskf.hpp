@@ -19,7 +19,23 @@
 // The error state x is injected into the full state by the navigator, which
 // then calls resetErrors() (closed loop); P is unchanged by the reset (the
 // reset Jacobian is the identity to first order for this error definition).
+//
+// Evaluation (same formulas, fewer operations; P is kept exactly symmetric,
+// the initial P included, and both steps rely on it):
+//  - predict: the trailing rows of Φ that hold only their diagonal entry (the
+//    bias states of a Gauss-Markov model) and the trailing columns that are
+//    zero in the other rows are found at each call; with t leading rows Φ_T,
+//    M = Φ_T P (t×n), (Φ P Φᵀ)_TT = M Φ_Tᵀ, (Φ P Φᵀ)_Tj = M_:j φ_j and
+//    (Φ P Φᵀ)_ij = φ_i P_ij φ_j for the diagonal rows. A Φ without such rows
+//    takes the same path with t = n (the dense product).
+//  - update: only the columns of H with a nonzero entry enter P Hᵀ and H P,
+//    and the Joseph form is evaluated in O(n² m) as
+//      A = P − K (H P),  P ← A + (K R − A Hᵀ) Kᵀ
+//    (= A − A Hᵀ Kᵀ + K R Kᵀ = (I − K H) P (I − K H)ᵀ + K R Kᵀ exactly, without
+//    forming I − K H), then symmetrized.
+//  - the χ² gate quantile is computed once per dimension and gate probability.
 #include <cstdint>
+#include <limits>
 
 #include "magvis/core/eigen.hpp"
 #include "magvis/core/state_block.hpp"
@@ -59,7 +75,8 @@ struct UpdateReport {
 
 class Eskf {
  public:
-  explicit Eskf(const StateMat& P0) : P_(P0) { x_.setZero(); }
+  /// P0 is symmetrized (a symmetric P0 is kept as it is).
+  explicit Eskf(const StateMat& P0) : P_(0.5 * (P0 + P0.transpose())) { x_.setZero(); }
 
   const StateVec& x() const { return x_; }
   const StateMat& P() const { return P_; }
@@ -78,6 +95,10 @@ class Eskf {
  private:
   StateVec x_;
   StateMat P_;
+  // χ² gate per measurement dimension (index M): the probability it was computed for.
+  double gate_prob_[4] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+                          std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  double gate_[4] = {0.0, 0.0, 0.0, 0.0};
 };
 
 }  // namespace magvis::filter
