@@ -1,8 +1,12 @@
 #include "magvis/geo/wgs84.hpp"
 
+#include <GeographicLib/NormalGravity.hpp>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <random>
 
 #include "magvis/core/constants.hpp"
 
@@ -72,6 +76,26 @@ TEST(Wgs84, NormalGravityMatchesSomiglianaAtSurface) {
   // Free-air gradient ≈ 3.086e-6 /s²: 1 km up loses ~3.08 mm/s².
   const double dg = gravityNed(0.7, 0.0).z() - gravityNed(0.7, 1000.0).z();
   EXPECT_NEAR(dg, 3.08e-3, 0.02e-3);
+}
+
+// The closed form equals GeographicLib's normal gravity (same field, its own
+// evaluation) to rounding, from below the ellipsoid to 100 km, at every
+// latitude; the sin/cos form is the same function.
+TEST(Wgs84, NormalGravityEqualsGeographicLib) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> lat(-0.5 * c::kPi, 0.5 * c::kPi), h(-1000.0, 100000.0);
+  double worst = 0.0;
+  for (int k = 0; k < 20000; ++k) {
+    const double L = k < 4 ? k * 0.5 * c::kPi / 3.0 : lat(rng), H = k % 4 == 0 ? 0.0 : h(rng);
+    double gy = 0.0, gz = 0.0;
+    GeographicLib::NormalGravity::WGS84().Gravity(L * c::kRadToDeg, H, gy, gz);
+    const Vec3 ref(gy, 0.0, -gz);
+    const Vec3 g = gravityNed(L, H);
+    worst = std::max(worst, (g - ref).norm() / ref.norm());
+    ASSERT_EQ(g, gravityNedFromSinCos(std::sin(L), std::cos(L), H));
+  }
+  std::printf("normal gravity against GeographicLib: %.3g relative at most\n", worst);
+  EXPECT_LT(worst, 3e-15);
 }
 
 }  // namespace magvis::geo

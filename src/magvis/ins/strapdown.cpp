@@ -30,31 +30,50 @@ void Strapdown::step(const ImuSample& imu) {
   const Mat3 C0 = s0.C_n_b();
   const Vec3 dv_b_n = C0 * dv_b;
   const double lat0 = s0.lla.lat_rad, h0 = s0.lla.h_m;
-  const double rn0 = geo::meridianRadius(lat0), re0 = geo::primeVerticalRadius(lat0);
+  // sin and cos of the start latitude: the end latitude of the last step
+  // unless the state was replaced since.
+  double s_lat0 = trig_sin_, c_lat0 = trig_cos_;
+  if (!(lat0 == trig_lat_)) {
+    s_lat0 = std::sin(lat0);
+    c_lat0 = std::cos(lat0);
+  }
+  const double rn0 = geo::meridianRadiusFromSin(s_lat0), re0 = geo::primeVerticalRadiusFromSin(s_lat0);
+  const double lon_rate0 = s0.v_eb_n.y() / ((re0 + h0) * c_lat0);
 
   // Predictor (midpoint = start), then one corrector with the predicted midpoint.
   double lat_mid = lat0, h_mid = h0;
+  double s_mid = s_lat0, c_mid = c_lat0, t_mid = std::tan(lat0), rn_mid = rn0, re_mid = re0;
   Vec3 v_mid = s0.v_eb_n;
   Vec3 v1, zeta;
-  double lat1 = lat0, lon1 = s0.lla.lon_rad, h1 = h0;
+  double lat1 = lat0, lon1 = s0.lla.lon_rad, h1 = h0, s_lat1 = s_lat0, c_lat1 = c_lat0;
   for (int pass = 0; pass < 2; ++pass) {
-    const Vec3 w_ie = geo::earthRateNed(lat_mid);
-    const Vec3 w_en = geo::transportRateNed(lat_mid, h_mid, v_mid);
+    const Vec3 w_ie = geo::earthRateNedFromSinCos(s_mid, c_mid);
+    const Vec3 w_en = geo::transportRateNedFromRadii(rn_mid, re_mid, t_mid, h_mid, v_mid);
     zeta = (w_ie + w_en) * dt;
     const Vec3 dv_f_n = dv_b_n - 0.5 * zeta.cross(dv_b_n);
-    const Vec3 g = geo::gravityNed(lat_mid, h_mid);
+    const Vec3 g = geo::gravityNedFromSinCos(s_mid, c_mid, h_mid);
     v1 = s0.v_eb_n + dv_f_n + (g - (2.0 * w_ie + w_en).cross(v_mid)) * dt;
 
     h1 = h0 - 0.5 * dt * (s0.v_eb_n.z() + v1.z());
     lat1 = lat0 + 0.5 * dt * (s0.v_eb_n.x() / (rn0 + h0) + v1.x() / (rn0 + h1));
-    const double re1 = geo::primeVerticalRadius(lat1);
-    lon1 = s0.lla.lon_rad + 0.5 * dt *
-                                (s0.v_eb_n.y() / ((re0 + h0) * std::cos(lat0)) +
-                                 v1.y() / ((re1 + h1) * std::cos(lat1)));
+    s_lat1 = std::sin(lat1);
+    c_lat1 = std::cos(lat1);
+    const double re1 = geo::primeVerticalRadiusFromSin(s_lat1);
+    lon1 = s0.lla.lon_rad + 0.5 * dt * (lon_rate0 + v1.y() / ((re1 + h1) * c_lat1));
     lat_mid = 0.5 * (lat0 + lat1);
     h_mid = 0.5 * (h0 + h1);
     v_mid = 0.5 * (s0.v_eb_n + v1);
+    if (pass == 0) {
+      s_mid = std::sin(lat_mid);
+      c_mid = std::cos(lat_mid);
+      t_mid = std::tan(lat_mid);
+      rn_mid = geo::meridianRadiusFromSin(s_mid);
+      re_mid = geo::primeVerticalRadiusFromSin(s_mid);
+    }
   }
+  trig_lat_ = lat1;
+  trig_sin_ = s_lat1;
+  trig_cos_ = c_lat1;
 
   const Quat q_nav = geo::rotationVectorToQuat(-zeta);
   const Quat q_body = geo::rotationVectorToQuat(phi);

@@ -19,6 +19,8 @@
 //     in the exact rotation-vector form), kept as a unit Hamilton quaternion.
 // Midpoint quantities (latitude, height, velocity) come from a predictor pass
 // followed by one corrector pass.
+#include <limits>
+
 #include "magvis/core/eigen.hpp"
 #include "magvis/core/time.hpp"
 #include "magvis/geo/wgs84.hpp"
@@ -68,6 +70,10 @@ class Strapdown {
   Vec3 prev_dv_ = Vec3::Zero();
   Vec3 f_ib_n_ = Vec3::Zero();
   Vec3 w_ib_b_ = Vec3::Zero();
+  // sin and cos of the latitude trig_lat_ (the last step's end), reused by
+  // the next step while the state is not replaced.
+  double trig_lat_ = std::numeric_limits<double>::quiet_NaN();
+  double trig_sin_ = 0.0, trig_cos_ = 1.0;
 };
 
 /// Removes bias estimates from an IMU sample: Δθ - b_g dt, Δv - b_a dt.
