@@ -159,3 +159,54 @@ TEST(Discretize, SeriesOrderConverges) {
 }
 
 }  // namespace magvis::ins
+
+namespace magvis::ins {
+
+// The block-triangular series equals Eigen's Padé exp to rounding, over the
+// aiding intervals the navigator uses and a navigation-grade and a
+// random-constant bias model; where the series does not apply it declines.
+TEST(Discretize, BlockTriangularExpEqualsExp) {
+  PinsonPoint p;
+  p.lat_rad = 0.68;
+  p.h_m = 900.0;
+  p.v_eb_n = Vec3(40.0, -45.0, 1.5);
+  p.f_ib_n = Vec3(0.8, -2.0, -9.9);
+  p.C_n_b = Quat(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized())).toRotationMatrix();
+  for (const double tau : {3600.0, 0.0, 20.0}) {
+    PinsonNoise n = pinsonNoise(navigation());
+    n.accel_bias_tau_s = tau;
+    n.gyro_bias_tau_s = tau > 0.0 ? 2.0 * tau : 0.0;
+    for (const double dt : {0.001, 0.01, 0.1, 0.2, 0.3}) {
+      const PinsonMat A = pinsonF(p, n) * dt;
+      const PinsonMat E = A.exp();
+      PinsonMat Phi9, Phi10;
+      ASSERT_TRUE((blockTriangularExp<es::kDim, 9>(A, Phi9))) << dt;
+      ASSERT_TRUE((blockTriangularExp<es::kDim, 10>(A, Phi10))) << dt;
+      EXPECT_LE((Phi9 - E).cwiseAbs().maxCoeff(), 2e-15 * E.cwiseAbs().maxCoeff()) << "dt " << dt << " tau " << tau;
+      EXPECT_LE((Phi10 - E).cwiseAbs().maxCoeff(), 2e-15 * E.cwiseAbs().maxCoeff()) << "dt " << dt << " tau " << tau;
+      // The Gauss-Markov rows stay exactly diagonal.
+      for (int i = es::kAccBias.idx; i < es::kDim; ++i)
+        EXPECT_EQ(Phi10.row(i).cwiseAbs().sum(), std::abs(Phi10(i, i)));
+      // pinsonDiscrete (block forms) against the dense trapezoidal rule.
+      const auto fast = pinsonDiscrete(p, n, dt, Discretization::kTrapezoidal);
+      const auto dense = discretize<es::kDim>(pinsonF(p, n), pinsonGQGt(n), dt, Discretization::kTrapezoidal);
+      EXPECT_LE((fast.Phi - dense.Phi).cwiseAbs().maxCoeff(), 2e-15 * dense.Phi.cwiseAbs().maxCoeff()) << dt;
+      EXPECT_LE((fast.Qd - dense.Qd).cwiseAbs().maxCoeff(), 1e-14 * dense.Qd.cwiseAbs().maxCoeff()) << dt;
+      EXPECT_EQ((fast.Qd - fast.Qd.transpose()).cwiseAbs().maxCoeff(), 0.0);
+    }
+  }
+  // 1 s at 1 g: ‖F dt‖ ≈ 10, beyond the series: declined, and pinsonDiscrete
+  // takes Eigen's exp.
+  PinsonNoise n = pinsonNoise(navigation());
+  const PinsonMat A = pinsonF(p, n) * 1.0;
+  PinsonMat Phi;
+  EXPECT_FALSE((blockTriangularExp<es::kDim, 10>(A, Phi)));
+  const auto d1 = pinsonDiscrete(p, n, 1.0, Discretization::kTrapezoidal);
+  EXPECT_EQ((d1.Phi - A.exp()).cwiseAbs().maxCoeff(), 0.0);
+  // Not of the form (a bias row with an off-diagonal entry): declined.
+  PinsonMat B = pinsonF(p, n) * 0.1;
+  B(12, 3) = 1e-3;
+  EXPECT_FALSE((blockTriangularExp<es::kDim, 10>(B, Phi)));
+}
+
+}  // namespace magvis::ins

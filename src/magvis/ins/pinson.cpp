@@ -28,15 +28,15 @@ PinsonNoise pinsonNoise(const ImuErrorModel& m) {
 
 PinsonMat pinsonF(const PinsonPoint& p, const PinsonNoise& n) {
   const double L = p.lat_rad, h = p.h_m;
-  const double RN = geo::meridianRadius(L), RE = geo::primeVerticalRadius(L);
-  const double rn = RN + h, re = RE + h;
   const double tL = std::tan(L), cL = std::cos(L), sL = std::sin(L);
+  const double RN = geo::meridianRadiusFromSin(sL), RE = geo::primeVerticalRadiusFromSin(sL);
+  const double rn = RN + h, re = RE + h;
   const double W = constants::kEarthRate;
   const Vec3& v = p.v_eb_n;
   const double vN = v.x(), vE = v.y(), vD = v.z();
 
-  const Vec3 w_ie = geo::earthRateNed(L);
-  const Vec3 w_en = geo::transportRateNed(L, h, v);
+  const Vec3 w_ie = geo::earthRateNedFromSinCos(sL, cL);
+  const Vec3 w_en = geo::transportRateNedFromRadii(RN, RE, tL, h, v);
 
   // ∂ω_ie/∂δp: only through δL = δp_N / rn.
   Mat3 Wie_p = Mat3::Zero();
@@ -51,7 +51,7 @@ PinsonMat pinsonF(const PinsonPoint& p, const PinsonNoise& n) {
   Wen_v(1, 0) = -1.0 / rn;
   Wen_v(2, 1) = -tL / re;
 
-  const double g = geo::gravityNed(L, h).z();
+  const double g = geo::gravityNedFromSinCos(sL, cL, h).z();
   const double R0 = std::sqrt(RN * RE);
 
   PinsonMat F = PinsonMat::Zero();
@@ -127,7 +127,20 @@ PinsonMat pinsonGQGt(const PinsonNoise& n) {
 
 Discrete<es::kDim> pinsonDiscrete(const PinsonPoint& p, const PinsonNoise& n, double dt,
                                   Discretization method) {
-  return discretize<es::kDim>(pinsonF(p, n), pinsonGQGt(n), dt, method);
+  const PinsonMat F = pinsonF(p, n);
+  if (method == Discretization::kTrapezoidal) {
+    // The bias rows of F are diagonal (Gauss-Markov) and G Q Gᵀ is diagonal:
+    // the block forms of discretize.hpp, same Φ and Q_d. The dense block is
+    // taken one row larger than position, velocity and attitude (9 rows): the
+    // first bias row is diagonal, and even sizes vectorize.
+    constexpr int kNav = es::kAccBias.idx + 1;
+    Discrete<es::kDim> d;
+    if (blockTriangularExp<es::kDim, kNav>(F * dt, d.Phi)) {
+      d.Qd = trapezoidalQdDiagonal<es::kDim, kNav>(d.Phi, pinsonGQGt(n).diagonal(), dt);
+      return d;
+    }
+  }
+  return discretize<es::kDim>(F, pinsonGQGt(n), dt, method);
 }
 
 }  // namespace magvis::ins
