@@ -114,6 +114,35 @@ TEST(MagnavEkf, UpdateIsTheScalarKalmanUpdate) {
   EXPECT_EQ((f.P() - before).norm(), 0.0);
 }
 
+// At 10 Hz the transition is the block-triangular series and the propagation
+// skips the zero blocks: both equal the dense forms (Eigen's exp of the
+// dynamic-size F, Φ P Φᵀ + Q_d) to rounding, for both F[7,3] variants.
+TEST(MagnavEkf, TenHertzTransitionAndPropagationEqualTheDenseForms) {
+  NavPoint p = pointAt(0.6 + 10.3 * 2e-4, -1.6 + 17.6 * 2e-4);
+  p.f_n = Vec3(0.7, -1.9, -9.7);
+  p.C_n_b = Quat(Eigen::AngleAxisd(0.9, Vec3(1, -2, 3).normalized())).toRotationMatrix();
+  for (const auto term : {ins::magnav::TiltHeightTerm::kCorrect, ins::magnav::TiltHeightTerm::kMagnavIssue299}) {
+    EkfOptions o;
+    o.dt_s = 0.1;
+    o.tilt_height_term = term;
+    const StateCov Phi = transition(p, o);
+    const StateCov ref(ins::magnav::pinsonPhi(kNumStates, pinsonPoint(p), o.dt_s, o.taus, o.baro_gains, term));
+    EXPECT_LE((Phi - ref).cwiseAbs().maxCoeff(), 2e-15 * ref.cwiseAbs().maxCoeff());
+    EXPECT_EQ(ins::magnav::pinsonF18(pinsonPoint(p), o.taus, o.baro_gains, term),
+              StateCov(ins::magnav::pinsonF(kNumStates, pinsonPoint(p), o.taus, o.baro_gains, term)));
+    const mag::Map m = bilinearMap();
+    const StateCov Qd(ins::magnav::magnavQd(kNumStates, o.dt_s));
+    OpenLoopEkf f(magnavP0(p.lat_rad), Qd, o);
+    ASSERT_TRUE(f.update(m, p, *mapMeasurement(m, p, StateVec::Zero()) + 3.0));
+    const StateVec x2 = ref * f.x();
+    const StateCov P2 = ref * f.P() * ref.transpose() + Qd;
+    f.propagate(p);
+    EXPECT_LT((f.x() - x2).norm(), 1e-14 * x2.norm());
+    EXPECT_LT((f.P() - P2).cwiseAbs().maxCoeff(), 1e-14 * P2.cwiseAbs().maxCoeff());
+    EXPECT_EQ((f.P() - f.P().transpose()).norm(), 0.0);
+  }
+}
+
 TEST(MagnavEkf, OffMapStepsOnlyPropagate) {
   const mag::Map m = bilinearMap();
   std::vector<NavPoint> traj;

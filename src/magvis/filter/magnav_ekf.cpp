@@ -39,11 +39,45 @@ double scalarUpdate(StateCov& P, StateVec* x, const MeasRow& H, double r, double
   return S;
 }
 
+// The states whose rows of Φ can be more than diagonal: position, velocity,
+// tilt (0-8) and the barometer aiding acceleration (10); rows 9 and 11-17 are
+// Gauss-Markov rows (exp of a diagonal row of F).
+constexpr int kDenseRows[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10};
+constexpr int kNumDense = 10;
+constexpr int kDiagonalRows[] = {9, 11, 12, 13, 14, 15, 16, 17};
+
+bool diagonalRowsAsExpected(const StateCov& Phi) {
+  for (const int i : kDiagonalRows)
+    for (int j = 0; j < kNumStates; ++j)
+      if (j != i && Phi(i, j) != 0.0) return false;
+  return true;
+}
+
+// P ← Φ P Φᵀ + Q_d, symmetrized. With Φ_D the dense rows, M = Φ_D P gives
+// (Φ P Φᵀ)_DD = M Φ_Dᵀ and (Φ P Φᵀ)_Dj = M_:j φ_j for a diagonal row j; two
+// diagonal rows give φ_i P_ij φ_j (P is symmetric). Otherwise the dense product.
 void propagateCov(StateCov& P, const StateCov& Phi, const StateCov& Qd) {
-  const StateCov PhiP = Phi * P;
-  P.noalias() = PhiP * Phi.transpose();
-  P += Qd;
-  P = (0.5 * (P + P.transpose())).eval();
+  if (!diagonalRowsAsExpected(Phi)) {
+    const StateCov PhiP = Phi * P;
+    P.noalias() = PhiP * Phi.transpose();
+    P += Qd;
+    P = (0.5 * (P + P.transpose())).eval();
+    return;
+  }
+  Mat<kNumDense, kNumStates> PhiD;
+  for (int r = 0; r < kNumDense; ++r) PhiD.row(r) = Phi.row(kDenseRows[r]);
+  const Mat<kNumDense, kNumStates> M = PhiD.lazyProduct(P);
+  const Mat<kNumDense, kNumDense> MD = M.lazyProduct(PhiD.transpose());
+  StateCov X;
+  for (int a = 0; a < kNumDense; ++a)
+    for (int b = 0; b < kNumDense; ++b) X(kDenseRows[a], kDenseRows[b]) = MD(a, b);
+  for (const int j : kDiagonalRows) {
+    const double pj = Phi(j, j);
+    for (int a = 0; a < kNumDense; ++a) X(kDenseRows[a], j) = X(j, kDenseRows[a]) = M(a, j) * pj;
+    for (const int i : kDiagonalRows) X(i, j) = Phi(i, i) * P(i, j) * pj;
+  }
+  X += Qd;
+  P = 0.5 * (X + X.transpose());
 }
 
 }  // namespace
@@ -92,8 +126,7 @@ StateCov magnavP0(double lat1_rad, const P0Params& p) {
 }
 
 StateCov transition(const NavPoint& p, const EkfOptions& o) {
-  return ins::magnav::pinsonPhi(kNumStates, pinsonPoint(p), o.dt_s, o.taus, o.baro_gains,
-                                o.tilt_height_term);
+  return ins::magnav::pinsonPhi18(pinsonPoint(p), o.dt_s, o.taus, o.baro_gains, o.tilt_height_term);
 }
 
 OpenLoopEkf::OpenLoopEkf(const StateCov& P0, const StateCov& Qd, const EkfOptions& o)

@@ -33,6 +33,9 @@
 // propagation, and the stored x, P are the updated ones. (I − K H) P is
 // evaluated in the equivalent symmetric form P − k kᵀ / S (k = P Hᵀ), and P
 // is symmetrized after each propagation, so P stays exactly symmetric.
+// Φ is ins::magnav::pinsonPhi18 (fixed size, the block-triangular series where
+// it applies), and Φ P Φᵀ skips the zero blocks of Φ's Gauss-Markov rows
+// (states 9, 11-17): both equal the dense forms to rounding.
 //
 // CRLB (MagNav.jl crlb()): the same recursion on P only, with Φ_t from the
 // TRUE trajectory and H = H(0) at the true position (no state, no residual):

@@ -4,18 +4,21 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "magvis/core/assert.hpp"
+#include "magvis/ins/discretize.hpp"
 
 namespace magvis::ins::magnav {
 
-MatX pinsonF(int nx, const Point& p, const Taus& taus, const BaroGains& k, TiltHeightTerm term) {
-  MAGVIS_ASSERT(nx == 17 || nx == 18, "MagNav-compatible model has 17 or 18 states");
+namespace {
+
+// F into a zero nx×nx matrix (MatX or a fixed-size one).
+template <class M>
+void fillF(M& F, int nx, const Point& p, const Taus& taus, const BaroGains& k, TiltHeightTerm term) {
   const double R = kEarthRadius, W = kEarthRate;
   const double tL = std::tan(p.lat_rad), cL = std::cos(p.lat_rad), sL = std::sin(p.lat_rad);
   const double vn = p.v_n.x(), ve = p.v_n.y(), vd = p.v_n.z();
   const double fn = p.f_n.x(), fe = p.f_n.y(), fd = p.f_n.z();
   const double R2 = R * R;
 
-  MatX F = MatX::Zero(nx, nx);
   // Rows/columns are 0-based here; comments give MagNav's 1-based (row, col).
   F(0, 2) = -vn / R2;  // (1,3)
   F(0, 3) = 1.0 / R;   // (1,4)
@@ -76,10 +79,40 @@ MatX pinsonF(int nx, const Point& p, const Taus& taus, const BaroGains& k, TiltH
 
   for (int i = 11; i < 14; ++i) F(i, i) = -1.0 / taus.acc_tau_s;
   for (int i = 14; i < 17; ++i) F(i, i) = -1.0 / taus.gyro_tau_s;
-  F.block<3, 3>(3, 11) = p.C_n_b;
-  F.block<3, 3>(6, 14) = -p.C_n_b;
+  F.template block<3, 3>(3, 11) = p.C_n_b;
+  F.template block<3, 3>(6, 14) = -p.C_n_b;
   if (nx == 18) F(17, 17) = -1.0 / taus.fogm_tau_s;
+}
+
+}  // namespace
+
+MatX pinsonF(int nx, const Point& p, const Taus& taus, const BaroGains& k, TiltHeightTerm term) {
+  MAGVIS_ASSERT(nx == 17 || nx == 18, "MagNav-compatible model has 17 or 18 states");
+  MatX F = MatX::Zero(nx, nx);
+  fillF(F, nx, p, taus, k, term);
   return F;
+}
+
+Mat18 pinsonF18(const Point& p, const Taus& taus, const BaroGains& k, TiltHeightTerm term) {
+  Mat18 F = Mat18::Zero();
+  fillF(F, 18, p, taus, k, term);
+  return F;
+}
+
+Mat18 pinsonPhi18(const Point& p, double dt, const Taus& taus, const BaroGains& k, TiltHeightTerm term) {
+  // Swap states 9 and 10: the dense rows 0-8 and 10 first, the diagonal rows after.
+  auto swap910 = [](Mat18& M) {
+    M.row(9).swap(M.row(10));
+    M.col(9).swap(M.col(10));
+  };
+  Mat18 A = pinsonF18(p, taus, k, term) * dt;
+  swap910(A);
+  Mat18 Phi;
+  if (blockTriangularExp<18, 10>(A, Phi)) {
+    swap910(Phi);
+    return Phi;
+  }
+  return Mat18(pinsonPhi(18, p, dt, taus, k, term));
 }
 
 MatX pinsonPhi(int nx, const Point& p, double dt, const Taus& taus, const BaroGains& k,

@@ -54,6 +54,19 @@ MatX pinsonF(int nx, const Point& p, const Taus& taus = {}, const BaroGains& k =
 MatX pinsonPhi(int nx, const Point& p, double dt, const Taus& taus = {}, const BaroGains& k = {},
                TiltHeightTerm term = TiltHeightTerm::kCorrect);
 
+using Mat18 = Mat<18, 18>;
+/// The 18-state F and Φ as fixed-size matrices, without heap allocation.
+/// pinsonF18 equals pinsonF(18, …) element for element. pinsonPhi18 equals
+/// pinsonPhi(18, …) to rounding: rows 9 (barometer aiding altitude) and 11-17
+/// (accelerometer, gyro, FOGM) of F hold only their diagonal entry, so with
+/// rows and columns 9 and 10 swapped F dt has the block form of
+/// ins/discretize.hpp and Φ is its block-triangular series; where the series
+/// does not apply (‖F dt‖ too large, e.g. dt = 1 s) it is pinsonPhi itself.
+Mat18 pinsonF18(const Point& p, const Taus& taus = {}, const BaroGains& k = {},
+                TiltHeightTerm term = TiltHeightTerm::kCorrect);
+Mat18 pinsonPhi18(const Point& p, double dt, const Taus& taus = {}, const BaroGains& k = {},
+                  TiltHeightTerm term = TiltHeightTerm::kCorrect);
+
 /// MagNav.jl create_Qd noise figures (SI; defaults are MagNav.jl's).
 struct QdParams {
   double vrw_sigma = 0.000238;      ///< [m/s²/√Hz]
