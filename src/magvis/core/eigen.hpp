@@ -18,3 +18,28 @@ using VecX = Eigen::VectorXd;
 using MatX = Eigen::MatrixXd;
 
 }  // namespace magvis
+
+namespace magvis {
+
+/// a·b for small fixed-size matrices (the real-time covariance products):
+/// coefficient-based, summed over inner blocks of at most 8, where Eigen's
+/// lazy products are unrolled (beyond, they loop and run about 1.4× slower;
+/// its general product packs and is slower still at these sizes). The same
+/// product up to the order of the additions.
+template <class DA, class DB>
+Mat<DA::RowsAtCompileTime, DB::ColsAtCompileTime> smallProduct(const Eigen::MatrixBase<DA>& a,
+                                                                const Eigen::MatrixBase<DB>& b) {
+  constexpr int K = DA::ColsAtCompileTime;
+  static_assert(K > 0 && K == DB::RowsAtCompileTime, "fixed, matching inner size");
+  constexpr int kBlock = 8;
+  if constexpr (K <= kBlock + 4) {
+    return a.lazyProduct(b);
+  } else {
+    Mat<DA::RowsAtCompileTime, DB::ColsAtCompileTime> out =
+        a.template leftCols<kBlock>().lazyProduct(b.template topRows<kBlock>());
+    out.noalias() += smallProduct(a.template rightCols<K - kBlock>(), b.template bottomRows<K - kBlock>());
+    return out;
+  }
+}
+
+}  // namespace magvis

@@ -46,9 +46,9 @@ void predictBlocks(const StateMat& Phi, const StateMat& Qd, StateVec& x, StateMa
   y.template head<T>().noalias() = PhiT.lazyProduct(x.template head<C>());
   for (int i = T; i < n; ++i) y[i] = Phi(i, i) * x[i];
   x = y;
-  const Mat<T, n> M = PhiT.lazyProduct(P.template topRows<C>());  // Φ_T P
+  const Mat<T, n> M = smallProduct(PhiT, P.template topRows<C>());  // Φ_T P
   StateMat X;
-  X.template topLeftCorner<T, T>().noalias() = M.template leftCols<C>().lazyProduct(PhiT.transpose());
+  X.template topLeftCorner<T, T>() = smallProduct(M.template leftCols<C>(), PhiT.transpose());
   for (int j = T; j < n; ++j) {
     const double pj = Phi(j, j);
     X.col(j).template head<T>() = M.col(j) * pj;
@@ -112,9 +112,9 @@ UpdateReport Eskf::update(const Vec<M>& nu, const Mat<M, st::kDim>& H, const Mat
   // K = P Hᵀ S⁻¹, as the solve S Kᵀ = H P.
   const Mat<n, M> K = llt.solve(PHt.transpose()).transpose();
   x_ += K * nu;
-  // Joseph form: A = P − K (H P), P ← A + (K R − A Hᵀ) Kᵀ.
-  Mat<M, n> HP = Mat<M, n>::Zero();
-  for (int q = 0; q < nnz; ++q) HP.noalias() += H.col(nz[q]) * P_.row(nz[q]);
+  // Joseph form: A = P − K (H P), P ← A + (K R − A Hᵀ) Kᵀ. H P = (P Hᵀ)ᵀ, P
+  // being symmetric (the same sums).
+  const Mat<M, n> HP = PHt.transpose();
   Mat<n, M> AHt = Mat<n, M>::Zero();
   for (int q = 0; q < nnz; ++q) {
     const int j = nz[q];

@@ -66,8 +66,8 @@ void propagateCov(StateCov& P, const StateCov& Phi, const StateCov& Qd) {
   }
   Mat<kNumDense, kNumStates> PhiD;
   for (int r = 0; r < kNumDense; ++r) PhiD.row(r) = Phi.row(kDenseRows[r]);
-  const Mat<kNumDense, kNumStates> M = PhiD.lazyProduct(P);
-  const Mat<kNumDense, kNumDense> MD = M.lazyProduct(PhiD.transpose());
+  const Mat<kNumDense, kNumStates> M = smallProduct(PhiD, P);
+  const Mat<kNumDense, kNumDense> MD = smallProduct(M, PhiD.transpose());
   StateCov X;
   for (int a = 0; a < kNumDense; ++a)
     for (int b = 0; b < kNumDense; ++b) X(kDenseRows[a], kDenseRows[b]) = MD(a, b);

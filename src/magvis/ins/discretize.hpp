@@ -130,7 +130,8 @@ bool blockTriangularExp(const Mat<N, N>& A, Mat<N, N>& Phi) {
   for (int j = 0; j < ND; ++j) {
     const double d = A(T + j, T + j);
     if (!(std::abs(d) <= 1.0)) return false;
-    coupling = std::max(coupling, std::exp(std::abs(d)) * A.col(T + j).template head<T>().cwiseAbs().sum());
+    // e^{|d|} ≤ 1 + e|d| for |d| ≤ 1
+    coupling = std::max(coupling, (1.0 + 2.72 * std::abs(d)) * A.col(T + j).template head<T>().cwiseAbs().sum());
   }
   const MatT A2 = A1.lazyProduct(A1);
   const MatT A3 = A2.lazyProduct(A1);
@@ -140,12 +141,16 @@ bool blockTriangularExp(const Mat<N, N>& A, Mat<N, N>& Phi) {
   int q = 1;
   for (;; ++q) {
     if (q > detail::kMaxSeriesQ) return false;
-    const int m = 3 * q + 2;
-    double tail = 0.0, p3 = 1.0;  // p3 = ‖A₁³‖^⌊k/3⌋
-    for (int i = 0; i < (m + 1) / 3; ++i) p3 *= a3;
-    for (int k = m + 1; k < m + 1 + 36; ++k) {  // with ‖A₁‖ ≤ 4 the terms beyond are below 1e-30
-      if (k > m + 1 && k % 3 == 0) p3 *= a3;
-      tail += p3 * an[k % 3] * f[k];
+    // Σ_{k>m} in groups k = 3j, 3j+1, 3j+2 (j > q): ‖A₁³‖ʲ (1/(3j)! + ‖A₁‖/(3j+1)! + ‖A₁²‖/(3j+2)!).
+    // A group is at most ‖A₁³‖/((3j+1)(3j+2)(3j+3)) ≤ 64/504 of the one before
+    // (‖A₁³‖ ≤ ‖A₁‖³ ≤ 64, j ≥ 2): once a group is below 1e-6 of the sum, the rest is too.
+    double tail = 0.0, p3 = 1.0;
+    for (int i = 0; i <= q; ++i) p3 *= a3;
+    for (int j = q + 1; 3 * j + 2 < detail::kFactorials; ++j) {
+      const double t = p3 * (f[3 * j] + an[1] * f[3 * j + 1] + an[2] * f[3 * j + 2]);
+      tail += t;
+      if (t <= 1e-6 * tail) break;
+      p3 *= a3;
     }
     if (tail * coupling <= tol) break;
   }
@@ -167,17 +172,28 @@ bool blockTriangularExp(const Mat<N, N>& A, Mat<N, N>& Phi) {
     using MatB = Mat<T, ND>;
     const MatB B = A.template topRightCorner<T, ND>();
     const MatB U1 = A1.lazyProduct(B), U2 = A2.lazyProduct(B);
-    // c_k(d_j), k = 0..m: c_m by its series, then c_{k-1} = 1/k! + d c_k.
+    // c_k(d_j), k = 0..m: c_m by its series, then c_{k-1} = 1/k! + d c_k;
+    // and e^{d_j}. Shared by consecutive states with the same d (the three
+    // axes of a sensor's bias).
     double c[ND][3 * detail::kMaxSeriesQ + 3];
+    double e[ND];
     for (int j = 0; j < ND; ++j) {
       const double d = A(T + j, T + j);
+      if (j > 0 && d == A(T + j - 1, T + j - 1)) {
+        for (int k = 0; k <= m; ++k) c[j][k] = c[j - 1][k];
+        e[j] = e[j - 1];
+        continue;
+      }
       double cm = 0.0, p = 1.0;
-      for (int i = 0; i < 40 && m + 1 + i < detail::kFactorials; ++i) {
-        cm += p * f[m + 1 + i];
+      for (int i = 0; m + 1 + i < detail::kFactorials; ++i) {  // |d| ≤ 1: terms fall by ≥ 1/(m+2)
+        const double term = p * f[m + 1 + i];
+        cm += term;
+        if (std::abs(term) <= 1e-20 * std::abs(cm)) break;
         p *= d;
       }
       c[j][m] = cm;
       for (int k = m; k > 0; --k) c[j][k - 1] = f[k] + d * c[j][k];
+      e[j] = std::exp(d);
     }
     auto Ci = [&](int i) {
       MatB Cm;
@@ -191,7 +207,7 @@ bool blockTriangularExp(const Mat<N, N>& A, Mat<N, N>& Phi) {
       W = Z + Ci(i);
     }
     Phi.template topRightCorner<T, ND>() = W;
-    for (int j = 0; j < ND; ++j) Phi(T + j, T + j) = std::exp(A(T + j, T + j));
+    for (int j = 0; j < ND; ++j) Phi(T + j, T + j) = e[j];
   }
   return true;
 }
@@ -204,7 +220,7 @@ Mat<N, N> trapezoidalQdDiagonal(const Mat<N, N>& Phi, const Vec<N>& g, double dt
   const Mat<T, N> PhiT = Phi.template topRows<T>();
   const Mat<T, N> W = PhiT * g.asDiagonal();
   Mat<N, N> X = Mat<N, N>::Zero();
-  const Mat<T, T> XT = W.lazyProduct(PhiT.transpose());
+  const Mat<T, T> XT = smallProduct(W, PhiT.transpose());
   X.template topLeftCorner<T, T>() = 0.5 * (XT + XT.transpose());
   for (int j = T; j < N; ++j) {
     X.col(j).template head<T>() = W.col(j) * Phi(j, j);
