@@ -64,9 +64,10 @@ namespace {
 //   q = Σ_{k≥1} (−1)^{k+1} 2k x^{2k+1} / ((2k+1)(2k+3)),
 //   dq/dx = Σ_{k≥1} (−1)^{k+1} 2k x^{2k} / (2k+3)
 // (from atan x = Σ (−1)^n x^{2n+1}/(2n+1); the x⁻¹ and x terms cancel).
-// kTerms terms leave a relative error below x^{2·kTerms}: < 1e-19 for
-// x² < 0.01 (u > 5.2e6 m); closed forms beyond (far inside the Earth).
-constexpr int kTerms = 10;
+// kTerms terms leave a relative error below x^{2·kTerms}: < 1e-16 for
+// x² < 0.01 (u > 5.2e6 m), and q, dq/dx enter only the ω² terms (3.4e-2 m/s²),
+// so below 1e-18 m/s²; closed forms beyond (far inside the Earth).
+constexpr int kTerms = 8;
 struct QSeries {
   double q[kTerms], dq[kTerms];
   constexpr QSeries() : q(), dq() {
@@ -123,16 +124,17 @@ Vec3 gravityNedFromSinCos(double s, double cl, double h_m) {
   const double d = p * p + z * z - L.E2;
   const double u2 = 0.5 * (d + std::sqrt(d * d + 4.0 * L.E2 * z * z));
   const double u = std::sqrt(u2), v2 = u2 + L.E2, v = std::sqrt(v2);
-  const double sb = z / u, cb = p / v;
+  const double iu = 1.0 / u, iv2 = 1.0 / v2;
+  const double sb = z * iu, cb = p * v * iv2;
   double q = 0.0, dq_dx = 0.0;
-  qOf(L.E / u, q, dq_dx);
-  const double dq_du = -dq_dx * L.E / u2;
-  const double U_u = -c::kWgs84GM / v2 + 0.5 * L.w2a2_q0 * dq_du * (sb * sb - 1.0 / 3.0) + L.w2 * u * cb * cb;
+  qOf(L.E * iu, q, dq_dx);
+  const double dq_du = -dq_dx * L.E * iu * iu;
+  const double U_u = -c::kWgs84GM * iv2 + 0.5 * L.w2a2_q0 * dq_du * (sb * sb - 1.0 / 3.0) + L.w2 * u * cb * cb;
   const double U_b = sb * cb * (L.w2a2_q0 * q - L.w2 * v2);
   // ∇U in the meridian plane: along p (outward from the axis) and z.
-  const double W2 = u2 + L.E2 * sb * sb;
-  const double g_p = v * (U_u * u * cb - U_b * sb) / W2;
-  const double g_z = (U_u * v2 * sb + U_b * u * cb) / W2;
+  const double iW2 = 1.0 / (u2 + L.E2 * sb * sb);
+  const double g_p = v * (U_u * u * cb - U_b * sb) * iW2;
+  const double g_z = (U_u * v2 * sb + U_b * u * cb) * iW2;
   // Geodetic up = (cos L, sin L), north = (−sin L, cos L) in (p, z).
   return {g_z * cl - g_p * s, 0.0, -(g_p * cl + g_z * s)};
 }

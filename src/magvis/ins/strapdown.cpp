@@ -56,19 +56,20 @@ void Strapdown::step(const ImuSample& imu) {
 
     h1 = h0 - 0.5 * dt * (s0.v_eb_n.z() + v1.z());
     lat1 = lat0 + 0.5 * dt * (s0.v_eb_n.x() / (rn0 + h0) + v1.x() / (rn0 + h1));
-    s_lat1 = std::sin(lat1);
-    c_lat1 = std::cos(lat1);
-    const double re1 = geo::primeVerticalRadiusFromSin(s_lat1);
-    lon1 = s0.lla.lon_rad + 0.5 * dt * (lon_rate0 + v1.y() / ((re1 + h1) * c_lat1));
-    lat_mid = 0.5 * (lat0 + lat1);
-    h_mid = 0.5 * (h0 + h1);
-    v_mid = 0.5 * (s0.v_eb_n + v1);
-    if (pass == 0) {
+    if (pass == 0) {  // the predicted midpoint; the longitude is needed from the corrector only
+      lat_mid = 0.5 * (lat0 + lat1);
+      h_mid = 0.5 * (h0 + h1);
+      v_mid = 0.5 * (s0.v_eb_n + v1);
       s_mid = std::sin(lat_mid);
       c_mid = std::cos(lat_mid);
       t_mid = std::tan(lat_mid);
       rn_mid = geo::meridianRadiusFromSin(s_mid);
       re_mid = geo::primeVerticalRadiusFromSin(s_mid);
+    } else {
+      s_lat1 = std::sin(lat1);
+      c_lat1 = std::cos(lat1);
+      const double re1 = geo::primeVerticalRadiusFromSin(s_lat1);
+      lon1 = s0.lla.lon_rad + 0.5 * dt * (lon_rate0 + v1.y() / ((re1 + h1) * c_lat1));
     }
   }
   trig_lat_ = lat1;
