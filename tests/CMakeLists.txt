@@ -35,11 +35,13 @@ magvis_test(ins_nav_error_test SOURCES ins/nav_error_test.cpp DEPS magvis::ins)
 magvis_test(ins_imu_errors_test SOURCES ins/imu_errors_test.cpp DEPS magvis::ins)
 magvis_test(filter_magnav_ekf_test SOURCES filter/magnav_ekf_test.cpp
   DEPS magvis::filter magvis::io magvis_test_support)
+target_link_options(filter_magnav_ekf_test PRIVATE -Wl,--wrap=malloc)
 magvis_test(filter_eskf_test SOURCES filter/eskf_test.cpp DEPS magvis::filter)
 magvis_test(eval_metrics_test SOURCES eval/metrics_test.cpp DEPS magvis::eval)
 magvis_test(engine_navigator_test SOURCES engine/navigator_test.cpp DEPS magvis::engine magvis::sim magvis::io
-  LABELS integration)
+  magvis_test_support LABELS integration)
 target_compile_definitions(engine_navigator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_options(engine_navigator_test PRIVATE -Wl,--wrap=malloc)
 magvis_test(engine_engine_test SOURCES engine/engine_test.cpp DEPS magvis::engine magvis::sim magvis::io
   LABELS integration)
 target_compile_definitions(engine_engine_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

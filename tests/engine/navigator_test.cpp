@@ -11,6 +11,16 @@
 #include "magvis/mag/synthetic_map.hpp"
 #include "magvis/sim/flight_simulator.hpp"
 
+// Counts heap allocations (operator new, and malloc — Eigen's allocator —
+// through --wrap=malloc on this executable), to show the navigator makes none
+// per sample.
+#include "support/alloc_hook.hpp"
+extern "C" void* __real_malloc(std::size_t n);
+extern "C" void* __wrap_malloc(std::size_t n) {
+  ++magvis::test::g_allocations;
+  return __real_malloc(n);
+}
+
 namespace magvis::engine {
 
 namespace {
@@ -21,6 +31,7 @@ namespace {
 struct NavRun {
   double drms = 0.0, ins_drms = 0.0, final_err = 0.0, nees_pos = 0.0;
   std::size_t n = 0, mag_fused = 0, mag_rejected = 0, fixes_fused = 0;
+  std::size_t allocations = 0;  ///< heap allocations inside the navigator's calls
 };
 
 class NavSink : public sim::SimulationSink {
@@ -33,14 +44,28 @@ class NavSink : public sim::SimulationSink {
     o.mag_noise_nT = 1.0;
     nav_ = std::make_unique<Navigator>(start, o, w.maps, std::make_shared<mag::MainField>(w.main_field));
   }
-  void imu(const ImuSample& m) override { nav_->imu(m); }
+  void imu(const ImuSample& m) override {
+    const std::size_t before = test::g_allocations;
+    nav_->imu(m);
+    run.allocations += test::g_allocations - before;
+  }
   void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms& t) override {
+    const std::size_t before = test::g_allocations;
     const auto r = nav_->scalarMag(s.value_nT - t.aircraft_nT);
+    run.allocations += test::g_allocations - before;
     (r.accepted ? run.mag_fused : run.mag_rejected)++;
   }
-  void baro(const BaroSample& b, double, double) override { nav_->baro(b); }
+  void baro(const BaroSample& b, double, double) override {
+    const std::size_t before = test::g_allocations;
+    nav_->baro(b);
+    run.allocations += test::g_allocations - before;
+  }
   void fix(const PositionFix& f) override {
-    if (use_fixes_ && nav_->fix(f).accepted) ++run.fixes_fused;
+    if (!use_fixes_) return;
+    const std::size_t before = test::g_allocations;
+    const bool accepted = nav_->fix(f).accepted;
+    run.allocations += test::g_allocations - before;
+    if (accepted) ++run.fixes_fused;
   }
   void truth(const TruthSample& t, const Vec3&, const ins::NavState& free_ins, std::size_t) override {
     if (t.t.nanoseconds() % 1000000000 != 0) return;  // evaluate at 1 Hz
@@ -106,6 +131,16 @@ TEST(Navigator, MagAidingBoundsTheInertialDrift) {
   EXPECT_LT(r.drms, 60.0);
   EXPECT_GT(r.mag_fused, 11900u);  // of 12001
   EXPECT_LT(r.nees_pos, 6.0);
+}
+
+// Every call (IMU sample, magnetometer, barometer, fix) works in fixed-size
+// storage: no heap allocation per sample.
+TEST(Navigator, AllocatesNothingPerSample) {
+  const NavRun r = fly(120.0, true, 5);
+  EXPECT_GT(r.mag_fused, 1000u);
+  EXPECT_GT(r.fixes_fused, 0u);
+  EXPECT_EQ(r.allocations, 0u);
+  EXPECT_GT(test::g_allocations, 0u);  // the hook counts: the simulation around it allocates
 }
 
 TEST(Navigator, PositionFixesGiveMetreLevelAccuracy) {

@@ -14,6 +14,15 @@
 #include "magvis/io/h5.hpp"
 #include "support/shared_dir.hpp"
 
+// Counts heap allocations (operator new, and malloc — Eigen's allocator —
+// through --wrap=malloc on this executable).
+#include "support/alloc_hook.hpp"
+extern "C" void* __real_malloc(std::size_t n);
+extern "C" void* __wrap_malloc(std::size_t n) {
+  ++magvis::test::g_allocations;
+  return __real_malloc(n);
+}
+
 namespace magvis::filter::magnav {
 
 namespace {
@@ -140,6 +149,13 @@ TEST(MagnavEkf, TenHertzTransitionAndPropagationEqualTheDenseForms) {
     EXPECT_LT((f.x() - x2).norm(), 1e-14 * x2.norm());
     EXPECT_LT((f.P() - P2).cwiseAbs().maxCoeff(), 1e-14 * P2.cwiseAbs().maxCoeff());
     EXPECT_EQ((f.P() - f.P().transpose()).norm(), 0.0);
+    // The filter loop at 10 Hz allocates nothing.
+    const std::size_t before = test::g_allocations;
+    for (int k = 0; k < 10; ++k) {
+      (void)f.update(m, p, *mapMeasurement(m, p, StateVec::Zero()) + 1.0);
+      f.propagate(p);
+    }
+    EXPECT_EQ(test::g_allocations - before, 0u);
   }
 }
 
