@@ -168,14 +168,18 @@ target_compile_definitions(app_report_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:mag
 
 # `magvis run` on MagNav.jl / SGL flat files with an INS solution: open loop,
 # MagnavCompat, the SGL convention, bad rows counted.
-magvis_test(app_run_flat_test SOURCES app/run_flat_test.cpp DEPS magvis::io magvis_test_support LABELS integration)
+# (label heavy, an integration test of whole simulated flights through the command line; the
+# sanitizer pass of .ci/run leaves them out, their code is covered there by the
+# unit tests of the reader and the engine)
+magvis_test(app_run_flat_test SOURCES app/run_flat_test.cpp DEPS magvis::io magvis_test_support
+  LABELS heavy)
 add_dependencies(app_run_flat_test magvis)
 target_compile_definitions(app_run_flat_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # `magvis demo --runs N`: two seeds as a smoke test; the 20-seed acceptance is slow.
 magvis_test(app_demo_montecarlo_smoke_test SOURCES app/demo_montecarlo_test.cpp DEPS magvis_test_support
-  LABELS integration)
+  LABELS heavy)
 add_dependencies(app_demo_montecarlo_smoke_test magvis)
 target_compile_definitions(app_demo_montecarlo_smoke_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>")
 magvis_test(app_demo_montecarlo_slow_test SOURCES app/demo_montecarlo_test.cpp DEPS magvis_test_support LABELS slow)
