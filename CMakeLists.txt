@@ -33,6 +33,16 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# OpenCV 4.6 from Debian's per-module packages (the vision module only):
+# libopencv-{core,imgproc,features2d,calib3d,imgcodecs,flann}-dev ship no CMake
+# package file, so the headers and libraries are found directly.
+find_path(MAGVIS_OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+add_library(magvis_opencv INTERFACE)
+target_include_directories(magvis_opencv SYSTEM INTERFACE ${MAGVIS_OPENCV_INCLUDE_DIR})
+foreach(m calib3d features2d flann imgcodecs imgproc core)
+  find_library(MAGVIS_OPENCV_${m}_LIBRARY opencv_${m} REQUIRED)
+  target_link_libraries(magvis_opencv INTERFACE ${MAGVIS_OPENCV_${m}_LIBRARY})
+endforeach()
 
 include(MagvisModule)
 

@@ -11,6 +11,8 @@ packages=(
   libeigen3-dev libgeographiclib-dev libfftw3-dev libhdf5-dev libyaml-cpp-dev
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
+  libopencv-core-dev libopencv-imgproc-dev libopencv-features2d-dev libopencv-calib3d-dev
+  libopencv-imgcodecs-dev libopencv-flann-dev
 )
 
 missing=()

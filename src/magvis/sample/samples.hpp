@@ -42,6 +42,17 @@ struct PositionFix {
   Mat3 cov_ned_m2 = Mat3::Identity();    ///< covariance of the N, E, D position error [m²]
   bool has_height = true;                ///< false: horizontal fix only (ignore h_m and the D row)
   std::uint32_t source = 1;
+  double processing_s = 0.0;             ///< time the source took to compute it (vision: frame processing) [s]
+};
+
+/// Metadata of one camera frame (the pixels travel separately, as
+/// vision::GrayImage): exposure time, sequence number, size.
+struct CameraFrameInfo {
+  Time t;                      ///< mid-exposure
+  std::uint64_t seq = 0;
+  std::uint32_t camera = 1;
+  int width = 0, height = 0;
+  double exposure_s = 0.0;     ///< exposure duration [s]
 };
 
 /// A navigation solution from an external INS (a flight that recorded only

@@ -64,6 +64,9 @@ class SimulationSink {
   virtual void baro(const BaroSample& /*s*/, double /*true_alt_m*/, double /*bias_m*/) {}
   virtual void fix(const PositionFix& /*f*/) {}
   virtual void fixOutage(Time /*t*/, FixOutageReason /*r*/) {}
+  /// A camera exposure (camera enabled) at the true state; frame `index`
+  /// counts from 0. Render it with sim::FrameRenderer (any thread).
+  virtual void cameraExposure(const CameraFrameInfo& /*f*/, const ins::NavState& /*truth*/) {}
 };
 
 /// Everything the simulation needs besides the options: loaded once.
@@ -86,7 +89,7 @@ Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& anomaly_ma
 
 struct SimulationSummary {
   double duration_s = 0.0;
-  std::uint64_t imu = 0, truth = 0, scalar_mag = 0, vector_mag = 0, baro = 0, fixes = 0;
+  std::uint64_t imu = 0, truth = 0, scalar_mag = 0, vector_mag = 0, baro = 0, fixes = 0, camera_frames = 0;
   std::uint64_t outage_water = 0, outage_forest = 0, outage_cloud = 0;
   /// Time span [s] flown on each plan item (first and last IMU time on its
   /// legs); NaN for items not reached.

@@ -129,6 +129,29 @@ struct PositionFixOptions {
   bool outage_under_cloud = true;
 };
 
+/// A camera looking down (the vision aid): frames rendered from the truth over
+/// procedural reference imagery (sim/camera_sim.hpp, sim/reference_imagery.hpp).
+struct CameraOptions {
+  bool enabled = false;
+  double rate_Hz = 1.0;             ///< frames per second [Hz]
+  int width = 640, height = 480;    ///< [pixels]
+  double hfov_deg = 60.0;           ///< horizontal field of view [deg]
+  std::vector<double> distortion{-0.05, 0.01, 0.0, 0.0, 0.0};  ///< k1 k2 p1 p2 k3 (OpenCV)
+  std::string calibration_file;     ///< OpenCV calibration YAML; overrides width, height, hfov_deg, distortion
+  std::vector<double> lever_arm_m{1.0, 0.0, 0.5};  ///< body axes, from the body origin [m]
+  double mount_roll_deg = 0.0;      ///< camera rotation relative to straight down [deg]
+  double mount_pitch_deg = 0.0;
+  double mount_yaw_deg = 0.0;
+  double noise_dn = 2.0;            ///< sensor noise 1σ [grey levels]
+  double blur_px = 0.6;             ///< Gaussian blur 1σ [pixels]
+  double gain_sigma = 0.08;         ///< exposure gain change 1σ, frame to frame [-]
+  double latency_s = 0.3;           ///< processing budget: a fix is available this long after exposure [s]
+  double reference_gsd_m = 1.0;     ///< reference imagery ground sample distance [m/pixel]
+  int tile_px = 512;                ///< reference and landmark tile size [pixels]
+  double terrain_h_m = 0.0;         ///< flat terrain height above the ellipsoid [m]
+  std::uint64_t reference_seed = 11;  ///< the procedural reference imagery
+};
+
 struct Scenario {
   std::string name = "scenario";
   std::uint64_t seed = 1;                ///< master seed; each sensor has its own stream from it
@@ -143,6 +166,7 @@ struct Scenario {
   BaroOptions baro;
   TerrainOptions terrain;
   PositionFixOptions position_fix;
+  CameraOptions camera;
   double truth_rate_Hz = 400.0;          ///< rate of the truth written to the flight file [Hz] (≤ the IMU rate)
 };
 

@@ -1,0 +1,70 @@
+#pragma once
+// Georeference of a reference image: pixel (column x, row y; the centre of the
+// top-left pixel is (0, 0)) <-> geodetic latitude and longitude. Three kinds:
+//  - kLocal: north-up grid of ground sample distance gsd_m whose pixel (0, 0)
+//    centre is at origin; north = −y·gsd, east = x·gsd, converted with the
+//    metres per radian of latitude and longitude at the origin (equirectangular
+//    about the origin, as sim::RouteFrame). magvis's own HDF5 reference format
+//    and the simulated imagery use it.
+//  - kWorldLonLat: an ESRI world file (.pgw/.jgw/.tfw: A, D, B, E, C, F, one per
+//    line) in degrees of longitude and latitude: lon = A x + B y + C,
+//    lat = D x + E y + F.
+//  - kWorldUtm: the same world file in metres of a UTM zone (easting,
+//    northing), converted with GeographicLib's UTMUPS.
+// Heights come from the terrain model (flat at terrain_h_m above the
+// ellipsoid by default, or a DEM grid in the same pixel grid).
+#include <array>
+#include <string>
+#include <vector>
+
+#include "magvis/core/eigen.hpp"
+#include "magvis/core/result.hpp"
+#include "magvis/geo/wgs84.hpp"
+
+namespace magvis::vision {
+
+enum class GeoKind { kLocal, kWorldLonLat, kWorldUtm };
+
+class GeoReference {
+ public:
+  GeoReference() = default;
+  /// North-up local grid: pixel (0, 0) centre at `origin` (its h_m is ignored).
+  static GeoReference local(const geo::Lla& origin, double gsd_m);
+  /// A world file's six numbers (A, D, B, E, C, F in file order) in degrees.
+  static Result<GeoReference> worldLonLat(const std::array<double, 6>& wf);
+  /// A world file's six numbers in metres of UTM `zone` (1..60), north or south.
+  static Result<GeoReference> worldUtm(const std::array<double, 6>& wf, int zone, bool north);
+
+  GeoKind kind() const { return kind_; }
+  /// Pixel (x, y) -> latitude, longitude [rad].
+  void toLatLon(double x, double y, double& lat_rad, double& lon_rad) const;
+  /// Latitude, longitude [rad] -> pixel (x, y).
+  Vec2 toPixel(double lat_rad, double lon_rad) const;
+  /// Mean ground sample distance [m/pixel] near pixel (x, y).
+  double gsdAt(double x, double y) const;
+
+  // Flat terrain model (the default) or a DEM on the same pixel grid, sampled
+  // every dem_step pixels (bilinear); heights above the ellipsoid [m].
+  double terrain_h_m = 0.0;
+  int dem_rows = 0, dem_cols = 0, dem_step = 1;
+  std::vector<float> dem_h_m;  ///< empty: flat at terrain_h_m
+  double heightAt(double x, double y) const;
+
+  // kLocal
+  geo::Lla origin;
+  double gsd_m = 1.0;
+  // world files
+  std::array<double, 6> wf{};  ///< A, D, B, E, C, F
+  int utm_zone = 0;
+  bool utm_north = true;
+
+ private:
+  GeoKind kind_ = GeoKind::kLocal;
+  double m_per_rad_lat_ = 0.0, m_per_rad_lon_ = 0.0;
+  double inv_[4] = {0, 0, 0, 0};  ///< inverse of the 2×2 part of a world file
+};
+
+/// Reads an ESRI world file (six numbers). Errors name the file and line.
+Result<std::array<double, 6>> readWorldFile(const std::string& path);
+
+}  // namespace magvis::vision
