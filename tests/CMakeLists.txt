@@ -26,6 +26,7 @@ magvis_test(io_flat_flight_test SOURCES io/flat_flight_test.cpp DEPS magvis::io)
 magvis_test(io_flat_ins_test SOURCES io/flat_ins_test.cpp DEPS magvis::io magvis::geo)
 magvis_test(io_filter_config_test SOURCES io/filter_config_test.cpp DEPS magvis::io magvis::engine)
 magvis_test(io_scenario_file_test SOURCES io/scenario_file_test.cpp DEPS magvis::io)
+magvis_test(io_vision_files_test SOURCES io/vision_files_test.cpp DEPS magvis::io)
 magvis_test(ins_strapdown_test SOURCES ins/strapdown_test.cpp
   DEPS magvis::ins magvis::sim LABELS integration)
 magvis_test(ins_pinson_test SOURCES ins/pinson_test.cpp DEPS magvis::ins magvis::sim)

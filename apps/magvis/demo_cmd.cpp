@@ -1,7 +1,11 @@
 // `magvis demo`: the embedded default scenario end to end. One pass of the
 // simulator feeds three navigators in time order:
-//   mag + fixes  magnetometer map matching and position fixes (the stand-in
-//                for vision fixes over land) once GNSS is lost;
+//   mag + vision magnetometer map matching and vision fixes: every camera
+//                frame rendered from the truth goes through the vision
+//                pipeline (vision::FixEstimator on a FixWorker thread) with the
+//                lane's own prior; with --fixes stand-in (or a scenario
+//                without a camera) the simulator's position fixes stand in for
+//                vision ("mag + fixes");
 //   mag only     magnetometer map matching only;
 //   INS only     no aiding once GNSS is lost (coasting on its last estimates).
 // Before GNSS is lost (take-off, climb, calibration box) all three have the
@@ -34,8 +38,12 @@
 #include "magvis/io/scenario_file.hpp"
 #include "magvis/mag/synthetic_map.hpp"
 #include "magvis/mag/tolles_lawson.hpp"
+#include "magvis/sim/camera_sim.hpp"
 #include "magvis/sim/flight_simulator.hpp"
+#include "magvis/sim/reference_imagery.hpp"
+#include "magvis/vision/fix_worker.hpp"
 #include "subcommands.hpp"
+#include "vision_eval.hpp"
 
 namespace magvis::app {
 
@@ -56,6 +64,7 @@ struct DemoArgs {
   int runs = 1;
   bool no_report = false;
   double mag_noise_nT = -1.0;  // < 0: the navigator's default
+  std::string fixes = "auto";  // auto | vision | stand-in
 };
 
 // The fit options of the in-flight calibration: backward differences, so the
@@ -70,8 +79,12 @@ mag::TlFitOptions calibrationOptions(const sim::Scenario& s) {
 constexpr int kLanes = 3;
 // streamSeed() stream of the initial alignment error (the simulator's streams are 1..7).
 constexpr std::uint64_t kStreamInitialError = 100;
+// streamSeed() stream of the camera frames' noise.
+constexpr std::uint64_t kStreamCamera = 101;
 const char* const kLaneNames[kLanes] = {"mag + fixes", "mag only", "INS only"};
 const char* const kLaneKeys[kLanes] = {"mag_fixes", "mag_only", "ins_only"};
+const char* laneName(int k, bool vision) { return k == 0 && vision ? "mag + vision" : kLaneNames[k]; }
+const char* laneKey(int k, bool vision) { return k == 0 && vision ? "mag_vision" : kLaneKeys[k]; }
 
 // One engine with its evaluation after the GNSS loss, the CRLB of its aiding
 // (none for the INS alone) and, optionally, its output folder.
@@ -91,8 +104,10 @@ struct Lane {
 
 class DemoSink : public sim::SimulationSink {
  public:
-  DemoSink(const sim::Scenario& s, const sim::SimulationWorld& w, const ins::NavState& start, double mag_noise_nT)
+  DemoSink(const sim::Scenario& s, const sim::SimulationWorld& w, const ins::NavState& start, double mag_noise_nT,
+           bool vision)
       : s_(s), w_(w) {
+    if (vision) setUpVision();
     for (std::size_t i = 0; i < s.trajectory.items.size(); ++i)
       if (s.trajectory.items[i].type == sim::PlanItemType::kCalibrationBox) {
         box_item_ = i;
@@ -192,8 +207,54 @@ class DemoSink : public sim::SimulationSink {
     }
   }
 
+  // The camera: render the frame from the truth and run it through the vision
+  // pipeline with the mag + vision lane's prior at the exposure time. There is
+  // no delayed-measurement path yet, so the replay waits for the fix here and
+  // fuses it in time order at its exposure time (the worker's processing time
+  // is measured and reported, not simulated).
+  void cameraExposure(const CameraFrameInfo& f, const ins::NavState& truth) override {
+    if (!worker_) return;
+    Lane& l = lanes_[0];
+    const engine::Navigator& nav = l.engine->navigator();
+    vision::PosePrior prior;
+    prior.lla = nav.state().lla;
+    prior.cov_ned_m2 = nav.P().block<3, 3>(filter::kPos.idx, filter::kPos.idx);
+    prior.C_n_b = nav.state().C_n_b();
+    prior.cov_tilt_rad2 = nav.P().block<3, 3>(filter::kAtt.idx, filter::kAtt.idx);
+    auto scene = std::make_shared<FrameScene>();
+    auto render_s = std::make_shared<double>(0.0);
+    const sim::FrameRenderer* r = renderer_.get();
+    const std::uint64_t index = f.seq;
+    auto fut = worker_->submit(
+        [r, truth, index, scene, render_s] {
+          const auto t0 = std::chrono::steady_clock::now();
+          sim::RenderedFrame fr = r->render(truth, index);
+          *render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          scene->known = true;
+          scene->agl_m = fr.agl_m;
+          scene->land_fraction = fr.land_fraction;
+          scene->cloud_fraction = fr.cloud_fraction;
+          return std::move(fr.image);
+        },
+        f.t, prior);
+    const vision::FixResult res = fut.get();
+    vision_.add(res, *scene, &truth.lla, *render_s);
+    if (!res.accepted()) return;
+    if (!lost_) {
+      vision_.notOffered();  // GNSS still available
+      return;
+    }
+    const std::uint64_t before = l.engine->accounting().count(engine::Sensor::kPositionFix, engine::Outcome::kFused);
+    l.engine->push(res.fix);
+    const bool fused = l.engine->accounting().count(engine::Sensor::kPositionFix, engine::Outcome::kFused) > before;
+    vision_.engineOutcome(fused);
+    if (fused && l.crlb) l.crlb->positionFix(res.fix.cov_ned_m2);
+  }
+
   void fix(const PositionFix& f) override {
-    for (Lane& l : lanes_) {
+    for (int k = 0; k < kLanes; ++k) {
+      Lane& l = lanes_[k];
+      if (k == 0 && worker_ && lost_) continue;  // GNSS lost: the vision lane has its camera instead
       l.engine->push(f);
       if (l.crlb && (!lost_ || l.use_fixes)) l.crlb->positionFix(f.cov_ned_m2);
     }
@@ -206,9 +267,27 @@ class DemoSink : public sim::SimulationSink {
   const mag::TlFit& fit() const { return fit_; }
   double level() const { return level_; }
   const std::string& fitError() const { return fit_error_; }
+  bool vision() const { return worker_ != nullptr; }
+  const VisionStats& visionStats() const { return vision_; }
+  std::size_t landmarkTiles() const { return landmarks_ ? landmarks_->tilesBuilt() : 0; }
 
  private:
   static constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+
+  void setUpVision() {
+    auto cam = sim::cameraOf(s_.camera);
+    if (!cam) fail(cam.error().message);
+    sim::ReferenceImageryOptions ro;
+    ro.gsd_m = s_.camera.reference_gsd_m;
+    ro.tile_px = s_.camera.tile_px;
+    ro.terrain_h_m = s_.camera.terrain_h_m;
+    ro.seed = s_.camera.reference_seed;
+    imagery_ = std::make_shared<const sim::ProceduralImagery>(w_.terrain, ro);
+    renderer_ = std::make_unique<sim::FrameRenderer>(*cam, imagery_, s_.camera, sim::streamSeed(s_.seed, kStreamCamera));
+    vision::FixOptions fo;
+    landmarks_ = std::make_shared<const vision::LandmarkStore>(imagery_, fo.detector);
+    worker_ = std::make_unique<vision::FixWorker>(vision::FixEstimator(*cam, landmarks_, fo));
+  }
 
   void loseGnss(Time t) {
     lost_ = true;
@@ -242,6 +321,11 @@ class DemoSink : public sim::SimulationSink {
   mag::TlFit fit_;
   std::string fit_error_;
   double dt_ = 0.01;
+  std::shared_ptr<const sim::ProceduralImagery> imagery_;
+  std::shared_ptr<const vision::LandmarkStore> landmarks_;
+  std::unique_ptr<sim::FrameRenderer> renderer_;
+  std::unique_ptr<vision::FixWorker> worker_;
+  VisionStats vision_;
 };
 
 std::string num(double v) { return jsonNumber(v); }
@@ -260,6 +344,9 @@ struct DemoRun {
   double duration_s = 0.0, wall_s = 0.0, loss_s = 0.0, level_nT = 0.0;
   mag::TlFit fit;
   LaneResult lanes[kLanes];
+  bool vision = false;
+  VisionStats vision_stats;
+  std::size_t landmark_tiles = 0;
 };
 
 // Simulates and navigates one flight; with `out` non-empty, writes the
@@ -286,7 +373,11 @@ DemoRun runOnce(const sim::Scenario& s, const DemoArgs& a, const std::string& ou
   const Vec3 dp = draw(no.init_pos_sigma_m, no.init_pos_sigma_m, no.init_pos_sigma_m);
   const Vec3 dv = draw(no.init_vel_sigma_m_s, no.init_vel_sigma_m_s, no.init_vel_sigma_m_s);
   const Vec3 psi = draw(no.init_tilt_sigma_rad, no.init_tilt_sigma_rad, no.init_heading_sigma_rad);
-  DemoSink demo(s, *world, ins::perturb(probe.truth(), dp, dv, psi), a.mag_noise_nT);
+  const bool vision = a.fixes == "vision" || (a.fixes == "auto" && s.camera.enabled);
+  if (vision && !s.camera.enabled) fail("--fixes vision: the scenario has no camera (camera.enabled is false)");
+  sim::Scenario flown = s;
+  flown.camera.enabled = vision;  // no frames to render when the stand-in fixes are used
+  DemoSink demo(flown, *world, ins::perturb(probe.truth(), dp, dv, psi), a.mag_noise_nT, vision);
   if (!out.empty()) {
     ::mkdir(out.c_str(), 0755);
     if (auto r = demo.writeLane(0, out); !r) fail(r.error().message);
@@ -294,7 +385,7 @@ DemoRun runOnce(const sim::Scenario& s, const DemoArgs& a, const std::string& ou
   }
   const auto t0 = std::chrono::steady_clock::now();
   int last = -10;
-  auto sum = sim::simulate(s, *world, demo, [&](double f) {
+  auto sum = sim::simulate(flown, *world, demo, [&](double f) {
     const int pct = static_cast<int>(f * 100.0);
     if (progress && pct >= last + 10) {
       std::fprintf(stderr, "magvis demo: %d %%\n", pct);
@@ -312,6 +403,9 @@ DemoRun runOnce(const sim::Scenario& s, const DemoArgs& a, const std::string& ou
   r.loss_s = demo.lossTime().seconds();
   r.fit = demo.fit();
   r.level_nT = demo.level();
+  r.vision = demo.vision();
+  r.vision_stats = demo.visionStats();
+  r.landmark_tiles = demo.landmarkTiles();
   for (int k = 0; k < kLanes; ++k) {
     Lane& l = demo.lane(k);
     r.lanes[k].eval = l.eval;
@@ -343,7 +437,7 @@ void printRun(const DemoRun& r, const sim::Scenario& s, double imu_rate_Hz) {
               "CRLB m", "NEES(9)", "mag NIS");
   for (int k = 0; k < kLanes; ++k) {
     const LaneResult& l = r.lanes[k];
-    std::printf("%-12s %9.1f %9.1f %9.1f %9.1f %9.1f %9s %10.2f %9s\n", kLaneNames[k], l.eval.errors.drms(),
+    std::printf("%-12s %9.1f %9.1f %9.1f %9.1f %9.1f %9s %10.2f %9s\n", laneName(k, r.vision), l.eval.errors.drms(),
                 l.eval.errors.cep(50), l.eval.errors.cep(95), l.eval.errors.max(), l.eval.errors.final(),
                 std::isfinite(l.crlb_drms) ? num(std::round(l.crlb_drms * 10.0) / 10.0).c_str() : "-",
                 l.eval.nees.mean(), l.eval.nis.count() ? num(l.eval.nis.mean()).c_str() : "-");
@@ -361,14 +455,20 @@ void printRun(const DemoRun& r, const sim::Scenario& s, double imu_rate_Hz) {
               m.eval.nees.bounds95().first, m.eval.nees.bounds95().second);
   std::printf("mag only: filter DRMS / CRLB %.2f; free INS / filter %.1f\n", m.eval.errors.drms() / m.crlb_drms,
               r.lanes[2].eval.errors.drms() / m.eval.errors.drms());
-  std::printf("over the lake (no position fixes): %zu s; mag + fixes max error there %.1f m\n", r.lanes[0].water_epochs,
-              r.lanes[0].water_max_err);
+  std::printf("over the lake (no position fixes): %zu s; %s max error there %.1f m\n", r.lanes[0].water_epochs,
+              laneName(0, r.vision), r.lanes[0].water_max_err);
+  if (r.vision) {
+    std::printf("\n");
+    r.vision_stats.print();
+    std::printf("vision: %zu landmark tiles built from the reference imagery\n", r.landmark_tiles);
+  }
 }
 
 void writeSummary(const std::string& path, const DemoRun& r, const sim::Scenario& s) {
   std::ofstream j(path);
   const LaneResult& top = r.lanes[0];
-  j << "{\n  \"scenario\": \"" << s.name << "\",\n  \"seed\": " << r.seed << ",\n  \"aiding\": \"mag + fixes\",\n"
+  j << "{\n  \"scenario\": \"" << s.name << "\",\n  \"seed\": " << r.seed << ",\n  \"aiding\": \""
+    << laneName(0, r.vision) << "\",\n"
     << laneJson(top, "  ") << ",\n  \"ins_drms_m\": " << num(r.lanes[2].eval.errors.drms())
     << ",\n  \"duration_s\": " << num(r.duration_s) << ",\n  \"evaluated_from_s\": " << num(r.loss_s)
     << ",\n  \"wall_s\": " << num(r.wall_s) << ",\n  \"realtime_factor\": " << num(r.duration_s / r.wall_s)
@@ -376,7 +476,11 @@ void writeSummary(const std::string& path, const DemoRun& r, const sim::Scenario
     << ", \"std_after_nT\": " << num(r.fit.std_after_nT) << ", \"level_nT\": " << num(r.level_nT)
     << "},\n  \"mag_only\": {\n"
     << laneJson(r.lanes[1], "    ") << "\n  },\n  \"ins_only\": {\n"
-    << laneJson(r.lanes[2], "    ") << "\n  }\n}\n";
+    << laneJson(r.lanes[2], "    ") << "\n  }";
+  if (r.vision)
+    j << ",\n  \"vision\": {\n" << r.vision_stats.json("    ") << ",\n    \"landmark_tiles\": " << r.landmark_tiles
+      << "\n  }";
+  j << "\n}\n";
   if (!j) fail(path + ": write failed");
 }
 
@@ -413,10 +517,10 @@ void monteCarlo(const std::vector<DemoRun>& runs, const std::string& path) {
     }
     const double anees = n ? sum / static_cast<double>(n) : std::nan("");
     const double frac = n ? static_cast<double>(inside) / static_cast<double>(n) : std::nan("");
-    std::printf("%-12s %10.1f %10s %11s %10.2f %15.1f%%\n", kLaneNames[k], drms,
+    std::printf("%-12s %10.1f %10s %11s %10.2f %15.1f%%\n", laneName(k, runs.front().vision), drms,
                 std::isfinite(crlb) ? num(crlb).c_str() : "-", std::isfinite(crlb) ? num(drms / crlb).c_str() : "-",
                 anees, 100.0 * frac);
-    j << ",\n  \"" << kLaneKeys[k] << "\": {\"drms_m\": " << num(drms) << ", \"crlb_drms_m\": " << num(crlb)
+    j << ",\n  \"" << laneKey(k, runs.front().vision) << "\": {\"drms_m\": " << num(drms) << ", \"crlb_drms_m\": " << num(crlb)
       << ", \"anees_mean\": " << num(anees) << ", \"anees_fraction_inside\": " << num(frac) << ", \"epochs\": " << n
       << ", \"over_water_max_err_m\": " << num(water_max)
       << ", \"drms_per_seed_m\": [";
@@ -449,8 +553,8 @@ void run(const DemoArgs& a) {
       writeSummary(a.out + "/summary.json", runs.back(), s);
     } else {
       const DemoRun& r = runs.back();
-      std::printf("seed %llu: DRMS mag + fixes %.1f m, mag only %.1f m (CRLB %.1f m), INS only %.1f m; NEES mag only %.2f\n",
-                  static_cast<unsigned long long>(r.seed), r.lanes[0].eval.errors.drms(), r.lanes[1].eval.errors.drms(),
+      std::printf("seed %llu: DRMS %s %.1f m, mag only %.1f m (CRLB %.1f m), INS only %.1f m; NEES mag only %.2f\n",
+                  static_cast<unsigned long long>(r.seed), laneName(0, r.vision), r.lanes[0].eval.errors.drms(), r.lanes[1].eval.errors.drms(),
                   r.lanes[1].crlb_drms, r.lanes[2].eval.errors.drms(), r.lanes[1].eval.nees.mean());
     }
     std::fflush(stdout);
@@ -467,10 +571,10 @@ void run(const DemoArgs& a) {
       for (const std::string& n : r->notes) std::printf("  note: %s\n", n.c_str());
     }
   }
-  std::printf("wrote %s/summary.json%s; solutions, errors and innovations of the mag + fixes lane in %s/ and of\n"
+  std::printf("wrote %s/summary.json%s; solutions, errors and innovations of the %s lane in %s/ and of\n"
               "the mag-only lane in %s/mag_only/\n",
-              a.out.c_str(), a.runs > 1 ? (" and " + a.out + "/montecarlo.json").c_str() : "", a.out.c_str(),
-              a.out.c_str());
+              a.out.c_str(), a.runs > 1 ? (" and " + a.out + "/montecarlo.json").c_str() : "",
+              laneName(0, runs.front().vision), a.out.c_str(), a.out.c_str());
 }
 
 }  // namespace
@@ -480,9 +584,12 @@ void addDemo(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "demo",
       "Simulate the embedded default scenario (an hour: climb, Tolles-Lawson calibration box at 3 km, then\n"
-      "GNSS-denied survey lines at 300 m) and navigate it three ways: magnetometer + position fixes,\n"
-      "magnetometer only, INS only, with the Cramer-Rao bound of each aiding beside the filter. Prints the\n"
-      "accuracy table and writes OUT/summary.json, the mag + fixes lane's solution (solution.h5/.csv at 10 Hz),\n"
+      "GNSS-denied survey lines at 300 m over fields, towns, forest and a lake) and navigate it three ways:\n"
+      "magnetometer + vision (every 1 Hz camera frame rendered and run through the vision pipeline against\n"
+      "landmarks of the reference imagery), magnetometer only, INS only, with the Cramer-Rao bound of each\n"
+      "aiding beside the filter. Prints the accuracy table and the vision figures and writes OUT/summary.json\n"
+      "(with a `vision` object: frames, fixes accepted and rejected by reason, fix errors, processing times),\n"
+      "the mag + vision lane's solution (solution.h5/.csv at 10 Hz),\n"
       "errors against the truth with the filter's and the CRLB's 1-sigma (errors.csv), magnetometer innovations\n"
       "(innovations.csv), truth.csv and map.csv into OUT/, the same for the mag-only lane into OUT/mag_only/,\n"
       "and the plots of `magvis report` for both. --runs N repeats the flight over N seeds and adds the Monte\n"
@@ -503,6 +610,12 @@ void addDemo(CLI::App& app) {
                   "Magnetometer measurement 1-sigma the filter (and the CRLB) assume, incl. map and linearization\n"
                   "error [nT] (default: the navigator's, 0.4 nT)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--fixes", a->fixes,
+                  "Position fixes after the GNSS loss: vision (the camera frames through the vision pipeline),\n"
+                  "stand-in (the simulator's fixes with their configured noise and outages; much faster), or auto\n"
+                  "(vision when the scenario has a camera)")
+      ->check(CLI::IsMember({"auto", "vision", "stand-in"}))
+      ->capture_default_str();
   cmd->callback([a] { run(*a); });
 }
 

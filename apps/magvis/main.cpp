@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   magvis::app::addDemo(app);
   magvis::app::addRun(app);
   magvis::app::addReport(app);
+  magvis::app::addVision(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -12,5 +12,6 @@ void addSimulate(CLI::App& app);
 void addDemo(CLI::App& app);
 void addRun(CLI::App& app);
 void addReport(CLI::App& app);
+void addVision(CLI::App& app);
 
 }  // namespace magvis::app

@@ -44,7 +44,7 @@ struct MonteCarlo {
 MonteCarlo fly(int runs, const std::string& extra) {
   const std::string dir =
       (fs::temp_directory_path() / ("magvis_mc_" + std::to_string(::getpid()) + "_" + std::to_string(runs))).string();
-  const auto r = test::runMagvis("demo --no-report --runs " + std::to_string(runs) + " " + extra + " -o '" + dir + "'");
+  const auto r = test::runMagvis("demo --no-report --fixes stand-in --runs " + std::to_string(runs) + " " + extra + " -o '" + dir + "'");
   EXPECT_EQ(r.status, 0) << r.output;
   std::printf("%s\n", r.output.substr(r.output.find("Monte Carlo") == std::string::npos ? 0 : r.output.find("Monte Carlo")).c_str());
   MonteCarlo mc;

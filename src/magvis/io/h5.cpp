@@ -301,6 +301,62 @@ Result<void> H5File::write(const std::string& dataset, const H5Array& a) {
   return {};
 }
 
+Result<void> H5File::writeBytes(const std::string& dataset, const H5Bytes& a) {
+  const std::string where = path_ + ": dataset '" + dataset + "'";
+  std::size_t expect = 1;
+  for (std::size_t n : a.dims) expect *= n;
+  if (expect != a.data.size()) {
+    return Error{where + ": " + std::to_string(a.data.size()) + " values do not fill the shape"};
+  }
+  Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  H5Pset_create_intermediate_group(lcpl.get(), 1);
+  std::vector<hsize_t> dims(a.dims.begin(), a.dims.end());
+  Handle s(a.dims.empty() ? H5Screate(H5S_SCALAR)
+                          : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+           H5Sclose);
+  if (!createParents(static_cast<hid_t>(id_), dataset)) return Error{where + ": cannot create its groups"};
+  Handle dcpl(untimedDatasetPlist(), H5Pclose);
+  if (a.data.size() > 4096 && !dims.empty() && dims[0] > 0) {
+    std::vector<hsize_t> chunk(dims);
+    chunk[0] = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, 65536 / std::max<hsize_t>(1, a.data.size() / dims[0])));
+    H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
+    H5Pset_deflate(dcpl.get(), 4);
+  }
+  Handle d(H5Dcreate2(static_cast<hid_t>(id_), dataset.c_str(), H5T_STD_U8LE, s.get(), lcpl.get(), dcpl.get(),
+                      H5P_DEFAULT),
+           H5Dclose);
+  if (!d.valid()) return Error{where + " cannot be created"};
+  if (!a.data.empty() && H5Dwrite(d.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0) {
+    return Error{where + ": write failed"};
+  }
+  return {};
+}
+
+Result<H5Bytes> H5File::readBytes(const std::string& dataset) const {
+  const std::string where = path_ + ": dataset '" + dataset + "'";
+  if (!has(dataset)) return Error{where + " not found"};
+  Handle d(H5Dopen2(static_cast<hid_t>(id_), dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.valid()) return Error{where + " cannot be opened"};
+  Handle t(H5Dget_type(d.get()), H5Tclose);
+  if (H5Tget_class(t.get()) != H5T_INTEGER || H5Tget_size(t.get()) != 1 || H5Tget_sign(t.get()) != H5T_SGN_NONE)
+    return Error{where + " is not an 8-bit unsigned integer dataset"};
+  Handle s(H5Dget_space(d.get()), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(s.get());
+  if (rank < 0) return Error{where + ": cannot read its shape"};
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
+  H5Bytes a;
+  std::size_t n = 1;
+  for (hsize_t k : dims) {
+    a.dims.push_back(static_cast<std::size_t>(k));
+    n *= static_cast<std::size_t>(k);
+  }
+  a.data.resize(n);
+  if (n > 0 && H5Dread(d.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0)
+    return Error{where + ": read failed"};
+  return a;
+}
+
 Result<void> H5File::writeScalarAttribute(const std::string& object, const std::string& name, double value) {
   const std::string where = path_ + ": attribute '" + name + "' of '" + object + "'";
   if (object != "/" && !has(object)) return Error{path_ + ": '" + object + "' not found"};

@@ -23,6 +23,12 @@ struct H5Array {
   double at(std::initializer_list<std::size_t> idx) const;
 };
 
+/// An n-dimensional array of bytes (uint8), e.g. image pixels or binary descriptors.
+struct H5Bytes {
+  std::vector<std::size_t> dims;
+  std::vector<std::uint8_t> data;  ///< row-major
+};
+
 class H5RowWriter;
 
 /// An open HDF5 file. Objects opened from it (an H5RowWriter's dataset) keep the
@@ -53,6 +59,10 @@ class H5File {
   Result<std::string> readStringAttribute(const std::string& object, const std::string& name) const;
   /// Writes a double dataset, creating intermediate groups.
   Result<void> write(const std::string& dataset, const H5Array& array);
+  /// Writes a uint8 dataset (compressed with deflate when it has more than 4096 values).
+  Result<void> writeBytes(const std::string& dataset, const H5Bytes& array);
+  /// Reads an 8-bit unsigned integer dataset; any other type is an error naming it.
+  Result<H5Bytes> readBytes(const std::string& dataset) const;
   /// Writes a scalar variable-length UTF-8 string dataset.
   Result<void> writeString(const std::string& dataset, const std::string& value);
   /// Attaches a UTF-8 string attribute to an existing dataset or group.

@@ -82,6 +82,20 @@ Result<Intrinsics> readCalibration(const std::string& path) {
   return k;
 }
 
+Result<void> writeCalibration(const std::string& path, const Intrinsics& k) {
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::WRITE);
+    if (!fs.isOpened()) return Error{path + ": cannot write the camera calibration file"};
+    fs << "image_width" << k.width << "image_height" << k.height;
+    const cv::Mat K = (cv::Mat_<double>(3, 3) << k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0);
+    const cv::Mat D = (cv::Mat_<double>(1, 5) << k.dist[0], k.dist[1], k.dist[2], k.dist[3], k.dist[4]);
+    fs << "camera_matrix" << K << "distortion_coefficients" << D;
+  } catch (const cv::Exception& e) {
+    return Error{path + ": cannot write the camera calibration file (" + e.msg + ")"};
+  }
+  return {};
+}
+
 Mounting downwardMount(const Vec3& lever_arm_b_m, double roll_deg, double pitch_deg, double yaw_deg) {
   Mat3 nominal;  // columns: camera x, y, z in body axes
   nominal.col(0) = Vec3(0.0, 1.0, 0.0);   // image right = body right

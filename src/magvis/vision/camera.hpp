@@ -42,6 +42,9 @@ Intrinsics pinhole(int width, int height, double hfov_deg);
 /// terms must be zero). Errors name the file and the field.
 Result<Intrinsics> readCalibration(const std::string& path);
 
+/// Writes intrinsics in the same OpenCV layout readCalibration reads.
+Result<void> writeCalibration(const std::string& path, const Intrinsics& k);
+
 struct Mounting {
   Mat3 C_b_c = Mat3::Identity();  ///< camera axes -> body axes
   Vec3 l_b_c = Vec3::Zero();      ///< lever arm, body axes [m]

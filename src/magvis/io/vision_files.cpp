@@ -1,0 +1,317 @@
+#include "magvis/io/vision_files.hpp"
+
+#include <cmath>
+
+#include "magvis/core/constants.hpp"
+#include "magvis/io/h5.hpp"
+
+namespace magvis::io {
+
+namespace c = magvis::constants;
+
+namespace {
+
+const char* kindName(vision::GeoKind k) {
+  switch (k) {
+    case vision::GeoKind::kLocal: return "local";
+    case vision::GeoKind::kWorldLonLat: return "world_lonlat";
+    case vision::GeoKind::kWorldUtm: return "world_utm";
+  }
+  return "?";
+}
+
+H5Array scalar(double v) { return H5Array{{}, {v}}; }
+H5Array vec(std::vector<double> v) {
+  H5Array a;
+  a.dims = {v.size()};
+  a.data = std::move(v);
+  return a;
+}
+
+Result<void> writeGeoref(H5File& f, const std::string& g, const vision::GeoReference& r) {
+  if (auto e = f.writeString(g + "/kind", kindName(r.kind())); !e) return e;
+  if (auto e = f.write(g + "/origin_lat_deg", scalar(r.origin.lat_rad * c::kRadToDeg)); !e) return e;
+  if (auto e = f.write(g + "/origin_lon_deg", scalar(r.origin.lon_rad * c::kRadToDeg)); !e) return e;
+  if (auto e = f.write(g + "/gsd_m", scalar(r.gsd_m)); !e) return e;
+  if (auto e = f.write(g + "/world_file", vec({r.wf.begin(), r.wf.end()})); !e) return e;
+  if (auto e = f.write(g + "/utm_zone", scalar(r.utm_zone)); !e) return e;
+  if (auto e = f.write(g + "/utm_north", scalar(r.utm_north ? 1.0 : 0.0)); !e) return e;
+  if (auto e = f.write(g + "/terrain_h_m", scalar(r.terrain_h_m)); !e) return e;
+  if (!r.dem_h_m.empty()) {
+    H5Array d;
+    d.dims = {static_cast<std::size_t>(r.dem_rows), static_cast<std::size_t>(r.dem_cols)};
+    d.data.assign(r.dem_h_m.begin(), r.dem_h_m.end());
+    if (auto e = f.write(g + "/dem_h_m", d); !e) return e;
+    if (auto e = f.write(g + "/dem_step_px", scalar(r.dem_step)); !e) return e;
+  }
+  return {};
+}
+
+Result<vision::GeoReference> readGeoref(const H5File& f, const std::string& g) {
+  auto kind = f.readString(g + "/kind");
+  if (!kind) return kind.error();
+  auto num = [&](const char* name) { return f.readScalar(g + "/" + name); };
+  vision::GeoReference r;
+  if (*kind == "local") {
+    auto lat = num("origin_lat_deg"), lon = num("origin_lon_deg"), gsd = num("gsd_m");
+    if (!lat) return lat.error();
+    if (!lon) return lon.error();
+    if (!gsd) return gsd.error();
+    if (!(*gsd > 0.0) || !std::isfinite(*gsd))
+      return Error{f.path() + ": dataset '" + g + "/gsd_m' = " + std::to_string(*gsd) + " (must be positive)"};
+    if (!(std::abs(*lat) < 90.0) || !(std::abs(*lon) <= 360.0))
+      return Error{f.path() + ": '" + g + "/origin_lat_deg' or 'origin_lon_deg' out of range (" + std::to_string(*lat) +
+                   ", " + std::to_string(*lon) + ")"};
+    r = vision::GeoReference::local(geo::Lla{*lat * c::kDegToRad, *lon * c::kDegToRad, 0.0}, *gsd);
+  } else if (*kind == "world_lonlat" || *kind == "world_utm") {
+    auto wf = f.read(g + "/world_file");
+    if (!wf) return wf.error();
+    if (wf->size() != 6) return Error{f.path() + ": '" + g + "/world_file' must have 6 values, has " + std::to_string(wf->size())};
+    std::array<double, 6> w{};
+    for (std::size_t i = 0; i < 6; ++i) w[i] = wf->data[i];
+    Result<vision::GeoReference> made = Error{""};
+    if (*kind == "world_lonlat") {
+      made = vision::GeoReference::worldLonLat(w);
+    } else {
+      auto zone = num("utm_zone"), north = num("utm_north");
+      if (!zone) return zone.error();
+      if (!north) return north.error();
+      made = vision::GeoReference::worldUtm(w, static_cast<int>(*zone), *north != 0.0);
+    }
+    if (!made) return Error{f.path() + ": '" + g + "': " + made.error().message};
+    r = *made;
+  } else {
+    return Error{f.path() + ": dataset '" + g + "/kind' = '" + *kind + "' (expected local, world_lonlat or world_utm)"};
+  }
+  auto th = num("terrain_h_m");
+  if (!th) return th.error();
+  r.terrain_h_m = *th;
+  if (f.has(g + "/dem_h_m")) {
+    auto d = f.read(g + "/dem_h_m");
+    if (!d) return d.error();
+    auto step = num("dem_step_px");
+    if (!step) return step.error();
+    if (d->dims.size() != 2 || !(*step >= 1.0))
+      return Error{f.path() + ": '" + g + "/dem_h_m' must be 2-D with dem_step_px >= 1"};
+    r.dem_rows = static_cast<int>(d->dims[0]);
+    r.dem_cols = static_cast<int>(d->dims[1]);
+    r.dem_step = static_cast<int>(*step);
+    r.dem_h_m.assign(d->data.begin(), d->data.end());
+  }
+  return r;
+}
+
+constexpr std::size_t kLandmarkCols = 9;  // x y size angle response octave lat_deg lon_deg h_m
+
+}  // namespace
+
+Result<void> writeLandmarks(const std::string& path, const LandmarkDatabase& db) {
+  auto f = H5File::open(path, H5File::Mode::kTruncate);
+  if (!f) return f.error();
+  if (auto e = f->writeString("/format", "magvis landmarks 1"); !e) return e;
+  if (auto e = f->writeString("/source", db.source); !e) return e;
+  if (auto e = writeGeoref(*f, "/reference", db.georef); !e) return e;
+  if (auto e = f->write("/reference/rows_px", scalar(db.grid.rows_px)); !e) return e;
+  if (auto e = f->write("/reference/cols_px", scalar(db.grid.cols_px)); !e) return e;
+  if (auto e = f->write("/reference/tile_px", scalar(db.grid.tile_px)); !e) return e;
+  const vision::DetectorOptions& d = db.detector;
+  if (auto e = f->writeString("/detector/kind", vision::toString(d.kind)); !e) return e;
+  if (auto e = f->write("/detector/tile_features", scalar(d.tile_features)); !e) return e;
+  if (auto e = f->write("/detector/orb_scale", scalar(d.orb_scale)); !e) return e;
+  if (auto e = f->write("/detector/orb_levels", scalar(d.orb_levels)); !e) return e;
+  if (auto e = f->write("/detector/orb_fast_threshold", scalar(d.orb_fast_threshold)); !e) return e;
+  if (auto e = f->write("/detector/border_px", scalar(d.border_px)); !e) return e;
+
+  std::size_t total = 0;
+  int desc_cols = 0;
+  bool binary = true;
+  for (const auto& t : db.tiles) {
+    total += t.landmarks.size();
+    if (t.desc.rows != static_cast<int>(t.landmarks.size()))
+      return Error{path + ": tile (" + std::to_string(t.tr) + ", " + std::to_string(t.tc) + ") has " +
+                   std::to_string(t.landmarks.size()) + " landmarks but " + std::to_string(t.desc.rows) + " descriptors"};
+    if (t.desc.rows > 0) {
+      if (desc_cols != 0 && (t.desc.cols != desc_cols || t.desc.binary != binary))
+        return Error{path + ": tiles have different descriptor sizes"};
+      desc_cols = t.desc.cols;
+      binary = t.desc.binary;
+    }
+  }
+  H5Array tiles;
+  tiles.dims = {db.tiles.size(), 4};  // tr tc first_landmark valid_fraction
+  H5Array lm;
+  lm.dims = {total, kLandmarkCols};
+  lm.data.reserve(total * kLandmarkCols);
+  H5Bytes bdesc;
+  H5Array fdesc;
+  std::size_t first = 0;
+  for (const auto& t : db.tiles) {
+    tiles.data.insert(tiles.data.end(), {double(t.tr), double(t.tc), double(first), t.valid_fraction});
+    first += t.landmarks.size();
+    for (const auto& l : t.landmarks)
+      lm.data.insert(lm.data.end(), {double(l.x), double(l.y), double(l.size), double(l.angle), double(l.response),
+                                     double(l.octave), l.lat_rad * c::kRadToDeg, l.lon_rad * c::kRadToDeg, l.h_m});
+    if (binary) {
+      bdesc.data.insert(bdesc.data.end(), t.desc.bytes.begin(), t.desc.bytes.end());
+    } else {
+      const auto* p = reinterpret_cast<const float*>(t.desc.bytes.data());
+      for (std::size_t k = 0; k < t.desc.bytes.size() / sizeof(float); ++k) fdesc.data.push_back(p[k]);
+    }
+  }
+  if (auto e = f->write("/tiles", tiles); !e) return e;
+  if (auto e = f->write("/landmarks", lm); !e) return e;
+  if (binary) {
+    bdesc.dims = {total, static_cast<std::size_t>(desc_cols)};
+    if (auto e = f->writeBytes("/descriptors", bdesc); !e) return e;
+  } else {
+    fdesc.dims = {total, static_cast<std::size_t>(desc_cols)};
+    if (auto e = f->write("/descriptors", fdesc); !e) return e;
+  }
+  return {};
+}
+
+Result<LandmarkDatabase> readLandmarks(const std::string& path) {
+  auto f = H5File::open(path, H5File::Mode::kRead);
+  if (!f) return f.error();
+  auto fmt = f->readString("/format");
+  if (!fmt) return Error{path + ": not a magvis landmark database (no /format)"};
+  if (*fmt != "magvis landmarks 1") return Error{path + ": /format = '" + *fmt + "' (expected 'magvis landmarks 1')"};
+  LandmarkDatabase db;
+  if (auto s = f->readString("/source")) db.source = *s;
+  auto g = readGeoref(*f, "/reference");
+  if (!g) return g.error();
+  db.georef = *g;
+  for (auto [name, dst] : {std::pair<const char*, int*>{"/reference/rows_px", &db.grid.rows_px},
+                           {"/reference/cols_px", &db.grid.cols_px}, {"/reference/tile_px", &db.grid.tile_px}}) {
+    auto v = f->readScalar(name);
+    if (!v) return v.error();
+    if (!(*v >= 1.0)) return Error{path + ": dataset '" + name + "' = " + std::to_string(*v) + " (must be >= 1)"};
+    *dst = static_cast<int>(*v);
+  }
+  auto kind = f->readString("/detector/kind");
+  if (!kind) return kind.error();
+  auto dk = vision::detectorFromString(*kind);
+  if (!dk) return Error{path + ": /detector/kind: " + dk.error().message};
+  db.detector.kind = *dk;
+  auto num = [&](const char* n, auto& dst) -> Result<void> {
+    auto v = f->readScalar(n);
+    if (!v) return v.error();
+    dst = static_cast<std::remove_reference_t<decltype(dst)>>(*v);
+    return {};
+  };
+  if (auto e = num("/detector/tile_features", db.detector.tile_features); !e) return e.error();
+  if (auto e = num("/detector/orb_scale", db.detector.orb_scale); !e) return e.error();
+  if (auto e = num("/detector/orb_levels", db.detector.orb_levels); !e) return e.error();
+  if (auto e = num("/detector/orb_fast_threshold", db.detector.orb_fast_threshold); !e) return e.error();
+  if (auto e = num("/detector/border_px", db.detector.border_px); !e) return e.error();
+
+  auto tiles = f->read("/tiles");
+  if (!tiles) return tiles.error();
+  auto lm = f->read("/landmarks");
+  if (!lm) return lm.error();
+  if (tiles->dims.size() != 2 || tiles->dims[1] != 4) return Error{path + ": dataset '/tiles' must be N x 4"};
+  if (lm->dims.size() != 2 || lm->dims[1] != kLandmarkCols)
+    return Error{path + ": dataset '/landmarks' must be M x " + std::to_string(kLandmarkCols)};
+  const std::size_t nt = tiles->dims[0], nl = lm->dims[0];
+  bool binary = true;
+  H5Bytes bdesc;
+  H5Array fdesc;
+  std::size_t cols = 0;
+  if (auto b = f->readBytes("/descriptors")) {
+    bdesc = std::move(*b);
+    if (bdesc.dims.size() != 2 || bdesc.dims[0] != nl) return Error{path + ": dataset '/descriptors' must be M x bytes"};
+    cols = bdesc.dims[1];
+  } else {
+    auto fl = f->read("/descriptors");
+    if (!fl) return fl.error();
+    fdesc = std::move(*fl);
+    binary = false;
+    if (fdesc.dims.size() != 2 || fdesc.dims[0] != nl) return Error{path + ": dataset '/descriptors' must be M x floats"};
+    cols = fdesc.dims[1];
+  }
+  const vision::TileGrid& grid = db.grid;
+  for (std::size_t i = 0; i < nt; ++i) {
+    const double* row = &tiles->data[i * 4];
+    vision::LandmarkTile t;
+    t.tr = static_cast<int>(row[0]);
+    t.tc = static_cast<int>(row[1]);
+    t.kind = db.detector.kind;
+    t.valid_fraction = row[3];
+    if (!grid.contains(t.tr, t.tc))
+      return Error{path + ": /tiles row " + std::to_string(i) + ": tile (" + std::to_string(t.tr) + ", " +
+                   std::to_string(t.tc) + ") is outside the " + std::to_string(grid.tileRows()) + " x " +
+                   std::to_string(grid.tileCols()) + " grid"};
+    const auto b = static_cast<std::size_t>(row[2]);
+    const std::size_t e = i + 1 < nt ? static_cast<std::size_t>(tiles->data[(i + 1) * 4 + 2]) : nl;
+    if (b > e || e > nl) return Error{path + ": /tiles row " + std::to_string(i) + ": bad first landmark " + std::to_string(b)};
+    t.desc.binary = binary;
+    t.desc.rows = static_cast<int>(e - b);
+    t.desc.cols = static_cast<int>(cols);
+    for (std::size_t k = b; k < e; ++k) {
+      const double* L = &lm->data[k * kLandmarkCols];
+      vision::Landmark l;
+      l.x = static_cast<float>(L[0]);
+      l.y = static_cast<float>(L[1]);
+      l.size = static_cast<float>(L[2]);
+      l.angle = static_cast<float>(L[3]);
+      l.response = static_cast<float>(L[4]);
+      l.octave = static_cast<int>(L[5]);
+      l.lat_rad = L[6] * c::kDegToRad;
+      l.lon_rad = L[7] * c::kDegToRad;
+      l.h_m = L[8];
+      if (!std::isfinite(l.lat_rad) || !std::isfinite(l.lon_rad) || !std::isfinite(l.h_m))
+        return Error{path + ": /landmarks row " + std::to_string(k) + " has a non-finite position"};
+      t.landmarks.push_back(l);
+    }
+    if (binary) {
+      t.desc.bytes.assign(bdesc.data.begin() + static_cast<std::ptrdiff_t>(b * cols),
+                          bdesc.data.begin() + static_cast<std::ptrdiff_t>(e * cols));
+    } else {
+      t.desc.bytes.resize((e - b) * cols * sizeof(float));
+      auto* p = reinterpret_cast<float*>(t.desc.bytes.data());
+      for (std::size_t k = 0; k < (e - b) * cols; ++k) p[k] = static_cast<float>(fdesc.data[b * cols + k]);
+    }
+    db.tiles.push_back(std::move(t));
+  }
+  return db;
+}
+
+Result<void> writeReferenceH5(const std::string& path, const vision::GrayImage& image, const vision::GeoReference& g) {
+  auto f = H5File::open(path, H5File::Mode::kTruncate);
+  if (!f) return f.error();
+  if (auto e = f->writeString("/format", "magvis reference 1"); !e) return e;
+  H5Bytes px;
+  px.dims = {static_cast<std::size_t>(image.rows), static_cast<std::size_t>(image.cols)};
+  px.data = image.px;
+  if (auto e = f->writeBytes("/image", px); !e) return e;
+  return writeGeoref(*f, "/reference", g);
+}
+
+Result<std::unique_ptr<vision::InMemoryImagery>> readReference(const std::string& path, int tile_px, int utm_zone,
+                                                               bool utm_north, double terrain_h_m) {
+  const bool h5 = path.size() > 3 && (path.substr(path.size() - 3) == ".h5" || path.substr(path.size() - 5) == ".hdf5");
+  if (!h5) {
+    auto r = vision::readReferenceImage(path, utm_zone, utm_north, tile_px);
+    if (!r) return r.error();
+    auto g = (*r)->georef();
+    g.terrain_h_m = terrain_h_m;
+    vision::GrayImage img = (*r)->image();
+    return std::make_unique<vision::InMemoryImagery>(std::move(img), g, tile_px);
+  }
+  auto f = H5File::open(path, H5File::Mode::kRead);
+  if (!f) return f.error();
+  auto fmt = f->readString("/format");
+  if (!fmt || *fmt != "magvis reference 1") return Error{path + ": not a magvis reference image (/format must be 'magvis reference 1')"};
+  auto px = f->readBytes("/image");
+  if (!px) return px.error();
+  if (px->dims.size() != 2 || px->dims[0] == 0 || px->dims[1] == 0) return Error{path + ": dataset '/image' must be a non-empty rows x cols array"};
+  auto g = readGeoref(*f, "/reference");
+  if (!g) return g.error();
+  vision::GrayImage img;
+  img.rows = static_cast<int>(px->dims[0]);
+  img.cols = static_cast<int>(px->dims[1]);
+  img.px = std::move(px->data);
+  return std::make_unique<vision::InMemoryImagery>(std::move(img), *g, tile_px);
+}
+
+}  // namespace magvis::io

@@ -1,0 +1,37 @@
+#pragma once
+// Vision data in HDF5: the landmark database (`magvis vision build-db`) and
+// magvis's own georeferenced reference image format. Layouts in
+// docs/file-formats.md ("Landmark database", "Reference image (HDF5)").
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "magvis/core/result.hpp"
+#include "magvis/vision/landmarks.hpp"
+#include "magvis/vision/reference.hpp"
+
+namespace magvis::io {
+
+struct LandmarkDatabase {
+  vision::TileGrid grid;
+  vision::GeoReference georef;
+  vision::DetectorOptions detector;
+  std::vector<vision::LandmarkTile> tiles;
+  std::string source;  ///< the reference image it was built from
+};
+
+Result<void> writeLandmarks(const std::string& path, const LandmarkDatabase& db);
+/// Reads a database; errors name the file, the dataset and the value.
+Result<LandmarkDatabase> readLandmarks(const std::string& path);
+
+/// magvis's reference image: /image (uint8 rows × cols) with a local (north-up)
+/// georeference, or a world-file one, and the terrain height.
+Result<void> writeReferenceH5(const std::string& path, const vision::GrayImage& image, const vision::GeoReference& g);
+/// Any reference image: .h5 through readReferenceH5's layout, anything else
+/// (PNG, JPEG, TIFF with a world file) through vision::readReferenceImage.
+/// `terrain_h_m` sets the flat terrain height of images without one.
+Result<std::unique_ptr<vision::InMemoryImagery>> readReference(const std::string& path, int tile_px = 512,
+                                                               int utm_zone = 0, bool utm_north = true,
+                                                               double terrain_h_m = 0.0);
+
+}  // namespace magvis::io
