@@ -53,6 +53,8 @@ magvis_test(sim_imu_statistics_test SOURCES sim/imu_statistics_test.cpp DEPS mag
 magvis_test(sim_calibration_flight_test SOURCES sim/calibration_flight_test.cpp DEPS magvis::sim)
 magvis_test(sim_flight_plan_test SOURCES sim/flight_plan_test.cpp DEPS magvis::sim LABELS integration)
 magvis_test(sim_terrain_test SOURCES sim/terrain_test.cpp DEPS magvis::sim)
+magvis_test(sim_reference_imagery_test SOURCES sim/reference_imagery_test.cpp DEPS magvis::sim)
+magvis_test(sim_camera_sim_test SOURCES sim/camera_sim_test.cpp DEPS magvis::sim)
 magvis_test(sim_flight_simulator_test SOURCES sim/flight_simulator_test.cpp DEPS magvis::sim magvis::io
   LABELS integration)
 target_compile_definitions(sim_flight_simulator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

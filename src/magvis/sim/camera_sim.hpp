@@ -11,6 +11,7 @@
 // the same whichever thread renders it and in whichever order.
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "magvis/ins/strapdown.hpp"
 #include "magvis/sim/reference_imagery.hpp"
@@ -45,6 +46,8 @@ class FrameRenderer {
   CameraOptions o_;
   std::uint64_t seed_;
   std::vector<float> undist_x_, undist_y_;  ///< undistorted pixel of each distorted pixel
+  std::vector<float> gauss_;                ///< N(0, 1) draws, indexed by 16 random bits (sensor noise)
+  std::vector<float> blur_kernel_;          ///< 1-D Gaussian of σ = blur_px, 2r + 1 taps (empty: no blur)
 };
 
 /// The camera of a scenario: its intrinsics (from calibration_file when set,

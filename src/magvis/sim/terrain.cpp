@@ -7,49 +7,13 @@
 #include <random>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/sim/noise.hpp"
 
 namespace magvis::sim {
 
 namespace {
 
-// Smooth value noise: a few octaves of random values on coarse lattices,
-// interpolated with a C¹ fade. Output roughly in [-1, 1].
-class ValueNoise {
- public:
-  ValueNoise(std::uint64_t seed, double scale_m, int octaves) : scale_(scale_m), octaves_(octaves) {
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (double& v : table_) v = u(rng);
-  }
-  double at(double n, double e) const {
-    double sum = 0.0, amp = 1.0, norm = 0.0, f = 1.0 / scale_;
-    for (int o = 0; o < octaves_; ++o) {
-      sum += amp * octave(n * f, e * f, o);
-      norm += amp;
-      amp *= 0.5;
-      f *= 2.0;
-    }
-    return sum / norm;
-  }
-
- private:
-  double lattice(long i, long j, int o) const {
-    const auto h = static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL ^ static_cast<std::uint64_t>(j) * 0xC2B2AE3D27D4EB4FULL ^
-                   static_cast<std::uint64_t>(o) * 0x165667B19E3779F9ULL;
-    return table_[(h ^ (h >> 29)) % table_.size()];
-  }
-  double octave(double x, double y, int o) const {
-    const double fx = std::floor(x), fy = std::floor(y);
-    const long i = static_cast<long>(fx), j = static_cast<long>(fy);
-    auto fade = [](double t) { return t * t * (3.0 - 2.0 * t); };
-    const double tx = fade(x - fx), ty = fade(y - fy);
-    const double a = lattice(i, j, o), b = lattice(i + 1, j, o), c = lattice(i, j + 1, o), d = lattice(i + 1, j + 1, o);
-    return (a * (1 - tx) + b * tx) * (1 - ty) + (c * (1 - tx) + d * tx) * ty;
-  }
-  double scale_;
-  int octaves_;
-  std::array<double, 4096> table_{};
-};
+using noise::ValueNoise;
 
 // The threshold above which a share `fraction` of `values` lies.
 double quantileAbove(std::vector<double> values, double fraction) {
