@@ -60,4 +60,13 @@ position_fix:
   rate_Hz: 1
   sigma_m: 3
   latency_s: 0.3
+camera:                       # downward camera over procedural reference imagery (frames rendered from the truth)
+  enabled: true
+  rate_Hz: 1
+  width: 640
+  height: 480
+  hfov_deg: 60
+  distortion: [-0.05, 0.01, 0, 0, 0]
+  lever_arm_m: [1.0, 0.0, 0.5]
+  reference_gsd_m: 1.0
 truth_rate_Hz: 400            # the truth at the IMU rate (about 440 MB per hour of flight; 10 for small files)

@@ -165,6 +165,27 @@ std::vector<std::string> differences(const sim::Scenario& a, const sim::Scenario
   d.field("position_fix.outage_over_water", pa.outage_over_water, pb.outage_over_water);
   d.field("position_fix.outage_over_forest", pa.outage_over_forest, pb.outage_over_forest);
   d.field("position_fix.outage_under_cloud", pa.outage_under_cloud, pb.outage_under_cloud);
+
+  const auto &ca = a.camera, &cb = b.camera;
+  d.field("camera.enabled", ca.enabled, cb.enabled);
+  d.field("camera.rate_Hz", ca.rate_Hz, cb.rate_Hz);
+  d.field("camera.width", ca.width, cb.width);
+  d.field("camera.height", ca.height, cb.height);
+  d.field("camera.hfov_deg", ca.hfov_deg, cb.hfov_deg);
+  d.field("camera.distortion", ca.distortion, cb.distortion);
+  d.field("camera.calibration_file", ca.calibration_file, cb.calibration_file);
+  d.field("camera.lever_arm_m", ca.lever_arm_m, cb.lever_arm_m);
+  d.field("camera.mount_roll_deg", ca.mount_roll_deg, cb.mount_roll_deg);
+  d.field("camera.mount_pitch_deg", ca.mount_pitch_deg, cb.mount_pitch_deg);
+  d.field("camera.mount_yaw_deg", ca.mount_yaw_deg, cb.mount_yaw_deg);
+  d.field("camera.noise_dn", ca.noise_dn, cb.noise_dn);
+  d.field("camera.blur_px", ca.blur_px, cb.blur_px);
+  d.field("camera.gain_sigma", ca.gain_sigma, cb.gain_sigma);
+  d.field("camera.latency_s", ca.latency_s, cb.latency_s);
+  d.field("camera.reference_gsd_m", ca.reference_gsd_m, cb.reference_gsd_m);
+  d.field("camera.tile_px", ca.tile_px, cb.tile_px);
+  d.field("camera.terrain_h_m", ca.terrain_h_m, cb.terrain_h_m);
+  d.field("camera.reference_seed", ca.reference_seed, cb.reference_seed);
   return d.names();
 }
 
@@ -513,6 +534,26 @@ TEST(ScenarioFileTest, RoundTripOfOddValuesIsExact) {
   pf.outage_over_water = false;
   pf.outage_over_forest = true;
   pf.outage_under_cloud = false;
+  auto& cam = s.camera;
+  cam.enabled = true;
+  cam.rate_Hz = 400.0 / 3.0;
+  cam.width = 1;
+  cam.height = 7;
+  cam.hfov_deg = 100.0 * third;
+  cam.distortion = {-third, third, 1e-9 * third, -0.0, 5e-324};
+  cam.calibration_file = "calib/odd cam: \"x\".yaml";
+  cam.lever_arm_m = {third, -2.0 * third, 0.0};
+  cam.mount_roll_deg = -third;
+  cam.mount_pitch_deg = 1e3 * third;
+  cam.mount_yaw_deg = -720.0;
+  cam.noise_dn = 0.0;
+  cam.blur_px = third;
+  cam.gain_sigma = 1e-3 * third;
+  cam.latency_s = 0.0;
+  cam.reference_gsd_m = 0.1 * third;
+  cam.tile_px = 16;
+  cam.terrain_h_m = -third;
+  cam.reference_seed = std::numeric_limits<std::uint64_t>::max();
 
   const std::string text = scenarioToYaml(s);
   const auto r = parseScenario(text, "odd.yaml");
@@ -676,6 +717,68 @@ position_fix:
   EXPECT_TRUE(contains(f, "x.yaml: terrain.forest_fraction: must be in [0, 1] (got 1.5)\n")) << f;
   EXPECT_TRUE(contains(f, "x.yaml: position_fix.enabled: 'perhaps' is not true or false")) << f;
   EXPECT_EQ(lineCount(f), 11u) << f;
+}
+
+TEST(ScenarioFileTest, CameraSection) {
+  const auto r = parseScenario(std::string(kOneWaypoint) + R"(
+camera:
+  enabled: true
+  rate_Hz: 2
+  width: 800
+  height: 600
+  hfov_deg: 45
+  distortion: [-0.1, 0.02, 0.001, -0.002, 0.0]
+  lever_arm_m: [2, 0.1, 0.6]
+  mount_pitch_deg: -2.5
+  noise_dn: 1.5
+  blur_px: 0
+  tile_px: 256
+  reference_seed: 99
+)",
+                               "x.yaml");
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_TRUE(r->camera.enabled);
+  EXPECT_EQ(r->camera.rate_Hz, 2.0);
+  EXPECT_EQ(r->camera.width, 800);
+  EXPECT_EQ(r->camera.height, 600);
+  EXPECT_EQ(r->camera.hfov_deg, 45.0);
+  EXPECT_EQ(r->camera.distortion, (std::vector<double>{-0.1, 0.02, 0.001, -0.002, 0.0}));
+  EXPECT_EQ(r->camera.lever_arm_m, (std::vector<double>{2.0, 0.1, 0.6}));
+  EXPECT_EQ(r->camera.mount_pitch_deg, -2.5);
+  EXPECT_EQ(r->camera.noise_dn, 1.5);
+  EXPECT_EQ(r->camera.blur_px, 0.0);
+  EXPECT_EQ(r->camera.tile_px, 256);
+  EXPECT_EQ(r->camera.reference_seed, 99u);
+  EXPECT_EQ(r->camera.gain_sigma, sim::CameraOptions{}.gain_sigma);  // unset keys keep their defaults
+
+  const std::string e = errorOf(std::string(kOneWaypoint) + R"(
+camera:
+  enabled: yes please
+  rate_Hz: 3
+  width: 0
+  height: 480.5
+  hfov_deg: 170
+  distortion: [0.1, 0.0]
+  lever_arm_m: [1, 2, z]
+  noise_dn: -1
+  reference_gsd_m: 0
+  tile_px: 8
+  zoom: 2
+)");
+  EXPECT_TRUE(contains(e, "x.yaml: camera.enabled: 'yes please' is not true or false\n")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.rate_Hz: must divide trajectory.rate_Hz into a whole number of IMU samples "
+                          "(got 400 / 3 = 133.33333333333334)"))
+      << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.width: must be >= 1 (got 0)\n")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.height: '480.5' is not an integer\n")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.hfov_deg: must be in (1, 170) (got 170)\n")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.distortion: must have 5 entries (got 2)\n")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.lever_arm_m[2]: 'z' is not a number\n")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.noise_dn: must be >= 0 (got -1)\n")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.reference_gsd_m: must be > 0 (got 0)\n")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.tile_px: must be in [16, 8192] (got 8)\n")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.zoom: unknown key (expected enabled, rate_Hz, width, height")) << e;
+  EXPECT_EQ(lineCount(e), 11u) << e;
 }
 
 TEST(ScenarioFileTest, TrajectoryNeedsAnItem) {

@@ -304,6 +304,35 @@ const Fields<sim::PositionFixOptions>& positionFixFields() {
   return f;
 }
 
+constexpr Range kFieldOfView{1.0, 170.0, true, true};
+constexpr Range kPositiveInt{1.0, kInf, false, false};
+
+const Fields<sim::CameraOptions>& cameraFields() {
+  using S = sim::CameraOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"rate_Hz", &S::rate_Hz, kPositive},
+      {"width", &S::width, kPositiveInt},
+      {"height", &S::height, kPositiveInt},
+      {"hfov_deg", &S::hfov_deg, kFieldOfView},
+      {"distortion", &S::distortion, kAny, 5},
+      {"calibration_file", &S::calibration_file},
+      {"lever_arm_m", &S::lever_arm_m, kAny, 3},
+      {"mount_roll_deg", &S::mount_roll_deg},
+      {"mount_pitch_deg", &S::mount_pitch_deg},
+      {"mount_yaw_deg", &S::mount_yaw_deg},
+      {"noise_dn", &S::noise_dn, kNonNegative},
+      {"blur_px", &S::blur_px, kNonNegative},
+      {"gain_sigma", &S::gain_sigma, kNonNegative},
+      {"latency_s", &S::latency_s, kNonNegative},
+      {"reference_gsd_m", &S::reference_gsd_m, kPositive},
+      {"tile_px", &S::tile_px, Range{16.0, 8192.0, false, false}},
+      {"terrain_h_m", &S::terrain_h_m},
+      {"reference_seed", &S::reference_seed},
+  };
+  return f;
+}
+
 /// "type, lat_deg, ..., cycles": the keys a plan item of the types in `mask` takes.
 std::string itemKeyList(unsigned mask) {
   std::string list = "type";
@@ -600,6 +629,7 @@ sim::Scenario ScenarioReader::read(const YAML::Node& root) {
   section("baro", s.baro, baroFields());
   section("terrain", s.terrain, terrainFields());
   section("position_fix", s.position_fix, positionFixFields());
+  section("camera", s.camera, cameraFields());
   readMapping(root, "", keys);
   checkScenario(s);
   return s;
@@ -758,6 +788,7 @@ void ScenarioReader::checkScenario(const sim::Scenario& s) {
       {"scalar_mag.rate_Hz", s.scalar_mag.rate_Hz},
       {"baro.rate_Hz", s.baro.rate_Hz},
       {"position_fix.rate_Hz", s.position_fix.rate_Hz},
+      {"camera.rate_Hz", s.camera.rate_Hz},
   };
   for (const auto& [p, rate] : rates) {
     if (!good(p)) continue;
@@ -916,6 +947,7 @@ std::string scenarioToYaml(const sim::Scenario& s) {
   writeSection(out, "baro", s.baro, baroFields());
   writeSection(out, "terrain", s.terrain, terrainFields());
   writeSection(out, "position_fix", s.position_fix, positionFixFields());
+  writeSection(out, "camera", s.camera, cameraFields());
   return out.str();
 }
 

@@ -25,6 +25,7 @@ enum Stream : std::uint64_t {
   kStreamBaroBias = 5,
   kStreamBaroNoise = 6,
   kStreamFix = 7,
+  kStreamCamera = 8,
 };
 
 std::string fmt(double v, int prec = 6) {
@@ -51,7 +52,7 @@ Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& map, const
                                    const std::string& map_source) {
   auto route = planRoute(s.trajectory);
   if (!route) return route.error();
-  SimulationWorld w{*route, field, nullptr, nullptr, {}, {}, map_source};
+  SimulationWorld w{*route, field, nullptr, nullptr, {}, {}, map_source, nullptr};
 
   // Map levels over the altitudes flown.
   double lo = s.trajectory.start_alt_m, hi = lo;
@@ -79,6 +80,20 @@ Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& map, const
   w.terrain = std::make_shared<const TerrainMap>(route->frame, sw.x(), sw.y(), ne.x() - sw.x(), ne.y() - sw.y(),
                                                  s.terrain);
 
+  if (s.camera.enabled) {
+    auto cam = cameraOf(s.camera);
+    if (!cam) return cam.error();
+    ReferenceImageryOptions ro;
+    ro.gsd_m = s.camera.reference_gsd_m;
+    ro.tile_px = s.camera.tile_px;
+    ro.terrain_h_m = s.camera.terrain_h_m;
+    ro.seed = s.camera.reference_seed;
+    if (!(ro.gsd_m > 0.0)) return Error{"camera.reference_gsd_m = " + fmt(ro.gsd_m) + ": must be > 0 [m/pixel]"};
+    if (ro.tile_px < 16) return Error{"camera.tile_px = " + std::to_string(ro.tile_px) + ": must be >= 16 [pixels]"};
+    auto imagery = std::make_shared<const ProceduralImagery>(w.terrain, ro);
+    w.camera = std::make_shared<const FrameRenderer>(*cam, std::move(imagery), s.camera, streamSeed(s.seed, kStreamCamera));
+  }
+
   const ScalarMagOptions& m = s.scalar_mag;
   w.aircraft.permanent_nT = Vec3(m.aircraft_permanent_nT[0], m.aircraft_permanent_nT[1], m.aircraft_permanent_nT[2]);
   for (int i = 0; i < 3; ++i)
@@ -98,10 +113,12 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
   ins::Strapdown free_ins(synth.truth());
 
   // The scenario reader checks this too; a scenario built in code may not have been read.
-  for (auto [rate, name] : {std::pair<double, const char*>{s.scalar_mag.rate_Hz, "scalar_mag.rate_Hz"},
-                            {s.baro.rate_Hz, "baro.rate_Hz"},
-                            {s.position_fix.rate_Hz, "position_fix.rate_Hz"},
-                            {s.truth_rate_Hz, "truth_rate_Hz"}}) {
+  std::vector<std::pair<double, const char*>> rates{{s.scalar_mag.rate_Hz, "scalar_mag.rate_Hz"},
+                                                    {s.baro.rate_Hz, "baro.rate_Hz"},
+                                                    {s.position_fix.rate_Hz, "position_fix.rate_Hz"},
+                                                    {s.truth_rate_Hz, "truth_rate_Hz"}};
+  if (s.camera.enabled) rates.emplace_back(s.camera.rate_Hz, "camera.rate_Hz");
+  for (auto [rate, name] : rates) {
     const double ratio = to.rate_Hz / rate;
     if (!(rate > 0.0) || ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-9)
       return Error{std::string(name) + " " + fmt(rate) + " Hz must divide trajectory.rate_Hz " + fmt(to.rate_Hz) +
@@ -111,6 +128,8 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
   const std::int64_t n_baro = divisor(to.rate_Hz, s.baro.rate_Hz);
   const std::int64_t n_fix = divisor(to.rate_Hz, s.position_fix.rate_Hz);
   const std::int64_t n_truth = divisor(to.rate_Hz, s.truth_rate_Hz);
+  const std::int64_t n_cam = s.camera.enabled ? divisor(to.rate_Hz, s.camera.rate_Hz) : 1;
+  if (s.camera.enabled && !w.camera) return Error{"camera.enabled: the world was built without the camera (buildWorld)"};
   const double dt_mag = 1.0 / s.scalar_mag.rate_Hz, dt_baro = 1.0 / s.baro.rate_Hz;
 
   Fogm temporal(s.scalar_mag.temporal_fogm_sigma_nT, s.scalar_mag.temporal_fogm_tau_s,
@@ -201,6 +220,11 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
         sink.fix(f);
         ++sum.fixes;
       }
+    }
+    if (s.camera.enabled && k % n_cam == 0) {
+      const vision::Intrinsics& ki = w.camera->camera().intrinsics();
+      sink.cameraExposure(CameraFrameInfo{tr.t, sum.camera_frames, 1, ki.width, ki.height, 0.002}, tr);
+      ++sum.camera_frames;
     }
     return {};
   };

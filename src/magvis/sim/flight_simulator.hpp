@@ -30,6 +30,7 @@
 #include "magvis/mag/main_field.hpp"
 #include "magvis/mag/map_stack.hpp"
 #include "magvis/sample/samples.hpp"
+#include "magvis/sim/camera_sim.hpp"
 #include "magvis/sim/flight_plan.hpp"
 #include "magvis/sim/scenario.hpp"
 #include "magvis/sim/sensors.hpp"
@@ -78,12 +79,16 @@ struct SimulationWorld {
   AircraftFieldModel aircraft;
   VecX tl_coefficients;                         ///< equivalent Tolles-Lawson set (scalar_mag rate)
   std::string map_source;                       ///< where the anomaly map came from
+  /// The camera's frame renderer over the procedural reference imagery
+  /// (camera.enabled; else null). Frames: render(truth, index) on any thread.
+  std::shared_ptr<const FrameRenderer> camera;
 };
 
 /// Builds the world for a scenario around an anomaly map (read or synthesized
 /// by the caller): the route, the map stack over the altitudes flown, the
-/// terrain raster over the map's area. Errors: route problems, a plan below the
-/// map altitude, a main field that cannot be loaded.
+/// terrain raster over the map's area, and (camera.enabled) the camera with its
+/// reference imagery. Errors: route problems, a plan below the map altitude, a
+/// main field that cannot be loaded, a camera that cannot be built (camera.<key>).
 Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& anomaly_map, const mag::MainField& field,
                                    const std::string& map_source);
 
