@@ -115,3 +115,74 @@ TEST(FlightSimulator, DefaultScenarioIsKinematicallyConsistent) {
 }
 
 }  // namespace magvis::sim
+
+namespace magvis::sim {
+
+// Camera exposures at camera.rate_Hz with the truth at the exposure; the other
+// streams are the same with the camera on or off.
+TEST(FlightSimulator, CameraExposuresAtTheirRateLeaveTheOtherStreamsAlone) {
+  Scenario s = defaultScenario();
+  s.duration_s = 12.0;
+  s.camera.enabled = true;
+  s.camera.rate_Hz = 2.0;
+  struct Frames : SimulationSink {
+    std::vector<CameraFrameInfo> frames;
+    std::vector<ins::NavState> truths;
+    std::vector<BaroSample> baros;
+    std::vector<ScalarMagSample> scalars;
+    std::vector<PositionFix> fixes;
+    void cameraExposure(const CameraFrameInfo& f, const ins::NavState& t) override {
+      frames.push_back(f);
+      truths.push_back(t);
+    }
+    void baro(const BaroSample& b, double, double) override { baros.push_back(b); }
+    void scalarMag(const ScalarMagSample& m, const ScalarMagTerms&) override { scalars.push_back(m); }
+    void fix(const PositionFix& f) override { fixes.push_back(f); }
+  };
+  const World on = makeWorld(s);
+  ASSERT_TRUE(on.world.camera);
+  Frames a;
+  auto ra = simulate(on.scenario, on.world, a);
+  ASSERT_TRUE(ra) << ra.error().message;
+  ASSERT_EQ(a.frames.size(), 25u);
+  EXPECT_EQ(ra->camera_frames, 25u);
+  for (std::size_t i = 0; i < a.frames.size(); ++i) {
+    EXPECT_EQ(a.frames[i].seq, i);
+    EXPECT_EQ(a.frames[i].camera, 1u);
+    EXPECT_EQ(a.frames[i].width, 640);
+    EXPECT_EQ(a.frames[i].height, 480);
+    EXPECT_DOUBLE_EQ(a.frames[i].exposure_s, 0.002);
+    EXPECT_NEAR(a.frames[i].t.seconds(), 0.5 * static_cast<double>(i), 1e-9);
+    EXPECT_EQ(a.truths[i].t, a.frames[i].t);
+  }
+  const RenderedFrame f = on.world.camera->render(a.truths[3], a.frames[3].seq);
+  EXPECT_NEAR(f.agl_m, a.truths[3].lla.h_m - s.camera.terrain_h_m, 2.0);
+  EXPECT_NEAR(f.land_fraction + f.forest_fraction + f.water_fraction + f.cloud_fraction + f.outside_fraction, 1.0,
+              1e-12);
+
+  s.camera.enabled = false;
+  const World off = makeWorld(s);
+  EXPECT_FALSE(off.world.camera);
+  Frames b;
+  auto rb = simulate(off.scenario, off.world, b);
+  ASSERT_TRUE(rb);
+  EXPECT_TRUE(b.frames.empty());
+  EXPECT_EQ(rb->camera_frames, 0u);
+  ASSERT_EQ(a.baros.size(), b.baros.size());
+  ASSERT_EQ(a.scalars.size(), b.scalars.size());
+  ASSERT_EQ(a.fixes.size(), b.fixes.size());
+  for (std::size_t i = 0; i < a.baros.size(); ++i) EXPECT_EQ(a.baros[i].alt_m, b.baros[i].alt_m);
+  for (std::size_t i = 0; i < a.scalars.size(); ++i) EXPECT_EQ(a.scalars[i].value_nT, b.scalars[i].value_nT);
+  for (std::size_t i = 0; i < a.fixes.size(); ++i) EXPECT_EQ(a.fixes[i].lat_rad, b.fixes[i].lat_rad);
+
+  // A rate that does not divide the IMU rate is refused with its key.
+  s.camera.enabled = true;
+  s.camera.rate_Hz = 3.0;
+  Frames c;
+  auto rc = simulate(s, on.world, c);
+  ASSERT_FALSE(rc);
+  EXPECT_NE(rc.error().message.find("camera.rate_Hz 3 Hz must divide trajectory.rate_Hz 400 Hz"), std::string::npos)
+      << rc.error().message;
+}
+
+}  // namespace magvis::sim
