@@ -79,8 +79,6 @@ mag::TlFitOptions calibrationOptions(const sim::Scenario& s) {
 constexpr int kLanes = 3;
 // streamSeed() stream of the initial alignment error (the simulator's streams are 1..7).
 constexpr std::uint64_t kStreamInitialError = 100;
-// streamSeed() stream of the camera frames' noise.
-constexpr std::uint64_t kStreamCamera = 101;
 const char* const kLaneNames[kLanes] = {"mag + fixes", "mag only", "INS only"};
 const char* const kLaneKeys[kLanes] = {"mag_fixes", "mag_only", "ins_only"};
 const char* laneName(int k, bool vision) { return k == 0 && vision ? "mag + vision" : kLaneNames[k]; }
@@ -223,7 +221,7 @@ class DemoSink : public sim::SimulationSink {
     prior.cov_tilt_rad2 = nav.P().block<3, 3>(filter::kAtt.idx, filter::kAtt.idx);
     auto scene = std::make_shared<FrameScene>();
     auto render_s = std::make_shared<double>(0.0);
-    const sim::FrameRenderer* r = renderer_.get();
+    const sim::FrameRenderer* r = w_.camera.get();
     const std::uint64_t index = f.seq;
     auto fut = worker_->submit(
         [r, truth, index, scene, render_s] {
@@ -275,18 +273,10 @@ class DemoSink : public sim::SimulationSink {
   static constexpr std::size_t kNone = static_cast<std::size_t>(-1);
 
   void setUpVision() {
-    auto cam = sim::cameraOf(s_.camera);
-    if (!cam) fail(cam.error().message);
-    sim::ReferenceImageryOptions ro;
-    ro.gsd_m = s_.camera.reference_gsd_m;
-    ro.tile_px = s_.camera.tile_px;
-    ro.terrain_h_m = s_.camera.terrain_h_m;
-    ro.seed = s_.camera.reference_seed;
-    imagery_ = std::make_shared<const sim::ProceduralImagery>(w_.terrain, ro);
-    renderer_ = std::make_unique<sim::FrameRenderer>(*cam, imagery_, s_.camera, sim::streamSeed(s_.seed, kStreamCamera));
-    vision::FixOptions fo;
-    landmarks_ = std::make_shared<const vision::LandmarkStore>(imagery_, fo.detector);
-    worker_ = std::make_unique<vision::FixWorker>(vision::FixEstimator(*cam, landmarks_, fo));
+    if (!w_.camera) fail("the scenario's camera was not built (camera.enabled is false)");
+    const vision::FixOptions fo;
+    landmarks_ = std::make_shared<const vision::LandmarkStore>(w_.camera->reference(), fo.detector);
+    worker_ = std::make_unique<vision::FixWorker>(vision::FixEstimator(w_.camera->camera(), landmarks_, fo));
   }
 
   void loseGnss(Time t) {
@@ -321,9 +311,7 @@ class DemoSink : public sim::SimulationSink {
   mag::TlFit fit_;
   std::string fit_error_;
   double dt_ = 0.01;
-  std::shared_ptr<const sim::ProceduralImagery> imagery_;
   std::shared_ptr<const vision::LandmarkStore> landmarks_;
-  std::unique_ptr<sim::FrameRenderer> renderer_;
   std::unique_ptr<vision::FixWorker> worker_;
   VisionStats vision_;
 };

@@ -77,15 +77,11 @@ ScenarioImagery loadScenario(const std::string& path) {
   std::string warning;
   auto field = mag::loadMainField(r.s.main_field, &warning);
   if (!field) fail(name + ": main_field: " + field.error().message);
+  r.s.camera.enabled = true;  // build the camera and its imagery even if the flight would not use them
   auto w = sim::buildWorld(r.s, *map, *field, r.s.map.file.empty() ? "synthetic" : r.s.map.file);
   if (!w) fail(name + ": " + w.error().message);
   r.world = std::make_unique<sim::SimulationWorld>(std::move(*w));
-  sim::ReferenceImageryOptions ro;
-  ro.gsd_m = r.s.camera.reference_gsd_m;
-  ro.tile_px = r.s.camera.tile_px;
-  ro.terrain_h_m = r.s.camera.terrain_h_m;
-  ro.seed = r.s.camera.reference_seed;
-  r.imagery = std::make_shared<const sim::ProceduralImagery>(r.world->terrain, ro);
+  r.imagery = r.world->camera->reference();
   return r;
 }
 
@@ -266,9 +262,8 @@ struct FrameArgs {
 void frame(const FrameArgs& a) {
   const ScenarioImagery si = loadScenario(a.scenario);
   const auto at = numbers("--at", a.at, 3), att = numbers("--attitude", a.attitude, 3);
-  auto cam = sim::cameraOf(si.s.camera);
-  if (!cam) fail(cam.error().message);
-  sim::FrameRenderer r(*cam, si.imagery, si.s.camera, si.s.seed);
+  const sim::FrameRenderer& r = *si.world->camera;
+  const vision::Camera* cam = &r.camera();
   ins::NavState x;
   si.world->route.frame.toLatLon(Vec2(at[0], at[1]), x.lla.lat_rad, x.lla.lon_rad);
   x.lla.h_m = at[2];

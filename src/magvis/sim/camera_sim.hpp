@@ -39,6 +39,7 @@ class FrameRenderer {
   /// Frame `index` seen from the true aircraft state `truth`. Thread-safe.
   RenderedFrame render(const ins::NavState& truth, std::uint64_t index) const;
   const vision::Camera& camera() const { return cam_; }
+  const std::shared_ptr<const ProceduralImagery>& reference() const { return ref_; }
 
  private:
   vision::Camera cam_;
