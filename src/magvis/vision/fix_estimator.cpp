@@ -1,1 +1,393 @@
-// Implemented in the next commits.
+#include "magvis/vision/fix_estimator.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include "magvis/core/constants.hpp"
+#include "magvis/geo/attitude.hpp"
+#include "magvis/vision/detail/cv_features.hpp"
+
+namespace magvis::vision {
+
+const char* toString(FixOutcome o) {
+  switch (o) {
+    case FixOutcome::kAccepted: return "accepted";
+    case FixOutcome::kAltitudeRange: return "altitude_range";
+    case FixOutcome::kPriorTooWide: return "prior_too_wide";
+    case FixOutcome::kNoLandmarks: return "no_landmarks";
+    case FixOutcome::kFewFeatures: return "few_features";
+    case FixOutcome::kFewMatches: return "few_matches";
+    case FixOutcome::kPnpFailed: return "pnp_failed";
+    case FixOutcome::kFewInliers: return "few_inliers";
+    case FixOutcome::kReprojection: return "reprojection";
+    case FixOutcome::kAttitude: return "attitude";
+    case FixOutcome::kAltitude: return "altitude";
+    case FixOutcome::kOutsideWindow: return "outside_window";
+    case FixOutcome::kCount: break;
+  }
+  return "?";
+}
+
+struct FixEstimator::Impl {
+  cv::Ptr<cv::Feature2D> detector;
+  cv::Ptr<cv::DescriptorMatcher> matcher;
+  cv::Mat K, D;
+  // Buffers kept between frames (one estimator per thread).
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc, win_desc;
+  std::vector<std::vector<cv::DMatch>> knn;
+  struct Cand {
+    float response;
+    int tile, index;
+  };
+  std::vector<Cand> cand;
+  std::vector<int> best_of_landmark;
+};
+
+FixEstimator::FixEstimator(Camera camera, std::shared_ptr<const LandmarkStore> landmarks, FixOptions o)
+    : cam_(std::move(camera)), lm_(std::move(landmarks)), o_(std::move(o)), impl_(std::make_shared<Impl>()) {
+  // The frame is described like the reference tiles (the store's detector
+  // settings), only the feature count differs.
+  DetectorOptions d = lm_->detector();
+  d.max_features = o_.detector.max_features;
+  impl_->detector = detail::makeFeature2D(d, d.max_features);
+  const bool binary = d.kind != DetectorKind::kSift;
+  impl_->matcher = cv::makePtr<cv::BFMatcher>(binary ? cv::NORM_HAMMING : cv::NORM_L2, false);
+  const Intrinsics& k = cam_.intrinsics();
+  impl_->K = (cv::Mat_<double>(3, 3) << k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0);
+  impl_->D = (cv::Mat_<double>(1, 5) << k.dist[0], k.dist[1], k.dist[2], k.dist[3], k.dist[4]);
+}
+
+namespace {
+
+double maxEig2(const Mat2& P) {
+  const double a = P(0, 0), b = 0.5 * (P(0, 1) + P(1, 0)), c = P(1, 1);
+  return 0.5 * (a + c) + std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+}
+
+double maxEig3(const Mat3& P) {
+  Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (P + P.transpose()), Eigen::EigenvaluesOnly);
+  return es.eigenvalues()(2);
+}
+
+// Horizontal (north, east) distance of q from the segment a-b.
+double segmentDistance(const Vec2& q, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double l2 = ab.squaredNorm();
+  const double s = l2 > 0.0 ? std::clamp((q - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+  return (q - (a + s * ab)).norm();
+}
+
+// The search window: the convex footprint quadrilateral (north, east) grown by d.
+struct Window {
+  std::array<Vec2, 4> q;
+  double d = 0.0, orient = 1.0;
+  Vec2 lo, hi;  // bounding box, grown
+  bool contains(const Vec2& p) const {
+    if (p.x() < lo.x() || p.y() < lo.y() || p.x() > hi.x() || p.y() > hi.y()) return false;
+    bool inside = true;
+    for (int i = 0; i < 4 && inside; ++i) {
+      const Vec2 e = q[static_cast<std::size_t>((i + 1) % 4)] - q[static_cast<std::size_t>(i)];
+      const Vec2 w = p - q[static_cast<std::size_t>(i)];
+      inside = orient * (e.x() * w.y() - e.y() * w.x()) >= 0.0;
+    }
+    if (inside) return true;
+    for (int i = 0; i < 4; ++i)
+      if (segmentDistance(p, q[static_cast<std::size_t>(i)], q[static_cast<std::size_t>((i + 1) % 4)]) <= d) return true;
+    return false;
+  }
+};
+
+Mat3 toEigen(const cv::Mat& m) {
+  Mat3 r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = m.at<double>(i, j);
+  return r;
+}
+
+}  // namespace
+
+FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const PosePrior& prior) const {
+  const auto t_start = std::chrono::steady_clock::now();
+  FixResult res;
+  auto finish = [&](FixOutcome o) {
+    res.outcome = o;
+    res.processing_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    res.fix.processing_s = res.processing_s;
+    return res;
+  };
+  Impl& im = *impl_;
+  const GeoReference& geo = lm_->georef();
+  const Mounting& mount = cam_.mounting();
+  const Intrinsics& K = cam_.intrinsics();
+
+  // (1) Height over the terrain under the prior.
+  const Vec2 p0 = geo.toPixel(prior.lla.lat_rad, prior.lla.lon_rad);
+  const double agl = prior.lla.h_m - geo.heightAt(p0.x(), p0.y());
+  if (!(agl >= o_.min_agl_m && agl <= o_.max_agl_m)) return finish(FixOutcome::kAltitudeRange);
+
+  // (2) Search window: the footprint predicted from the prior pose on the flat
+  // terrain plane under the prior, in local NED about the prior position,
+  // grown by window_sigma × the largest horizontal 1σ + window_margin_m.
+  const Mat3 C_n_c0 = prior.C_n_b * mount.C_b_c;
+  const Vec3 c_prior = prior.C_n_b * mount.l_b_c;  // camera centre [m, NED about the prior]
+  const double depth = agl - c_prior.z();
+  if (!(depth > 0.0)) return finish(FixOutcome::kAltitudeRange);
+  Window win;
+  const std::array<Vec2, 4> corners = {Vec2(0.0, 0.0), Vec2(K.width - 1.0, 0.0), Vec2(K.width - 1.0, K.height - 1.0),
+                                       Vec2(0.0, K.height - 1.0)};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const Vec3 r = C_n_c0 * cam_.ray(corners[i]);
+    if (!(r.z() > 1e-3)) return finish(FixOutcome::kPriorTooWide);  // the corner ray misses the ground
+    win.q[i] = (c_prior + (depth / r.z()) * r).head<2>();
+  }
+  const Mat2 P_h = prior.cov_ned_m2.topLeftCorner<2, 2>();
+  const double sigma_h = std::sqrt(std::max(maxEig2(P_h), 0.0));
+  win.d = o_.window_sigma * sigma_h + o_.window_margin_m;
+  const Vec2 centre = 0.25 * (win.q[0] + win.q[1] + win.q[2] + win.q[3]);
+  double half = 0.0;
+  win.lo = win.hi = win.q[0];
+  for (const Vec2& q : win.q) {
+    half = std::max(half, (q - centre).cwiseAbs().maxCoeff());
+    win.lo = win.lo.cwiseMin(q);
+    win.hi = win.hi.cwiseMax(q);
+  }
+  half += win.d;
+  if (!std::isfinite(half) || half > o_.max_window_m) return finish(FixOutcome::kPriorTooWide);
+  win.lo.array() -= win.d;
+  win.hi.array() += win.d;
+  {
+    const Vec2 e1 = win.q[1] - win.q[0], e2 = win.q[2] - win.q[1];
+    win.orient = (e1.x() * e2.y() - e1.y() * e2.x()) >= 0.0 ? 1.0 : -1.0;
+  }
+
+  // (3) Tiles under the window's bounding box, landmarks inside the window.
+  const TileGrid& grid = lm_->grid();
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (int i = 0; i < 4; ++i) {
+    const Vec3 ne((i & 1) ? win.hi.x() : win.lo.x(), (i & 2) ? win.hi.y() : win.lo.y(), 0.0);
+    const geo::Lla c = geo::nedToLla(ne, prior.lla);
+    const Vec2 px = geo.toPixel(c.lat_rad, c.lon_rad);
+    xmin = std::min(xmin, px.x());
+    xmax = std::max(xmax, px.x());
+    ymin = std::min(ymin, px.y());
+    ymax = std::max(ymax, px.y());
+  }
+  const double T = grid.tile_px;
+  const int tc0 = std::max(0, static_cast<int>(std::floor(xmin / T))),
+            tc1 = std::min(grid.tileCols() - 1, static_cast<int>(std::floor(xmax / T)));
+  const int tr0 = std::max(0, static_cast<int>(std::floor(ymin / T))),
+            tr1 = std::min(grid.tileRows() - 1, static_cast<int>(std::floor(ymax / T)));
+  // Pixel -> (north, east) about the prior, linearised at the prior's pixel
+  // (exact for local grids; the world-file curvature over 2 km is < 1 cm).
+  auto neOf = [&](double x, double y) {
+    double la = 0.0, lo = 0.0;
+    geo.toLatLon(x, y, la, lo);
+    return Vec2(geo::llaToNed(geo::Lla{la, lo, prior.lla.h_m}, prior.lla).head<2>());
+  };
+  const Vec2 ne0 = neOf(p0.x(), p0.y());
+  Mat2 A;
+  A.col(0) = neOf(p0.x() + 1.0, p0.y()) - ne0;
+  A.col(1) = neOf(p0.x(), p0.y() + 1.0) - ne0;
+
+  std::vector<std::shared_ptr<const LandmarkTile>> tiles;
+  im.cand.clear();
+  for (int tr = tr0; tr <= tr1; ++tr)
+    for (int tc = tc0; tc <= tc1; ++tc) {
+      auto t = lm_->tile(tr, tc);
+      if (!t) continue;
+      ++res.tiles;
+      const int ti = static_cast<int>(tiles.size());
+      for (int i = 0; i < static_cast<int>(t->landmarks.size()); ++i) {
+        const Landmark& l = t->landmarks[static_cast<std::size_t>(i)];
+        const Vec2 ne = ne0 + A * Vec2(l.x - p0.x(), l.y - p0.y());
+        if (win.contains(ne)) im.cand.push_back({l.response, ti, i});
+      }
+      tiles.push_back(std::move(t));
+    }
+  if (im.cand.empty()) return finish(FixOutcome::kNoLandmarks);
+  auto stronger = [](const Impl::Cand& a, const Impl::Cand& b) {
+    if (a.response != b.response) return a.response > b.response;
+    return a.tile != b.tile ? a.tile < b.tile : a.index < b.index;
+  };
+  if (static_cast<int>(im.cand.size()) > o_.max_window_landmarks) {
+    std::nth_element(im.cand.begin(), im.cand.begin() + o_.max_window_landmarks, im.cand.end(), stronger);
+    im.cand.resize(static_cast<std::size_t>(std::max(o_.max_window_landmarks, 0)));
+  }
+  if (im.cand.empty()) return finish(FixOutcome::kNoLandmarks);
+  res.window_landmarks = static_cast<int>(im.cand.size());
+  {
+    const Descriptors& d0 = tiles[static_cast<std::size_t>(im.cand[0].tile)]->desc;
+    const int type = d0.binary ? CV_8U : CV_32F;
+    const std::size_t row_bytes = static_cast<std::size_t>(d0.cols) * (d0.binary ? 1u : 4u);
+    im.win_desc.create(res.window_landmarks, d0.cols, type);
+    for (int k = 0; k < res.window_landmarks; ++k) {
+      const Impl::Cand& c = im.cand[static_cast<std::size_t>(k)];
+      const Descriptors& d = tiles[static_cast<std::size_t>(c.tile)]->desc;
+      std::memcpy(im.win_desc.ptr(k), d.bytes.data() + static_cast<std::size_t>(c.index) * row_bytes, row_bytes);
+    }
+  }
+
+  // (4) Frame features.
+  if (frame.empty()) return finish(FixOutcome::kFewFeatures);
+  const cv::Mat img(frame.rows, frame.cols, CV_8UC1, const_cast<std::uint8_t*>(frame.px.data()));
+  detail::detectAndDescribe(*im.detector, lm_->detector().kind, img, cv::Mat(), o_.detector.max_features, im.kps,
+                            im.desc);
+  res.features = static_cast<int>(im.kps.size());
+  if (res.features < o_.min_features || im.desc.empty()) return finish(FixOutcome::kFewFeatures);
+
+  // (5) Two nearest landmarks per feature, Lowe's ratio test, then one feature
+  // per landmark (the closest).
+  im.matcher->knnMatch(im.desc, im.win_desc, im.knn, 2);
+  im.best_of_landmark.assign(static_cast<std::size_t>(res.window_landmarks), -1);
+  std::vector<cv::DMatch> good;
+  good.reserve(im.knn.size());
+  for (const auto& m : im.knn) {
+    if (m.empty()) continue;
+    if (m.size() >= 2 && !(m[0].distance < static_cast<float>(o_.ratio) * m[1].distance)) continue;
+    good.push_back(m[0]);
+  }
+  for (int i = 0; i < static_cast<int>(good.size()); ++i) {
+    int& b = im.best_of_landmark[static_cast<std::size_t>(good[static_cast<std::size_t>(i)].trainIdx)];
+    if (b < 0 || good[static_cast<std::size_t>(i)].distance < good[static_cast<std::size_t>(b)].distance) b = i;
+  }
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> pix;
+  obj.reserve(good.size());
+  pix.reserve(good.size());
+  for (int i = 0; i < static_cast<int>(good.size()); ++i) {
+    const cv::DMatch& m = good[static_cast<std::size_t>(i)];
+    if (im.best_of_landmark[static_cast<std::size_t>(m.trainIdx)] != i) continue;
+    const Impl::Cand& c = im.cand[static_cast<std::size_t>(m.trainIdx)];
+    const Landmark& l = tiles[static_cast<std::size_t>(c.tile)]->landmarks[static_cast<std::size_t>(c.index)];
+    const Vec3 X = geo::llaToNed(geo::Lla{l.lat_rad, l.lon_rad, l.h_m}, prior.lla);
+    obj.emplace_back(X.x(), X.y(), X.z());
+    const cv::Point2f& p = im.kps[static_cast<std::size_t>(m.queryIdx)].pt;
+    pix.emplace_back(p.x, p.y);
+  }
+  res.matches = static_cast<int>(obj.size());
+  if (res.matches < std::max(o_.min_matches, 6)) return finish(FixOutcome::kFewMatches);
+
+  // (6) PnP with RANSAC, world = local NED about the prior [m], seeded with
+  // the prior's camera pose (x_c = R x_n + t, R = C_c_n, t = −R c).
+  const Mat3 R0 = C_n_c0.transpose();
+  const Vec3 t0 = -R0 * c_prior;
+  cv::Mat R0cv(3, 3, CV_64F), rvec, tvec = (cv::Mat_<double>(3, 1) << t0.x(), t0.y(), t0.z());
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R0cv.at<double>(i, j) = R0(i, j);
+  cv::Rodrigues(R0cv, rvec);
+  std::vector<int> inl;
+  bool ok = false;
+  try {
+    ok = cv::solvePnPRansac(obj, pix, im.K, im.D, rvec, tvec, true, o_.ransac_iterations,
+                            static_cast<float>(o_.ransac_px), o_.ransac_confidence, inl, cv::SOLVEPNP_ITERATIVE);
+  } catch (const cv::Exception&) {
+    ok = false;
+  }
+  if (!ok || !cv::checkRange(rvec) || !cv::checkRange(tvec)) return finish(FixOutcome::kPnpFailed);
+  res.inliers = static_cast<int>(inl.size());
+  if (res.inliers < std::max(o_.min_inliers, 4)) return finish(FixOutcome::kFewInliers);
+
+  // (7) Levenberg-Marquardt on the inliers; reprojection RMS.
+  std::vector<cv::Point3d> obj_in;
+  std::vector<cv::Point2d> pix_in;
+  obj_in.reserve(inl.size());
+  pix_in.reserve(inl.size());
+  for (int i : inl) {
+    obj_in.push_back(obj[static_cast<std::size_t>(i)]);
+    pix_in.push_back(pix[static_cast<std::size_t>(i)]);
+  }
+  try {
+    cv::solvePnPRefineLM(obj_in, pix_in, im.K, im.D, rvec, tvec);
+  } catch (const cv::Exception&) {
+    return finish(FixOutcome::kPnpFailed);
+  }
+  std::vector<cv::Point2d> proj;
+  cv::projectPoints(obj_in, rvec, tvec, im.K, im.D, proj);
+  double ss = 0.0;
+  for (std::size_t i = 0; i < proj.size(); ++i) {
+    const cv::Point2d e = proj[i] - pix_in[i];
+    ss += e.dot(e);
+  }
+  res.rms_px = std::sqrt(ss / static_cast<double>(proj.size()));
+  if (!(res.rms_px <= o_.max_rms_px)) return finish(FixOutcome::kReprojection);
+
+  // (8) Camera and aircraft pose.
+  cv::Mat Rcv;
+  cv::Rodrigues(rvec, Rcv);
+  const Mat3 R = toEigen(Rcv);  // C_c_n
+  const Vec3 t(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  const Vec3 c = -R.transpose() * t;  // camera centre, NED about the prior [m]
+  const Mat3 C_n_c = R.transpose();
+  const Mat3 C_n_b = C_n_c * mount.C_b_c.transpose();
+  const Vec3 p_b = c - prior.C_n_b * mount.l_b_c;  // lever arm through the prior attitude
+
+  // (9) Covariance: Gauss-Newton on the undistorted pixel residuals with
+  // respect to (δθ, c): C_n_c = exp([δθ×]) Ĉ_n_c, x_c = Ĉ_c_n (I − [δθ×])(X − c).
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  double rr = 0.0;
+  for (std::size_t i = 0; i < obj_in.size(); ++i) {
+    const Vec3 X(obj_in[i].x, obj_in[i].y, obj_in[i].z);
+    const Vec3 dn = X - c;
+    const Vec3 xc = R * dn;
+    if (!(xc.z() > 0.0)) return finish(FixOutcome::kPnpFailed);
+    const double iz = 1.0 / xc.z();
+    Eigen::Matrix<double, 2, 3> dp;
+    dp << K.fx * iz, 0.0, -K.fx * xc.x() * iz * iz, 0.0, K.fy * iz, -K.fy * xc.y() * iz * iz;
+    Eigen::Matrix<double, 2, 6> J;
+    J.leftCols<3>() = dp * R * geo::skew(dn);
+    J.rightCols<3>() = -dp * R;
+    const Vec2 obs = cam_.undistort(Vec2(pix_in[i].x, pix_in[i].y));
+    const Vec2 r(K.fx * (obs.x() - xc.x() * iz), K.fy * (obs.y() - xc.y() * iz));
+    rr += r.squaredNorm();
+    H.noalias() += J.transpose() * J;
+  }
+  const double dof = 2.0 * static_cast<double>(obj_in.size()) - 6.0;
+  const double s2 = rr / dof;
+  // Jacobi-scaled conditioning check (radians and metres differ by ~10³).
+  const Eigen::Matrix<double, 6, 1> sc = H.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  const Eigen::Matrix<double, 6, 6> Hn = sc.asDiagonal() * H * sc.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(Hn, Eigen::EigenvaluesOnly);
+  if (!(es.eigenvalues()(0) > 1e-9 * es.eigenvalues()(5))) return finish(FixOutcome::kPnpFailed);
+  Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(Hn);
+  if (llt.info() != Eigen::Success) return finish(FixOutcome::kPnpFailed);
+  const Eigen::Matrix<double, 6, 6> S =
+      s2 * (sc.asDiagonal() * llt.solve(Eigen::Matrix<double, 6, 6>::Identity()) * sc.asDiagonal());
+  const Mat3 cov_att = S.topLeftCorner<3, 3>();
+  const Mat3 cov_pos = S.bottomRightCorner<3, 3>();
+
+  // (10) Gates against the prior.
+  const Vec3 psi = geo::tiltBetween(C_n_b, prior.C_n_b);
+  res.tilt_deg = psi.norm() * constants::kRadToDeg;
+  const double att_bound =
+      o_.attitude_sigma * std::sqrt(std::max(maxEig3(prior.cov_tilt_rad2 + cov_att), 0.0)) +
+      o_.attitude_floor_deg * constants::kDegToRad;
+  if (!(psi.norm() <= att_bound)) return finish(FixOutcome::kAttitude);
+  const geo::Lla lla = geo::nedToLla(p_b, prior.lla);
+  res.dh_m = lla.h_m - prior.lla.h_m;
+  const double alt_bound =
+      o_.altitude_sigma * std::sqrt(std::max(prior.cov_ned_m2(2, 2) + cov_pos(2, 2), 0.0)) + o_.altitude_floor_m;
+  if (!(std::abs(res.dh_m) <= alt_bound)) return finish(FixOutcome::kAltitude);
+  if (!(p_b.head<2>().norm() <= win.d)) return finish(FixOutcome::kOutsideWindow);
+
+  // (11) The fix.
+  res.fix.t = exposure;
+  res.fix.lat_rad = lla.lat_rad;
+  res.fix.lon_rad = lla.lon_rad;
+  res.fix.h_m = lla.h_m;
+  res.fix.cov_ned_m2 = 0.5 * (cov_pos + cov_pos.transpose()) + o_.georef_sigma_m * o_.georef_sigma_m * Mat3::Identity();
+  res.fix.has_height = true;
+  res.fix.source = 2;
+  FixResult out = finish(FixOutcome::kAccepted);
+  out.fix.available = exposure + Time::fromSeconds(out.processing_s);
+  return out;
+}
+
+}  // namespace magvis::vision
