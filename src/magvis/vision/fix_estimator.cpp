@@ -245,6 +245,7 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
 
   // (5) Two nearest landmarks per feature, Lowe's ratio test, then one feature
   // per landmark (the closest).
+  im.knn.clear();  // knnMatch appends
   im.matcher->knnMatch(im.desc, im.win_desc, im.knn, 2);
   im.best_of_landmark.assign(static_cast<std::size_t>(res.window_landmarks), -1);
   std::vector<cv::DMatch> good;

@@ -51,6 +51,20 @@ void detectAndDescribe(cv::Feature2D& f, DetectorKind kind, const cv::Mat& img, 
   } else {
     f.detectAndCompute(img, mask, kps, desc);
   }
+  if (kind == DetectorKind::kOrb) {
+    // ORB reports a keypoint found at pixel i of pyramid level L (scale s =
+    // scaleFactor^L) at i·s, but its level images are resized centre on
+    // centre, so pixel i of the level is at i·s + (s − 1)/2 of the image.
+    // Without this the landmarks of coarse levels are shifted by up to ~1.3
+    // pixels, a bias that does not average out.
+    const auto* orb = dynamic_cast<const cv::ORB*>(&f);
+    const double sf = orb ? orb->getScaleFactor() : 1.2;
+    for (auto& k : kps) {
+      const float h = static_cast<float>(0.5 * (std::pow(sf, k.octave) - 1.0));
+      k.pt.x += h;
+      k.pt.y += h;
+    }
+  }
 }
 
 }  // namespace detail
