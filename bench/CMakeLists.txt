@@ -8,3 +8,6 @@ target_link_libraries(bench_tl PRIVATE magvis::mag magvis::sim benchmark::benchm
 add_executable(bench_nav bench_nav.cpp)
 target_link_libraries(bench_nav PRIVATE magvis::engine magvis::sim magvis::io benchmark::benchmark magvis_warnings)
 target_compile_definitions(bench_nav PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(bench_vision bench_vision.cpp)
+target_link_libraries(bench_vision PRIVATE magvis::vision benchmark::benchmark magvis_warnings)
+target_include_directories(bench_vision PRIVATE ${PROJECT_SOURCE_DIR}/tests)

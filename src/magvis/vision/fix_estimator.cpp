@@ -46,7 +46,11 @@ struct FixEstimator::Impl {
   struct Cand {
     float response;
     int tile, index;
+    double n, e;  ///< horizontal position about the prior [m]
   };
+  std::vector<int> cell_start, cell_items, lm_cell, feat_cell, feat_order, train_map;
+  std::vector<cv::Point2f> pts, pts_und;
+  cv::Mat q_buf, t_buf;
   std::vector<Cand> cand;
   std::vector<int> best_of_landmark;
 };
@@ -208,7 +212,7 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
       for (int i = 0; i < static_cast<int>(t->landmarks.size()); ++i) {
         const Landmark& l = t->landmarks[static_cast<std::size_t>(i)];
         const Vec2 ne = ne0 + A * Vec2(l.x - p0.x(), l.y - p0.y());
-        if (win.contains(ne)) im.cand.push_back({l.response, ti, i});
+        if (win.contains(ne)) im.cand.push_back({l.response, ti, i, ne.x(), ne.y()});
       }
       tiles.push_back(std::move(t));
     }
@@ -243,17 +247,108 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
   res.features = static_cast<int>(im.kps.size());
   if (res.features < o_.min_features || im.desc.empty()) return finish(FixOutcome::kFewFeatures);
 
-  // (5) Two nearest landmarks per feature, Lowe's ratio test, then one feature
-  // per landmark (the closest).
-  im.knn.clear();  // knnMatch appends
-  im.matcher->knnMatch(im.desc, im.win_desc, im.knn, 2);
+  // (5) Guided matching: each feature is compared only with the landmarks near
+  // the ground point its ray meets from the prior pose, within
+  //   ρ = d + window_sigma (σ_D tan θ_max + σ_tilt r²_max / depth)
+  // (d: the window growth; θ_max, r_max: the largest off-nadir angle and
+  // slant range of the footprint corners), the same allowance the window has.
+  // Landmarks are bucketed in cells of side ≥ ρ; a feature is matched with
+  // cv::BFMatcher against the 3 × 3 cells around its own, two nearest,
+  // Lowe's ratio test; then one feature per landmark (the closest). Against
+  // the whole window (~6000 landmarks) the brute-force match would take
+  // ~90 % of the frame time for no gain: the prior already rules the rest out.
+  double tan_max = 0.0, range2_max = 0.0;
+  for (const Vec2& q : win.q) {
+    const Vec2 h = q - c_prior.head<2>();
+    tan_max = std::max(tan_max, h.norm() / depth);
+    range2_max = std::max(range2_max, h.squaredNorm() + depth * depth);
+  }
+  const double sigma_tilt = std::sqrt(std::max(maxEig3(prior.cov_tilt_rad2), 0.0));
+  const double rho = win.d + o_.window_sigma * (std::sqrt(std::max(prior.cov_ned_m2(2, 2), 0.0)) * tan_max +
+                                                sigma_tilt * range2_max / depth);
+  const Vec2 ext = win.hi - win.lo;
+  const double cell = std::max({rho, ext.maxCoeff() / 32.0, 1.0});
+  const int nx = std::max(1, static_cast<int>(std::ceil(ext.x() / cell)));
+  const int ny = std::max(1, static_cast<int>(std::ceil(ext.y() / cell)));
+  auto cellOf = [&](double n, double e, int& cx, int& cy) {
+    cx = static_cast<int>(std::floor((n - win.lo.x()) / cell));
+    cy = static_cast<int>(std::floor((e - win.lo.y()) / cell));
+  };
+  // Landmarks by cell (counting sort).
+  const std::size_t ncell = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
+  im.cell_start.assign(ncell + 1, 0);
+  std::vector<int>& lm_cell = im.lm_cell;
+  lm_cell.resize(im.cand.size());
+  for (std::size_t k = 0; k < im.cand.size(); ++k) {
+    int cx = 0, cy = 0;
+    cellOf(im.cand[k].n, im.cand[k].e, cx, cy);
+    cx = std::clamp(cx, 0, nx - 1);
+    cy = std::clamp(cy, 0, ny - 1);
+    lm_cell[k] = cx * ny + cy;
+    ++im.cell_start[static_cast<std::size_t>(lm_cell[k]) + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) im.cell_start[c + 1] += im.cell_start[c];
+  im.cell_items.resize(im.cand.size());
+  {
+    std::vector<int> fill(im.cell_start.begin(), im.cell_start.end() - 1);
+    for (std::size_t k = 0; k < im.cand.size(); ++k)
+      im.cell_items[static_cast<std::size_t>(fill[static_cast<std::size_t>(lm_cell[k])]++)] = static_cast<int>(k);
+  }
+  // Features by the cell of their predicted ground point.
+  im.pts.resize(im.kps.size());
+  for (std::size_t i = 0; i < im.kps.size(); ++i) im.pts[i] = im.kps[i].pt;
+  cv::undistortPoints(im.pts, im.pts_und, im.K, im.D);
+  im.feat_cell.assign(im.kps.size(), -1);
+  im.feat_order.clear();
+  for (std::size_t i = 0; i < im.kps.size(); ++i) {
+    const Vec3 r = C_n_c0 * Vec3(im.pts_und[i].x, im.pts_und[i].y, 1.0);
+    if (!(r.z() > 1e-6)) continue;
+    const Vec2 ne = c_prior.head<2>() + depth / r.z() * r.head<2>();
+    int cx = 0, cy = 0;
+    cellOf(ne.x(), ne.y(), cx, cy);
+    if (cx < -1 || cy < -1 || cx > nx || cy > ny) continue;  // no landmark cell within reach
+    im.feat_cell[i] = std::clamp(cx, 0, nx - 1) * ny + std::clamp(cy, 0, ny - 1);
+    im.feat_order.push_back(static_cast<int>(i));
+  }
+  std::stable_sort(im.feat_order.begin(), im.feat_order.end(), [&](int a, int b) {
+    return im.feat_cell[static_cast<std::size_t>(a)] < im.feat_cell[static_cast<std::size_t>(b)];
+  });
+  const std::size_t row_bytes = static_cast<std::size_t>(im.desc.cols) * im.desc.elemSize();
+  if (im.win_desc.cols != im.desc.cols || im.win_desc.type() != im.desc.type()) return finish(FixOutcome::kFewMatches);
   im.best_of_landmark.assign(static_cast<std::size_t>(res.window_landmarks), -1);
   std::vector<cv::DMatch> good;
-  good.reserve(im.knn.size());
-  for (const auto& m : im.knn) {
-    if (m.empty()) continue;
-    if (m.size() >= 2 && !(m[0].distance < static_cast<float>(o_.ratio) * m[1].distance)) continue;
-    good.push_back(m[0]);
+  good.reserve(im.kps.size());
+  im.q_buf.create(std::max(static_cast<int>(im.kps.size()), 1), im.desc.cols, im.desc.type());
+  im.t_buf.create(std::max(res.window_landmarks, 1), im.desc.cols, im.desc.type());
+  for (std::size_t a = 0; a < im.feat_order.size();) {
+    const int c = im.feat_cell[static_cast<std::size_t>(im.feat_order[a])];
+    std::size_t b = a;
+    while (b < im.feat_order.size() && im.feat_cell[static_cast<std::size_t>(im.feat_order[b])] == c) ++b;
+    const int cx = c / ny, cy = c % ny;
+    im.train_map.clear();
+    for (int ix = std::max(cx - 1, 0); ix <= std::min(cx + 1, nx - 1); ++ix)
+      for (int iy = std::max(cy - 1, 0); iy <= std::min(cy + 1, ny - 1); ++iy) {
+        const std::size_t cc = static_cast<std::size_t>(ix * ny + iy);
+        for (int k = im.cell_start[cc]; k < im.cell_start[cc + 1]; ++k)
+          im.train_map.push_back(im.cell_items[static_cast<std::size_t>(k)]);
+      }
+    if (!im.train_map.empty()) {
+      const int nq = static_cast<int>(b - a), nt = static_cast<int>(im.train_map.size());
+      for (int k = 0; k < nq; ++k)
+        std::memcpy(im.q_buf.ptr(k), im.desc.ptr(im.feat_order[a + static_cast<std::size_t>(k)]), row_bytes);
+      for (int k = 0; k < nt; ++k) std::memcpy(im.t_buf.ptr(k), im.win_desc.ptr(im.train_map[static_cast<std::size_t>(k)]), row_bytes);
+      im.knn.clear();  // knnMatch appends
+      im.matcher->knnMatch(im.q_buf.rowRange(0, nq), im.t_buf.rowRange(0, nt), im.knn, 2);
+      for (const auto& m : im.knn) {
+        if (m.empty()) continue;
+        if (m.size() >= 2 && !(m[0].distance < static_cast<float>(o_.ratio) * m[1].distance)) continue;
+        cv::DMatch g = m[0];
+        g.queryIdx = im.feat_order[a + static_cast<std::size_t>(g.queryIdx)];
+        g.trainIdx = im.train_map[static_cast<std::size_t>(g.trainIdx)];
+        good.push_back(g);
+      }
+    }
+    a = b;
   }
   for (int i = 0; i < static_cast<int>(good.size()); ++i) {
     int& b = im.best_of_landmark[static_cast<std::size_t>(good[static_cast<std::size_t>(i)].trainIdx)];
