@@ -52,17 +52,21 @@ void detectAndDescribe(cv::Feature2D& f, DetectorKind kind, const cv::Mat& img, 
     f.detectAndCompute(img, mask, kps, desc);
   }
   if (kind == DetectorKind::kOrb) {
-    // ORB reports a keypoint found at pixel i of pyramid level L (scale s =
-    // scaleFactor^L) at i·s, but its level images are resized centre on
-    // centre, so pixel i of the level is at i·s + (s − 1)/2 of the image.
-    // Without this the landmarks of coarse levels are shifted by up to ~1.3
-    // pixels, a bias that does not average out.
+    // ORB reports a keypoint found at pixel i of pyramid level L at i·s
+    // (s = scaleFactor^L), but level L is the image resized, centre on
+    // centre, to round(W / s) × round(H / s) pixels, so pixel i of the level
+    // is at (i + ½)·W / round(W / s) − ½ of the image (and the same in y).
+    // Without this the coarse-level keypoints are off by up to ~1.5 pixels, an
+    // anisotropic scale error that does not average out in the pose.
     const auto* orb = dynamic_cast<const cv::ORB*>(&f);
     const double sf = orb ? orb->getScaleFactor() : 1.2;
+    const double W = img.cols, H = img.rows;
     for (auto& k : kps) {
-      const float h = static_cast<float>(0.5 * (std::pow(sf, k.octave) - 1.0));
-      k.pt.x += h;
-      k.pt.y += h;
+      if (k.octave <= 0) continue;
+      const double sc = std::pow(sf, k.octave);
+      const double Wl = std::max(1.0, std::round(W / sc)), Hl = std::max(1.0, std::round(H / sc));
+      k.pt.x = static_cast<float>((k.pt.x / sc + 0.5) * (W / Wl) - 0.5);
+      k.pt.y = static_cast<float>((k.pt.y / sc + 0.5) * (H / Hl) - 0.5);
     }
   }
 }
