@@ -180,11 +180,15 @@ TEST_F(FixEstimatorTest, UniformFrameHasTooFewFeatures) {
   EXPECT_GT(r.window_landmarks, 0);
 }
 
-TEST(FixEstimatorRepeatedTexture, NoConfidentWrongFixes) {
-  // GIVEN a reference made of one 128 m tile repeated (the period is smaller
-  // than any search window) and frames over it with priors 5 m off
+class FixEstimatorRepeatedTexture : public ::testing::TestWithParam<int> {};
+
+TEST_P(FixEstimatorRepeatedTexture, NoConfidentWrongFixes) {
+  // GIVEN a reference made of one small tile repeated with period P m (smaller
+  // than any search window; 40 m is also smaller than the matching radius
+  // around each feature, ~45 m) and frames over it with priors 5 m off
   constexpr int kSize = 2048;
-  const Site site(test::repeatedMat(kSize, kSize, 128, 3), test::siteGeoref());
+  const int period = GetParam();
+  const Site site(test::repeatedMat(kSize, kSize, period, 3), test::siteGeoref());
   const FixEstimator est(site.renderer->camera(), site.store, FixOptions{});
   std::mt19937 rng(99);
   const int n = 100;
@@ -199,10 +203,11 @@ TEST(FixEstimatorRepeatedTexture, NoConfidentWrongFixes) {
     const Vec3 e = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, truth.lla);
     if (e.dot(r.fix.cov_ned_m2.ldlt().solve(e)) > 25.0) ++wrong;  // beyond 5σ
   }
-  std::printf("repeated texture: accepted %d/%d, of them beyond 5 sigma %d\n", accepted, n, wrong);
+  std::printf("repeated texture, period %d m: accepted %d/%d, of them beyond 5 sigma %d\n", period, accepted, n, wrong);
   // THEN ≥ 99 % of the frames do not give a fix wrong by more than 5σ
   EXPECT_LE(wrong, n / 100);
 }
+INSTANTIATE_TEST_SUITE_P(Periods, FixEstimatorRepeatedTexture, ::testing::Values(128, 40));
 
 }  // namespace
 }  // namespace magvis::vision
