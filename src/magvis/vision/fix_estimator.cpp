@@ -356,6 +356,11 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
   }
   std::vector<cv::Point3d> obj;
   std::vector<cv::Point2d> pix;
+  std::vector<double> var;
+  const double orb_scale = lm_->detector().kind == DetectorKind::kOrb ? static_cast<double>(lm_->detector().orb_scale)
+                                                                       : 1.0;
+  const double frame_gsd = depth / K.fx;
+  var.reserve(good.size());
   obj.reserve(good.size());
   pix.reserve(good.size());
   for (int i = 0; i < static_cast<int>(good.size()); ++i) {
@@ -365,6 +370,13 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
     const Landmark& l = tiles[static_cast<std::size_t>(c.tile)]->landmarks[static_cast<std::size_t>(c.index)];
     const Vec3 X = geo::llaToNed(geo::Lla{l.lat_rad, l.lon_rad, l.h_m}, prior.lla);
     obj.emplace_back(X.x(), X.y(), X.z());
+    // Relative variance of the match in frame pixels: keypoints of pyramid
+    // level L are located to ~scale^L pixels of that level's image; the
+    // landmark's in reference pixels, seen at the frame's ground sample
+    // distance (depth / f at the prior).
+    const double sf = std::pow(orb_scale, im.kps[static_cast<std::size_t>(m.queryIdx)].octave);
+    const double sr = std::pow(orb_scale, l.octave) * geo.gsdAt(l.x, l.y) / frame_gsd;
+    var.push_back(sf * sf + sr * sr);
     const cv::Point2f& p = im.kps[static_cast<std::size_t>(m.queryIdx)].pt;
     pix.emplace_back(p.x, p.y);
   }
@@ -394,11 +406,13 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
   // (7) Levenberg-Marquardt on the inliers; reprojection RMS.
   std::vector<cv::Point3d> obj_in;
   std::vector<cv::Point2d> pix_in;
+  std::vector<double> var_in;
   obj_in.reserve(inl.size());
   pix_in.reserve(inl.size());
   for (int i : inl) {
     obj_in.push_back(obj[static_cast<std::size_t>(i)]);
     pix_in.push_back(pix[static_cast<std::size_t>(i)]);
+    var_in.push_back(var[static_cast<std::size_t>(i)]);
   }
   try {
     cv::solvePnPRefineLM(obj_in, pix_in, im.K, im.D, rvec, tvec);
@@ -415,36 +429,53 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
   res.rms_px = std::sqrt(ss / static_cast<double>(proj.size()));
   if (!(res.rms_px <= o_.max_rms_px)) return finish(FixOutcome::kReprojection);
 
-  // (8) Camera and aircraft pose.
+  // (8) Weighted Gauss-Newton on the inliers from the LM pose, on the
+  // undistorted pixel residuals with respect to (δθ, c):
+  // C_n_c = exp([δθ×]) Ĉ_n_c, x_c = Ĉ_c_n (I − [δθ×])(X − c), weights 1/var
+  // (the relative variance of each match, above). LM treats all matches
+  // alike; the coarse-level ones are several times less precise.
   cv::Mat Rcv;
   cv::Rodrigues(rvec, Rcv);
-  const Mat3 R = toEigen(Rcv);  // C_c_n
-  const Vec3 t(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
-  const Vec3 c = -R.transpose() * t;  // camera centre, NED about the prior [m]
+  Mat3 R = toEigen(Rcv);  // C_c_n
+  Vec3 c = -R.transpose() * Vec3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  std::vector<Vec2> obs(obj_in.size());
+  for (std::size_t i = 0; i < obj_in.size(); ++i) {
+    const Vec2 u = cam_.undistort(Vec2(pix_in[i].x, pix_in[i].y));
+    obs[i] = Vec2(K.fx * u.x() + K.cx, K.fy * u.y() + K.cy);
+  }
+  Eigen::Matrix<double, 6, 6> H;
+  double rr = 0.0;
+  for (int iter = 0; iter < 4; ++iter) {
+    H.setZero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    rr = 0.0;
+    for (std::size_t i = 0; i < obj_in.size(); ++i) {
+      const Vec3 dn = Vec3(obj_in[i].x, obj_in[i].y, obj_in[i].z) - c;
+      const Vec3 xc = R * dn;
+      if (!(xc.z() > 0.0)) return finish(FixOutcome::kPnpFailed);
+      const double iz = 1.0 / xc.z();
+      Eigen::Matrix<double, 2, 3> dp;
+      dp << K.fx * iz, 0.0, -K.fx * xc.x() * iz * iz, 0.0, K.fy * iz, -K.fy * xc.y() * iz * iz;
+      Eigen::Matrix<double, 2, 6> J;
+      J.leftCols<3>() = dp * R * geo::skew(dn);
+      J.rightCols<3>() = -dp * R;
+      const Vec2 r = obs[i] - Vec2(K.fx * xc.x() * iz + K.cx, K.fy * xc.y() * iz + K.cy);
+      const double w = 1.0 / var_in[i];
+      rr += w * r.squaredNorm();
+      H.noalias() += w * J.transpose() * J;
+      g.noalias() += w * J.transpose() * r;
+    }
+    if (iter == 3) break;  // H and rr at the final pose, for the covariance
+    const Eigen::Matrix<double, 6, 1> dx = H.ldlt().solve(g);
+    if (!dx.allFinite()) return finish(FixOutcome::kPnpFailed);
+    R = R * geo::rotationVectorToDcm(-dx.head<3>());  // C_c_n exp(−[δθ×])
+    c += dx.tail<3>();
+  }
   const Mat3 C_n_c = R.transpose();
   const Mat3 C_n_b = C_n_c * mount.C_b_c.transpose();
   const Vec3 p_b = c - prior.C_n_b * mount.l_b_c;  // lever arm through the prior attitude
 
-  // (9) Covariance: Gauss-Newton on the undistorted pixel residuals with
-  // respect to (δθ, c): C_n_c = exp([δθ×]) Ĉ_n_c, x_c = Ĉ_c_n (I − [δθ×])(X − c).
-  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-  double rr = 0.0;
-  for (std::size_t i = 0; i < obj_in.size(); ++i) {
-    const Vec3 X(obj_in[i].x, obj_in[i].y, obj_in[i].z);
-    const Vec3 dn = X - c;
-    const Vec3 xc = R * dn;
-    if (!(xc.z() > 0.0)) return finish(FixOutcome::kPnpFailed);
-    const double iz = 1.0 / xc.z();
-    Eigen::Matrix<double, 2, 3> dp;
-    dp << K.fx * iz, 0.0, -K.fx * xc.x() * iz * iz, 0.0, K.fy * iz, -K.fy * xc.y() * iz * iz;
-    Eigen::Matrix<double, 2, 6> J;
-    J.leftCols<3>() = dp * R * geo::skew(dn);
-    J.rightCols<3>() = -dp * R;
-    const Vec2 obs = cam_.undistort(Vec2(pix_in[i].x, pix_in[i].y));
-    const Vec2 r(K.fx * (obs.x() - xc.x() * iz), K.fy * (obs.y() - xc.y() * iz));
-    rr += r.squaredNorm();
-    H.noalias() += J.transpose() * J;
-  }
+  // (9) Covariance Σ = s² (Jᵀ W J)⁻¹ with s² = Σ w r² / (2N − 6).
   const double dof = 2.0 * static_cast<double>(obj_in.size()) - 6.0;
   const double s2 = rr / dof;
   // Jacobi-scaled conditioning check (radians and metres differ by ~10³).

@@ -1,22 +1,52 @@
 #pragma once
 // Camera frame -> absolute position fix (seed §2.2.3): detect and describe the
 // frame, take the landmarks inside the search window that the filter's prior
-// allows (horizontal 3σ ellipse + margin around the predicted footprint),
-// match with the ratio test, solve PnP with RANSAC and refine on the inliers,
-// and turn the camera pose into the aircraft position through the mounting.
+// allows, match with the ratio test, solve PnP (seed eqs. (13)-(14): the pose
+// minimising the reprojection error of x_p = K [R | t] X_w, eq. (11), with
+// the lens distortion of §2.2.1) with RANSAC, refine on the inliers, and turn
+// the camera pose into the aircraft position through the mounting.
+//
+// Frames. World points are local NED [m] about the prior position (geo::
+// llaToNed); OpenCV's pose maps them into camera axes, x_c = R x_n + t, so
+// R = C_c_n and the camera centre is c = −Rᵀ t. The aircraft attitude is
+// C_n_b = C_n_c C_b_cᵀ and its position p_b = c − C_n_b l_b_c, the lever arm
+// turned with the *prior* attitude (a tilt error of 1 mrad on a 1 m lever arm
+// is 1 mm; using the prior keeps the position independent of the PnP
+// attitude, so its covariance is the camera-centre block alone).
+//
+// Search window. The footprint is the four image corners' rays from the prior
+// camera pose meeting the flat terrain plane under the prior (height from the
+// georeference), grown by d = window_sigma·√λmax(P_NE) + window_margin_m. A
+// corner ray that misses the ground, or a window half-size (the footprint's
+// half-extent + d) above max_window_m, declines the frame before any
+// search (kPriorTooWide). Matching is guided by the same prior: a feature is
+// compared only with the landmarks within ρ of the ground point its ray meets
+// from the prior pose, ρ = d + window_sigma (σ_D tan θmax + σ_tilt r²max/depth).
 //
 // Covariance: Gauss-Newton at the refined pose. With J the 2N×6 Jacobian of
-// the inlier reprojections with respect to (camera tilt δθ, camera position
-// c in local NED) and s² = Σ r² / (2N − 6) the residual variance,
-//   Σ_pose = s² (JᵀJ)⁻¹,
-// and the fix covariance is the position block plus the reference's
-// georeferencing variance (georef_sigma_m² on N, E, D).
+// the undistorted pixel reprojections of the N inliers with respect to
+// (δθ, c) — δθ a small rotation of the camera resolved in NED,
+// C_n_c = exp([δθ×]) Ĉ_n_c, so ∂x_c/∂δθ = Ĉ_c_n [(X − c)×] and
+// ∂x_c/∂c = −Ĉ_c_n — and s² = Σ r² / (2N − 6) the residual variance,
+//   Σ_pose = s² (JᵀJ)⁻¹
+// (solved by Cholesky after Jacobi scaling; a scaled condition number above
+// 1e9 counts as a failed PnP), and the fix covariance is the position block
+// plus the reference's georeferencing variance (georef_sigma_m² on N, E, D).
+// The attitude block is used only by the gate below (the aircraft's tilt in
+// NED equals the camera's).
 //
 // Quality gates, in order; the first that fails is the outcome:
-// prior too wide to search, no landmarks in the window, too few features,
-// too few matches, PnP failed, too few inliers, reprojection RMS too large,
-// attitude disagrees with the prior, altitude disagrees with the prior,
-// position outside the search window.
+// altitude over the terrain outside [min_agl_m, max_agl_m]; prior too wide to
+// search; no landmarks in the window; too few features; too few matches; PnP
+// failed; too few inliers; reprojection RMS (distorted pixels) too large;
+// attitude: |ψ| > attitude_sigma·√λmax(P_tilt,prior + Σ_att) + attitude_floor,
+// ψ the tilt between the PnP and prior attitudes; altitude: |h_pnp − h_prior|
+// > altitude_sigma·√(σ²_D,prior + σ²_D,pnp) + altitude_floor_m; outside the
+// window: the aircraft's horizontal position further than d from the prior.
+//
+// processing_s is the wall time of estimate() from std::chrono::steady_clock,
+// the one clock the library reads: a vision fix becomes available that much
+// after its exposure, and the engine applies it as a delayed measurement.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -95,7 +125,9 @@ struct FixResult {
 class FixEstimator {
  public:
   FixEstimator(Camera camera, std::shared_ptr<const LandmarkStore> landmarks, FixOptions o);
-  /// One frame exposed at `exposure`. Thread-compatible: one estimator per thread.
+  /// One frame exposed at `exposure`. Thread-compatible: one estimator per
+  /// thread (copies share the detector and the work buffers; construct one
+  /// per thread instead). The landmark store may be shared.
   FixResult estimate(const GrayImage& frame, Time exposure, const PosePrior& prior) const;
   const FixOptions& options() const { return o_; }
   const Camera& camera() const { return cam_; }

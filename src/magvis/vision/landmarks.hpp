@@ -4,7 +4,11 @@
 // search window touches only the tiles it overlaps (ARCHITECTURE.md §7).
 // Keypoints are detected on the tile with a border of `border_px` pixels
 // around it and kept when they fall inside the tile itself, so features at tile
-// edges are neither lost nor doubled.
+// edges are neither lost nor doubled. For ORB the border is raised to the
+// pyramid's reach, edgeThreshold × scale^(levels−1) pixels (112 with the
+// defaults), since ORB ignores that many pixels of each level at an image edge.
+// Keypoint positions are mapped from their pyramid level to full-image pixels
+// exactly (centre-aligned level sizes), in tiles and in frames alike.
 #include <cstdint>
 #include <functional>
 #include <memory>
