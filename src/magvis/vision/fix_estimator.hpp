@@ -23,12 +23,16 @@
 // compared only with the landmarks within ρ of the ground point its ray meets
 // from the prior pose, ρ = d + window_sigma (σ_D tan θmax + σ_tilt r²max/depth).
 //
-// Covariance: Gauss-Newton at the refined pose. With J the 2N×6 Jacobian of
-// the undistorted pixel reprojections of the N inliers with respect to
-// (δθ, c) — δθ a small rotation of the camera resolved in NED,
-// C_n_c = exp([δθ×]) Ĉ_n_c, so ∂x_c/∂δθ = Ĉ_c_n [(X − c)×] and
-// ∂x_c/∂c = −Ĉ_c_n — and s² = Σ r² / (2N − 6) the residual variance,
-//   Σ_pose = s² (JᵀJ)⁻¹
+// Refinement and covariance. After RANSAC and OpenCV's LM on the inliers,
+// four weighted Gauss-Newton steps on the undistorted pixel residuals r_i of
+// the N inliers with respect to (δθ, c) — δθ a small rotation of the camera
+// resolved in NED, C_n_c = exp([δθ×]) Ĉ_n_c, so ∂x_c/∂δθ = Ĉ_c_n [(X − c)×]
+// and ∂x_c/∂c = −Ĉ_c_n. The weight of a match is w_i = 1 / (s_f² + s_r²),
+// s_f = scale^L of the frame keypoint's ORB level and s_r = scale^L of the
+// landmark's, times reference GSD / frame GSD (a keypoint is located to about
+// one pixel of its own level). With J the 2N×6 Jacobian, W = diag(w) and
+// s² = Σ w_i |r_i|² / (2N − 6),
+//   Σ_pose = s² (Jᵀ W J)⁻¹
 // (solved by Cholesky after Jacobi scaling; a scaled condition number above
 // 1e9 counts as a failed PnP), and the fix covariance is the position block
 // plus the reference's georeferencing variance (georef_sigma_m² on N, E, D).
