@@ -216,9 +216,9 @@ class DemoSink : public sim::SimulationSink {
     const engine::Navigator& nav = l.engine->navigator();
     vision::PosePrior prior;
     prior.lla = nav.state().lla;
-    prior.cov_ned_m2 = nav.P().block<3, 3>(filter::kPos.idx, filter::kPos.idx);
+    prior.cov_ned_m2 = nav.P().block<3, 3>(filter::st::kPos.idx, filter::st::kPos.idx);
     prior.C_n_b = nav.state().C_n_b();
-    prior.cov_tilt_rad2 = nav.P().block<3, 3>(filter::kAtt.idx, filter::kAtt.idx);
+    prior.cov_tilt_rad2 = nav.P().block<3, 3>(filter::st::kAtt.idx, filter::st::kAtt.idx);
     auto scene = std::make_shared<FrameScene>();
     auto render_s = std::make_shared<double>(0.0);
     const sim::FrameRenderer* r = w_.camera.get();
@@ -237,6 +237,7 @@ class DemoSink : public sim::SimulationSink {
         f.t, prior);
     const vision::FixResult res = fut.get();
     vision_.add(res, *scene, &truth.lla, *render_s);
+    vision_log_.add(f.t, res, *scene, &truth.lla);
     if (!res.accepted()) return;
     if (!lost_) {
       vision_.notOffered();  // GNSS still available
@@ -266,6 +267,7 @@ class DemoSink : public sim::SimulationSink {
   double level() const { return level_; }
   const std::string& fitError() const { return fit_error_; }
   bool vision() const { return worker_ != nullptr; }
+  Result<void> logVision(const std::string& path) { return vision_log_.open(path); }
   const VisionStats& visionStats() const { return vision_; }
   std::size_t landmarkTiles() const { return landmarks_ ? landmarks_->tilesBuilt() : 0; }
 
@@ -314,6 +316,7 @@ class DemoSink : public sim::SimulationSink {
   std::shared_ptr<const vision::LandmarkStore> landmarks_;
   std::unique_ptr<vision::FixWorker> worker_;
   VisionStats vision_;
+  VisionLog vision_log_;
 };
 
 std::string num(double v) { return jsonNumber(v); }
@@ -370,6 +373,8 @@ DemoRun runOnce(const sim::Scenario& s, const DemoArgs& a, const std::string& ou
     ::mkdir(out.c_str(), 0755);
     if (auto r = demo.writeLane(0, out); !r) fail(r.error().message);
     if (auto r = demo.writeLane(1, out + "/mag_only"); !r) fail(r.error().message);
+    if (vision)
+      if (auto r = demo.logVision(out + "/vision.csv"); !r) fail(r.error().message);
   }
   const auto t0 = std::chrono::steady_clock::now();
   int last = -10;

@@ -20,6 +20,31 @@ double percentile(std::vector<double> v, double p) {
 }
 }  // namespace
 
+Result<void> VisionLog::open(const std::string& path) {
+  out_.open(path);
+  if (!out_) return Error{path + ": cannot be written"};
+  out_ << "t_s,outcome,agl_m,land_fraction,cloud_fraction,features,window_landmarks,matches,inliers,rms_px,tilt_deg,"
+          "err_n_m,err_e_m,err_d_m,sigma_n_m,sigma_e_m,sigma_d_m,processing_ms\n";
+  out_.precision(10);
+  return {};
+}
+
+void VisionLog::add(Time t, const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth) {
+  if (!out_.is_open()) return;
+  const double nan = std::nan("");
+  Vec3 e(nan, nan, nan), sd(nan, nan, nan);
+  if (r.accepted()) {
+    if (truth) e = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, *truth);
+    sd = r.fix.cov_ned_m2.diagonal().cwiseSqrt();
+  }
+  const auto n = [](double v) { return jsonNumber(v); };
+  out_ << t.seconds() << ',' << vision::toString(r.outcome) << ',' << (scene.known ? n(scene.agl_m) : "nan") << ','
+       << (scene.known ? n(scene.land_fraction) : "nan") << ',' << (scene.known ? n(scene.cloud_fraction) : "nan") << ','
+       << r.features << ',' << r.window_landmarks << ',' << r.matches << ',' << r.inliers << ',' << n(r.rms_px) << ','
+       << n(r.tilt_deg) << ',' << n(e.x()) << ',' << n(e.y()) << ',' << n(e.z()) << ',' << n(sd.x()) << ',' << n(sd.y())
+       << ',' << n(sd.z()) << ',' << n(r.processing_s * 1e3) << '\n';
+}
+
 void VisionStats::add(const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth, double render_s) {
   ++frames_;
   ++outcomes_[static_cast<std::size_t>(r.outcome)];

@@ -5,9 +5,11 @@
 // the vision aid.
 #include <array>
 #include <cstdint>
+#include <fstream>
 #include <string>
 #include <vector>
 
+#include "magvis/core/result.hpp"
 #include "magvis/geo/wgs84.hpp"
 #include "magvis/vision/fix_estimator.hpp"
 
@@ -20,6 +22,20 @@ struct FrameScene {
   double agl_m = 0.0;
   double land_fraction = 0.0;   ///< textured ground in the reference (fields, roads, towns)
   double cloud_fraction = 0.0;
+};
+
+/// OUT/vision.csv: one row per frame — `t_s outcome agl_m land_fraction
+/// cloud_fraction features window_landmarks matches inliers rms_px tilt_deg
+/// err_n_m err_e_m err_d_m sigma_n_m sigma_e_m sigma_d_m processing_ms`
+/// (errors against the truth, NaN when unknown or not accepted).
+class VisionLog {
+ public:
+  Result<void> open(const std::string& path);
+  void add(Time t, const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth);
+  bool isOpen() const { return out_.is_open(); }
+
+ private:
+  std::ofstream out_;
 };
 
 class VisionStats {
