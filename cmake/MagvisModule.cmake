@@ -15,12 +15,14 @@ function(magvis_module name)
   add_library(magvis::${name} ALIAS ${target})
 endfunction()
 
-# magvis_test(<name> SOURCES ... DEPS ... [LABELS ...])
+# magvis_test(<name> SOURCES ... DEPS ... [LABELS ...] [PREFIX <prefix>])
 # A GoogleTest executable registered with gtest_discover_tests. Tests that need
 # ../shared read MAGVIS_SHARED_DIR from the environment (set here to the cache
-# value unless the caller's environment already overrides it).
+# value unless the caller's environment already overrides it). PREFIX is put
+# before each discovered test name (e.g. "vision." so `ctest -R vision` selects
+# a module's tests).
 function(magvis_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "PREFIX" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT T_LABELS)
     set(T_LABELS unit)
   endif()
@@ -28,7 +30,12 @@ function(magvis_test name)
   target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main magvis_warnings)
   target_compile_definitions(${name} PRIVATE
     MAGVIS_SHARED_DIR_DEFAULT="${MAGVIS_SHARED_DIR}")
+  set(prefix_args)
+  if(T_PREFIX)
+    set(prefix_args TEST_PREFIX "${T_PREFIX}")
+  endif()
   gtest_discover_tests(${name}
+    ${prefix_args}
     PROPERTIES LABELS "${T_LABELS}"
     DISCOVERY_TIMEOUT 60)
 endfunction()

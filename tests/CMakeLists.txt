@@ -188,8 +188,8 @@ target_compile_definitions(app_demo_montecarlo_slow_test PRIVATE MAGVIS_EXE="$<T
   MAGVIS_MONTE_CARLO_SLOW)
 
 # vision: camera model, georeference, reference imagery, landmark tiles, fixes.
-magvis_test(vision_camera_test SOURCES vision/camera_test.cpp DEPS magvis::vision)
-magvis_test(vision_georef_test SOURCES vision/georef_test.cpp DEPS magvis::vision)
-magvis_test(vision_reference_test SOURCES vision/reference_test.cpp DEPS magvis::vision)
-magvis_test(vision_landmarks_test SOURCES vision/landmarks_test.cpp DEPS magvis::vision)
-magvis_test(vision_fix_estimator_test SOURCES vision/fix_estimator_test.cpp DEPS magvis::vision LABELS integration)
+magvis_test(vision_camera_test SOURCES vision/camera_test.cpp DEPS magvis::vision PREFIX vision.)
+magvis_test(vision_georef_test SOURCES vision/georef_test.cpp DEPS magvis::vision PREFIX vision.)
+magvis_test(vision_reference_test SOURCES vision/reference_test.cpp DEPS magvis::vision PREFIX vision.)
+magvis_test(vision_landmarks_test SOURCES vision/landmarks_test.cpp DEPS magvis::vision PREFIX vision.)
+magvis_test(vision_fix_estimator_test SOURCES vision/fix_estimator_test.cpp DEPS magvis::vision PREFIX vision. LABELS integration)
