@@ -170,6 +170,32 @@ TEST_F(FixEstimatorTest, DeclinesOutsideTheAltitudeRange) {
   }
 }
 
+TEST_F(FixEstimatorTest, GatesAttitudeAndAltitudeAgainstThePrior) {
+  // GIVEN a frame at 600 m and priors that claim the wrong roll or height
+  // with a small stated uncertainty
+  std::mt19937 rng(8);
+  Pose truth = randomPose(rng, *site_, kSize, 1100.0);
+  truth.lla.h_m = site_->georef.terrain_h_m + 600.0;
+  const FixEstimator est(site_->renderer->camera(), site_->store, FixOptions{});
+  const GrayImage frame = site_->renderer->render(truth.lla, truth.C_n_b, 3);
+  PosePrior good = priorAround(rng, truth, 2.0);
+  ASSERT_EQ(est.estimate(frame, Time::zero(), good).outcome, FixOutcome::kAccepted);
+  // WHEN the prior's attitude is 2° off in roll (gate 4·1 mrad + 1°)
+  PosePrior tilted = good;
+  tilted.C_n_b = truth.C_n_b * geo::eulerToDcm(2.0 * kDeg, 0.0, 0.0);
+  const FixResult ra = est.estimate(frame, Time::zero(), tilted);
+  // THEN the fix is refused for its attitude
+  EXPECT_EQ(ra.outcome, FixOutcome::kAttitude) << toString(ra.outcome);
+  EXPECT_NEAR(ra.tilt_deg, 2.0, 0.3);
+  // WHEN the prior is 80 m too high (gate 4·√(4 + σ²) + 20 m ≈ 28 m)
+  PosePrior high = good;
+  high.lla.h_m += 80.0;
+  const FixResult rh = est.estimate(frame, Time::zero(), high);
+  // THEN the fix is refused for its altitude
+  EXPECT_EQ(rh.outcome, FixOutcome::kAltitude) << toString(rh.outcome);
+  EXPECT_NEAR(rh.dh_m, -80.0, 5.0);
+}
+
 TEST_F(FixEstimatorTest, UniformFrameHasTooFewFeatures) {
   std::mt19937 rng(7);
   const Pose truth = randomPose(rng, *site_, kSize, 1100.0);
