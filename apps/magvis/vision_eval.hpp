@@ -41,9 +41,10 @@ class VisionLog {
 class VisionStats {
  public:
   /// Frames "over textured land" see at least this share of it, "featureless"
-  /// ones (water, forest, cloud) less than featureless_max; the acceptance
-  /// band of heights over the terrain is [band_lo_m, band_hi_m].
-  double land_min = 0.9, featureless_max = 0.1, band_lo_m = 300.0, band_hi_m = 1000.0;
+  /// ones (water, forest, cloud) less than featureless_max; the band of camera
+  /// heights over the terrain the accuracy figures cover is 300-1000 m with 5 %
+  /// either side (a survey flown at 300 m holds its camera at 299.5 m ± a few).
+  double land_min = 0.9, featureless_max = 0.1, band_lo_m = 285.0, band_hi_m = 1050.0;
 
   /// One processed frame; `truth` is the true aircraft position (nullptr: unknown).
   void add(const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth, double render_s = -1.0);

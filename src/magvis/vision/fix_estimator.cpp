@@ -7,6 +7,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 
@@ -30,6 +31,8 @@ const char* toString(FixOutcome o) {
     case FixOutcome::kAttitude: return "attitude";
     case FixOutcome::kAltitude: return "altitude";
     case FixOutcome::kOutsideWindow: return "outside_window";
+    case FixOutcome::kInlierSpread: return "inlier_spread";
+    case FixOutcome::kWeakGeometry: return "weak_geometry";
     case FixOutcome::kCount: break;
   }
   return "?";
@@ -109,52 +112,44 @@ struct Window {
   }
 };
 
-Mat3 toEigen(const cv::Mat& m) {
-  Mat3 r;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r(i, j) = m.at<double>(i, j);
-  return r;
-}
+// Steps (1) and (2) of estimate(): the height band and the search window.
+struct Plan {
+  Vec2 p0;          ///< the prior's reference pixel
+  double depth = 0.0;
+  Mat3 C_n_c0;      ///< the prior's camera attitude
+  Vec3 c_prior;     ///< the prior's camera centre [m, NED about the prior position]
+  Window win;
+};
 
-}  // namespace
-
-FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const PosePrior& prior) const {
-  const auto t_start = std::chrono::steady_clock::now();
-  FixResult res;
-  auto finish = [&](FixOutcome o) {
-    res.outcome = o;
-    res.processing_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-    res.fix.processing_s = res.processing_s;
-    return res;
-  };
-  Impl& im = *impl_;
-  const GeoReference& geo = lm_->georef();
-  const Mounting& mount = cam_.mounting();
-  const Intrinsics& K = cam_.intrinsics();
-
+FixOutcome planWindow(const Camera& cam, const GeoReference& geo, const FixOptions& o, const PosePrior& prior, Plan& p) {
   // (1) Height over the terrain under the prior.
-  const Vec2 p0 = geo.toPixel(prior.lla.lat_rad, prior.lla.lon_rad);
-  const double agl = prior.lla.h_m - geo.heightAt(p0.x(), p0.y());
-  if (!(agl >= o_.min_agl_m && agl <= o_.max_agl_m)) return finish(FixOutcome::kAltitudeRange);
+  p.p0 = geo.toPixel(prior.lla.lat_rad, prior.lla.lon_rad);
+  const double agl = prior.lla.h_m - geo.heightAt(p.p0.x(), p.p0.y());
+  if (!(agl >= o.min_agl_m && agl <= o.max_agl_m)) return FixOutcome::kAltitudeRange;
 
   // (2) Search window: the footprint predicted from the prior pose on the flat
   // terrain plane under the prior, in local NED about the prior position,
   // grown by window_sigma × the largest horizontal 1σ + window_margin_m.
+  const Mounting& mount = cam.mounting();
+  const Intrinsics& K = cam.intrinsics();
   const Mat3 C_n_c0 = prior.C_n_b * mount.C_b_c;
+  p.C_n_c0 = C_n_c0;
   const Vec3 c_prior = prior.C_n_b * mount.l_b_c;  // camera centre [m, NED about the prior]
+  p.c_prior = c_prior;
   const double depth = agl - c_prior.z();
-  if (!(depth > 0.0)) return finish(FixOutcome::kAltitudeRange);
-  Window win;
+  p.depth = depth;
+  if (!(depth > 0.0)) return FixOutcome::kAltitudeRange;
+  Window& win = p.win;
   const std::array<Vec2, 4> corners = {Vec2(0.0, 0.0), Vec2(K.width - 1.0, 0.0), Vec2(K.width - 1.0, K.height - 1.0),
                                        Vec2(0.0, K.height - 1.0)};
   for (std::size_t i = 0; i < 4; ++i) {
-    const Vec3 r = C_n_c0 * cam_.ray(corners[i]);
-    if (!(r.z() > 1e-3)) return finish(FixOutcome::kPriorTooWide);  // the corner ray misses the ground
+    const Vec3 r = C_n_c0 * cam.ray(corners[i]);
+    if (!(r.z() > 1e-3)) return FixOutcome::kPriorTooWide;  // the corner ray misses the ground
     win.q[i] = (c_prior + (depth / r.z()) * r).head<2>();
   }
   const Mat2 P_h = prior.cov_ned_m2.topLeftCorner<2, 2>();
   const double sigma_h = std::sqrt(std::max(maxEig2(P_h), 0.0));
-  win.d = o_.window_sigma * sigma_h + o_.window_margin_m;
+  win.d = o.window_sigma * sigma_h + o.window_margin_m;
   const Vec2 centre = 0.25 * (win.q[0] + win.q[1] + win.q[2] + win.q[3]);
   double half = 0.0;
   win.lo = win.hi = win.q[0];
@@ -164,13 +159,53 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
     win.hi = win.hi.cwiseMax(q);
   }
   half += win.d;
-  if (!std::isfinite(half) || half > o_.max_window_m) return finish(FixOutcome::kPriorTooWide);
+  if (!std::isfinite(half) || half > o.max_window_m) return FixOutcome::kPriorTooWide;
   win.lo.array() -= win.d;
   win.hi.array() += win.d;
   {
     const Vec2 e1 = win.q[1] - win.q[0], e2 = win.q[2] - win.q[1];
     win.orient = (e1.x() * e2.y() - e1.y() * e2.x()) >= 0.0 ? 1.0 : -1.0;
   }
+
+  return FixOutcome::kAccepted;
+}
+
+Mat3 toEigen(const cv::Mat& m) {
+  Mat3 r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = m.at<double>(i, j);
+  return r;
+}
+
+}  // namespace
+
+FixOutcome FixEstimator::screen(const PosePrior& prior) const {
+  Plan plan;
+  return planWindow(cam_, lm_->georef(), o_, prior, plan);
+}
+
+FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const PosePrior& prior) const {
+  const auto t_start = std::chrono::steady_clock::now();
+  FixResult res;
+  auto finish = [&](FixOutcome o) {
+    res.outcome = o;
+    res.processing_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() - res.tile_build_s;
+    res.fix.processing_s = res.processing_s;
+    return res;
+  };
+  Impl& im = *impl_;
+  const GeoReference& geo = lm_->georef();
+  const Mounting& mount = cam_.mounting();
+  const Intrinsics& K = cam_.intrinsics();
+
+  Plan plan;
+  if (const FixOutcome o = planWindow(cam_, geo, o_, prior, plan); o != FixOutcome::kAccepted) return finish(o);
+  const Vec2& p0 = plan.p0;
+  const double depth = plan.depth;
+  const Mat3& C_n_c0 = plan.C_n_c0;
+  const Vec3& c_prior = plan.c_prior;
+  const Window& win = plan.win;
 
   // (3) Tiles under the window's bounding box, landmarks inside the window.
   const TileGrid& grid = lm_->grid();
@@ -205,7 +240,11 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
   im.cand.clear();
   for (int tr = tr0; tr <= tr1; ++tr)
     for (int tc = tc0; tc <= tc1; ++tc) {
+      const std::size_t built = lm_->tilesBuilt();
+      const auto t_tile = std::chrono::steady_clock::now();
       auto t = lm_->tile(tr, tc);
+      if (lm_->tilesBuilt() != built)  // built now: the offline database's work, not the frame's
+        res.tile_build_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_tile).count();
       if (!t) continue;
       ++res.tiles;
       const int ti = static_cast<int>(tiles.size());
@@ -503,13 +542,78 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
       o_.altitude_sigma * std::sqrt(std::max(prior.cov_ned_m2(2, 2) + cov_pos(2, 2), 0.0)) + o_.altitude_floor_m;
   if (!(std::abs(res.dh_m) <= alt_bound)) return finish(FixOutcome::kAltitude);
   if (!(p_b.head<2>().norm() <= win.d)) return finish(FixOutcome::kOutsideWindow);
+  // Inliers spread over the image: a fix from one corner of the frame (a
+  // strip of land beside water or cloud) pins the pose poorly.
+  {
+    std::vector<cv::Point2f> in_px(pix_in.begin(), pix_in.end()), hull;
+    cv::convexHull(in_px, hull);
+    res.inlier_spread = cv::contourArea(hull) / (static_cast<double>(K.width) * static_cast<double>(K.height));
+    if (!(res.inlier_spread >= o_.min_inlier_spread)) return finish(FixOutcome::kInlierSpread);
+  }
+
+  // (10b) Attitude-aided pose. The camera-only solution trades tilt against
+  // position (a tilt δθ moves the image like a shift of depth·δθ); the INS
+  // knows the attitude far better. The final pose is the maximum a posteriori
+  // estimate with the prior camera attitude C_n_b C_b_c as a measurement of
+  // δθ with covariance P_ψ + σ_mount² I (information Λ):
+  //   minimise Σ w r²/s² + (δθ − r_p)ᵀ Λ (δθ − r_p),  exp([r_p×]) Ĉ_n_c = C_n_c,prior,
+  // by Gauss-Newton from the gated camera-only pose; Σ = (JᵀWJ/s² + diag(Λ, 0))⁻¹.
+  // The fix then depends on the INS attitude by depth·δψ (a few cm for a
+  // navigation-grade tilt), which the filter does not model.
+  Vec3 p_fix = p_b;
+  Mat3 cov_fix = cov_pos;
+  if (o_.use_attitude_prior) {
+    const double sm = o_.mount_sigma_deg * constants::kDegToRad;
+    const Mat3 P_att = 0.5 * (prior.cov_tilt_rad2 + prior.cov_tilt_rad2.transpose()) + sm * sm * Mat3::Identity();
+    Eigen::LDLT<Mat3> ldlt_att(P_att);
+    if (ldlt_att.info() != Eigen::Success) return finish(FixOutcome::kPnpFailed);
+    const Mat3 Lambda = ldlt_att.solve(Mat3::Identity());
+    const Mat3 C_prior = prior.C_n_b * mount.C_b_c;
+    Eigen::Matrix<double, 6, 6> Hm;
+    for (int iter = 0; iter < 4; ++iter) {
+      Hm.setZero();
+      Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+      for (std::size_t i = 0; i < obj_in.size(); ++i) {
+        const Vec3 dn = Vec3(obj_in[i].x, obj_in[i].y, obj_in[i].z) - c;
+        const Vec3 xc = R * dn;
+        if (!(xc.z() > 0.0)) return finish(FixOutcome::kPnpFailed);
+        const double iz = 1.0 / xc.z();
+        Eigen::Matrix<double, 2, 3> dp;
+        dp << K.fx * iz, 0.0, -K.fx * xc.x() * iz * iz, 0.0, K.fy * iz, -K.fy * xc.y() * iz * iz;
+        Eigen::Matrix<double, 2, 6> J;
+        J.leftCols<3>() = dp * R * geo::skew(dn);
+        J.rightCols<3>() = -dp * R;
+        const Vec2 r = obs[i] - Vec2(K.fx * xc.x() * iz + K.cx, K.fy * xc.y() * iz + K.cy);
+        const double w = 1.0 / (var_in[i] * s2);
+        Hm.noalias() += w * J.transpose() * J;
+        g.noalias() += w * J.transpose() * r;
+      }
+      const Vec3 r_p = geo::dcmToRotationVector(C_prior * R);  // C_prior (C_n_c)ᵀ, R = C_c_n
+      Hm.topLeftCorner<3, 3>() += Lambda;
+      g.head<3>() += Lambda * r_p;
+      if (iter == 3) break;
+      const Eigen::Matrix<double, 6, 1> dx = Hm.ldlt().solve(g);
+      if (!dx.allFinite()) return finish(FixOutcome::kPnpFailed);
+      R = R * geo::rotationVectorToDcm(-dx.head<3>());
+      c += dx.tail<3>();
+    }
+    Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ld(Hm);
+    if (ld.info() != Eigen::Success) return finish(FixOutcome::kPnpFailed);
+    const Eigen::Matrix<double, 6, 6> Sm = ld.solve(Eigen::Matrix<double, 6, 6>::Identity());
+    if (!Sm.allFinite()) return finish(FixOutcome::kPnpFailed);
+    p_fix = c - prior.C_n_b * mount.l_b_c;
+    cov_fix = Sm.bottomRightCorner<3, 3>();
+  }
+  const double fix_sigma_h = std::sqrt(std::max(maxEig2(cov_fix.topLeftCorner<2, 2>()), 0.0));
+  if (!(fix_sigma_h <= o_.max_fix_sigma_m)) return finish(FixOutcome::kWeakGeometry);
+  const geo::Lla lla_fix = geo::nedToLla(p_fix, prior.lla);
 
   // (11) The fix.
   res.fix.t = exposure;
-  res.fix.lat_rad = lla.lat_rad;
-  res.fix.lon_rad = lla.lon_rad;
-  res.fix.h_m = lla.h_m;
-  res.fix.cov_ned_m2 = 0.5 * (cov_pos + cov_pos.transpose()) + o_.georef_sigma_m * o_.georef_sigma_m * Mat3::Identity();
+  res.fix.lat_rad = lla_fix.lat_rad;
+  res.fix.lon_rad = lla_fix.lon_rad;
+  res.fix.h_m = lla_fix.h_m;
+  res.fix.cov_ned_m2 = 0.5 * (cov_fix + cov_fix.transpose()) + o_.georef_sigma_m * o_.georef_sigma_m * Mat3::Identity();
   res.fix.has_height = true;
   res.fix.source = 2;
   FixResult out = finish(FixOutcome::kAccepted);

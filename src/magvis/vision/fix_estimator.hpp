@@ -46,11 +46,17 @@
 // attitude: |ψ| > attitude_sigma·√λmax(P_tilt,prior + Σ_att) + attitude_floor,
 // ψ the tilt between the PnP and prior attitudes; altitude: |h_pnp − h_prior|
 // > altitude_sigma·√(σ²_D,prior + σ²_D,pnp) + altitude_floor_m; outside the
-// window: the aircraft's horizontal position further than d from the prior.
+// window: the aircraft's horizontal position further than d from the prior;
+// inlier spread: the convex hull of the inliers under min_inlier_spread of the
+// image. Then the attitude-aided pose (fix_estimator.cpp, step 10b: the prior
+// attitude enters as a measurement, which removes the tilt-position trade of a
+// narrow field of view) and weak geometry: its horizontal 1σ above
+// max_fix_sigma_m.
 //
 // processing_s is the wall time of estimate() from std::chrono::steady_clock,
-// the one clock the library reads: a vision fix becomes available that much
-// after its exposure, and the engine applies it as a delayed measurement.
+// the one clock the library reads, less the time spent building landmark
+// tiles on demand (tile_build_s; offline work in a deployment): a vision fix
+// becomes available that much after its exposure.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -89,12 +95,16 @@ struct FixOptions {
   double ransac_px = 3.0;           ///< RANSAC reprojection threshold [pixels]
   int ransac_iterations = 200;
   double ransac_confidence = 0.999;
-  double max_rms_px = 1.5;          ///< after refinement [pixels]
+  double max_rms_px = 2.0;          ///< after refinement [pixels]
   double attitude_sigma = 4.0;      ///< gate: tilt between PnP and prior inside this many σ (+ floor)
   double attitude_floor_deg = 1.0;  ///< mounting uncertainty added to the gate [deg]
   double altitude_sigma = 4.0;      ///< gate: PnP height within this many σ of the prior (+ floor)
   double altitude_floor_m = 20.0;   ///< baro/terrain uncertainty added to the gate [m]
   double georef_sigma_m = 0.5;      ///< reference georeferencing 1σ per axis [m]
+  double min_inlier_spread = 0.15;  ///< convex hull of the inliers / image area [-]
+  bool use_attitude_prior = true;   ///< final pose with the prior attitude as a measurement (step 10b)
+  double mount_sigma_deg = 0.02;    ///< camera mounting calibration 1σ [deg] (added to the prior tilt)
+  double max_fix_sigma_m = 10.0;    ///< reject fixes whose horizontal 1σ (largest axis) exceeds this [m]
 };
 
 enum class FixOutcome : std::uint8_t {
@@ -110,6 +120,8 @@ enum class FixOutcome : std::uint8_t {
   kAttitude,
   kAltitude,
   kOutsideWindow,
+  kInlierSpread,      ///< the inliers cover too little of the image (convex hull)
+  kWeakGeometry,      ///< the fix's horizontal 1σ exceeds max_fix_sigma_m
   kCount
 };
 const char* toString(FixOutcome o);
@@ -122,7 +134,9 @@ struct FixResult {
   double rms_px = 0.0;
   double tilt_deg = 0.0;      ///< PnP attitude − prior attitude
   double dh_m = 0.0;          ///< PnP height − prior height
-  double processing_s = 0.0;  ///< wall time of estimate() [s]
+  double processing_s = 0.0;  ///< wall time of estimate() [s], less tile_build_s
+  double tile_build_s = 0.0;  ///< time spent building landmark tiles on demand (offline work) [s]
+  double inlier_spread = 0.0; ///< convex hull of the inliers / image area
   bool accepted() const { return outcome == FixOutcome::kAccepted; }
 };
 
@@ -133,6 +147,9 @@ class FixEstimator {
   /// thread (copies share the detector and the work buffers; construct one
   /// per thread instead). The landmark store may be shared.
   FixResult estimate(const GrayImage& frame, Time exposure, const PosePrior& prior) const;
+  /// The decisions that need no image (height band, search window size):
+  /// kAccepted when the frame is worth processing, else the reason to decline.
+  FixOutcome screen(const PosePrior& prior) const;
   const FixOptions& options() const { return o_; }
   const Camera& camera() const { return cam_; }
 

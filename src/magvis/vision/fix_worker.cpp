@@ -15,6 +15,12 @@ FixWorker::~FixWorker() {
 
 std::future<FixResult> FixWorker::submit(std::function<GrayImage()> frame, Time exposure, const PosePrior& prior) {
   std::packaged_task<FixResult()> task([this, frame = std::move(frame), exposure, prior] {
+    // Declined on the prior alone: the frame is not even taken from its source.
+    if (const FixOutcome o = est_.screen(prior); o != FixOutcome::kAccepted) {
+      FixResult r;
+      r.outcome = o;
+      return r;
+    }
     const GrayImage img = frame();
     return est_.estimate(img, exposure, prior);
   });
