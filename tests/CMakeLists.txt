@@ -56,6 +56,8 @@ magvis_test(sim_flight_plan_test SOURCES sim/flight_plan_test.cpp DEPS magvis::s
 magvis_test(sim_terrain_test SOURCES sim/terrain_test.cpp DEPS magvis::sim)
 magvis_test(sim_reference_imagery_test SOURCES sim/reference_imagery_test.cpp DEPS magvis::sim)
 magvis_test(sim_camera_sim_test SOURCES sim/camera_sim_test.cpp DEPS magvis::sim)
+magvis_test(sim_vision_pipeline_test SOURCES sim/vision_pipeline_test.cpp DEPS magvis::sim magvis::vision
+  PREFIX vision. LABELS integration)
 magvis_test(sim_flight_simulator_test SOURCES sim/flight_simulator_test.cpp DEPS magvis::sim magvis::io
   LABELS integration)
 target_compile_definitions(sim_flight_simulator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -152,9 +154,14 @@ set_tests_properties(app_simulate_lists_every_scenario_error PROPERTIES LABELS i
 # `magvis demo` on the first 900 s (GNSS is lost at ~718 s): the table, the
 # files, and metre-level accuracy with position fixes.
 add_test(NAME app_demo_short
-  COMMAND sh -c "$<TARGET_FILE:magvis> demo --duration 900 -o ${SIM_CLI_DIR}/demo && test -s ${SIM_CLI_DIR}/demo/summary.json && grep -q '\"drms_m\"' ${SIM_CLI_DIR}/demo/summary.json && test -s ${SIM_CLI_DIR}/demo/solution.csv && test `wc -l < ${SIM_CLI_DIR}/demo/errors.csv` -eq 902 && test `wc -l < ${SIM_CLI_DIR}/demo/mag_only/solution.csv` -eq 9001 && head -1 ${SIM_CLI_DIR}/demo/mag_only/errors.csv | grep -q '^t_s,err_n_m,err_e_m,sigma_n_m,sigma_e_m,crlb_sigma_n_m,crlb_sigma_e_m,ins_err_h_m$' && grep -c ',1$' ${SIM_CLI_DIR}/demo/mag_only/innovations.csv | grep -q '^1[0-9][0-9][0-9]$' && echo files-ok")
+  COMMAND sh -c "$<TARGET_FILE:magvis> demo --duration 900 -o ${SIM_CLI_DIR}/demo && test -s ${SIM_CLI_DIR}/demo/summary.json && grep -q '\"drms_m\"' ${SIM_CLI_DIR}/demo/summary.json && test -s ${SIM_CLI_DIR}/demo/solution.csv && test `wc -l < ${SIM_CLI_DIR}/demo/errors.csv` -eq 902 && test `wc -l < ${SIM_CLI_DIR}/demo/mag_only/solution.csv` -eq 9001 && head -1 ${SIM_CLI_DIR}/demo/mag_only/errors.csv | grep -q '^t_s,err_n_m,err_e_m,sigma_n_m,sigma_e_m,crlb_sigma_n_m,crlb_sigma_e_m,ins_err_h_m$' && grep -c ',1$' ${SIM_CLI_DIR}/demo/mag_only/innovations.csv | grep -q '^1[0-9][0-9][0-9]$' && test `wc -l < ${SIM_CLI_DIR}/demo/vision.csv` -eq 902 && echo files-ok")
 set_tests_properties(app_demo_short PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "improvement ratio ([2-9][0-9]|[1-9][0-9][0-9]+)\\.[0-9].*mag \\+ fixes +[0-4]\\.[0-9] .*files-ok")
+  PASS_REGULAR_EXPRESSION "improvement ratio ([2-9][0-9]|[1-9][0-9][0-9]+)\\.[0-9].*mag \\+ vision +[0-9]\\.[0-9] .*vision: 901 frames.*files-ok")
+# The same with the simulator's stand-in fixes instead of the camera: metre-level accuracy after the loss.
+add_test(NAME app_demo_short_stand_in
+  COMMAND sh -c "$<TARGET_FILE:magvis> demo --duration 900 --fixes stand-in --no-report -o ${SIM_CLI_DIR}/demo_stand_in && ! test -e ${SIM_CLI_DIR}/demo_stand_in/vision.csv && echo files-ok")
+set_tests_properties(app_demo_short_stand_in PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "mag \\+ fixes +[0-4]\\.[0-9] .*files-ok")
 
 # `magvis run` replays a simulated flight: in-flight calibration on the box,
 # the level fixed against the map, then magnetometer-only navigation.
@@ -179,6 +186,30 @@ magvis_test(app_run_flat_test SOURCES app/run_flat_test.cpp DEPS magvis::io magv
 add_dependencies(app_run_flat_test magvis)
 target_compile_definitions(app_run_flat_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# `magvis demo` with the camera over the hour: the vision acceptance (about a
+# minute; heavy like the other whole-flight command-line tests).
+magvis_test(app_demo_vision_test SOURCES app/demo_vision_test.cpp DEPS magvis_test_support LABELS heavy)
+add_dependencies(app_demo_vision_test magvis)
+target_compile_definitions(app_demo_vision_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>")
+
+# The vision tools end to end on the default scenario's imagery: export a
+# reference window (PNG + world file), build its landmark database, render a
+# frame from a known pose with its calibration file, and locate it within 1 m.
+set(VISION_CLI_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_vision)
+file(MAKE_DIRECTORY ${VISION_CLI_DIR})
+add_test(NAME app_vision_tools
+  COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR}; $M vision reference --centre 7500,5500 --size 3000,3000 -o $D/ref.png && $M vision build-db $D/ref.png -o $D/lm.h5 && $M vision info $D/lm.h5 && P=$($M vision frame --at 7000,6000,400 --attitude 2,1,10 -o $D/f.png | sed -n 's/^pose *\\([0-9.-]*\\), \\([0-9.-]*\\) deg, \\([0-9.]*\\) m.*/\\1,\\2,\\3/p') && $M vision locate $D/f.png --db $D/lm.h5 --prior $P --attitude 2,1,10 --tilt-sigma 0.01 --sigma 10 --camera $D/f.yaml --lever-arm 1,0,0.5")
+set_tests_properties(app_vision_tools PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "tiles +6 x 6 of 512 pixels.*landmarks +[0-9]+ \\(orb\\).*outcome +accepted.*from prior +N -?0\\.[0-9]+ m, E -?0\\.[0-9]+ m")
+add_test(NAME app_vision_locate_declines_far_prior
+  COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR}; $M vision frame --at 7000,6000,400 -o $D/g.png >/dev/null && $M vision locate $D/g.png --db $D/lm.h5 --prior 39.06,-95.40,400 --sigma 3000 --camera $D/g.yaml; test $? -eq 3")
+set_tests_properties(app_vision_locate_declines_far_prior PROPERTIES LABELS integration DEPENDS app_vision_tools
+  PASS_REGULAR_EXPRESSION "outcome +prior_too_wide")
+add_test(NAME app_vision_build_db_names_missing_world_file
+  COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR}; cp $D/f.png $D/noworld.png && $M vision build-db $D/noworld.png -o $D/x.h5; test $? -eq 2 && test ! -e $D/x.h5 && echo refused-ok")
+set_tests_properties(app_vision_build_db_names_missing_world_file PROPERTIES LABELS integration DEPENDS app_vision_tools
+  PASS_REGULAR_EXPRESSION "noworld.png: no world file beside the image \\(tried .*noworld.pgw.*refused-ok")
 
 # `magvis demo --runs N`: two seeds as a smoke test; the 20-seed acceptance is slow.
 magvis_test(app_demo_montecarlo_smoke_test SOURCES app/demo_montecarlo_test.cpp DEPS magvis_test_support

@@ -97,8 +97,8 @@ void expectSame(const LandmarkDatabase& a, const LandmarkDatabase& b) {
       EXPECT_EQ(tb.landmarks[k].x, ta.landmarks[k].x);
       EXPECT_EQ(tb.landmarks[k].y, ta.landmarks[k].y);
       EXPECT_EQ(tb.landmarks[k].octave, ta.landmarks[k].octave);
-      EXPECT_NEAR(tb.landmarks[k].lat_rad, ta.landmarks[k].lat_rad, 1e-16);
-      EXPECT_NEAR(tb.landmarks[k].lon_rad, ta.landmarks[k].lon_rad, 1e-16);
+      EXPECT_NEAR(tb.landmarks[k].lat_rad, ta.landmarks[k].lat_rad, 1e-15);  // stored in degrees
+      EXPECT_NEAR(tb.landmarks[k].lon_rad, ta.landmarks[k].lon_rad, 1e-15);
     }
   }
 }

@@ -1,0 +1,76 @@
+// `magvis demo` with its camera: the hour of the default scenario with every
+// camera frame rendered and run through the vision pipeline. The issue's
+// acceptance, from OUT/summary.json: fixes for >= 90 % of the frames over
+// textured land at 300-1000 m, none over water or cloud, accepted-fix error
+// <= 3 m (1 sigma, horizontal), mag + vision DRMS <= 5 m over the hour; and
+// every frame accounted for once.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "support/run_magvis.hpp"
+
+namespace magvis {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// The first number after "key": following `after` in the text; NaN when absent.
+double value(const std::string& json, const std::string& after, const std::string& key) {
+  const std::size_t at = json.find(after);
+  if (at == std::string::npos) return std::nan("");
+  std::smatch m;
+  const std::string rest = json.substr(at);
+  if (!std::regex_search(rest, m, std::regex("\"" + key + "\": ([-0-9.e+]+)"))) return std::nan("");
+  return std::stod(m[1]);
+}
+
+TEST(DemoVision, HourMeetsTheAcceptance) {
+  const std::string dir = (fs::temp_directory_path() / ("magvis_demo_vision_" + std::to_string(::getpid()))).string();
+  const auto r = test::runMagvis("demo --no-report -o '" + dir + "'");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::size_t v = r.output.find("vision:");
+  std::printf("%s\n", r.output.substr(v == std::string::npos ? 0 : v).c_str());
+  const std::string j = slurp(dir + "/summary.json");
+  ASSERT_NE(j.find("\"aiding\": \"mag + vision\""), std::string::npos) << j;
+
+  const double frames = value(j, "\"vision\"", "frames");
+  EXPECT_GE(frames, 3500.0);  // 1 Hz over the hour
+  // Each frame ends in exactly one outcome.
+  double outcomes = value(j, "\"vision\"", "accepted");
+  const std::size_t rb = j.find("\"rejected\": {", j.find("\"vision\""));
+  ASSERT_NE(rb, std::string::npos);
+  const std::string rejected = j.substr(rb, j.find('}', rb) - rb);
+  std::smatch m;
+  for (auto it = rejected.cbegin(); std::regex_search(it, rejected.cend(), m, std::regex(": ([0-9]+)")); it = m[0].second)
+    outcomes += std::stod(m[1]);
+  EXPECT_EQ(outcomes, frames);
+
+  const double land = value(j, "\"over_textured_land\"", "frames");
+  EXPECT_GE(land, 1000.0);  // most of the survey
+  EXPECT_GE(value(j, "\"over_textured_land\"", "availability"), 0.90);
+  EXPECT_GE(value(j, "\"featureless\"", "frames"), 100.0);  // the lake, forest and cloud are flown over
+  EXPECT_EQ(value(j, "\"featureless\"", "accepted"), 0.0);
+  EXPECT_LE(value(j, "\"fix_error\"", "sigma_h_m"), 3.0);
+  EXPECT_LE(value(j, "\"fix_error\"", "max_h_m"), 5.0);
+  EXPECT_GE(value(j, "\"filter\"", "fused"), 1000.0);
+  EXPECT_LE(value(j, "\"aiding\"", "drms_m"), 5.0);  // mag + vision over the hour after the GNSS loss
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace magvis
