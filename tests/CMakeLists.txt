@@ -165,6 +165,12 @@ set_tests_properties(app_demo_short_stand_in PROPERTIES LABELS integration
 
 # `magvis run` replays a simulated flight: in-flight calibration on the box,
 # the level fixed against the map, then magnetometer-only navigation.
+# `magvis run --vision`: the flight's camera frames re-rendered from its truth
+# and located; after --fixes-until the camera's fixes replace the recorded ones.
+add_test(NAME app_run_vision
+  COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/run_v.h5 --duration 240 -q >/dev/null && $<TARGET_FILE:magvis> run ${SIM_CLI_DIR}/run_v.h5 --vision --no-mag --fixes-until 60 -o ${SIM_CLI_DIR}/run_v_out && test `wc -l < ${SIM_CLI_DIR}/run_v_out/vision.csv` -eq 241 && grep -q '\"vision\": {' ${SIM_CLI_DIR}/run_v_out/summary.json && echo files-ok")
+set_tests_properties(app_run_vision PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "vision: 240 frames, [0-9]+ fixes accepted.*fix error 1-sigma 0\\.[0-9]+ m per axis.*the filter fused [1-9][0-9]+, gated 0.*not used.*files-ok")
 add_test(NAME app_run_replays_a_simulated_flight
   COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${DEFAULT_SCENARIO} -o ${SIM_CLI_DIR}/run.h5 --duration 900 -q >/dev/null && $<TARGET_FILE:magvis> run ${SIM_CLI_DIR}/run.h5 --calibrate 284.1:718.1 --mag-from 718.1 --fixes-until 718.1 -o ${SIM_CLI_DIR}/run_out && test -s ${SIM_CLI_DIR}/run_out/summary.json && echo files-ok")
 set_tests_properties(app_run_replays_a_simulated_flight PROPERTIES LABELS integration

@@ -27,9 +27,12 @@
 #include "magvis/io/solution_writer.hpp"
 #include "magvis/io/tl_coefficients.hpp"
 #include "magvis/mag/tolles_lawson.hpp"
+#include "magvis/sim/flight_simulator.hpp"
+#include "magvis/vision/fix_worker.hpp"
 #include "run_eval.hpp"
 #include "run_flat.hpp"
 #include "subcommands.hpp"
+#include "vision_eval.hpp"
 
 namespace magvis::app {
 
@@ -43,7 +46,7 @@ struct RunArgs {
   std::string flight, out = "magvis-run", map, tl, calibrate;
   double fixes_until_s = -1.0;  // < 0: fixes throughout
   double mag_from_s = 0.0;
-  bool no_fixes = false, no_mag = false, no_baro = false;
+  bool no_fixes = false, no_mag = false, no_baro = false, vision = false;
   std::string mode = "auto";
   FlatRunOptions flat;  // the options only flat files use
 };
@@ -63,6 +66,7 @@ void run(const RunArgs& a) {
     fail("--mode " + a.mode + ": expected auto, closed, open or magnav");
   if (io::isFlatInsFlight(a.flight)) {
     if (a.mode == "closed") fail(a.flight + ": a flat flight has only an INS solution, no raw IMU: --mode open or magnav");
+    if (a.vision) fail(a.flight + ": --vision needs a magvis-flight file (its scenario and truth render the frames)");
     if (!a.tl.empty() || !a.calibrate.empty() || a.fixes_until_s >= 0.0 || a.mag_from_s > 0.0)
       fail(a.flight + ": --tl, --calibrate, --fixes-until and --mag-from apply to magvis-flight files; give a compensated "
                       "scalar with --mag");
@@ -172,6 +176,35 @@ void run(const RunArgs& a) {
   double crlb_sum2 = 0.0;
   std::size_t crlb_n = 0, crlb_truth = 0;
 
+  // Vision (--vision): the flight's own camera re-renders each frame from the
+  // recorded truth at its exposure time (the simulator's renderer and seed, so
+  // the frames are those of the simulation), and the frame goes through the
+  // vision pipeline with the filter's prior at that time. Position fixes
+  // recorded in the file stand for GNSS until --fixes-until; after it the
+  // camera's fixes take their place.
+  std::unique_ptr<sim::SimulationWorld> vworld;
+  std::shared_ptr<const vision::LandmarkStore> vlandmarks;
+  std::unique_ptr<vision::FixWorker> vworker;
+  VisionStats vstats;
+  VisionLog vlog;
+  std::int64_t cam_period_ns = 0;
+  std::size_t vtruth = 0;
+  std::uint64_t frame_index = 0, recorded_fixes_dropped = 0;
+  if (a.vision) {
+    if (a.no_fixes) fail("--vision and --no-fixes: the vision fixes are position fixes");
+    sim::Scenario sc = f.scenario;
+    sc.camera.enabled = true;
+    if (!(sc.camera.rate_Hz > 0.0)) fail(a.flight + ": the scenario's camera.rate_Hz is " + std::to_string(sc.camera.rate_Hz));
+    auto w = sim::buildWorld(sc, map, *field, map_source);
+    if (!w) fail(a.flight + ": the flight's camera cannot be rebuilt: " + w.error().message);
+    vworld = std::make_unique<sim::SimulationWorld>(std::move(*w));
+    const vision::FixOptions fo;
+    vlandmarks = std::make_shared<const vision::LandmarkStore>(vworld->camera->reference(), fo.detector);
+    vworker = std::make_unique<vision::FixWorker>(vision::FixEstimator(vworld->camera->camera(), vlandmarks, fo));
+    cam_period_ns = Time::fromSeconds(1.0 / sc.camera.rate_Hz).nanoseconds();
+    if (auto r = vlog.open(a.out + "/vision.csv"); !r) fail(r.error().message);
+  }
+
   std::size_t next_truth = 0;
   double engine_s = 0.0;  // time spent in the filter's engine alone
   const auto order = io::mergeInTimeOrder(f);
@@ -187,12 +220,12 @@ void run(const RunArgs& a) {
     const double t = r.t.seconds();
     if (fixes_on && a.fixes_until_s >= 0.0 && t > a.fixes_until_s) {
       fixes_on = false;
-      e.setAids(mag_on, false, !a.no_baro);
+      e.setAids(mag_on, a.vision, !a.no_baro);  // with --vision the engine keeps taking (the camera's) fixes
       ins_only.setAids(false, false, !a.no_baro);
     }
     if (!mag_on && !a.no_mag && t >= a.mag_from_s) {
       mag_on = true;
-      e.setAids(true, fixes_on, !a.no_baro);
+      e.setAids(true, fixes_on || a.vision, !a.no_baro);
     }
     using K = io::RecordedSample::Kind;
     const auto mag_reached = [&] {
@@ -248,6 +281,11 @@ void run(const RunArgs& a) {
         }
         break;
       case K::kFix: {
+        if (a.vision && !fixes_on) {  // GNSS lost: the camera's fixes instead
+          ++recorded_fixes_dropped;
+          ins_only.push(f.fixes[r.index]);
+          break;
+        }
         const auto tf = std::chrono::steady_clock::now();
         e.push(f.fixes[r.index]);
         engine_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
@@ -274,6 +312,46 @@ void run(const RunArgs& a) {
                          ie.horizontal());
       }
     }
+    if (vworker && r.kind == K::kImu && r.t.nanoseconds() % cam_period_ns == 0) {
+      while (vtruth < f.truth.size() && f.truth[vtruth].t < r.t) ++vtruth;
+      if (vtruth >= f.truth.size() || f.truth[vtruth].t != r.t)
+        fail(a.flight + ": no truth at the camera exposure t = " + r.t.toString() +
+             ": --vision needs the truth at the camera's times (truth_rate_Hz a multiple of camera.rate_Hz)");
+      const ins::NavState truth = truthState(f.truth[vtruth]);
+      const engine::Navigator& nav = e.navigator();
+      vision::PosePrior prior;
+      prior.lla = nav.state().lla;
+      prior.cov_ned_m2 = nav.P().block<3, 3>(filter::st::kPos.idx, filter::st::kPos.idx);
+      prior.C_n_b = nav.state().C_n_b();
+      prior.cov_tilt_rad2 = nav.P().block<3, 3>(filter::st::kAtt.idx, filter::st::kAtt.idx);
+      auto scene = std::make_shared<FrameScene>();
+      const sim::FrameRenderer* rend = vworld->camera.get();
+      const std::uint64_t index = frame_index++;
+      const vision::FixResult res = vworker
+                                        ->submit(
+                                            [rend, truth, index, scene] {
+                                              sim::RenderedFrame fr = rend->render(truth, index);
+                                              *scene = FrameScene{true, fr.agl_m, fr.land_fraction, fr.cloud_fraction};
+                                              return std::move(fr.image);
+                                            },
+                                            r.t, prior)
+                                        .get();
+      vstats.add(res, *scene, &truth.lla);
+      vlog.add(r.t, res, *scene, &truth.lla);
+      if (res.accepted()) {
+        if (fixes_on) {
+          vstats.notOffered();  // GNSS (the recorded fixes) still in use
+        } else {
+          const std::uint64_t before = e.accounting().count(engine::Sensor::kPositionFix, engine::Outcome::kFused);
+          const auto tf = std::chrono::steady_clock::now();
+          e.push(res.fix);
+          engine_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
+          const bool fused = e.accounting().count(engine::Sensor::kPositionFix, engine::Outcome::kFused) > before;
+          vstats.engineOutcome(fused);
+          if (fused && crlb) crlb->positionFix(res.fix.cov_ned_m2);
+        }
+      }
+    }
   }
   const double wall = engine_s;
   const double crlb_drms = crlb_n ? std::sqrt(crlb_sum2 / static_cast<double>(crlb_n)) : std::nan("");
@@ -287,6 +365,11 @@ void run(const RunArgs& a) {
   std::printf("processed in  %.2f s (%.0fx real time; the engine alone, without the INS-only and CRLB references)\n",
               wall, duration / wall);
   printAccounting(acc);
+  if (vworker) {
+    vstats.print();
+    std::printf("vision: %llu recorded position fixes after --fixes-until not used (the camera's fixes instead)\n",
+                static_cast<unsigned long long>(recorded_fixes_dropped));
+  }
   std::printf("accuracy      DRMS %.2f m, CEP50 %.2f m, CEP95 %.2f m, max %.2f m, final %.2f m, NEES(9) %.2f\n"
               "              INS alone DRMS %.2f m; CRLB DRMS %s m\n",
               ev.errors.drms(), ev.errors.cep(50), ev.errors.cep(95), ev.errors.max(), ev.errors.final(),
@@ -295,8 +378,11 @@ void run(const RunArgs& a) {
   j << "{\n  \"flight\": \"" << a.flight << "\",\n" << evaluationJson(ev, acc, "  ")
     << ",\n  \"ins_drms_m\": " << jsonNumber(ins_errors.drms()) << ",\n  \"crlb_drms_m\": " << jsonNumber(crlb_drms)
     << ",\n  \"duration_s\": " << jsonNumber(duration)
-    << ",\n  \"wall_s\": " << jsonNumber(wall) << ",\n  \"realtime_factor\": " << jsonNumber(duration / wall)
-    << "\n}\n";
+    << ",\n  \"wall_s\": " << jsonNumber(wall) << ",\n  \"realtime_factor\": " << jsonNumber(duration / wall);
+  if (vworker)
+    j << ",\n  \"vision\": {\n" << vstats.json("    ") << ",\n    \"recorded_fixes_not_used\": " << recorded_fixes_dropped
+      << "\n  }";
+  j << "\n}\n";
   if (!j) fail(a.out + "/summary.json: write failed");
   std::printf("wrote %s/summary.json, %s/solution.h5 (%zu solutions), solution.csv, errors.csv, innovations.csv,\n"
               "truth.csv and map.csv; plot them with `magvis report %s`\n",
@@ -336,6 +422,10 @@ void addRun(CLI::App& app) {
   cmd->add_option("--fixes-until", a->fixes_until_s, "Stop using position fixes after this time [s] (GNSS loss)");
   cmd->add_option("--mag-from", a->mag_from_s, "Start using the magnetometer at this time [s]");
   cmd->add_flag("--no-fixes", a->no_fixes, "Do not use position fixes");
+  cmd->add_flag("--vision", a->vision,
+                "magvis-flight files: re-render the flight's camera frames from its truth (its scenario's camera\n"
+                "and imagery) and run them through the vision pipeline; their fixes replace the recorded ones\n"
+                "after --fixes-until (OUT/vision.csv, a `vision` object in OUT/summary.json)");
   cmd->add_flag("--no-mag", a->no_mag, "Do not use the magnetometer");
   cmd->add_flag("--no-baro", a->no_baro, "Do not use the barometer");
   cmd->add_option("--mag", a->flat.mag, "Flat files: the compensated scalar magnetometer dataset")->capture_default_str();
