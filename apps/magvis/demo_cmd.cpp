@@ -213,40 +213,11 @@ class DemoSink : public sim::SimulationSink {
   void cameraExposure(const CameraFrameInfo& f, const ins::NavState& truth) override {
     if (!worker_) return;
     Lane& l = lanes_[0];
-    const engine::Navigator& nav = l.engine->navigator();
-    vision::PosePrior prior;
-    prior.lla = nav.state().lla;
-    prior.cov_ned_m2 = nav.P().block<3, 3>(filter::st::kPos.idx, filter::st::kPos.idx);
-    prior.C_n_b = nav.state().C_n_b();
-    prior.cov_tilt_rad2 = nav.P().block<3, 3>(filter::st::kAtt.idx, filter::st::kAtt.idx);
-    auto scene = std::make_shared<FrameScene>();
-    auto render_s = std::make_shared<double>(0.0);
-    const sim::FrameRenderer* r = w_.camera.get();
-    const std::uint64_t index = f.seq;
-    auto fut = worker_->submit(
-        [r, truth, index, scene, render_s] {
-          const auto t0 = std::chrono::steady_clock::now();
-          sim::RenderedFrame fr = r->render(truth, index);
-          *render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          scene->known = true;
-          scene->agl_m = fr.agl_m;
-          scene->land_fraction = fr.land_fraction;
-          scene->cloud_fraction = fr.cloud_fraction;
-          return std::move(fr.image);
-        },
-        f.t, prior);
-    const vision::FixResult res = fut.get();
-    vision_.add(res, *scene, &truth.lla, *render_s);
-    vision_log_.add(f.t, res, *scene, &truth.lla);
-    if (!res.accepted()) return;
-    if (!lost_) {
-      vision_.notOffered();  // GNSS still available
-      return;
-    }
-    const std::uint64_t before = l.engine->accounting().count(engine::Sensor::kPositionFix, engine::Outcome::kFused);
-    l.engine->push(res.fix);
-    const bool fused = l.engine->accounting().count(engine::Sensor::kPositionFix, engine::Outcome::kFused) > before;
-    vision_.engineOutcome(fused);
+    const vision::PosePrior prior = priorOf(l.engine->navigator());
+    const vision::FixResult res =
+        locateRendered(*worker_, *w_.camera, truth, f.seq, f.t, prior, vision_, vision_log_);
+    // Before the GNSS loss the frames are scored, not fused (GNSS is in use).
+    const bool fused = offerFix(*l.engine, res, lost_, vision_);
     if (fused && l.crlb) l.crlb->positionFix(res.fix.cov_ned_m2);
   }
 

@@ -318,39 +318,13 @@ void run(const RunArgs& a) {
         fail(a.flight + ": no truth at the camera exposure t = " + r.t.toString() +
              ": --vision needs the truth at the camera's times (truth_rate_Hz a multiple of camera.rate_Hz)");
       const ins::NavState truth = truthState(f.truth[vtruth]);
-      const engine::Navigator& nav = e.navigator();
-      vision::PosePrior prior;
-      prior.lla = nav.state().lla;
-      prior.cov_ned_m2 = nav.P().block<3, 3>(filter::st::kPos.idx, filter::st::kPos.idx);
-      prior.C_n_b = nav.state().C_n_b();
-      prior.cov_tilt_rad2 = nav.P().block<3, 3>(filter::st::kAtt.idx, filter::st::kAtt.idx);
-      auto scene = std::make_shared<FrameScene>();
-      const sim::FrameRenderer* rend = vworld->camera.get();
-      const std::uint64_t index = frame_index++;
-      const vision::FixResult res = vworker
-                                        ->submit(
-                                            [rend, truth, index, scene] {
-                                              sim::RenderedFrame fr = rend->render(truth, index);
-                                              *scene = FrameScene{true, fr.agl_m, fr.land_fraction, fr.cloud_fraction};
-                                              return std::move(fr.image);
-                                            },
-                                            r.t, prior)
-                                        .get();
-      vstats.add(res, *scene, &truth.lla);
-      vlog.add(r.t, res, *scene, &truth.lla);
-      if (res.accepted()) {
-        if (fixes_on) {
-          vstats.notOffered();  // GNSS (the recorded fixes) still in use
-        } else {
-          const std::uint64_t before = e.accounting().count(engine::Sensor::kPositionFix, engine::Outcome::kFused);
-          const auto tf = std::chrono::steady_clock::now();
-          e.push(res.fix);
-          engine_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
-          const bool fused = e.accounting().count(engine::Sensor::kPositionFix, engine::Outcome::kFused) > before;
-          vstats.engineOutcome(fused);
-          if (fused && crlb) crlb->positionFix(res.fix.cov_ned_m2);
-        }
-      }
+      const vision::PosePrior prior = priorOf(e.navigator());
+      const vision::FixResult res =
+          locateRendered(*vworker, *vworld->camera, truth, frame_index++, r.t, prior, vstats, vlog);
+      const auto tf = std::chrono::steady_clock::now();
+      const bool fused = offerFix(e, res, !fixes_on, vstats);  // while the recorded fixes (GNSS) last: scored only
+      engine_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
+      if (fused && crlb) crlb->positionFix(res.fix.cov_ned_m2);
     }
   }
   const double wall = engine_s;

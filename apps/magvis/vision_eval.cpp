@@ -1,6 +1,8 @@
 #include "vision_eval.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <memory>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -45,14 +47,23 @@ void VisionLog::add(Time t, const vision::FixResult& r, const FrameScene& scene,
        << ',' << n(sd.z()) << ',' << n(r.processing_s * 1e3) << '\n';
 }
 
-void VisionStats::add(const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth, double render_s) {
+vision::PosePrior priorOf(const engine::Navigator& nav) {
+  vision::PosePrior prior;
+  prior.lla = nav.state().lla;
+  prior.cov_ned_m2 = nav.P().block<3, 3>(filter::st::kPos.idx, filter::st::kPos.idx);
+  prior.C_n_b = nav.state().C_n_b();
+  prior.cov_tilt_rad2 = nav.P().block<3, 3>(filter::st::kAtt.idx, filter::st::kAtt.idx);
+  return prior;
+}
+
+void VisionStats::add(const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth) {
   ++frames_;
   ++outcomes_[static_cast<std::size_t>(r.outcome)];
   // Frames declined before any image work (out of the height band, prior too
   // wide) say nothing about the pipeline's speed.
   if (r.outcome != vision::FixOutcome::kAltitudeRange && r.outcome != vision::FixOutcome::kPriorTooWide)
     processing_s_.push_back(r.processing_s);
-  if (render_s >= 0.0) render_s_.push_back(render_s);
+  if (scene.render_s >= 0.0) render_s_.push_back(scene.render_s);
   const bool in_band = scene.known && scene.agl_m >= band_lo_m && scene.agl_m <= band_hi_m;
   if (in_band && scene.land_fraction >= land_min) {
     ++land_frames_;
@@ -127,6 +138,43 @@ void VisionStats::print() const {
                                   static_cast<unsigned long long>(outcomes_[k]));
   std::printf("; the filter fused %llu, gated %llu\n", static_cast<unsigned long long>(fused_),
               static_cast<unsigned long long>(filter_rejected_));
+}
+
+vision::FixResult locateRendered(vision::FixWorker& worker, const sim::FrameRenderer& renderer,
+                                 const ins::NavState& truth, std::uint64_t index, Time exposure,
+                                 const vision::PosePrior& prior, VisionStats& stats, VisionLog& log) {
+  auto scene = std::make_shared<FrameScene>();
+  const sim::FrameRenderer* r = &renderer;
+  const vision::FixResult res = worker
+                                    .submit(
+                                        [r, truth, index, scene] {
+                                          const auto t0 = std::chrono::steady_clock::now();
+                                          sim::RenderedFrame fr = r->render(truth, index);
+                                          *scene = FrameScene{true, fr.agl_m, fr.land_fraction, fr.cloud_fraction,
+                                                              std::chrono::duration<double>(
+                                                                  std::chrono::steady_clock::now() - t0)
+                                                                  .count()};
+                                          return std::move(fr.image);
+                                        },
+                                        exposure, prior)
+                                    .get();
+  stats.add(res, *scene, &truth.lla);
+  log.add(exposure, res, *scene, &truth.lla);
+  return res;
+}
+
+bool offerFix(engine::Engine& e, const vision::FixResult& r, bool offer, VisionStats& stats) {
+  if (!r.accepted()) return false;
+  if (!offer) {
+    stats.notOffered();
+    return false;
+  }
+  const auto fused_count = [&] { return e.accounting().count(engine::Sensor::kPositionFix, engine::Outcome::kFused); };
+  const std::uint64_t before = fused_count();
+  e.push(r.fix);
+  const bool fused = fused_count() > before;
+  stats.engineOutcome(fused);
+  return fused;
 }
 
 }  // namespace magvis::app

@@ -10,10 +10,18 @@
 #include <vector>
 
 #include "magvis/core/result.hpp"
+#include "magvis/engine/engine.hpp"
+#include "magvis/engine/navigator.hpp"
+#include "magvis/sim/camera_sim.hpp"
+#include "magvis/vision/fix_worker.hpp"
 #include "magvis/geo/wgs84.hpp"
 #include "magvis/vision/fix_estimator.hpp"
 
 namespace magvis::app {
+
+/// The navigator's belief as the vision prior: position and attitude with
+/// their covariance blocks.
+vision::PosePrior priorOf(const engine::Navigator& nav);
 
 /// What a frame sees, as far as known (the simulator knows; a recorded
 /// flight may not: then only the outcome and timing are counted).
@@ -22,6 +30,7 @@ struct FrameScene {
   double agl_m = 0.0;
   double land_fraction = 0.0;   ///< textured ground in the reference (fields, roads, towns)
   double cloud_fraction = 0.0;
+  double render_s = -1.0;       ///< time the simulator took to render it [s] (< 0: not rendered)
 };
 
 /// OUT/vision.csv: one row per frame — `t_s outcome agl_m land_fraction
@@ -47,7 +56,7 @@ class VisionStats {
   double land_min = 0.9, featureless_max = 0.1, band_lo_m = 285.0, band_hi_m = 1050.0;
 
   /// One processed frame; `truth` is the true aircraft position (nullptr: unknown).
-  void add(const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth, double render_s = -1.0);
+  void add(const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth);
   /// The engine's verdict on an accepted fix: fused, or rejected by its gate.
   void engineOutcome(bool fused) { ++(fused ? fused_ : filter_rejected_); }
   /// An accepted fix not offered to the filter (e.g. GNSS still available).
@@ -86,5 +95,16 @@ class VisionStats {
   std::uint64_t n_err_ = 0;
   std::vector<double> processing_s_, render_s_;
 };
+
+/// One simulated camera frame: rendered from the truth on the worker's thread,
+/// located there with `prior`, then scored in `stats` and `log`. Waits for the
+/// result (a replay without a delayed-measurement path fuses in time order).
+vision::FixResult locateRendered(vision::FixWorker& worker, const sim::FrameRenderer& renderer,
+                                 const ins::NavState& truth, std::uint64_t index, Time exposure,
+                                 const vision::PosePrior& prior, VisionStats& stats, VisionLog& log);
+
+/// Offers an accepted fix to the engine and scores the engine's verdict;
+/// `offer` false (GNSS still in use): counted as not offered. True when fused.
+bool offerFix(engine::Engine& e, const vision::FixResult& r, bool offer, VisionStats& stats);
 
 }  // namespace magvis::app

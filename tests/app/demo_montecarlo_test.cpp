@@ -21,13 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 // "lane": {... "key": value ...} in montecarlo.json; NaN when absent.
 double laneValue(const std::string& json, const std::string& lane, const std::string& key) {
   std::smatch m;
@@ -48,7 +41,7 @@ MonteCarlo fly(int runs, const std::string& extra) {
   EXPECT_EQ(r.status, 0) << r.output;
   std::printf("%s\n", r.output.substr(r.output.find("Monte Carlo") == std::string::npos ? 0 : r.output.find("Monte Carlo")).c_str());
   MonteCarlo mc;
-  mc.json = slurp(dir + "/montecarlo.json");
+  mc.json = test::slurp(dir + "/montecarlo.json");
   std::smatch m;
   if (std::regex_search(mc.json, m, std::regex("\"anees_bounds\": \\[([-0-9.e+]+), ([-0-9.e+]+)\\]"))) {
     mc.lo = std::stod(m[1]);

@@ -22,13 +22,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 // The first number after "key": following `after` in the text; NaN when absent.
 double value(const std::string& json, const std::string& after, const std::string& key) {
   const std::size_t at = json.find(after);
@@ -45,7 +38,7 @@ TEST(DemoVision, HourMeetsTheAcceptance) {
   ASSERT_EQ(r.status, 0) << r.output;
   const std::size_t v = r.output.find("vision:");
   std::printf("%s\n", r.output.substr(v == std::string::npos ? 0 : v).c_str());
-  const std::string j = slurp(dir + "/summary.json");
+  const std::string j = test::slurp(dir + "/summary.json");
   ASSERT_NE(j.find("\"aiding\": \"mag + vision\""), std::string::npos) << j;
 
   const double frames = value(j, "\"vision\"", "frames");

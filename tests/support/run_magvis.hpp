@@ -4,6 +4,8 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #ifndef MAGVIS_EXE
@@ -11,6 +13,14 @@
 #endif
 
 namespace magvis::test {
+
+/// The whole content of a file (empty if it cannot be read).
+inline std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
 
 struct Command {
   int status = -1;

@@ -276,60 +276,44 @@ Result<void> H5File::writeStringAttribute(const std::string& object, const std::
   return {};
 }
 
-Result<void> H5File::write(const std::string& dataset, const H5Array& a) {
-  const std::string where = path_ + ": dataset '" + dataset + "'";
+namespace {
+// Creates `dataset` (intermediate groups too) of the given shape and file type
+// and writes `data` (mem_type, row-major); `compress`: chunked and deflated.
+Result<void> createAndWrite(hid_t file, const std::string& where, const std::string& dataset,
+                            const std::vector<std::size_t>& shape, std::size_t count, hid_t file_type, hid_t mem_type,
+                            const void* data, bool compress) {
   std::size_t expect = 1;
-  for (std::size_t n : a.dims) expect *= n;
-  if (expect != a.data.size()) {
-    return Error{where + ": " + std::to_string(a.data.size()) + " values do not fill the shape"};
-  }
+  for (std::size_t n : shape) expect *= n;
+  if (expect != count) return Error{where + ": " + std::to_string(count) + " values do not fill the shape"};
   Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
   H5Pset_create_intermediate_group(lcpl.get(), 1);
-  std::vector<hsize_t> dims(a.dims.begin(), a.dims.end());
-  Handle s(a.dims.empty() ? H5Screate(H5S_SCALAR)
-                          : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+  std::vector<hsize_t> dims(shape.begin(), shape.end());
+  Handle s(shape.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
            H5Sclose);
-  if (!createParents(static_cast<hid_t>(id_), dataset)) return Error{where + ": cannot create its groups"};
+  if (!createParents(file, dataset)) return Error{where + ": cannot create its groups"};
   Handle dcpl(untimedDatasetPlist(), H5Pclose);
-  Handle d(H5Dcreate2(static_cast<hid_t>(id_), dataset.c_str(), H5T_IEEE_F64LE, s.get(), lcpl.get(),
-                      dcpl.get(), H5P_DEFAULT),
-           H5Dclose);
-  if (!d.valid()) return Error{where + " cannot be created"};
-  if (H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0) {
-    return Error{where + ": write failed"};
-  }
-  return {};
-}
-
-Result<void> H5File::writeBytes(const std::string& dataset, const H5Bytes& a) {
-  const std::string where = path_ + ": dataset '" + dataset + "'";
-  std::size_t expect = 1;
-  for (std::size_t n : a.dims) expect *= n;
-  if (expect != a.data.size()) {
-    return Error{where + ": " + std::to_string(a.data.size()) + " values do not fill the shape"};
-  }
-  Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
-  H5Pset_create_intermediate_group(lcpl.get(), 1);
-  std::vector<hsize_t> dims(a.dims.begin(), a.dims.end());
-  Handle s(a.dims.empty() ? H5Screate(H5S_SCALAR)
-                          : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-           H5Sclose);
-  if (!createParents(static_cast<hid_t>(id_), dataset)) return Error{where + ": cannot create its groups"};
-  Handle dcpl(untimedDatasetPlist(), H5Pclose);
-  if (a.data.size() > 4096 && !dims.empty() && dims[0] > 0) {
+  if (compress && count > 4096 && !dims.empty() && dims[0] > 0) {
     std::vector<hsize_t> chunk(dims);
-    chunk[0] = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, 65536 / std::max<hsize_t>(1, a.data.size() / dims[0])));
+    chunk[0] = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, 65536 / std::max<hsize_t>(1, count / dims[0])));
     H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
     H5Pset_deflate(dcpl.get(), 4);
   }
-  Handle d(H5Dcreate2(static_cast<hid_t>(id_), dataset.c_str(), H5T_STD_U8LE, s.get(), lcpl.get(), dcpl.get(),
-                      H5P_DEFAULT),
-           H5Dclose);
+  Handle d(H5Dcreate2(file, dataset.c_str(), file_type, s.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT), H5Dclose);
   if (!d.valid()) return Error{where + " cannot be created"};
-  if (!a.data.empty() && H5Dwrite(d.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0) {
+  if (count > 0 && H5Dwrite(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     return Error{where + ": write failed"};
-  }
   return {};
+}
+}  // namespace
+
+Result<void> H5File::write(const std::string& dataset, const H5Array& a) {
+  return createAndWrite(static_cast<hid_t>(id_), path_ + ": dataset '" + dataset + "'", dataset, a.dims, a.data.size(),
+                        H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, a.data.data(), false);
+}
+
+Result<void> H5File::writeBytes(const std::string& dataset, const H5Bytes& a) {
+  return createAndWrite(static_cast<hid_t>(id_), path_ + ": dataset '" + dataset + "'", dataset, a.dims, a.data.size(),
+                        H5T_STD_U8LE, H5T_NATIVE_UINT8, a.data.data(), true);
 }
 
 Result<H5Bytes> H5File::readBytes(const std::string& dataset) const {

@@ -170,6 +170,34 @@ FixOutcome planWindow(const Camera& cam, const GeoReference& geo, const FixOptio
   return FixOutcome::kAccepted;
 }
 
+// Normal equations of the weighted reprojection residuals of the inliers at
+// the pose (R = C_c_n, c) with respect to (δθ, c): C_n_c = exp([δθ×]) Ĉ_n_c,
+// x_c = Ĉ_c_n (I − [δθ×])(X − c), residuals on undistorted pixels, weight
+// 1/(var_i · scale). Adds into H and g; returns Σ w r², or NaN when a point is
+// behind the camera.
+double normalEquations(const Intrinsics& K, const std::vector<cv::Point3d>& obj, const std::vector<Vec2>& obs,
+                       const std::vector<double>& var, double scale, const Mat3& R, const Vec3& c,
+                       Eigen::Matrix<double, 6, 6>& H, Eigen::Matrix<double, 6, 1>& g) {
+  double rr = 0.0;
+  for (std::size_t i = 0; i < obj.size(); ++i) {
+    const Vec3 dn = Vec3(obj[i].x, obj[i].y, obj[i].z) - c;
+    const Vec3 xc = R * dn;
+    if (!(xc.z() > 0.0)) return std::nan("");
+    const double iz = 1.0 / xc.z();
+    Eigen::Matrix<double, 2, 3> dp;
+    dp << K.fx * iz, 0.0, -K.fx * xc.x() * iz * iz, 0.0, K.fy * iz, -K.fy * xc.y() * iz * iz;
+    Eigen::Matrix<double, 2, 6> J;
+    J.leftCols<3>() = dp * R * geo::skew(dn);
+    J.rightCols<3>() = -dp * R;
+    const Vec2 r = obs[i] - Vec2(K.fx * xc.x() * iz + K.cx, K.fy * xc.y() * iz + K.cy);
+    const double w = 1.0 / (var[i] * scale);
+    rr += w * r.squaredNorm();
+    H.noalias() += w * J.transpose() * J;
+    g.noalias() += w * J.transpose() * r;
+  }
+  return rr;
+}
+
 Mat3 toEigen(const cv::Mat& m) {
   Mat3 r;
   for (int i = 0; i < 3; ++i)
@@ -487,23 +515,8 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
   for (int iter = 0; iter < 4; ++iter) {
     H.setZero();
     Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
-    rr = 0.0;
-    for (std::size_t i = 0; i < obj_in.size(); ++i) {
-      const Vec3 dn = Vec3(obj_in[i].x, obj_in[i].y, obj_in[i].z) - c;
-      const Vec3 xc = R * dn;
-      if (!(xc.z() > 0.0)) return finish(FixOutcome::kPnpFailed);
-      const double iz = 1.0 / xc.z();
-      Eigen::Matrix<double, 2, 3> dp;
-      dp << K.fx * iz, 0.0, -K.fx * xc.x() * iz * iz, 0.0, K.fy * iz, -K.fy * xc.y() * iz * iz;
-      Eigen::Matrix<double, 2, 6> J;
-      J.leftCols<3>() = dp * R * geo::skew(dn);
-      J.rightCols<3>() = -dp * R;
-      const Vec2 r = obs[i] - Vec2(K.fx * xc.x() * iz + K.cx, K.fy * xc.y() * iz + K.cy);
-      const double w = 1.0 / var_in[i];
-      rr += w * r.squaredNorm();
-      H.noalias() += w * J.transpose() * J;
-      g.noalias() += w * J.transpose() * r;
-    }
+    rr = normalEquations(K, obj_in, obs, var_in, 1.0, R, c, H, g);
+    if (!std::isfinite(rr)) return finish(FixOutcome::kPnpFailed);
     if (iter == 3) break;  // H and rr at the final pose, for the covariance
     const Eigen::Matrix<double, 6, 1> dx = H.ldlt().solve(g);
     if (!dx.allFinite()) return finish(FixOutcome::kPnpFailed);
@@ -573,21 +586,7 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
     for (int iter = 0; iter < 4; ++iter) {
       Hm.setZero();
       Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
-      for (std::size_t i = 0; i < obj_in.size(); ++i) {
-        const Vec3 dn = Vec3(obj_in[i].x, obj_in[i].y, obj_in[i].z) - c;
-        const Vec3 xc = R * dn;
-        if (!(xc.z() > 0.0)) return finish(FixOutcome::kPnpFailed);
-        const double iz = 1.0 / xc.z();
-        Eigen::Matrix<double, 2, 3> dp;
-        dp << K.fx * iz, 0.0, -K.fx * xc.x() * iz * iz, 0.0, K.fy * iz, -K.fy * xc.y() * iz * iz;
-        Eigen::Matrix<double, 2, 6> J;
-        J.leftCols<3>() = dp * R * geo::skew(dn);
-        J.rightCols<3>() = -dp * R;
-        const Vec2 r = obs[i] - Vec2(K.fx * xc.x() * iz + K.cx, K.fy * xc.y() * iz + K.cy);
-        const double w = 1.0 / (var_in[i] * s2);
-        Hm.noalias() += w * J.transpose() * J;
-        g.noalias() += w * J.transpose() * r;
-      }
+      if (!std::isfinite(normalEquations(K, obj_in, obs, var_in, s2, R, c, Hm, g))) return finish(FixOutcome::kPnpFailed);
       const Vec3 r_p = geo::dcmToRotationVector(C_prior * R);  // C_prior (C_n_c)ᵀ, R = C_c_n
       Hm.topLeftCorner<3, 3>() += Lambda;
       g.head<3>() += Lambda * r_p;
