@@ -432,7 +432,7 @@ Result<ReportFiles> writeReport(const std::string& out_dir, const ReportOptions&
   if (!sol) return sol.error();
   if (sol->rows == 0) return Error{in("solution.csv") + ": no data rows after the header"};
 
-  std::optional<Table> truth, errors, innov, map;
+  std::optional<Table> truth, errors, innov, map, vis;
   if (present("truth.csv")) {
     auto t = readTable(in("truth.csv"), {{"t_s"}, {"lat_deg"}, {"lon_deg"}, {"h_m"}});
     if (!t) return t.error();
@@ -453,6 +453,11 @@ Result<ReportFiles> writeReport(const std::string& out_dir, const ReportOptions&
     auto t = readTable(in("innovations.csv"), {{"t_s"}, {"innovation_nT"}, {"sqrt_s_nT"}, {"accepted"}});
     if (!t) return t.error();
     innov = std::move(*t);
+  }
+  if (present("vision.csv")) {
+    auto t = readTable(in("vision.csv"), {{"t_s"}, {"accepted"}, {"lat_deg"}, {"lon_deg"}});
+    if (!t) return t.error();
+    vis = std::move(*t);
   }
   if (present("map.csv")) {
     auto t = readTable(in("map.csv"), {{"lat_deg"}, {"lon_deg"}, {"anomaly_nT"}});
@@ -566,6 +571,21 @@ Result<ReportFiles> writeReport(const std::string& out_dir, const ReportOptions&
                       " with lines dt 2 lw 2 lc rgb 'black' title 'truth'");
     items.push_back("'solution.csv' skip 1 using " + col(s, 2) + ":" + col(s, 1) +
                     " with lines lw 2 lc rgb '#e41a1c' title 'estimate'");
+    if (vis) {
+      // Camera frames where the filter was: fixes accepted, and frames
+      // rejected after image work (those declined on the prior alone — too
+      // high, prior too wide — are left out).
+      std::size_t acc = 0, rej = 0;
+      for (double v : (*vis)[1]) {
+        if (v == 1.0) ++acc;
+        if (v == 0.0) ++rej;
+      }
+      const std::string a = dollar(*vis, 1), u = "'vision.csv' skip 1 using (" + a + " == ";
+      items.push_back(u + "1 ? " + dollar(*vis, 3) + " : NaN):" + col(*vis, 2) +
+                      " with points pt 7 ps 0.5 lc rgb '#1a9850' title 'vision fix accepted (" + std::to_string(acc) + ")'");
+      items.push_back(u + "0 ? " + dollar(*vis, 3) + " : NaN):" + col(*vis, 2) +
+                      " with points pt 2 ps 0.6 lc rgb '#7b3294' title 'frame rejected (" + std::to_string(rej) + ")'");
+    }
     gp << "plot ";
     for (std::size_t i = 0; i < items.size(); ++i) gp << (i ? ", \\\n     " : "") << items[i];
     gp << '\n';

@@ -25,13 +25,14 @@ double percentile(std::vector<double> v, double p) {
 Result<void> VisionLog::open(const std::string& path) {
   out_.open(path);
   if (!out_) return Error{path + ": cannot be written"};
-  out_ << "t_s,outcome,agl_m,land_fraction,cloud_fraction,features,window_landmarks,matches,inliers,rms_px,tilt_deg,"
-          "err_n_m,err_e_m,err_d_m,sigma_n_m,sigma_e_m,sigma_d_m,processing_ms\n";
+  out_ << "t_s,outcome,accepted,lat_deg,lon_deg,agl_m,land_fraction,cloud_fraction,features,window_landmarks,matches,"
+          "inliers,rms_px,tilt_deg,err_n_m,err_e_m,err_d_m,sigma_n_m,sigma_e_m,sigma_d_m,processing_ms\n";
   out_.precision(10);
   return {};
 }
 
-void VisionLog::add(Time t, const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth) {
+void VisionLog::add(Time t, const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth,
+                    const geo::Lla& prior) {
   if (!out_.is_open()) return;
   const double nan = std::nan("");
   Vec3 e(nan, nan, nan), sd(nan, nan, nan);
@@ -40,8 +41,10 @@ void VisionLog::add(Time t, const vision::FixResult& r, const FrameScene& scene,
     sd = r.fix.cov_ned_m2.diagonal().cwiseSqrt();
   }
   const auto n = [](double v) { return jsonNumber(v); };
-  out_ << t.seconds() << ',' << vision::toString(r.outcome) << ',' << (scene.known ? n(scene.agl_m) : "nan") << ','
-       << (scene.known ? n(scene.land_fraction) : "nan") << ',' << (scene.known ? n(scene.cloud_fraction) : "nan") << ','
+  const bool declined = r.outcome == vision::FixOutcome::kAltitudeRange || r.outcome == vision::FixOutcome::kPriorTooWide;
+  out_ << t.seconds() << ',' << vision::toString(r.outcome) << ',' << (r.accepted() ? 1 : declined ? -1 : 0) << ','
+       << n(prior.lat_rad * 180.0 / 3.14159265358979323846) << ',' << n(prior.lon_rad * 180.0 / 3.14159265358979323846)
+       << ',' << (scene.known ? n(scene.agl_m) : "nan") << ',' << (scene.known ? n(scene.land_fraction) : "nan") << ',' << (scene.known ? n(scene.cloud_fraction) : "nan") << ','
        << r.features << ',' << r.window_landmarks << ',' << r.matches << ',' << r.inliers << ',' << n(r.rms_px) << ','
        << n(r.tilt_deg) << ',' << n(e.x()) << ',' << n(e.y()) << ',' << n(e.z()) << ',' << n(sd.x()) << ',' << n(sd.y())
        << ',' << n(sd.z()) << ',' << n(r.processing_s * 1e3) << '\n';
@@ -159,7 +162,7 @@ vision::FixResult locateRendered(vision::FixWorker& worker, const sim::FrameRend
                                         exposure, prior)
                                     .get();
   stats.add(res, *scene, &truth.lla);
-  log.add(exposure, res, *scene, &truth.lla);
+  log.add(exposure, res, *scene, &truth.lla, prior.lla);
   return res;
 }
 

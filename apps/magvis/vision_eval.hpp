@@ -33,14 +33,17 @@ struct FrameScene {
   double render_s = -1.0;       ///< time the simulator took to render it [s] (< 0: not rendered)
 };
 
-/// OUT/vision.csv: one row per frame — `t_s outcome agl_m land_fraction
-/// cloud_fraction features window_landmarks matches inliers rms_px tilt_deg
-/// err_n_m err_e_m err_d_m sigma_n_m sigma_e_m sigma_d_m processing_ms`
-/// (errors against the truth, NaN when unknown or not accepted).
+/// OUT/vision.csv: one row per frame — `t_s outcome accepted lat_deg lon_deg
+/// agl_m land_fraction cloud_fraction features window_landmarks matches
+/// inliers rms_px tilt_deg err_n_m err_e_m err_d_m sigma_n_m sigma_e_m
+/// sigma_d_m processing_ms`: `accepted` 1, 0 (rejected after image work) or
+/// −1 (declined on the prior alone), the prior position at the exposure
+/// (where the frame was taken, as the filter saw it), errors against the
+/// truth (NaN when unknown or not accepted).
 class VisionLog {
  public:
   Result<void> open(const std::string& path);
-  void add(Time t, const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth);
+  void add(Time t, const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth, const geo::Lla& prior);
   bool isOpen() const { return out_.is_open(); }
 
  private:

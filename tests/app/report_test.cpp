@@ -401,6 +401,40 @@ TEST_F(ReportTest, TrackAloneWithoutMapAndWithoutCrlb) {
   EXPECT_TRUE(contains(gp, "unset colorbox"));
 }
 
+// vision.csv: accepted fixes and rejected frames are drawn on the track with
+// their counts; frames declined on the prior alone (accepted = -1) are not.
+TEST_F(ReportTest, DrawsTheVisionFixesOnTheTrack) {
+  REQUIRE_GNUPLOT();
+  writeAll();
+  {
+    std::ofstream f(path("vision.csv"));
+    f << "t_s,outcome,accepted,lat_deg,lon_deg,agl_m\n";
+    f.precision(10);
+    for (int i = 0; i < 60; ++i) {
+      const Row r = circle(i);
+      const int a = i < 10 ? -1 : (i % 7 == 0 ? 0 : 1);  // 10 declined, 7 rejected, 43 accepted
+      f << i << ',' << (a == 1 ? "accepted" : a == 0 ? "few_matches" : "altitude_range") << ',' << a << ',' << r.lat
+        << ',' << r.lon << ",300\n";
+    }
+  }
+  const auto r = writeReport(dir_.string());
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(pngSize(read("track.png")).png);
+  const std::string gp = read("report.gp");
+  EXPECT_TRUE(contains(gp, "vision fix accepted (43)")) << gp;
+  EXPECT_TRUE(contains(gp, "frame rejected (7)")) << gp;
+  EXPECT_TRUE(contains(gp, "'vision.csv' skip 1 using ($3 == 1 ? $5 : NaN):4")) << gp;
+}
+
+// A vision.csv without its position columns is refused, naming the file and column.
+TEST_F(ReportTest, RefusesAVisionLogWithoutPositions) {
+  writeSolution();
+  write("vision.csv", "t_s,outcome,accepted\n1,accepted,1\n");
+  const auto r = writeReport(dir_.string());
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(contains(r.error().message, "vision.csv: no column 'lat_deg'")) << r.error().message;
+}
+
 TEST_F(ReportTest, RefusesAMissingColumn) {
   write("solution.csv", "t_s,lat_deg,h_m\n0,45,300\n1,45.1,300\n");
   const auto r = writeReport(dir_.string(), kmlOnly());
