@@ -214,6 +214,7 @@ FixOutcome FixEstimator::screen(const PosePrior& prior) const {
 
 FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const PosePrior& prior) const {
   const auto t_start = std::chrono::steady_clock::now();
+  detail::cpuOnly();
   FixResult res;
   auto finish = [&](FixOutcome o) {
     res.outcome = o;

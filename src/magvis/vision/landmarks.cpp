@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <mutex>
+#include <opencv2/core/ocl.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "magvis/vision/detail/cv_features.hpp"
@@ -28,6 +30,12 @@ Result<DetectorKind> detectorFromString(const std::string& s) {
 }
 
 namespace detail {
+
+void cpuOnly() {
+  static std::once_flag once;
+  std::call_once(once, [] { cv::setNumThreads(0); });
+  cv::ocl::setUseOpenCL(false);  // per thread in OpenCV
+}
 
 cv::Ptr<cv::Feature2D> makeFeature2D(const DetectorOptions& o, int n) {
   switch (o.kind) {
@@ -91,6 +99,7 @@ int effectiveBorder(const DetectorOptions& o) {
 }  // namespace
 
 LandmarkTile buildTile(const ReferenceImagery& ref, int tr, int tc, const DetectorOptions& o) {
+  detail::cpuOnly();
   LandmarkTile t;
   t.tr = tr;
   t.tc = tc;

@@ -11,6 +11,14 @@ namespace magvis::vision::detail {
 constexpr int kOrbEdgeThreshold = 31;  ///< [pixels of each pyramid level]
 constexpr int kOrbPatchSize = 31;      ///< [pixels]
 
+/// OpenCV on the calling thread's CPU only, called before any OpenCV work on a
+/// thread: no hidden thread pool (TBB in Debian's build) competing with the
+/// real-time path — the vision module's parallelism is its own FixWorker — and
+/// no OpenCL offload (whose runtime differs from machine to machine), so a
+/// frame's processing time is that of one core and results do not depend on
+/// the machine's GPU.
+void cpuOnly();
+
 /// A detector/descriptor of kind o.kind keeping at most n features.
 cv::Ptr<cv::Feature2D> makeFeature2D(const DetectorOptions& o, int n);
 
