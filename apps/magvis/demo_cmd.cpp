@@ -555,7 +555,8 @@ void addDemo(CLI::App& app) {
       "(with a `vision` object: frames, fixes accepted and rejected by reason, fix errors, processing times),\n"
       "the mag + vision lane's solution (solution.h5/.csv at 10 Hz),\n"
       "errors against the truth with the filter's and the CRLB's 1-sigma (errors.csv), magnetometer innovations\n"
-      "(innovations.csv), truth.csv and map.csv into OUT/, the same for the mag-only lane into OUT/mag_only/,\n"
+      "(innovations.csv), one row per camera frame (vision.csv), truth.csv and map.csv into OUT/, the same\n"
+      "for the mag-only lane into OUT/mag_only/,\n"
       "and the plots of `magvis report` for both. --runs N repeats the flight over N seeds and adds the Monte\n"
       "Carlo figures (mean DRMS, average NEES over the runs against its chi-square bounds) in\n"
       "OUT/montecarlo.json.");
