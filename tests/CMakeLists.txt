@@ -48,6 +48,10 @@ target_link_options(engine_navigator_test PRIVATE -Wl,--wrap=malloc)
 magvis_test(engine_engine_test SOURCES engine/engine_test.cpp DEPS magvis::engine magvis::sim magvis::io
   LABELS integration)
 target_compile_definitions(engine_engine_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+magvis_test(engine_delayed_fusion_test SOURCES engine/delayed_fusion_test.cpp
+  DEPS magvis::engine magvis::sim magvis::io magvis_test_support LABELS integration)
+target_compile_definitions(engine_delayed_fusion_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_options(engine_delayed_fusion_test PRIVATE -Wl,--wrap=malloc)
 magvis_test(sim_kinematic_trajectory_test SOURCES sim/kinematic_trajectory_test.cpp DEPS magvis::sim)
 magvis_test(sim_imu_error_sim_test SOURCES sim/imu_error_sim_test.cpp DEPS magvis::sim)
 magvis_test(sim_imu_statistics_test SOURCES sim/imu_statistics_test.cpp DEPS magvis::sim magvis_test_support LABELS integration)

@@ -229,7 +229,7 @@ void run(const RunArgs& a) {
     }
     using K = io::RecordedSample::Kind;
     const auto mag_reached = [&] {
-      const engine::Accounting& c = e.accounting();
+      const engine::Accounting c = e.accounting();
       return c.count(engine::Sensor::kScalarMag, engine::Outcome::kFused) +
              c.count(engine::Sensor::kScalarMag, engine::Outcome::kGate);
     };
@@ -329,9 +329,10 @@ void run(const RunArgs& a) {
   }
   const double wall = engine_s;
   const double crlb_drms = crlb_n ? std::sqrt(crlb_sum2 / static_cast<double>(crlb_n)) : std::nan("");
+  e.flush();  // the last solutions, before the files close
   if (auto r = (*output)->finish(); !r) fail(r.error().message);
   const double duration = f.imu.back().t.seconds() - f.imu.front().t.seconds() + o.imu_period_s;
-  const engine::Accounting& acc = e.accounting();
+  const engine::Accounting acc = e.accounting();
   std::printf("flight        %s: %.1f s, IMU %.4g Hz (closed loop on the raw IMU)\n", a.flight.c_str(), duration,
               1.0 / o.imu_period_s);
   std::printf("map           %s\n", map_source.c_str());

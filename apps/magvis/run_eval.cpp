@@ -46,7 +46,9 @@ Result<std::unique_ptr<RunOutput>> RunOutput::create(const std::string& dir, std
 }
 
 void RunOutput::attach(engine::Engine& e, eval::ChiSquareMean* nis) {
-  e.onSolution([this](const engine::Solution& s) { solution(s); });
+  // The final solutions: in time order and as if every sample had come in
+  // order, whatever the arrival (the caller flushes the engine at the end).
+  e.onFinal([this](const engine::Solution& s) { solution(s); });
   e.onMagUpdate([this, nis](Time t, const filter::UpdateReport& r) {
     magUpdate(t, r);
     if (nis) nis->add(r.nis);

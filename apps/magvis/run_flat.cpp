@@ -193,6 +193,7 @@ void runFlat(const FlatRunOptions& a) {
         ++res.crlb_n;
       }
     }
+    e.flush();
     res.acc = e.accounting();
   } else {
     namespace mn = filter::magnav;

@@ -113,8 +113,10 @@ TEST_F(RunFlatTest, TheSglConventionGivesTheSameSolution) {
   EXPECT_NEAR(db, da, 1e-6 * da);
 }
 
-// GIVEN NaN magnetometer values, a NaN INS row, a time reversal and a 5 s gap
-// THEN those samples are rejected and counted by reason and the run goes on.
+// GIVEN NaN magnetometer values, a NaN INS row, two rows swapped (late by one
+// row, inside the 2 s horizon), a row 10 s in the past and a 5 s gap
+// THEN the swapped rows are fused at their own times, the others rejected and
+// counted by reason, and the run goes on.
 TEST_F(RunFlatTest, BadRowsAreCountedAndTheRunGoesOn) {
   auto f = io::readFlatColumns(flat(), kColumns);
   ASSERT_TRUE(f.ok()) << f.error().message;
@@ -122,6 +124,7 @@ TEST_F(RunFlatTest, BadRowsAreCountedAndTheRunGoesOn) {
   for (int i = 5000; i < 5003; ++i) column(*f, "mag_1_c")->second[i] = nan;
   column(*f, "ins_vn")->second[6000] = nan;
   std::swap(f->tt[7000], f->tt[7001]);
+  f->tt[9000] -= 10.0;
   // The gap: rows 8000..8049 removed from every column.
   const auto drop = [](VecX& v) {
     VecX out(v.size() - 50);
@@ -133,9 +136,9 @@ TEST_F(RunFlatTest, BadRowsAreCountedAndTheRunGoesOn) {
   ASSERT_TRUE(io::writeFlatColumns(dir_ + "/bad.h5", *f).ok());
   const auto r = runMagvis("run '" + dir_ + "/bad.h5' --map '" + map() + "' -o '" + dir_ + "/bad'");
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_TRUE(contains(r.output, "ins_solution  fused 11949, non_finite 1, time_reversal 1\n")) << r.output;
-  EXPECT_TRUE(contains(r.output, "scalar_mag    fused 11947, non_finite 3, time_reversal 1\n")) << r.output;
-  EXPECT_TRUE(contains(r.output, "baro          fused 11950, time_reversal 1\n")) << r.output;
+  EXPECT_TRUE(contains(r.output, "ins_solution  fused 11949, non_finite 1, out_of_horizon 1\n")) << r.output;
+  EXPECT_TRUE(contains(r.output, "scalar_mag    fused 11947, non_finite 3, out_of_horizon 1\n")) << r.output;
+  EXPECT_TRUE(contains(r.output, "baro          fused 11950, out_of_horizon 1\n")) << r.output;
   EXPECT_TRUE(std::isfinite(jsonValue(dir_ + "/bad", "drms_m")));
   EXPECT_LT(jsonValue(dir_ + "/bad", "final_err_m"), 50.0);
 }

@@ -89,7 +89,7 @@ TEST(Engine, EverySampleIsAccountedForAndBadOnesAreRejected) {
     e.push(s);
     ++pushed[s.index()];
     if (imu_seen == 2000 && std::holds_alternative<ImuSample>(s)) {
-      e.push(s);  // the same IMU sample again: a time reversal
+      e.push(s);  // the same IMU sample again: a duplicate
       ++pushed[0];
     }
     if (!extra_scalar_done && scalar_seen == 800 && std::holds_alternative<VectorMagSample>(s)) {
@@ -102,11 +102,11 @@ TEST(Engine, EverySampleIsAccountedForAndBadOnesAreRejected) {
       extra_scalar_done = true;
     }
   }
-  const Accounting& a = e.accounting();
+  const Accounting a = e.accounting();
   for (std::size_t k = 0; k < pushed.size(); ++k)
     EXPECT_EQ(a.total(static_cast<Sensor>(k)), pushed[k]) << toString(static_cast<Sensor>(k));
   EXPECT_EQ(a.count(Sensor::kImu, Outcome::kNonFinite), 1u);
-  EXPECT_EQ(a.count(Sensor::kImu, Outcome::kTimeReversal), 1u);
+  EXPECT_EQ(a.count(Sensor::kImu, Outcome::kDuplicate), 1u);
   // The NaN sample left a one-period gap, the 50 missing samples a 0.5 s one.
   EXPECT_EQ(a.imu_gaps, 2u);
   EXPECT_NEAR(a.imu_gap_s, 0.51, 1e-9);

@@ -1,6 +1,9 @@
 #include "magvis/engine/engine.hpp"
 
+#include <algorithm>
 #include <cmath>
+
+#include "magvis/core/assert.hpp"
 
 namespace magvis::engine {
 
@@ -22,11 +25,14 @@ const char* toString(Outcome o) {
     case Outcome::kFused: return "fused";
     case Outcome::kNonFinite: return "non_finite";
     case Outcome::kTimeReversal: return "time_reversal";
+    case Outcome::kDuplicate: return "duplicate";
+    case Outcome::kOutOfHorizon: return "out_of_horizon";
     case Outcome::kGate: return "chi2_gate";
     case Outcome::kOffMap: return "off_map";
     case Outcome::kNotCompensated: return "not_compensated";
     case Outcome::kDisabled: return "disabled";
     case Outcome::kNumerical: return "numerical";
+    case Outcome::kDropped: return "dropped";
     case Outcome::kCount: break;
   }
   return "?";
@@ -38,27 +44,112 @@ std::uint64_t Accounting::total(Sensor s) const {
   return n;
 }
 
+namespace {
+
+Sensor sensorOf(const Sample& s) { return static_cast<Sensor>(s.index()); }
+
+bool finite(const Sample& s) {
+  return std::visit(
+      [](const auto& x) {
+        using T = std::decay_t<decltype(x)>;
+        if constexpr (std::is_same_v<T, ImuSample>)
+          return x.dtheta_b.allFinite() && x.dv_b.allFinite() && x.dt.nanoseconds() > 0;
+        if constexpr (std::is_same_v<T, ScalarMagSample>) return std::isfinite(x.value_nT);
+        if constexpr (std::is_same_v<T, VectorMagSample>) return x.B_b_nT.allFinite();
+        if constexpr (std::is_same_v<T, BaroSample>) return std::isfinite(x.alt_m);
+        if constexpr (std::is_same_v<T, PositionFix>)
+          return std::isfinite(x.lat_rad) && std::isfinite(x.lon_rad) && std::isfinite(x.h_m) &&
+                 x.cov_ned_m2.allFinite();
+        if constexpr (std::is_same_v<T, InsSolutionSample>)
+          return std::isfinite(x.lat_rad) && std::isfinite(x.lon_rad) && std::isfinite(x.h_m) &&
+                 x.v_eb_n.allFinite() && x.q_n_b.coeffs().allFinite() && x.f_ib_n.allFinite();
+      },
+      s);
+}
+
+bool drives(const Sample& s) {
+  return std::holds_alternative<ImuSample>(s) || std::holds_alternative<InsSolutionSample>(s);
+}
+
+std::size_t imuPerHorizon(const EngineOptions& o) {
+  if (!(o.history_s > 0.0)) return 0;
+  return static_cast<std::size_t>(std::ceil(o.history_s / o.imu_period_s)) + 2;
+}
+std::size_t entriesFor(const EngineOptions& o) {
+  if (!(o.history_s > 0.0)) return 1;
+  return o.history_entries > 0 ? o.history_entries : 4 * imuPerHorizon(o) + 64;
+}
+std::size_t checkpointsFor(const EngineOptions& o) {
+  if (!(o.history_s > 0.0)) return 1;
+  const std::size_t n = imuPerHorizon(o);
+  return std::min(entriesFor(o), n + n / 2 + 8);
+}
+
+}  // namespace
+
 Engine::Engine(const ins::NavState& initial, const EngineOptions& o, std::shared_ptr<const mag::MapStack> maps,
                std::shared_ptr<const mag::MainField> main_field)
-    : o_(o), nav_(initial, o.navigator, std::move(maps), std::move(main_field)), last_mag_update_(initial.t) {}
+    : o_(o),
+      cur_(Navigator(initial, o.navigator, std::move(maps), std::move(main_field))),
+      hist_(entriesFor(o), Entry{}),
+      checkpoints_(checkpointsFor(o), cur_),
+      horizon_(Time::fromSeconds(o.history_s)) {
+  MAGVIS_ASSERT(o.imu_period_s > 0.0, "EngineOptions::imu_period_s must be positive");
+  cur_.last_mag_update = initial.t;
+  cur_.use_mag = o.use_mag;
+  cur_.use_fixes = o.use_fixes;
+  cur_.use_baro = o.use_baro;
+  free_slots_.reserve(checkpoints_.size());
+  for (std::size_t i = checkpoints_.size(); i-- > 0;) free_slots_.push_back(i);
+}
 
 Result<void> Engine::setCompensation(const mag::TlModel& model, const VecX& coef, Time period, bool use_scalar_as_bt) {
   auto c = mag::TlCompensator::create(model, coef, period, use_scalar_as_bt);
   if (!c) return c.error();
-  tl_.emplace(std::move(*c));
+  flush();
+  cur_.tl.emplace(std::move(*c));
   return {};
 }
 
+void Engine::setMagBias(double b_nT) {
+  flush();
+  cur_.nav.setMagBias(b_nT);
+}
+
 void Engine::setAids(bool use_mag, bool use_fixes, bool use_baro) {
-  o_.use_mag = use_mag;
-  o_.use_fixes = use_fixes;
-  o_.use_baro = use_baro;
+  flush();
+  cur_.use_mag = use_mag;
+  cur_.use_fixes = use_fixes;
+  cur_.use_baro = use_baro;
+}
+
+Accounting Engine::accounting() const {
+  Accounting a = cur_.acc;
+  for (std::size_t s = 0; s < a.counts.size(); ++s)
+    for (std::size_t k = 0; k < a.counts[s].size(); ++k) a.counts[s][k] += outside_.counts[s][k];
+  a.replays += outside_.replays;
+  a.replayed += outside_.replayed;
+  a.history_overflows += outside_.history_overflows;
+  return a;
+}
+
+void Engine::recordDropped(Sensor s, std::uint64_t n) {
+  outside_.counts[static_cast<std::size_t>(s)][static_cast<std::size_t>(Outcome::kDropped)] += n;
+}
+
+std::uint32_t Engine::healthAt(Time now) const {
+  std::uint32_t h = cur_.health & ~static_cast<std::uint32_t>(kHealthMagTimeout | kHealthImuTimeout);
+  const auto& last_imu = cur_.last_t[static_cast<std::size_t>(cur_.nav.openLoop() ? Sensor::kInsSolution : Sensor::kImu)];
+  const Time since_imu = now - (last_imu ? *last_imu : cur_.nav.state().t);
+  if (since_imu.seconds() > o_.imu_timeout_s) h |= kHealthImuTimeout;
+  if ((now - cur_.last_mag_update).seconds() > o_.mag_timeout_s) h |= kHealthMagTimeout;
+  return h;
 }
 
 bool Engine::inOrder(Sensor s, Time t) {
-  auto& last = last_t_[static_cast<std::size_t>(s)];
+  auto& last = cur_.last_t[static_cast<std::size_t>(s)];
   if (last && t <= *last) {
-    count(s, Outcome::kTimeReversal);
+    count(s, t == *last ? Outcome::kDuplicate : Outcome::kTimeReversal);
     return false;
   }
   last = t;
@@ -72,6 +163,38 @@ Outcome Engine::outcomeOf(const filter::UpdateReport& r) const {
 }
 
 void Engine::push(const Sample& s) {
+  if (!finite(s)) {
+    countOutside(sensorOf(s), Outcome::kNonFinite);
+    return;
+  }
+  if (!delayed()) {
+    scratch_.sample = s;
+    process(scratch_, true);
+    if (scratch_.has_solution && on_final_) on_final_(scratch_.solution);
+    return;
+  }
+  const Key k = std::visit(
+      [](const auto& x) {
+        using T = std::decay_t<decltype(x)>;
+        Key key;
+        key.t = x.t;
+        if constexpr (std::is_same_v<T, BaroSample>) key.rank = 1;
+        if constexpr (std::is_same_v<T, ScalarMagSample>) key = {x.t, 2, x.sensor};
+        if constexpr (std::is_same_v<T, VectorMagSample>) key = {x.t, 3, x.sensor};
+        if constexpr (std::is_same_v<T, PositionFix>) key = {x.t, 4, x.source};
+        return key;
+      },
+      s);
+  if (hist_.empty() || hist_.back().key < k)
+    append(s, k);
+  else
+    late(s, k);
+}
+
+void Engine::process(Entry& e, bool live) {
+  current_ = &e;
+  live_ = live;
+  e.has_solution = false;
   std::visit(
       [this](const auto& x) {
         using T = std::decay_t<decltype(x)>;
@@ -82,120 +205,221 @@ void Engine::push(const Sample& s) {
         if constexpr (std::is_same_v<T, PositionFix>) fix(x);
         if constexpr (std::is_same_v<T, InsSolutionSample>) externalIns(x);
       },
-      s);
+      e.sample);
+  current_ = nullptr;
+}
+
+// The state before entry e, in a new slot (a new entry) or its own.
+void Engine::saveCheckpoint(Entry& e, bool new_slot) {
+  if (new_slot) {
+    MAGVIS_ASSERT(!free_slots_.empty(), "no free checkpoint (makeRoom first)");
+    e.checkpoint = free_slots_.back();
+    free_slots_.pop_back();
+  }
+  checkpoints_[e.checkpoint] = cur_;
+}
+
+void Engine::append(const Sample& s, const Key& k) {
+  makeRoom(drives(s));
+  Entry& e = hist_.pushBack(Entry{});
+  e.key = k;
+  e.sample = s;
+  e.checkpoint = kNoCheckpoint;
+  // Every IMU sample starts a segment that can be restored; so does the
+  // oldest entry, whatever it is.
+  if (drives(s) || hist_.size() == 1) saveCheckpoint(e, true);
+  process(e, true);
+  evictOld();
+}
+
+void Engine::late(const Sample& s, const Key& k) {
+  const Sensor sensor = sensorOf(s);
+  if (k.t < hist_.back().key.t - horizon_ || (finalized_ && !(*finalized_ < k))) {
+    countOutside(sensor, Outcome::kOutOfHorizon);
+    return;
+  }
+  makeRoom(true);
+  if (finalized_ && !(*finalized_ < k)) {  // makeRoom finalized past it
+    countOutside(sensor, Outcome::kOutOfHorizon);
+    return;
+  }
+  // First entry with a key above k (hist_ is sorted; k is below the newest).
+  std::size_t lo = 0, hi = hist_.size();
+  while (lo < hi) {
+    const std::size_t mid = (lo + hi) / 2;
+    if (k < hist_[mid].key)
+      hi = mid;
+    else
+      lo = mid + 1;
+  }
+  const std::size_t p = lo;
+  if (p > 0 && hist_[p - 1].key == k) {
+    countOutside(sensor, Outcome::kDuplicate);
+    return;
+  }
+  // The newest checkpoint at or before p (the front always has one).
+  std::size_t d = std::min(p, hist_.size() - 1);
+  while (hist_[d].checkpoint == kNoCheckpoint) --d;
+  const std::size_t restore = hist_[d].checkpoint;  // d stays the first to process (the new entry if d == p)
+  Entry& e = hist_.insert(p, Entry{});
+  e.key = k;
+  e.sample = s;
+  e.checkpoint = kNoCheckpoint;
+  if (drives(s) || p == 0) {  // the front keeps a checkpoint
+    e.checkpoint = free_slots_.back();
+    free_slots_.pop_back();
+  }
+  cur_ = checkpoints_[restore];
+  Accounting& stats = outside_;
+  ++stats.replays;
+  for (std::size_t i = d; i < hist_.size(); ++i) {
+    Entry& x = hist_[i];
+    if (x.checkpoint != kNoCheckpoint) saveCheckpoint(x, false);
+    process(x, i == p);
+    if (i != p) ++stats.replayed;
+  }
+  evictOld();
+}
+
+// Hands the solutions of the n oldest entries to onFinal and drops them.
+void Engine::finalizeFront(std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const Entry& e = hist_.front();
+    if (e.has_solution && on_final_) on_final_(e.solution);
+    if (e.checkpoint != kNoCheckpoint) free_slots_.push_back(e.checkpoint);
+    finalized_ = e.key;
+    hist_.popFront();
+  }
+}
+
+// Drops the oldest segments no late sample inside the horizon can need: a
+// segment goes when the checkpoint after it is older than newest − horizon.
+void Engine::evictOld() {
+  const Time limit = hist_.back().key.t - horizon_;
+  for (;;) {
+    std::size_t j = 1;
+    while (j < hist_.size() && hist_[j].checkpoint == kNoCheckpoint) ++j;
+    if (j >= hist_.size() || !(hist_[j].key.t < limit)) return;
+    finalizeFront(j);
+  }
+}
+
+// Frees one entry (and one checkpoint if one is needed) by finalizing the
+// oldest segment early; counted, as it shortens the horizon.
+void Engine::makeRoom(bool checkpoint) {
+  while (!hist_.empty() && (hist_.full() || (checkpoint && free_slots_.empty()))) {
+    std::size_t j = 1;
+    while (j < hist_.size() && hist_[j].checkpoint == kNoCheckpoint) ++j;
+    outside_.history_overflows += j;
+    finalizeFront(j);
+  }
+}
+
+void Engine::flush() {
+  if (delayed()) finalizeFront(hist_.size());
 }
 
 void Engine::imu(const ImuSample& s) {
-  if (!s.dtheta_b.allFinite() || !s.dv_b.allFinite() || !(s.dt.nanoseconds() > 0)) {
-    count(Sensor::kImu, Outcome::kNonFinite);
-    return;
-  }
-  const auto& last = last_t_[static_cast<std::size_t>(Sensor::kImu)];
+  const auto& last = cur_.last_t[static_cast<std::size_t>(Sensor::kImu)];
   const bool gap = last && (s.t - *last).seconds() > 1.5 * o_.imu_period_s;
   if (!inOrder(Sensor::kImu, s.t)) return;
-  if (nav_.openLoop()) {
+  if (cur_.nav.openLoop()) {
     count(Sensor::kImu, Outcome::kDisabled);
     return;
   }
-  health_ &= ~static_cast<std::uint32_t>(kHealthImuGap);
+  cur_.health &= ~static_cast<std::uint32_t>(kHealthImuGap);
   if (gap) {
     // The interval before this sample's own is missing: coast over it on the
     // held rates (covariance grown for them), then integrate the sample.
-    health_ |= kHealthImuGap;
+    cur_.health |= kHealthImuGap;
     const Time start = s.t - s.dt;
-    acc_.imu_gap_s += (start - nav_.state().t).seconds();
-    ++acc_.imu_gaps;
-    nav_.bridge(start);
+    cur_.acc.imu_gap_s += (start - cur_.nav.state().t).seconds();
+    ++cur_.acc.imu_gaps;
+    cur_.nav.bridge(start);
   }
-  nav_.imu(s);
+  cur_.nav.imu(s);
   count(Sensor::kImu, Outcome::kFused);
   emitSolution(s.t);
 }
 
 void Engine::externalIns(const InsSolutionSample& s) {
-  if (!std::isfinite(s.lat_rad) || !std::isfinite(s.lon_rad) || !std::isfinite(s.h_m) || !s.v_eb_n.allFinite() ||
-      !s.q_n_b.coeffs().allFinite() || !s.f_ib_n.allFinite()) {
-    count(Sensor::kInsSolution, Outcome::kNonFinite);
-    return;
-  }
   if (!inOrder(Sensor::kInsSolution, s.t)) return;
-  if (!nav_.openLoop()) {
+  if (!cur_.nav.openLoop()) {
     count(Sensor::kInsSolution, Outcome::kDisabled);
     return;
   }
-  nav_.externalIns(s);
+  cur_.nav.externalIns(s);
   count(Sensor::kInsSolution, Outcome::kFused);
   emitSolution(s.t);
 }
 
 void Engine::emitSolution(Time t) {
-  if ((t - last_mag_update_).seconds() > o_.mag_timeout_s)
-    health_ |= kHealthMagTimeout;
+  if ((t - cur_.last_mag_update).seconds() > o_.mag_timeout_s)
+    cur_.health |= kHealthMagTimeout;
   else
-    health_ &= ~static_cast<std::uint32_t>(kHealthMagTimeout);
-  if (on_solution_) {
-    Solution sol;
-    sol.t = t;
-    sol.state = nav_.state();
-    sol.sigma = nav_.sigma();
-    sol.health = health_;
-    sol.mag_bias_nT = nav_.magBias();
-    on_solution_(sol);
+    cur_.health &= ~static_cast<std::uint32_t>(kHealthMagTimeout);
+  Solution& sol = current_->solution;
+  sol.t = t;
+  sol.state = cur_.nav.state();
+  sol.sigma = cur_.nav.sigma();
+  sol.health = cur_.health;
+  sol.mag_bias_nT = cur_.nav.magBias();
+  current_->has_solution = true;
+  // Live output once per IMU sample, in time order: a late IMU sample (after
+  // a later one) is not output live, one that is late only behind aids
+  // stamped ahead of it is.
+  if (live_ && (!last_live_ || t > *last_live_)) {
+    last_live_ = t;
+    if (on_solution_) on_solution_(sol);
   }
 }
 
 void Engine::vector(const VectorMagSample& s) {
-  if (!s.B_b_nT.allFinite()) {
-    count(Sensor::kVectorMag, Outcome::kNonFinite);
-    return;
-  }
   if (!inOrder(Sensor::kVectorMag, s.t)) return;
-  if (!tl_) {
+  if (!cur_.tl) {
     count(Sensor::kVectorMag, Outcome::kDisabled);
     return;
   }
-  if (pending_vector_) count(Sensor::kVectorMag, Outcome::kNotCompensated);  // its scalar never came
-  pending_vector_ = s;
+  if (cur_.pending_vector) count(Sensor::kVectorMag, Outcome::kNotCompensated);  // its scalar never came
+  cur_.pending_vector = s;
   pairMag();
 }
 
 void Engine::scalar(const ScalarMagSample& s) {
-  if (!std::isfinite(s.value_nT)) {
-    count(Sensor::kScalarMag, Outcome::kNonFinite);
-    return;
-  }
   if (!inOrder(Sensor::kScalarMag, s.t)) return;
-  if (!o_.use_mag) {
+  if (!cur_.use_mag) {
     count(Sensor::kScalarMag, Outcome::kDisabled);
     return;
   }
-  if (!tl_) {
+  if (!cur_.tl) {
     fuseMag(s.t, s.value_nT);
     return;
   }
-  if (pending_scalar_) count(Sensor::kScalarMag, Outcome::kNotCompensated);  // its vector never came
-  pending_scalar_ = s;
+  if (cur_.pending_scalar) count(Sensor::kScalarMag, Outcome::kNotCompensated);  // its vector never came
+  cur_.pending_scalar = s;
   pairMag();
 }
 
 // A scalar and a vector sample of the same time, in either order, are
 // compensated together; an unmatched older one is rejected.
 void Engine::pairMag() {
-  if (!pending_scalar_ || !pending_vector_) return;
-  if (pending_scalar_->t != pending_vector_->t) {
-    const bool scalar_older = pending_scalar_->t < pending_vector_->t;
+  auto& sc = cur_.pending_scalar;
+  auto& ve = cur_.pending_vector;
+  if (!sc || !ve) return;
+  if (sc->t != ve->t) {
+    const bool scalar_older = sc->t < ve->t;
     count(scalar_older ? Sensor::kScalarMag : Sensor::kVectorMag, Outcome::kNotCompensated);
     if (scalar_older)
-      pending_scalar_.reset();
+      sc.reset();
     else
-      pending_vector_.reset();
+      ve.reset();
     return;
   }
-  const auto out = tl_->push(pending_scalar_->t, pending_vector_->B_b_nT, pending_scalar_->value_nT);
+  const auto out = cur_.tl->push(sc->t, ve->B_b_nT, sc->value_nT);
   count(Sensor::kVectorMag, Outcome::kFused);
-  const Time t = pending_scalar_->t;
-  pending_scalar_.reset();
-  pending_vector_.reset();
+  const Time t = sc->t;
+  sc.reset();
+  ve.reset();
   if (!out) {
     count(Sensor::kScalarMag, Outcome::kNotCompensated);
     return;
@@ -204,43 +428,35 @@ void Engine::pairMag() {
 }
 
 void Engine::fuseMag(Time t, double compensated_nT) {
-  last_mag_ = nav_.scalarMag(compensated_nT);
-  if (nav_.lastOffMap()) {
-    health_ |= kHealthOffMap;
+  cur_.last_mag = cur_.nav.scalarMag(compensated_nT);
+  if (cur_.nav.lastOffMap()) {
+    cur_.health |= kHealthOffMap;
     count(Sensor::kScalarMag, Outcome::kOffMap);
     return;
   }
-  health_ &= ~static_cast<std::uint32_t>(kHealthOffMap);
-  const Outcome o = outcomeOf(last_mag_);
-  if (o == Outcome::kFused) last_mag_update_ = t;
+  cur_.health &= ~static_cast<std::uint32_t>(kHealthOffMap);
+  const Outcome o = outcomeOf(cur_.last_mag);
+  if (o == Outcome::kFused) cur_.last_mag_update = t;
   count(Sensor::kScalarMag, o);
-  if (on_mag_) on_mag_(t, last_mag_);
+  if (live_ && on_mag_) on_mag_(t, cur_.last_mag);
 }
 
 void Engine::baro(const BaroSample& s) {
-  if (!std::isfinite(s.alt_m)) {
-    count(Sensor::kBaro, Outcome::kNonFinite);
-    return;
-  }
   if (!inOrder(Sensor::kBaro, s.t)) return;
-  if (!o_.use_baro) {
+  if (!cur_.use_baro) {
     count(Sensor::kBaro, Outcome::kDisabled);
     return;
   }
-  count(Sensor::kBaro, outcomeOf(nav_.baro(s)));
+  count(Sensor::kBaro, outcomeOf(cur_.nav.baro(s)));
 }
 
 void Engine::fix(const PositionFix& s) {
-  if (!std::isfinite(s.lat_rad) || !std::isfinite(s.lon_rad) || !std::isfinite(s.h_m) || !s.cov_ned_m2.allFinite()) {
-    count(Sensor::kPositionFix, Outcome::kNonFinite);
-    return;
-  }
   if (!inOrder(Sensor::kPositionFix, s.t)) return;
-  if (!o_.use_fixes) {
+  if (!cur_.use_fixes) {
     count(Sensor::kPositionFix, Outcome::kDisabled);
     return;
   }
-  count(Sensor::kPositionFix, outcomeOf(nav_.fix(s)));
+  count(Sensor::kPositionFix, outcomeOf(cur_.nav.fix(s)));
 }
 
 }  // namespace magvis::engine

@@ -1,11 +1,12 @@
 #pragma once
-// The engine: every sample goes in through push(), in time order; a solution
-// comes out after every IMU sample (ARCHITECTURE.md §1). Simulation, replay
-// and live input use this one path.
+// The engine: every sample goes in through push(); a solution comes out after
+// every IMU sample (ARCHITECTURE.md §1, §5). Simulation, replay and live input
+// use this one path.
 //
 // Each input sample ends in exactly one of: fused, or rejected with a reason
-// (non-finite values, time reversal or duplicate, IMU gap, χ² gate, off the
-// map, not yet compensated, …), counted per sensor. An IMU gap (an interval
+// (non-finite values, time reversal, duplicate, out of the horizon, IMU gap,
+// χ² gate, off the map, not yet compensated, …), or dropped by a buffer policy
+// upstream (recordDropped), counted per sensor. An IMU gap (an interval
 // longer than 1.5 nominal periods, e.g. samples lost or rejected) is not
 // filled with data: the INS coasts over the missing time on the last rates
 // held, with the covariance grown for what that may miss and the
@@ -13,16 +14,52 @@
 // then integrated as usual. Gaps are counted (Accounting::imu_gaps, and the
 // seconds bridged) and flagged in the solution's health.
 //
+// Delayed measurements (history_s > 0, the default 2 s). The engine keeps a
+// bounded history over the horizon: every sample it processed, in the
+// canonical order (time, then IMU / external INS, barometer, scalar
+// magnetometer, vector magnetometer, position fix, then sensor id: the order a
+// recorder or the simulator writes one epoch in), and before every IMU
+// (or external INS) sample a checkpoint of its whole state (INS, filter x and
+// P, biases, Tolles-Lawson compensator, pairing, accounting, health). A sample
+// that arrives after a later one (vision fixes take hundreds of ms; a
+// magnetometer sample may come after the next IMU sample) is inserted at its
+// place, the state is restored from the checkpoint before it, and the samples
+// from there on are processed again, which brings the solution back to the
+// present. The computation is then the in-order one, operation for operation,
+// so the solutions after any arrival order within the horizon are
+// bit-identical to those of the in-order run. A sample older than the horizon
+// (earlier than newest − history_s, or before a sample already finalized) is
+// rejected as out of horizon; one with the same time, kind and sensor as a
+// sample in the history as a duplicate. The history and the checkpoints are
+// allocated at construction (history_entries); nothing is allocated per
+// sample. If they fill (more samples per horizon than sized for), the oldest
+// are finalized early, which shortens the horizon, and counted.
+//
+// Outputs: onSolution is the real-time output, called once for each IMU sample
+// when it is first processed, in time order (it never waits for a late aid; a
+// late aid changes the solutions that follow it; an IMU sample later than
+// another IMU sample is fused but not output live). onFinal is called with the solution
+// of each IMU sample once no late sample can change it any more (it has left
+// the horizon) and at flush(); these are the in-order solutions, whatever the
+// arrival order. onMagUpdate is called once per scalar sample, when it is
+// first fused (not again when the history is processed again). With
+// history_s = 0 late samples are rejected as time reversal (a sample of one
+// sensor earlier than its previous one) or fused at the current time (across
+// sensors), and onFinal follows onSolution at once.
+//
+// setAids, setCompensation and setMagBias apply from the newest sample on:
+// they finalize the history first, so a sample older than that arriving later
+// is out of horizon.
+//
 // Closed loop (the default) the IMU drives the INS and external INS samples
 // are rejected as disabled; open loop (navigator.loop = Loop::kOpen) the
 // external INS drives the filter, a solution comes out after each of its
 // samples, and IMU samples are rejected as disabled.
 //
 // Scalar magnetometer: with Tolles-Lawson coefficients set, each scalar sample
-// is paired with the vector magnetometer sample of the same time (either may
-// come first) and compensated by the streaming compensator (use backward
-// differences for no latency); without coefficients the scalar is taken as
-// already compensated.
+// is paired with the vector magnetometer sample of the same time and
+// compensated by the streaming compensator (use backward differences for no
+// latency); without coefficients the scalar is taken as already compensated.
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -30,6 +67,9 @@
 #include <optional>
 #include <string>
 #include <variant>
+#include <vector>
+
+#include "magvis/core/ring_buffer.hpp"
 
 #include "magvis/engine/navigator.hpp"
 #include "magvis/mag/tolles_lawson.hpp"
@@ -45,12 +85,15 @@ const char* toString(Sensor s);
 enum class Outcome : std::uint8_t {
   kFused,
   kNonFinite,
-  kTimeReversal,  ///< earlier than, or equal to, the previous sample of the sensor
+  kTimeReversal,  ///< earlier than the previous sample of the sensor (delayed fusion off)
+  kDuplicate,     ///< the same time, kind and sensor as a sample already taken
+  kOutOfHorizon,  ///< later than the delayed-fusion horizon allows
   kGate,          ///< χ² gate
   kOffMap,
   kNotCompensated,  ///< scalar sample without its vector sample (or before coefficients)
   kDisabled,        ///< the aid is switched off in the options
   kNumerical,       ///< innovation covariance not positive
+  kDropped,         ///< dropped before the engine by a buffer policy (recordDropped)
   kCount
 };
 const char* toString(Outcome o);
@@ -61,6 +104,9 @@ struct Accounting {
       counts{};
   std::uint64_t imu_gaps = 0;  ///< IMU gaps bridged (not samples: the time between two samples)
   double imu_gap_s = 0.0;      ///< their total length [s]
+  std::uint64_t replays = 0;         ///< late samples fused by processing the history again
+  std::uint64_t replayed = 0;        ///< samples processed again for them
+  std::uint64_t history_overflows = 0;  ///< samples finalized early because the history was full
   std::uint64_t count(Sensor s, Outcome o) const {
     return counts[static_cast<std::size_t>(s)][static_cast<std::size_t>(o)];
   }
@@ -72,6 +118,7 @@ enum HealthFlag : std::uint32_t {
   kHealthImuGap = 1u << 0,      ///< the last IMU interval followed a gap
   kHealthMagTimeout = 1u << 1,  ///< no magnetometer update for mag_timeout_s
   kHealthOffMap = 1u << 2,      ///< the last magnetometer sample was off the map
+  kHealthImuTimeout = 1u << 3,  ///< no IMU sample for imu_timeout_s (healthAt only)
 };
 
 struct Solution {
@@ -89,6 +136,11 @@ struct EngineOptions {
   bool use_baro = true;
   double imu_period_s = 0.01;   ///< nominal IMU period [s] (gaps are judged against it)
   double mag_timeout_s = 5.0;   ///< health flag when no magnetometer update for this long [s]
+  double imu_timeout_s = 0.05;  ///< health flag when no IMU sample for this long [s] (healthAt)
+  double history_s = 2.0;       ///< delayed-fusion horizon [s]; 0: off
+  /// Capacity of the history in samples; 0: sized from history_s and
+  /// imu_period_s (4 entries per IMU period, for the aids, plus 64).
+  std::size_t history_entries = 0;
 };
 
 class Engine {
@@ -96,27 +148,88 @@ class Engine {
   Engine(const ins::NavState& initial, const EngineOptions& o, std::shared_ptr<const mag::MapStack> maps,
          std::shared_ptr<const mag::MainField> main_field);
 
-  /// Feeds one sample (time order across sensors; IMU first at equal times).
+  /// Feeds one sample. In time order (IMU first at equal times) it is fused at
+  /// once; late within the horizon it is fused at its own time (see above).
   void push(const Sample& s);
-  /// Called after every fused IMU sample.
+  /// Finalizes the history: onFinal for every solution still held. Call at
+  /// the end of the stream.
+  void flush();
+  /// Counts a sample dropped before the engine (e.g. a full input queue).
+  void recordDropped(Sensor s, std::uint64_t n = 1);
+  /// The real-time output, after every IMU sample processed in order.
   void onSolution(std::function<void(const Solution&)> f) { on_solution_ = std::move(f); }
-  /// Called after every scalar magnetometer sample that reached the filter
+  /// The final (in-order) solution of every IMU sample, in time order.
+  void onFinal(std::function<void(const Solution&)> f) { on_final_ = std::move(f); }
+  /// Called once per scalar magnetometer sample that reached the filter
   /// (fused, or rejected by the gate or numerically), with its time and report.
   void onMagUpdate(std::function<void(Time, const filter::UpdateReport&)> f) { on_mag_ = std::move(f); }
   /// Sets (or replaces) the Tolles-Lawson compensation of the scalar magnetometer.
   Result<void> setCompensation(const mag::TlModel& model, const VecX& coef, Time period, bool use_scalar_as_bt);
   /// Seeds the navigator's magnetic bias estimate [nT].
-  void setMagBias(double b_nT) { nav_.setMagBias(b_nT); }
+  void setMagBias(double b_nT);
   /// Switches aids on or off (e.g. GNSS lost).
   void setAids(bool use_mag, bool use_fixes, bool use_baro);
 
-  const Accounting& accounting() const { return acc_; }
-  const Navigator& navigator() const { return nav_; }
+  /// Counts per sensor and outcome (the samples in the history with their
+  /// current outcome).
+  Accounting accounting() const;
+  const Navigator& navigator() const { return cur_.nav; }
   /// The report of the last scalar magnetometer update that reached the filter.
-  const filter::UpdateReport& lastMagReport() const { return last_mag_; }
+  const filter::UpdateReport& lastMagReport() const { return cur_.last_mag; }
+  /// Health at sensor time `now` (a live input maps its clock to it): the
+  /// flags of the last solution, with the IMU and magnetometer timeouts judged
+  /// at `now`.
+  std::uint32_t healthAt(Time now) const;
+  /// Samples the history holds now, and its capacity.
+  std::size_t historySize() const { return hist_.size(); }
+  std::size_t historyCapacity() const { return hist_.capacity(); }
 
  private:
-  void count(Sensor s, Outcome o) { ++acc_.counts[static_cast<std::size_t>(s)][static_cast<std::size_t>(o)]; }
+  // Everything a checkpoint restores.
+  struct Core {
+    explicit Core(Navigator n) : nav(std::move(n)) {}
+    Navigator nav;
+    std::optional<mag::TlCompensator> tl;
+    std::optional<ScalarMagSample> pending_scalar;
+    std::optional<VectorMagSample> pending_vector;
+    Accounting acc;
+    std::array<std::optional<Time>, static_cast<std::size_t>(Sensor::kCount)> last_t{};
+    filter::UpdateReport last_mag;
+    Time last_mag_update;
+    std::uint32_t health = 0;
+    bool use_mag = true, use_fixes = true, use_baro = true;
+  };
+  // The canonical order of samples.
+  struct Key {
+    Time t;
+    std::uint8_t rank = 0;
+    std::uint32_t id = 0;
+    bool operator<(const Key& o) const {
+      if (t != o.t) return t < o.t;
+      if (rank != o.rank) return rank < o.rank;
+      return id < o.id;
+    }
+    bool operator==(const Key& o) const { return t == o.t && rank == o.rank && id == o.id; }
+  };
+  static constexpr std::size_t kNoCheckpoint = ~std::size_t{0};
+  struct Entry {
+    Key key;
+    Sample sample;
+    std::size_t checkpoint = kNoCheckpoint;  ///< slot of the state saved before it
+    bool has_solution = false;
+    Solution solution;
+  };
+
+  bool delayed() const { return o_.history_s > 0.0; }
+  void count(Sensor s, Outcome o) { ++cur_.acc.counts[static_cast<std::size_t>(s)][static_cast<std::size_t>(o)]; }
+  void countOutside(Sensor s, Outcome o) { ++outside_.counts[static_cast<std::size_t>(s)][static_cast<std::size_t>(o)]; }
+  void process(Entry& e, bool live);
+  void append(const Sample& s, const Key& k);
+  void late(const Sample& s, const Key& k);
+  void saveCheckpoint(Entry& e, bool new_slot);
+  void finalizeFront(std::size_t n);
+  void evictOld();
+  void makeRoom(bool checkpoint);
   void imu(const ImuSample& s);
   void scalar(const ScalarMagSample& s);
   void vector(const VectorMagSample& s);
@@ -130,17 +243,20 @@ class Engine {
   bool inOrder(Sensor s, Time t);
 
   EngineOptions o_;
-  Navigator nav_;
-  std::optional<mag::TlCompensator> tl_;
-  std::optional<ScalarMagSample> pending_scalar_;
-  std::optional<VectorMagSample> pending_vector_;
-  Accounting acc_;
-  std::array<std::optional<Time>, static_cast<std::size_t>(Sensor::kCount)> last_t_{};
+  Core cur_;
+  Accounting outside_;  ///< rejections before the history (never rolled back)
+  RingBuffer<Entry> hist_;
+  std::vector<Core> checkpoints_;
+  std::vector<std::size_t> free_slots_;  ///< checkpoints no entry holds (capacity reserved)
+  std::optional<Key> finalized_;      ///< the newest key that has left the history
+  Time horizon_;
+  Entry* current_ = nullptr;  ///< the entry being processed
+  std::optional<Time> last_live_;  ///< time of the last solution output live
+  bool live_ = true;
+  Entry scratch_;             ///< the entry of a sample processed without history
   std::function<void(const Solution&)> on_solution_;
+  std::function<void(const Solution&)> on_final_;
   std::function<void(Time, const filter::UpdateReport&)> on_mag_;
-  filter::UpdateReport last_mag_;
-  Time last_mag_update_;
-  std::uint32_t health_ = 0;
 };
 
 }  // namespace magvis::engine
