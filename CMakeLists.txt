@@ -33,6 +33,11 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# LCM 1.3 (the net module only). Its pkg-config file requires glib-2.0 and
+# gthread-2.0 (libglib2.0-dev); lcm-gen turns the message definitions into
+# C++ headers at build time.
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+find_program(MAGVIS_LCM_GEN lcm-gen REQUIRED)
 # OpenCV 4.6 from Debian's per-module packages (the vision module only):
 # libopencv-{core,imgproc,features2d,calib3d,imgcodecs,flann}-dev ship no CMake
 # package file, so the headers and libraries are found directly.

@@ -13,6 +13,8 @@ packages=(
   gnuplot-nox
   libopencv-core-dev libopencv-imgproc-dev libopencv-features2d-dev libopencv-calib3d-dev
   libopencv-imgcodecs-dev libopencv-flann-dev
+  liblcm-dev liblcm-bin libglib2.0-dev
+  clang-14 libclang-rt-14-dev   # libFuzzer runtime for scripts/fuzz.sh
 )
 
 missing=()

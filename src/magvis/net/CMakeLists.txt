@@ -1,0 +1,22 @@
+# The LCM message definitions, turned into C++ headers by lcm-gen at build
+# time (in the build tree, never committed). Only the codec includes them.
+set(lcm_types header_t imu_t scalar_mag_t vector_mag_t baro_t position_fix_t camera_frame_t solution_t)
+set(lcm_gen_dir ${CMAKE_CURRENT_BINARY_DIR}/lcm_gen)
+set(lcm_defs)
+set(lcm_headers)
+foreach(t ${lcm_types})
+  list(APPEND lcm_defs ${CMAKE_CURRENT_SOURCE_DIR}/lcm/${t}.lcm)
+  list(APPEND lcm_headers ${lcm_gen_dir}/magvis_lcm/${t}.hpp)
+endforeach()
+add_custom_command(
+  OUTPUT ${lcm_headers}
+  COMMAND ${MAGVIS_LCM_GEN} --cpp --cpp-hpath ${lcm_gen_dir} ${lcm_defs}
+  DEPENDS ${lcm_defs}
+  COMMENT "lcm-gen: magvis_lcm message types"
+  VERBATIM)
+
+magvis_module(net SOURCES codec.cpp sequence.cpp ${lcm_headers}
+  DEPS magvis::sample
+  EXTERNAL PkgConfig::LCM)
+# SYSTEM: the generated code is LCM's, not held to our warning flags.
+target_include_directories(magvis_net SYSTEM PRIVATE ${lcm_gen_dir})
