@@ -13,6 +13,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(MAGVIS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MAGVIS_BUILD_BENCH "Build the Google Benchmark suites" ON)
 option(MAGVIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MAGVIS_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz.sh)" OFF)
 set(MAGVIS_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Folder with the conformance vectors and reference data (conformance/, data/)")
 

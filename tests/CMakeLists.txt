@@ -233,3 +233,15 @@ magvis_test(vision_georef_test SOURCES vision/georef_test.cpp DEPS magvis::visio
 magvis_test(vision_reference_test SOURCES vision/reference_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_landmarks_test SOURCES vision/landmarks_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_fix_estimator_test SOURCES vision/fix_estimator_test.cpp DEPS magvis::vision PREFIX vision. LABELS integration)
+
+# net: wire codec, sequence accounting, transports (loopback and in-process
+# only), LCM log files; the datagram decoder's fuzzer (slow: a minute).
+magvis_test(net_codec_test SOURCES net/codec_test.cpp DEPS magvis::net PREFIX net.)
+magvis_test(net_sequence_test SOURCES net/sequence_test.cpp DEPS magvis::net PREFIX net.)
+magvis_test(net_transport_test SOURCES net/transport_test.cpp DEPS magvis::net PREFIX net. LABELS integration)
+magvis_test(net_log_test SOURCES net/log_test.cpp DEPS magvis::net PREFIX net.)
+add_test(NAME net.fuzz_datagram COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh 60)
+set_tests_properties(net.fuzz_datagram PROPERTIES LABELS slow TIMEOUT 1800)
+if(MAGVIS_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -20,3 +20,8 @@ magvis_module(net SOURCES codec.cpp sequence.cpp transport.cpp log.cpp ${lcm_hea
   EXTERNAL PkgConfig::LCM)
 # SYSTEM: the generated code is LCM's, not held to our warning flags.
 target_include_directories(magvis_net SYSTEM PRIVATE ${lcm_gen_dir})
+# LCM 1.3's lcm_coretypes.h encodes and decodes doubles through int64_t
+# pointers to the double fields; with strict aliasing the optimiser may drop
+# those stores (decoded doubles then read as 0). The codec is the only file
+# that includes the generated code.
+set_source_files_properties(codec.cpp PROPERTIES COMPILE_OPTIONS -fno-strict-aliasing)
