@@ -232,3 +232,42 @@ TEST(LcmTransport, BadUrlsAreRefusedWithTheUrl) {
 
 }  // namespace
 }  // namespace magvis::net
+
+namespace magvis::net {
+namespace {
+
+// LCM's file provider: publishing on a file:// bus writes an LCM log (the
+// same as LogWriter's), reading one replays it through the decoder.
+TEST(LcmTransport, FileProviderWritesAndReplaysALog) {
+  const std::string path = "/tmp/magvis_net_file_provider_" + std::to_string(::getpid()) + ".lcm";
+  std::mt19937_64 rng(21);
+  std::vector<WireSample> sent;
+  {
+    auto w = LcmBus::open("file://" + path + "?mode=w", 4);
+    ASSERT_TRUE(w.ok()) << w.error().message;
+    for (int k = 0; k < 3; ++k)
+      for (MessageType t : kAllTypes) {
+        sent.push_back(randomSample(t, rng));
+        ASSERT_TRUE((*w)->send(sent.back()).ok());
+      }
+  }
+  auto r = LcmBus::open("file://" + path + "?mode=r&speed=0");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  DecodeCounter counter;
+  std::vector<Decoded> got;
+  const RawHandler h = [&](const RawMessage& m) {
+    DecodeResult d = counter.decode(m);
+    if (d.ok()) got.push_back(std::move(d.value()));
+  };
+  for (int guard = 0; guard < 100 && got.size() < sent.size(); ++guard) {
+    auto n = (*r)->receive(milliseconds(50), h);
+    if (!n.ok()) break;  // the provider reports the end of the log as an error
+  }
+  ASSERT_EQ(got.size(), sent.size());
+  for (std::size_t i = 0; i < sent.size(); ++i) EXPECT_TRUE(sameSample(sent[i], got[i].sample)) << i;
+  EXPECT_EQ(counter.refusedTotal(), 0u);
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace magvis::net

@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <cstring>
 #include <tuple>
-#include <type_traits>
 
 #include "magvis_lcm/baro_t.hpp"
 #include "magvis_lcm/camera_frame_t.hpp"
@@ -257,12 +256,13 @@ template <class S>
 DecodeResult decodeAs(MessageType type, std::string_view channel, const std::uint8_t* bytes, std::size_t size) {
   using Msg = typename Wire<S>::Msg;
   const std::size_t expected = encodedSize<S>();
-  const std::string where = std::string(channel) + " (" + Msg::getTypeName() + ")";
+  // Built only for a refusal: the accepted path allocates nothing but the sample.
+  auto where = [&] { return std::string(channel) + " (" + Msg::getTypeName() + ")"; };
   // Lengths are checked here, before LCM's generated decoder (whose own
   // checks take int lengths), so it only ever sees a buffer of exactly the
   // message's size.
   if (size < 8)
-    return fail(DecodeErrorKind::truncated, where + ": " + std::to_string(size) +
+    return fail(DecodeErrorKind::truncated, where() + ": " + std::to_string(size) +
                                                 " bytes, too short for the 8-byte fingerprint (message is " +
                                                 std::to_string(expected) + " bytes)");
   const std::uint64_t fingerprint = readBigEndian64(bytes);
@@ -271,18 +271,18 @@ DecodeResult decodeAs(MessageType type, std::string_view channel, const std::uin
     char buf[96];
     std::snprintf(buf, sizeof buf, ": fingerprint 0x%016llx, expected 0x%016llx",
                   static_cast<unsigned long long>(fingerprint), static_cast<unsigned long long>(want));
-    return fail(DecodeErrorKind::bad_fingerprint, where + buf);
+    return fail(DecodeErrorKind::bad_fingerprint, where() + buf);
   }
   if (size < expected)
-    return fail(DecodeErrorKind::truncated, where + ": " + std::to_string(size) + " bytes, message is " +
+    return fail(DecodeErrorKind::truncated, where() + ": " + std::to_string(size) + " bytes, message is " +
                                                 std::to_string(expected));
   if (size > expected)
-    return fail(DecodeErrorKind::bad_size, where + ": " + std::to_string(size) + " bytes, message is " +
+    return fail(DecodeErrorKind::bad_size, where() + ": " + std::to_string(size) + " bytes, message is " +
                                                std::to_string(expected) + " (" +
                                                std::to_string(size - expected) + " trailing bytes)");
   Msg m{};
   if (m._decodeNoHash(bytes, 8, static_cast<int>(expected - 8)) != static_cast<int>(expected - 8))
-    return fail(DecodeErrorKind::truncated, where + ": the LCM decoder stopped before the end of the message");
+    return fail(DecodeErrorKind::truncated, where() + ": the LCM decoder stopped before the end of the message");
   S s = Wire<S>::from(m);
   s.t = Time::fromNanoseconds(m.header.t_ns);
   return Decoded{type, m.header.seq, m.header.source, WireSample(std::move(s))};

@@ -235,7 +235,14 @@ LcmBus::LcmBus(std::unique_ptr<lcm::LCM> lcm, std::string url, std::int32_t sour
     : Sender(source), lcm_(std::move(lcm)), url_(std::move(url)) {
   // One regex subscription: MAGVIS_* channels that are not ours still reach
   // the decoder and are counted as unknown_channel.
-  lcm_->subscribe("MAGVIS_.*", &LcmBus::onMessage, this);
+  lcm_subscribe(lcm_->getUnderlyingLCM(), "MAGVIS_.*", &LcmBus::dispatch, this);
+}
+
+// Through LCM's C API: with LCM 1.3.1, lcm-cpp's subscription wrapper trips
+// UBSan's vptr check when the file:// provider dispatches; the C callback has
+// no C++ wrapper object in between.
+void LcmBus::dispatch(const lcm_recv_buf_t* rbuf, const char* channel, void* self) {
+  static_cast<LcmBus*>(self)->onMessage(rbuf, channel);
 }
 
 LcmBus::~LcmBus() = default;
@@ -248,7 +255,7 @@ Result<std::unique_ptr<LcmBus>> LcmBus::open(const std::string& url, std::int32_
   return std::unique_ptr<LcmBus>(new LcmBus(std::move(lcm), url, source));
 }
 
-void LcmBus::onMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+void LcmBus::onMessage(const lcm_recv_buf_t* rbuf, const char* channel) {
   ++handled_;
   if (handler_ == nullptr) return;
   RawMessage raw;

@@ -33,8 +33,10 @@
 
 namespace lcm {
 class LCM;
-struct ReceiveBuffer;
 }  // namespace lcm
+extern "C" {
+struct _lcm_recv_buf_t;
+}
 
 namespace magvis::net {
 
@@ -181,7 +183,8 @@ class LcmBus final : public Receiver, public Sender {
 
  private:
   LcmBus(std::unique_ptr<lcm::LCM> lcm, std::string url, std::int32_t source);
-  void onMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  static void dispatch(const _lcm_recv_buf_t* rbuf, const char* channel, void* self);
+  void onMessage(const _lcm_recv_buf_t* rbuf, const char* channel);
   std::unique_ptr<lcm::LCM> lcm_;
   std::string url_;
   const RawHandler* handler_ = nullptr;  ///< set during receive()
