@@ -13,6 +13,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(MAGVIS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MAGVIS_BUILD_BENCH "Build the Google Benchmark suites" ON)
 option(MAGVIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MAGVIS_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz.sh)" OFF)
 set(MAGVIS_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Folder with the conformance vectors and reference data (conformance/, data/)")
 
@@ -33,6 +34,11 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# LCM 1.3 (the net module only). Its pkg-config file requires glib-2.0 and
+# gthread-2.0 (libglib2.0-dev); lcm-gen turns the message definitions into
+# C++ headers at build time.
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+find_program(MAGVIS_LCM_GEN lcm-gen REQUIRED)
 # OpenCV 4.6 from Debian's per-module packages (the vision module only):
 # libopencv-{core,imgproc,features2d,calib3d,imgcodecs,flann}-dev ship no CMake
 # package file, so the headers and libraries are found directly.
