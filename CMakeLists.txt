@@ -12,6 +12,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(MAGVIS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MAGVIS_BUILD_BENCH "Build the Google Benchmark suites" ON)
+option(MAGVIS_BUILD_APPS "Build the magvis command line (and its tests)" ON)
 option(MAGVIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MAGVIS_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz.sh)" OFF)
 set(MAGVIS_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
@@ -53,7 +54,9 @@ endforeach()
 include(MagvisModule)
 
 add_subdirectory(src/magvis)
-add_subdirectory(apps/magvis)
+if(MAGVIS_BUILD_APPS)
+  add_subdirectory(apps/magvis)
+endif()
 
 if(MAGVIS_BUILD_TESTS)
   enable_testing()

@@ -11,3 +11,6 @@ target_compile_definitions(bench_nav PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE
 add_executable(bench_vision bench_vision.cpp)
 target_link_libraries(bench_vision PRIVATE magvis::vision benchmark::benchmark magvis_warnings)
 target_include_directories(bench_vision PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_executable(bench_engine bench_engine.cpp)
+target_link_libraries(bench_engine PRIVATE magvis::engine magvis::sim magvis::io benchmark::benchmark magvis_warnings)
+target_compile_definitions(bench_engine PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

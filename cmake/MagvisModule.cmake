@@ -15,14 +15,14 @@ function(magvis_module name)
   add_library(magvis::${name} ALIAS ${target})
 endfunction()
 
-# magvis_test(<name> SOURCES ... DEPS ... [LABELS ...] [PREFIX <prefix>])
+# magvis_test(<name> SOURCES ... DEPS ... [LABELS ...] [PREFIX <prefix>] [RUN_SERIAL])
 # A GoogleTest executable registered with gtest_discover_tests. Tests that need
 # ../shared read MAGVIS_SHARED_DIR from the environment (set here to the cache
 # value unless the caller's environment already overrides it). PREFIX is put
 # before each discovered test name (e.g. "vision." so `ctest -R vision` selects
-# a module's tests).
+# a module's tests). RUN_SERIAL: ctest runs these tests alone (timing tests).
 function(magvis_test name)
-  cmake_parse_arguments(T "" "PREFIX" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "RUN_SERIAL" "PREFIX" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT T_LABELS)
     set(T_LABELS unit)
   endif()
@@ -34,8 +34,12 @@ function(magvis_test name)
   if(T_PREFIX)
     set(prefix_args TEST_PREFIX "${T_PREFIX}")
   endif()
+  set(serial_args)
+  if(T_RUN_SERIAL)
+    set(serial_args RUN_SERIAL TRUE)
+  endif()
   gtest_discover_tests(${name}
     ${prefix_args}
-    PROPERTIES LABELS "${T_LABELS}"
+    PROPERTIES LABELS "${T_LABELS}" ${serial_args}
     DISCOVERY_TIMEOUT 60)
 endfunction()

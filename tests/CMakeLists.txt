@@ -69,6 +69,9 @@ magvis_test(sim_sensor_statistics_test SOURCES sim/sensor_statistics_test.cpp DE
   LABELS integration)
 target_compile_definitions(sim_sensor_statistics_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The command-line tests (the magvis executable), unless the apps are not
+# built (MAGVIS_BUILD_APPS=OFF: the sanitizer pass of .ci/run).
+if(MAGVIS_BUILD_APPS)
 # The command line: the demo with a perfect IMU must end both runs within
 # 0.5 m of the truth, horizontally and vertically; bad options are refused.
 add_test(NAME app_ins_demo_perfect COMMAND magvis ins-demo)
@@ -197,6 +200,14 @@ add_dependencies(app_run_flat_test magvis)
 target_compile_definitions(app_run_flat_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# `magvis replay` → `magvis serve` over loopback for 60 s at 1x against `magvis
+# run` of the same file (the real-time acceptance), and malformed datagrams.
+magvis_test(app_serve_replay_test SOURCES app/serve_replay_test.cpp DEPS magvis::io magvis::net magvis_test_support
+  LABELS heavy RUN_SERIAL)
+add_dependencies(app_serve_replay_test magvis)
+target_compile_definitions(app_serve_replay_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # `magvis demo` with the camera over the hour: the vision acceptance (about a
 # minute; heavy like the other whole-flight command-line tests).
 magvis_test(app_demo_vision_test SOURCES app/demo_vision_test.cpp DEPS magvis_test_support LABELS heavy)
@@ -230,6 +241,7 @@ magvis_test(app_demo_montecarlo_slow_test SOURCES app/demo_montecarlo_test.cpp D
 add_dependencies(app_demo_montecarlo_slow_test magvis)
 target_compile_definitions(app_demo_montecarlo_slow_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_MONTE_CARLO_SLOW)
+endif()  # MAGVIS_BUILD_APPS
 
 # vision: camera model, georeference, reference imagery, landmark tiles, fixes.
 magvis_test(vision_camera_test SOURCES vision/camera_test.cpp DEPS magvis::vision PREFIX vision.)

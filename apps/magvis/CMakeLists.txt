@@ -12,7 +12,8 @@ target_link_libraries(magvis_report PUBLIC magvis::core PRIVATE magvis_warnings)
 
 add_executable(magvis main.cpp ins_demo.cpp map_cmd.cpp field_cmd.cpp calibrate_cmd.cpp
   compensate_cmd.cpp simulate_cmd.cpp demo_cmd.cpp run_cmd.cpp run_flat.cpp run_eval.cpp report_cmd.cpp vision_cmd.cpp vision_eval.cpp
+  flight_setup.cpp serve_cmd.cpp replay_cmd.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp)
 target_include_directories(magvis PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(magvis PRIVATE magvis_report magvis::ins magvis::sim magvis::mag magvis::io magvis::engine
-  magvis::eval magvis::vision CLI11::CLI11 magvis_warnings)
+  magvis::eval magvis::vision magvis::net CLI11::CLI11 magvis_warnings)

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   magvis::app::addRun(app);
   magvis::app::addReport(app);
   magvis::app::addVision(app);
+  magvis::app::addServe(app);
+  magvis::app::addReplay(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -29,6 +29,7 @@
 #include "magvis/mag/tolles_lawson.hpp"
 #include "magvis/sim/flight_simulator.hpp"
 #include "magvis/vision/fix_worker.hpp"
+#include "flight_setup.hpp"
 #include "run_eval.hpp"
 #include "run_flat.hpp"
 #include "subcommands.hpp"
@@ -82,65 +83,23 @@ void run(const RunArgs& a) {
   }
   if (a.mode == "open" || a.mode == "magnav")
     fail(a.flight + ": --mode " + a.mode + " runs on flat files with an INS solution (ins_lat, …); this file is not one");
-  auto fl = io::readFlight(a.flight);
-  if (!fl)
-    fail(fl.error().message +
+  auto setup = setUpFlight({a.flight, a.map, a.flat.config, a.tl});
+  if (!setup)
+    fail(setup.error().message +
          "\n(`magvis run` reads magvis-flight files and MagNav.jl/SGL flat files with ins_* datasets)");
-  const io::RecordedFlight& f = *fl;
-  if (f.truth.empty()) fail(a.flight + ": no /truth: the initial state is taken from it");
-  if (f.imu.size() < 2) fail(a.flight + ": fewer than 2 IMU samples");
-
-  // Map and main field.
-  std::optional<mag::Map> map_opt;
-  std::string map_source;
-  if (!a.map.empty()) {
-    auto m = io::readMap(a.map);
-    if (!m) fail(m.error().message);
-    map_opt = std::move(*m);
-    map_source = a.map;
-  } else if (f.map) {
-    map_opt = f.map;
-    map_source = a.flight + " /map";
-  } else {
-    fail(a.flight + ": no /map in the file: give --map");
-  }
-  const mag::Map& map = *map_opt;
-  double hi = map.grid().alt_m;
-  for (const auto& t : f.truth) hi = std::max(hi, t.h_m);
-  auto stack = mapStackFor(map, hi);
-  if (!stack) fail(map_source + ": " + stack.error().message);
-  std::string warning;
-  auto field = mag::loadMainField(f.scenario.main_field, &warning);
-  if (!field) fail("main field: " + field.error().message);
-  if (!warning.empty()) std::fprintf(stderr, "magvis run: warning: %s\n", warning.c_str());
-
-  engine::EngineOptions o;
-  o.navigator.imu = f.scenario.imu.errors;
-  if (!a.flat.config.empty())
-    if (auto r = io::readFilterConfig(a.flat.config, o.navigator); !r) fail(r.error().message);
-  o.navigator.year = f.scenario.year;
-  o.imu_period_s = f.imu[1].t.seconds() - f.imu[0].t.seconds();
-  ins::NavState start;
-  start.t = f.truth.front().t;
-  start.lla = {f.truth.front().lat_rad, f.truth.front().lon_rad, f.truth.front().h_m};
-  start.v_eb_n = f.truth.front().v_eb_n;
-  start.q_n_b = f.truth.front().q_n_b;
-  const auto maps = std::make_shared<const mag::MapStack>(std::move(*stack));
-  engine::Engine e(start, o, maps, std::make_shared<mag::MainField>(*field));
-
-  // Tolles-Lawson compensation: a coefficient file, or a fit on a segment.
-  const Time mag_period = Time::fromSeconds(1.0 / f.scenario.scalar_mag.rate_Hz);
-  std::string tl_source = "none (the scalar is taken as compensated)";
-  if (!a.tl.empty()) {
-    auto coef = io::readTlCoefficients(a.tl);
-    if (!coef) fail(coef.error().message);
-    if (std::abs(coef->rate_Hz / f.scenario.scalar_mag.rate_Hz - 1.0) > 5e-3)
-      fail(a.tl + ": coefficients for " + std::to_string(coef->rate_Hz) + " Hz, the flight's magnetometer runs at " +
-           std::to_string(f.scenario.scalar_mag.rate_Hz) + " Hz");
-    if (auto r = e.setCompensation(coef->model, coef->fit.coef, mag_period, coef->use_scalar_as_bt); !r)
-      fail(a.tl + ": " + r.error().message);
-    tl_source = a.tl;
-  }
+  const io::RecordedFlight& f = setup->flight;
+  const mag::Map& map = *setup->map;
+  const std::string& map_source = setup->map_source;
+  const auto& maps = setup->maps;
+  const mag::MainField* field = setup->field.get();
+  if (!setup->field_warning.empty()) std::fprintf(stderr, "magvis run: warning: %s\n", setup->field_warning.c_str());
+  const engine::EngineOptions& o = setup->options;
+  const ins::NavState& start = setup->start;
+  auto engine = setup->makeEngine();
+  if (!engine) fail(engine.error().message);
+  engine::Engine& e = **engine;
+  const Time mag_period = setup->mag_period;
+  std::string tl_source = setup->tl_source;
   // In flight: fitted when the segment ends, with the level fixed against the map.
   std::optional<engine::InFlightCalibration> calibration;
   if (!a.calibrate.empty()) {
@@ -168,7 +127,7 @@ void run(const RunArgs& a) {
   // References beside the filter: the INS alone (the same fixes while they
   // last, the barometer, no magnetometer) and the CRLB at the truth with the
   // measurements the filter is offered (needs the truth's specific force).
-  engine::Engine ins_only(start, o, maps, std::make_shared<mag::MainField>(*field));
+  engine::Engine ins_only(start, o, maps, setup->field);
   const bool truth_has_force = !f.truth.empty() && f.truth.back().f_ib_b.squaredNorm() > 0.0;
   std::optional<engine::Crlb> crlb;
   if (truth_has_force) crlb.emplace(o.navigator, maps);

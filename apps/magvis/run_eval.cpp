@@ -49,7 +49,7 @@ void RunOutput::attach(engine::Engine& e, eval::ChiSquareMean* nis) {
   // The final solutions: in time order and as if every sample had come in
   // order, whatever the arrival (the caller flushes the engine at the end).
   e.onFinal([this](const engine::Solution& s) { solution(s); });
-  e.onMagUpdate([this, nis](Time t, const filter::UpdateReport& r) {
+  e.onFinalMagUpdate([this, nis](Time t, const filter::UpdateReport& r) {
     magUpdate(t, r);
     if (nis) nis->add(r.nis);
   });
@@ -198,7 +198,9 @@ std::string accountingJson(const engine::Accounting& a) {
     }
     j << "}}";
   }
-  j << ", \"imu_gaps\": {\"count\": " << a.imu_gaps << ", \"seconds\": " << jsonNumber(a.imu_gap_s) << "}}";
+  j << ", \"imu_gaps\": {\"count\": " << a.imu_gaps << ", \"seconds\": " << jsonNumber(a.imu_gap_s) << "}"
+    << ", \"delayed\": {\"replays\": " << a.replays << ", \"replayed\": " << a.replayed
+    << ", \"history_overflows\": " << a.history_overflows << "}}";
   return j.str();
 }
 

@@ -13,5 +13,7 @@ void addDemo(CLI::App& app);
 void addRun(CLI::App& app);
 void addReport(CLI::App& app);
 void addVision(CLI::App& app);
+void addServe(CLI::App& app);
+void addReplay(CLI::App& app);
 
 }  // namespace magvis::app

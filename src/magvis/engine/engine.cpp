@@ -170,6 +170,7 @@ void Engine::push(const Sample& s) {
   if (!delayed()) {
     scratch_.sample = s;
     process(scratch_, true);
+    if (scratch_.has_mag && on_final_mag_) on_final_mag_(scratch_.mag_t, scratch_.mag_report);
     if (scratch_.has_solution && on_final_) on_final_(scratch_.solution);
     return;
   }
@@ -195,6 +196,7 @@ void Engine::process(Entry& e, bool live) {
   current_ = &e;
   live_ = live;
   e.has_solution = false;
+  e.has_mag = false;
   std::visit(
       [this](const auto& x) {
         using T = std::decay_t<decltype(x)>;
@@ -285,6 +287,7 @@ void Engine::late(const Sample& s, const Key& k) {
 void Engine::finalizeFront(std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     const Entry& e = hist_.front();
+    if (e.has_mag && on_final_mag_) on_final_mag_(e.mag_t, e.mag_report);
     if (e.has_solution && on_final_) on_final_(e.solution);
     if (e.checkpoint != kNoCheckpoint) free_slots_.push_back(e.checkpoint);
     finalized_ = e.key;
@@ -438,6 +441,9 @@ void Engine::fuseMag(Time t, double compensated_nT) {
   const Outcome o = outcomeOf(cur_.last_mag);
   if (o == Outcome::kFused) cur_.last_mag_update = t;
   count(Sensor::kScalarMag, o);
+  current_->has_mag = true;
+  current_->mag_t = t;
+  current_->mag_report = cur_.last_mag;
   if (live_ && on_mag_) on_mag_(t, cur_.last_mag);
 }
 

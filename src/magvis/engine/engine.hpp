@@ -42,7 +42,8 @@
 // of each IMU sample once no late sample can change it any more (it has left
 // the horizon) and at flush(); these are the in-order solutions, whatever the
 // arrival order. onMagUpdate is called once per scalar sample, when it is
-// first fused (not again when the history is processed again). With
+// first fused (not again when the history is processed again), and
+// onFinalMagUpdate with its final report, in step with onFinal. With
 // history_s = 0 late samples are rejected as time reversal (a sample of one
 // sensor earlier than its previous one) or fused at the current time (across
 // sensors), and onFinal follows onSolution at once.
@@ -161,8 +162,12 @@ class Engine {
   /// The final (in-order) solution of every IMU sample, in time order.
   void onFinal(std::function<void(const Solution&)> f) { on_final_ = std::move(f); }
   /// Called once per scalar magnetometer sample that reached the filter
-  /// (fused, or rejected by the gate or numerically), with its time and report.
+  /// (fused, or rejected by the gate or numerically), with its time and
+  /// report, when it is first fused (the real-time companion of onSolution).
   void onMagUpdate(std::function<void(Time, const filter::UpdateReport&)> f) { on_mag_ = std::move(f); }
+  /// The same with the final reports, interleaved with onFinal in the
+  /// in-order sequence (the companion of onFinal).
+  void onFinalMagUpdate(std::function<void(Time, const filter::UpdateReport&)> f) { on_final_mag_ = std::move(f); }
   /// Sets (or replaces) the Tolles-Lawson compensation of the scalar magnetometer.
   Result<void> setCompensation(const mag::TlModel& model, const VecX& coef, Time period, bool use_scalar_as_bt);
   /// Seeds the navigator's magnetic bias estimate [nT].
@@ -218,6 +223,9 @@ class Engine {
     std::size_t checkpoint = kNoCheckpoint;  ///< slot of the state saved before it
     bool has_solution = false;
     Solution solution;
+    bool has_mag = false;  ///< a scalar update reached the filter while processing it
+    Time mag_t;
+    filter::UpdateReport mag_report;
   };
 
   bool delayed() const { return o_.history_s > 0.0; }
@@ -257,6 +265,7 @@ class Engine {
   std::function<void(const Solution&)> on_solution_;
   std::function<void(const Solution&)> on_final_;
   std::function<void(Time, const filter::UpdateReport&)> on_mag_;
+  std::function<void(Time, const filter::UpdateReport&)> on_final_mag_;
 };
 
 }  // namespace magvis::engine

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <ctime>
 #include <cstring>
 
 #include <lcm/lcm-cpp.hpp>
@@ -149,6 +150,10 @@ Result<std::unique_ptr<UdpReceiver>> UdpReceiver::open(const std::string& url) {
   int want = kReceiveBufferBytes;
   if (::setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0)
     ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &want, sizeof want);
+  // The kernel's arrival time of each datagram (RawMessage::received), so
+  // that time spent queued in the socket counts in a receiver's latency.
+  const int on = 1;
+  ::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
   int granted = 0;
   socklen_t glen = sizeof granted;
   ::getsockopt(fd, SOL_SOCKET, SO_RCVBUF, &granted, &glen);
@@ -186,7 +191,14 @@ Result<std::size_t> UdpReceiver::receive(Time timeout, const RawHandler& handler
   if (pr == 0) return std::size_t{0};
   std::size_t n = 0;
   for (;;) {
-    const ssize_t got = ::recv(fd_, buffer_.data(), buffer_.size(), MSG_DONTWAIT);
+    iovec iov{buffer_.data(), buffer_.size()};
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    const ssize_t got = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
     if (got < 0) {
       if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) break;
       // e.g. ECONNREFUSED left by an ICMP error: not fatal for a receiver.
@@ -198,6 +210,16 @@ Result<std::size_t> UdpReceiver::receive(Time timeout, const RawHandler& handler
     raw.data = buffer_.data();
     raw.size = static_cast<std::size_t>(got);
     raw.received = std::chrono::steady_clock::now();
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c; c = CMSG_NXTHDR(&msg, c))
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        // Arrival on the realtime clock, carried over to the steady clock.
+        timespec arrival{}, now{};
+        std::memcpy(&arrival, CMSG_DATA(c), sizeof arrival);
+        ::clock_gettime(CLOCK_REALTIME, &now);
+        const std::int64_t waited_ns =
+            (now.tv_sec - arrival.tv_sec) * 1'000'000'000LL + (now.tv_nsec - arrival.tv_nsec);
+        if (waited_ns > 0) raw.received -= std::chrono::nanoseconds(waited_ns);
+      }
     handler(raw);
     ++n;
   }

@@ -13,7 +13,8 @@
 //       "MAGVIS_.*", the sender publishes each payload on its type's channel.
 //       memq:// is in-process: sender and receiver must be one LcmBus.
 //
-// Receivers hand raw messages with their receipt time (steady clock) to a
+// Receivers hand raw messages with their receipt time (steady clock; for
+// udp:// the kernel's arrival time of the datagram) to a
 // callback; decoding and counting malformed input is the caller's, with
 // DecodeCounter for the usual case.
 #include <array>

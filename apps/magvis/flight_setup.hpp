@@ -1,0 +1,50 @@
+#pragma once
+// The engine set up for a magvis-flight file, shared by `magvis run` (which
+// replays the file) and `magvis serve` (which takes the same file's samples
+// live): the anomaly map (the file's or --map) continued to the flight's
+// heights, the main field of its scenario, the filter options (the scenario's
+// IMU grade, a --config), the initial state (the truth at its start) and the
+// Tolles-Lawson coefficients (--tl). Both build their engine from it, so a
+// live run of a file can be compared bit for bit with its offline run.
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "magvis/core/result.hpp"
+#include "magvis/engine/engine.hpp"
+#include "magvis/io/flight_reader.hpp"
+#include "magvis/io/tl_coefficients.hpp"
+#include "magvis/mag/main_field.hpp"
+#include "magvis/mag/map.hpp"
+#include "magvis/mag/map_stack.hpp"
+
+namespace magvis::app {
+
+struct FlightSetupArgs {
+  std::string flight;  ///< magvis-flight file
+  std::string map;     ///< anomaly map; empty: the file's /map
+  std::string config;  ///< filter configuration (YAML); empty: none
+  std::string tl;      ///< Tolles-Lawson coefficient file; empty: none
+};
+
+struct FlightSetup {
+  io::RecordedFlight flight;
+  std::optional<mag::Map> map;  ///< always set by setUpFlight
+  std::string map_source;
+  std::shared_ptr<const mag::MapStack> maps;
+  std::shared_ptr<const mag::MainField> field;
+  std::string field_warning;  ///< from the main-field loader (empty: none)
+  engine::EngineOptions options;
+  ins::NavState start;
+  Time mag_period;  ///< the scalar magnetometer's period
+  std::optional<io::TlCoefficientFile> tl;
+  std::string tl_source = "none (the scalar is taken as compensated)";
+
+  /// A new engine on this setup, with the compensation applied.
+  Result<std::unique_ptr<engine::Engine>> makeEngine() const;
+};
+
+/// Reads and checks everything; errors name the file and what is wrong.
+Result<FlightSetup> setUpFlight(const FlightSetupArgs& a);
+
+}  // namespace magvis::app
