@@ -179,7 +179,7 @@ void serve(const ServeArgs& a) {
   std::uint64_t lost = 0;
   for (std::size_t k = 0; k < net::kMessageTypeCount; ++k) lost += seq.summary(static_cast<net::MessageType>(k)).lost;
   std::printf("serve         %s: stopped (%s) after %.1f s\n", in_url.c_str(), stop_reason.c_str(), wall);
-  if (!receive_error.empty()) std::printf("              %s\n", receive_error.c_str());
+  if (!receive_error.empty() && stop_reason != "end of log") std::printf("              %s\n", receive_error.c_str());
   std::printf("messages in  ");
   for (std::size_t k = 0; k < net::kMessageTypeCount; ++k)
     if (in[k]) std::printf(" %s %llu", net::toString(static_cast<net::MessageType>(k)), static_cast<unsigned long long>(in[k]));

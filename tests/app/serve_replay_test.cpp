@@ -148,6 +148,41 @@ TEST_F(ServeReplay, SixtySecondsOverLoopbackLoseNothingAndEqualTheOfflineRun) {
   EXPECT_EQ(slurp(dir_ + "/run/innovations.csv"), slurp(dir_ + "/serve/innovations.csv"));
 }
 
+// GIVEN the first 10 s of a flight recorded by `magvis replay --record` into
+// an LCM log (lcm-logger's format)
+// WHEN `magvis serve --in file://LOG` serves the log to its end
+// THEN it took every message, stopped at the end of the log, and its final
+// solutions equal `magvis run` of the same 10 s, bit for bit.
+TEST_F(ServeReplay, ARecordedLogServedFromFileEqualsTheOfflineRun) {
+  const std::string flight = dir_ + "/flight.h5", log = dir_ + "/sent.lcm";
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration 10 -q");
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  auto rec = runMagvis("replay '" + flight + "' --record '" + log + "' --speed 0 --duration 8");
+  ASSERT_EQ(rec.status, 0) << rec.output;
+  EXPECT_NE(rec.output.find("sent          imu 3200 scalar_mag 81 vector_mag 81 baro 81 position_fix "),
+            std::string::npos)
+      << rec.output;
+  auto serve = runMagvis("serve --in 'file://" + log + "?speed=0' --flight '" + flight + "' -o '" + dir_ +
+                         "/serve' --stats '" + dir_ + "/stats.json'");
+  ASSERT_EQ(serve.status, 0) << serve.output;
+  EXPECT_NE(serve.output.find("stopped (end of log)"), std::string::npos) << serve.output;
+  const std::string j = slurp(dir_ + "/stats.json");
+  EXPECT_EQ(statValue(j, "in", "imu"), 3200.0) << j;
+  EXPECT_EQ(statValue(j, "lost", "imu"), 0.0);
+  // The offline run of the same 8 s: the flight cut to them.
+  auto cut = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + dir_ +
+                       "/cut.h5' --duration 8 -q");
+  ASSERT_EQ(cut.status, 0) << cut.output;
+  auto run = runMagvis("run '" + dir_ + "/cut.h5' -o '" + dir_ + "/run'");
+  ASSERT_EQ(run.status, 0) << run.output;
+  const auto a = solutionTable(dir_ + "/run/solution.h5"), b = solutionTable(dir_ + "/serve/solution.h5");
+  ASSERT_EQ(a.size(), 3200u * 23u);
+  ASSERT_EQ(b.size(), a.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += std::memcmp(&a[i], &b[i], sizeof(double)) != 0;
+  EXPECT_EQ(differ, 0u);
+}
+
 // GIVEN serve listening, WHEN malformed datagrams come in (too short, a bad
 // magic, an unknown channel, a bad fingerprint, trailing bytes) between good
 // ones, THEN each is counted by kind in the stats, the good ones are fused,
