@@ -45,7 +45,7 @@ magvis_test(engine_navigator_test SOURCES engine/navigator_test.cpp DEPS magvis:
   magvis_test_support LABELS integration)
 target_compile_definitions(engine_navigator_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_options(engine_navigator_test PRIVATE -Wl,--wrap=malloc)
-magvis_test(engine_engine_test SOURCES engine/engine_test.cpp DEPS magvis::engine magvis::sim magvis::io
+magvis_test(engine_engine_test SOURCES engine/engine_test.cpp DEPS magvis::engine magvis::sim magvis::io magvis_test_support
   LABELS integration)
 target_compile_definitions(engine_engine_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 magvis_test(engine_delayed_fusion_test SOURCES engine/delayed_fusion_test.cpp

@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -48,6 +49,25 @@ std::vector<double> solutionTable(const std::string& path) {
   auto a = f->read("solution");
   EXPECT_TRUE(a.ok()) << path;
   return a ? a->data : std::vector<double>{};
+}
+
+// `magvis serve ARGS --ready FILE` on a thread; returns its input URL once it
+// listens (empty if it did not start within 10 s).
+std::string startServe(const std::string& args, const std::string& ready, test::Command& result,
+                       std::thread& thread) {
+  thread = std::thread([&result, args, ready] { result = runMagvis("serve " + args + " --ready '" + ready + "'"); });
+  for (int i = 0; i < 200 && slurp(ready).empty(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::string url = slurp(ready);
+  if (!url.empty()) url.erase(url.find_last_not_of('\n') + 1);
+  return url;
+}
+
+// Values of two solution tables that differ in any bit (a size mismatch counts all).
+std::size_t bitsDiffer(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size()) return std::max(a.size(), b.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += std::memcmp(&a[i], &b[i], sizeof(double)) != 0;
+  return differ;
 }
 
 class ServeReplay : public ::testing::Test {
@@ -98,14 +118,16 @@ TEST_F(ServeReplay, SixtySecondsOverLoopbackLoseNothingAndEqualTheOfflineRun) {
 
   const std::string ready = dir_ + "/ready.txt", stats = dir_ + "/stats.json";
   test::Command serve;
-  std::thread server([&] {
-    serve = runMagvis("serve --in udp://127.0.0.1:0 --out " + (*sink)->url() + " --flight '" + flight + "' -o '" +
-                      dir_ + "/serve' --stats '" + stats + "' --ready '" + ready + "' --idle-exit 2");
-  });
-  for (int i = 0; i < 200 && slurp(ready).empty(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  std::string in_url = slurp(ready);
-  ASSERT_FALSE(in_url.empty()) << "serve did not start";
-  in_url.erase(in_url.find_last_not_of("\n") + 1);
+  std::thread server;
+  const std::string in_url = startServe("--in udp://127.0.0.1:0 --out " + (*sink)->url() + " --flight '" + flight +
+                                            "' -o '" + dir_ + "/serve' --stats '" + stats + "' --idle-exit 2",
+                                        ready, serve, server);
+  if (in_url.empty()) {
+    done = true;
+    listener.join();
+    if (server.joinable()) server.join();
+    FAIL() << "serve did not start: " << serve.output;
+  }
   const auto replay = runMagvis("replay '" + flight + "' --to " + in_url + " --speed 1");
   server.join();
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -141,10 +163,7 @@ TEST_F(ServeReplay, SixtySecondsOverLoopbackLoseNothingAndEqualTheOfflineRun) {
   // Final solutions: those of the offline run, bit for bit.
   const auto a = solutionTable(dir_ + "/run/solution.h5"), b = solutionTable(dir_ + "/serve/solution.h5");
   ASSERT_EQ(a.size(), 24000u * 23u);
-  ASSERT_EQ(b.size(), a.size());
-  std::size_t differ = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) differ += std::memcmp(&a[i], &b[i], sizeof(double)) != 0;
-  EXPECT_EQ(differ, 0u);
+  EXPECT_EQ(bitsDiffer(a, b), 0u);
   EXPECT_EQ(slurp(dir_ + "/run/innovations.csv"), slurp(dir_ + "/serve/innovations.csv"));
 }
 
@@ -177,10 +196,7 @@ TEST_F(ServeReplay, ARecordedLogServedFromFileEqualsTheOfflineRun) {
   ASSERT_EQ(run.status, 0) << run.output;
   const auto a = solutionTable(dir_ + "/run/solution.h5"), b = solutionTable(dir_ + "/serve/solution.h5");
   ASSERT_EQ(a.size(), 3200u * 23u);
-  ASSERT_EQ(b.size(), a.size());
-  std::size_t differ = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) differ += std::memcmp(&a[i], &b[i], sizeof(double)) != 0;
-  EXPECT_EQ(differ, 0u);
+  EXPECT_EQ(bitsDiffer(a, b), 0u);
 }
 
 // GIVEN serve listening, WHEN malformed datagrams come in (too short, a bad
@@ -193,14 +209,13 @@ TEST_F(ServeReplay, MalformedDatagramsAreCountedAndServeKeepsRunning) {
   ASSERT_EQ(sim.status, 0) << sim.output;
   const std::string ready = dir_ + "/ready.txt", stats = dir_ + "/stats.json";
   test::Command serve;
-  std::thread server([&] {
-    serve = runMagvis("serve --in udp://127.0.0.1:0 --flight '" + flight + "' --stats '" + stats + "' --ready '" +
-                      ready + "' --idle-exit 1");
-  });
-  for (int i = 0; i < 200 && slurp(ready).empty(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  std::string in_url = slurp(ready);
-  ASSERT_FALSE(in_url.empty()) << "serve did not start";
-  in_url.erase(in_url.find_last_not_of("\n") + 1);
+  std::thread server;
+  const std::string in_url = startServe(
+      "--in udp://127.0.0.1:0 --flight '" + flight + "' --stats '" + stats + "' --idle-exit 1", ready, serve, server);
+  if (in_url.empty()) {
+    if (server.joinable()) server.join();
+    FAIL() << "serve did not start: " << serve.output;
+  }
 
   // Raw datagrams through a plain socket.
   auto ep = net::parseUdpUrl(in_url);

@@ -9,14 +9,8 @@
 #include <vector>
 
 #include "magvis/engine/engine.hpp"
-#include "support/alloc_hook.hpp"
+#include "support/alloc_hook_malloc.hpp"
 #include "support/recorded_flight.hpp"
-
-extern "C" void* __real_malloc(std::size_t n);
-extern "C" void* __wrap_malloc(std::size_t n) {
-  ++magvis::test::g_allocations;
-  return __real_malloc(n);
-}
 
 namespace magvis::engine {
 namespace {

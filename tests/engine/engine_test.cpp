@@ -12,41 +12,14 @@
 #include "magvis/io/scenario_file.hpp"
 #include "magvis/mag/synthetic_map.hpp"
 #include "magvis/sim/flight_simulator.hpp"
+#include "support/recorded_flight.hpp"
 
 namespace magvis::engine {
 
 namespace {
 
-struct Recorded {
-  std::vector<Sample> samples;
-  ins::NavState start;
-  sim::SimulationWorld world;
-  sim::Scenario scenario;
-};
-
 // 300 s of the default plan at 100 Hz, every stream recorded in time order.
-Recorded record() {
-  auto sc = io::readScenario(std::string(MAGVIS_SOURCE_DIR) + "/scenarios/default.yaml");
-  EXPECT_TRUE(sc.ok());
-  sim::Scenario s = *sc;
-  s.duration_s = 300.0;
-  s.trajectory.rate_Hz = 100.0;
-  s.truth_rate_Hz = 10.0;
-  auto map = mag::synthesizeMap(s.map.synthetic);
-  auto w = sim::buildWorld(s, *map, mag::MainField::dipoleFallback(), "synthetic");
-  struct Sink : sim::SimulationSink {
-    std::vector<Sample>* out;
-    void imu(const ImuSample& m) override { out->emplace_back(m); }
-    void scalarMag(const ScalarMagSample& m, const sim::ScalarMagTerms&) override { out->emplace_back(m); }
-    void vectorMag(const VectorMagSample& m, const Vec3&, const Vec3&) override { out->emplace_back(m); }
-    void baro(const BaroSample& b, double, double) override { out->emplace_back(b); }
-    void fix(const PositionFix& f) override { out->emplace_back(f); }
-  } sink;
-  Recorded r{{}, sim::FlightSynthesizer(w->route, s.trajectory).truth(), *w, s};
-  sink.out = &r.samples;
-  EXPECT_TRUE(sim::simulate(s, *w, sink).ok());
-  return r;
-}
+test::RecordedFlight record() { return test::recordFlight(MAGVIS_SOURCE_DIR, 300.0, 100.0); }
 
 }  // namespace
 
@@ -57,7 +30,7 @@ Recorded record() {
 // exactly once, a solution comes out per fused IMU sample and after the gap
 // (flagged), and the run goes on.
 TEST(Engine, EverySampleIsAccountedForAndBadOnesAreRejected) {
-  const Recorded r = record();
+  const test::RecordedFlight r = record();
   EngineOptions o;
   o.imu_period_s = 0.01;
   o.navigator.imu = r.scenario.imu.errors;

@@ -16,12 +16,7 @@
 
 // Counts heap allocations (operator new, and malloc — Eigen's allocator —
 // through --wrap=malloc on this executable).
-#include "support/alloc_hook.hpp"
-extern "C" void* __real_malloc(std::size_t n);
-extern "C" void* __wrap_malloc(std::size_t n) {
-  ++magvis::test::g_allocations;
-  return __real_malloc(n);
-}
+#include "support/alloc_hook_malloc.hpp"
 
 namespace magvis::filter::magnav {
 

@@ -14,12 +14,7 @@
 // Counts heap allocations, to show the streaming compensator makes none per
 // sample: operator new (support/alloc_hook.hpp), and malloc (Eigen's
 // allocator) through the linker's --wrap=malloc on this test executable.
-#include "support/alloc_hook.hpp"
-extern "C" void* __real_malloc(std::size_t n);
-extern "C" void* __wrap_malloc(std::size_t n) {
-  ++magvis::test::g_allocations;
-  return __real_malloc(n);
-}
+#include "support/alloc_hook_malloc.hpp"
 
 namespace magvis::mag {
 

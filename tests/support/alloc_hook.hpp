@@ -4,8 +4,8 @@
 // it replaces the global operator new/delete (the whole unaligned family, so
 // that every pointer is freed by the allocator that made it — AddressSanitizer
 // checks this). Eigen allocates with malloc, not new: a binary that must see
-// those too links with -Wl,--wrap=malloc and defines __wrap_malloc itself,
-// counting into magvis::test::g_allocations as well.
+// those too links with -Wl,--wrap=malloc and includes alloc_hook_malloc.hpp
+// instead, which counts malloc into magvis::test::g_allocations as well.
 #include <cstddef>
 #include <cstdlib>
 #include <new>
