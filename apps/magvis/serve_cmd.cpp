@@ -39,6 +39,7 @@ struct ServeArgs {
   double history_s = 2.0;
   double imu_timeout_ms = 50.0;
   int source = 1;
+  int receive_buffer = net::UdpReceiver::kReceiveBufferBytes;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -69,10 +70,19 @@ void serve(const ServeArgs& a) {
   if (!made) fail(made.error().message);
   engine::Engine& e = **made;
 
-  auto receiver = net::openReceiver(a.in);
+  if (a.receive_buffer < 4096) fail("--receive-buffer " + std::to_string(a.receive_buffer) + ": expected ≥ 4096 bytes");
+  Result<std::unique_ptr<net::Receiver>> receiver = Error{""};
+  net::UdpReceiver* udp = nullptr;
+  if (a.in.compare(0, 6, "udp://") == 0) {
+    auto u = net::UdpReceiver::open(a.in, a.receive_buffer);
+    if (!u) fail(u.error().message);
+    udp = u->get();
+    receiver = std::unique_ptr<net::Receiver>(std::move(*u));
+  } else {
+    receiver = net::openReceiver(a.in);
+  }
   if (!receiver) fail(receiver.error().message);
-  std::string in_url = a.in;
-  if (auto* udp = dynamic_cast<net::UdpReceiver*>(receiver->get())) in_url = udp->url();
+  const std::string in_url = udp ? udp->url() : a.in;
   std::unique_ptr<net::Sender> sender;
   if (!a.out.empty()) {
     auto s = net::openSender(a.out, a.source);
@@ -169,13 +179,23 @@ void serve(const ServeArgs& a) {
     }
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  // Messages lost (from the sequence numbers: in transport or dropped on a
+  // full receive buffer) are the engine's dropped samples.
+  const net::SequenceTracker& seq = decoder.sequence();
+  const std::pair<net::MessageType, engine::Sensor> kinds[] = {
+      {net::MessageType::imu, engine::Sensor::kImu},
+      {net::MessageType::scalar_mag, engine::Sensor::kScalarMag},
+      {net::MessageType::vector_mag, engine::Sensor::kVectorMag},
+      {net::MessageType::baro, engine::Sensor::kBaro},
+      {net::MessageType::position_fix, engine::Sensor::kPositionFix}};
+  for (const auto& [type, sensor] : kinds) e.recordDropped(sensor, seq.summary(type).lost);
+  const std::uint64_t buffer_drops = udp ? udp->bufferDrops() : 0;
   e.flush();
   if (output)
     if (auto r = output->finish(); !r) fail(r.error().message);
   const engine::Accounting acc = e.accounting();
 
   // Report.
-  const net::SequenceTracker& seq = decoder.sequence();
   std::uint64_t lost = 0;
   for (std::size_t k = 0; k < net::kMessageTypeCount; ++k) lost += seq.summary(static_cast<net::MessageType>(k)).lost;
   std::printf("serve         %s: stopped (%s) after %.1f s\n", in_url.c_str(), stop_reason.c_str(), wall);
@@ -183,8 +203,10 @@ void serve(const ServeArgs& a) {
   std::printf("messages in  ");
   for (std::size_t k = 0; k < net::kMessageTypeCount; ++k)
     if (in[k]) std::printf(" %s %llu", net::toString(static_cast<net::MessageType>(k)), static_cast<unsigned long long>(in[k]));
-  std::printf("; lost %llu, malformed %llu\n", static_cast<unsigned long long>(lost),
+  std::printf("; lost %llu, malformed %llu", static_cast<unsigned long long>(lost),
               static_cast<unsigned long long>(decoder.refusedTotal()));
+  if (udp) std::printf("; dropped by the full receive buffer %llu", static_cast<unsigned long long>(buffer_drops));
+  std::printf("\n");
   if (decoder.refusedTotal()) std::printf("              last malformed: %s\n", decoder.lastError().c_str());
   std::printf("solutions out %llu%s; latency p50 %.0f us, p99 %.0f us, max %.0f us (arrival to solution sent)\n",
               static_cast<unsigned long long>(sent), sender ? "" : " (no --out)", latency.quantileUs(0.5),
@@ -210,6 +232,7 @@ void serve(const ServeArgs& a) {
       << ",\n  \"duplicates\": " << perType([&](std::size_t k) { return counts(k).duplicates; })
       << ",\n  \"out_of_order\": " << perType([&](std::size_t k) { return counts(k).out_of_order; })
       << ",\n  \"restarts\": " << perType([&](std::size_t k) { return counts(k).restarts; })
+      << ",\n  \"receive_buffer_drops\": " << buffer_drops
       << ",\n  \"malformed\": {\"total\": " << decoder.refusedTotal();
     for (std::size_t k = 0; k < net::kDecodeErrorKindCount; ++k)
       j << ", \"" << net::toString(static_cast<net::DecodeErrorKind>(k))
@@ -257,6 +280,9 @@ void addServe(CLI::App& app) {
   cmd->add_option("--imu-timeout", a->imu_timeout_ms, "Count an IMU timeout after this long without IMU [ms]")
       ->capture_default_str();
   cmd->add_option("--source", a->source, "Source id of the published solutions")->capture_default_str();
+  cmd->add_option("--receive-buffer", a->receive_buffer,
+                  "udp://: kernel receive buffer to ask for [bytes] (datagrams dropped when it is full are counted)")
+      ->capture_default_str();
   cmd->callback([a] { serve(*a); });
 }
 

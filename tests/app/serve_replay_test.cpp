@@ -54,8 +54,9 @@ std::vector<double> solutionTable(const std::string& path) {
 // `magvis serve ARGS --ready FILE` on a thread; returns its input URL once it
 // listens (empty if it did not start within 10 s).
 std::string startServe(const std::string& args, const std::string& ready, test::Command& result,
-                       std::thread& thread) {
-  thread = std::thread([&result, args, ready] { result = runMagvis("serve " + args + " --ready '" + ready + "'"); });
+                       std::thread& thread, const std::string& prefix = "") {
+  thread = std::thread(
+      [&result, args, ready, prefix] { result = runMagvis("serve " + args + " --ready '" + ready + "'", prefix); });
   for (int i = 0; i < 200 && slurp(ready).empty(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   std::string url = slurp(ready);
   if (!url.empty()) url.erase(url.find_last_not_of('\n') + 1);
@@ -202,7 +203,7 @@ TEST_F(ServeReplay, ARecordedLogServedFromFileEqualsTheOfflineRun) {
 // GIVEN serve listening, WHEN malformed datagrams come in (too short, a bad
 // magic, an unknown channel, a bad fingerprint, trailing bytes) between good
 // ones, THEN each is counted by kind in the stats, the good ones are fused,
-// and serve keeps running to its idle exit.
+// and serve keeps running until SIGTERM, when it writes its statistics.
 TEST_F(ServeReplay, MalformedDatagramsAreCountedAndServeKeepsRunning) {
   const std::string flight = dir_ + "/flight.h5";
   auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration 2 -q");
@@ -210,8 +211,8 @@ TEST_F(ServeReplay, MalformedDatagramsAreCountedAndServeKeepsRunning) {
   const std::string ready = dir_ + "/ready.txt", stats = dir_ + "/stats.json";
   test::Command serve;
   std::thread server;
-  const std::string in_url = startServe(
-      "--in udp://127.0.0.1:0 --flight '" + flight + "' --stats '" + stats + "' --idle-exit 1", ready, serve, server);
+  const std::string in_url = startServe("--in udp://127.0.0.1:0 --flight '" + flight + "' --stats '" + stats + "'",
+                                        ready, serve, server, "timeout -s TERM --preserve-status 3");
   if (in_url.empty()) {
     if (server.joinable()) server.join();
     FAIL() << "serve did not start: " << serve.output;
@@ -258,7 +259,50 @@ TEST_F(ServeReplay, MalformedDatagramsAreCountedAndServeKeepsRunning) {
   EXPECT_EQ(statValue(j, "malformed", "unknown_channel"), 4.0);
   EXPECT_EQ(statValue(j, "malformed", "bad_fingerprint"), 4.0);
   EXPECT_EQ(statValue(j, "malformed", "bad_size"), 4.0);
-  EXPECT_NE(serve.output.find("stopped (idle for 1 s)"), std::string::npos) << serve.output;
+  EXPECT_NE(serve.output.find("stopped (signal)"), std::string::npos) << serve.output;
+}
+
+// GIVEN serve with a 4 KiB receive buffer WHEN a 20 s flight is replayed as
+// fast as it can be sent (about 0.1 s for 9000 messages)
+// THEN messages are lost, and each is accounted for: the sequence numbers'
+// gaps per type are the engine's dropped samples, the kernel's count of
+// datagrams dropped on the full buffer covers them, and the messages taken
+// plus those lost are at most those sent (losses after a type's last message
+// taken cannot be seen).
+TEST_F(ServeReplay, AnOverloadedServerCountsWhatItLost) {
+  const std::string flight = dir_ + "/flight.h5";
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration 20 -q");
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  const std::string ready = dir_ + "/ready.txt", stats = dir_ + "/stats.json";
+  test::Command serve;
+  std::thread server;
+  const std::string in_url = startServe("--in udp://127.0.0.1:0 --receive-buffer 4096 --flight '" + flight +
+                                            "' --stats '" + stats + "' --idle-exit 1",
+                                        ready, serve, server);
+  if (in_url.empty()) {
+    if (server.joinable()) server.join();
+    FAIL() << "serve did not start: " << serve.output;
+  }
+  const auto replay = runMagvis("replay '" + flight + "' --to " + in_url + " --speed 0");
+  server.join();
+  ASSERT_EQ(replay.status, 0) << replay.output;
+  ASSERT_EQ(serve.status, 0) << serve.output;
+  const std::string j = slurp(stats);
+  double lost = 0.0;
+  for (const char* type : {"imu", "scalar_mag", "vector_mag", "baro", "position_fix"}) {
+    const double l = statValue(j, "lost", type);
+    lost += l;
+    const std::string acc = j.substr(j.find("\"" + std::string(type) + "\": {\"fused\""));
+    EXPECT_EQ(statValue(acc, "", "dropped"), l) << type;
+  }
+  EXPECT_GT(lost, 0.0) << j;
+  EXPECT_GE(statValue(j, "", "receive_buffer_drops"), lost);
+  const double in = statValue(j, "in", "imu") + statValue(j, "in", "scalar_mag") + statValue(j, "in", "vector_mag") +
+                    statValue(j, "in", "baro") + statValue(j, "in", "position_fix");
+  EXPECT_LE(in + lost, 8000.0 + 4 * 201.0);
+  EXPECT_GT(in, 500.0);
+  std::printf("taken %.0f, lost %.0f (sequence numbers), dropped on the full buffer %.0f (kernel)\n", in, lost,
+              statValue(j, "", "receive_buffer_drops"));
 }
 
 }  // namespace

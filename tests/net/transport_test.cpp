@@ -271,3 +271,35 @@ TEST(LcmTransport, FileProviderWritesAndReplaysALog) {
 
 }  // namespace
 }  // namespace magvis::net
+
+namespace magvis::net {
+
+// GIVEN a receiver with a small kernel buffer that is not read while 3000
+// datagrams are sent to it
+// THEN it receives some, the kernel drops the rest, and every datagram is
+// either received or counted as dropped (bufferDrops), none unaccounted.
+TEST(UdpTransport, DatagramsDroppedOnAFullBufferAreCounted) {
+  auto rx = UdpReceiver::open("udp://127.0.0.1:0", 16 << 10);
+  ASSERT_TRUE(rx.ok()) << rx.error().message;
+  auto tx = UdpSender::open((*rx)->url(), 3);
+  ASSERT_TRUE(tx.ok()) << tx.error().message;
+  constexpr int kSent = 3000;
+  for (int i = 0; i < kSent; ++i) ASSERT_TRUE((*tx)->send(BaroSample{Time::fromSeconds(0.1 * i), 1.0 * i}).ok());
+  std::size_t got = 0;
+  for (;;) {
+    auto r = (*rx)->receive(Time::fromSeconds(0.05), [](const RawMessage&) {});
+    ASSERT_TRUE(r.ok());
+    if (*r == 0) break;
+    got += *r;
+  }
+  // The drop count travels with the next datagram queued: one more.
+  ASSERT_TRUE((*tx)->send(BaroSample{Time::fromSeconds(1e4), 0.0}).ok());
+  auto r = (*rx)->receive(Time::fromSeconds(1.0), [](const RawMessage&) {});
+  ASSERT_TRUE(r.ok());
+  got += *r;
+  EXPECT_GT((*rx)->bufferDrops(), 0u);
+  EXPECT_GT(got, 10u);
+  EXPECT_EQ(got + (*rx)->bufferDrops(), static_cast<std::size_t>(kSent + 1));
+}
+
+}  // namespace magvis::net

@@ -140,20 +140,22 @@ Result<UdpEndpoint> parseUdpUrl(const std::string& url) {
   return ep;
 }
 
-Result<std::unique_ptr<UdpReceiver>> UdpReceiver::open(const std::string& url) {
+Result<std::unique_ptr<UdpReceiver>> UdpReceiver::open(const std::string& url, int receive_buffer_bytes) {
   Result<UdpEndpoint> ep = parseUdpUrl(url);
   if (!ep) return ep.error();
   const int fd = ::socket(ep->ipv6 ? AF_INET6 : AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (fd < 0) return Error{"'" + url + "': socket: " + errnoText(errno)};
   // Ask for the large buffer; as root SO_RCVBUFFORCE may exceed rmem_max.
   // Either may be refused: the granted size is reported, not required.
-  int want = kReceiveBufferBytes;
+  int want = receive_buffer_bytes;
   if (::setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0)
     ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &want, sizeof want);
   // The kernel's arrival time of each datagram (RawMessage::received), so
   // that time spent queued in the socket counts in a receiver's latency.
   const int on = 1;
   ::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
+  // And the count of datagrams dropped on a full buffer, with each datagram.
+  ::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
   int granted = 0;
   socklen_t glen = sizeof granted;
   ::getsockopt(fd, SOL_SOCKET, SO_RCVBUF, &granted, &glen);
@@ -192,7 +194,7 @@ Result<std::size_t> UdpReceiver::receive(Time timeout, const RawHandler& handler
   std::size_t n = 0;
   for (;;) {
     iovec iov{buffer_.data(), buffer_.size()};
-    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t))];
     msghdr msg{};
     msg.msg_iov = &iov;
     msg.msg_iovlen = 1;
@@ -219,6 +221,10 @@ Result<std::size_t> UdpReceiver::receive(Time timeout, const RawHandler& handler
         const std::int64_t waited_ns =
             (now.tv_sec - arrival.tv_sec) * 1'000'000'000LL + (now.tv_nsec - arrival.tv_nsec);
         if (waited_ns > 0) raw.received -= std::chrono::nanoseconds(waited_ns);
+      } else if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
+        std::uint32_t dropped = 0;
+        std::memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
+        drops_ = dropped;
       }
     handler(raw);
     ++n;

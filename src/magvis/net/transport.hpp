@@ -124,7 +124,9 @@ class UdpReceiver final : public Receiver {
   /// other streams, so a burst is not dropped while the reader is busy.
   static constexpr int kReceiveBufferBytes = 4 << 20;
 
-  static Result<std::unique_ptr<UdpReceiver>> open(const std::string& url);
+  /// `receive_buffer_bytes`: the kernel receive buffer to ask for.
+  static Result<std::unique_ptr<UdpReceiver>> open(const std::string& url,
+                                                   int receive_buffer_bytes = kReceiveBufferBytes);
   ~UdpReceiver() override;
   UdpReceiver(const UdpReceiver&) = delete;
   UdpReceiver& operator=(const UdpReceiver&) = delete;
@@ -137,6 +139,9 @@ class UdpReceiver final : public Receiver {
   /// Receive buffer the kernel granted (it caps the request at net.core.rmem_max,
   /// unless running as root) [bytes].
   int receiveBufferBytes() const { return rcvbuf_; }
+  /// Datagrams the kernel dropped because the receive buffer was full, since
+  /// the socket was opened (SO_RXQ_OVFL; as of the last datagram received).
+  std::uint64_t bufferDrops() const { return drops_; }
 
  private:
   UdpReceiver(int fd, UdpEndpoint endpoint, std::uint16_t port, int rcvbuf)
@@ -145,6 +150,7 @@ class UdpReceiver final : public Receiver {
   UdpEndpoint endpoint_;
   std::uint16_t port_;
   int rcvbuf_;
+  std::uint64_t drops_ = 0;
   std::vector<std::uint8_t> buffer_ = std::vector<std::uint8_t>(65536);
 };
 
