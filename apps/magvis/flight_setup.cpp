@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "magvis/core/constants.hpp"
+#include "magvis/geo/attitude.hpp"
+#include "magvis/ins/imu_errors.hpp"
 #include "magvis/io/filter_config.hpp"
 #include "magvis/io/map_file.hpp"
 #include "run_eval.hpp"
@@ -60,6 +63,63 @@ Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
     s.tl_source = a.tl;
   }
   // Checked once here, so makeEngine() cannot fail on it later.
+  if (auto e = s.makeEngine(); !e) return Error{a.tl + ": " + e.error().message};
+  return s;
+}
+
+Result<FlightSetup> setUpLive(const LiveSetupArgs& a) {
+  namespace c = magvis::constants;
+  FlightSetup s;
+  if (a.map.empty()) return Error{"without --flight, --map is needed"};
+  if (a.start.size() != 3) return Error{"without --flight, --start LAT,LON,H is needed (degrees, degrees, metres)"};
+  if (!(std::abs(a.start[0]) <= 90.0) || !(std::abs(a.start[1]) <= 360.0) || !std::isfinite(a.start[2]))
+    return Error{"--start " + std::to_string(a.start[0]) + "," + std::to_string(a.start[1]) + "," +
+                 std::to_string(a.start[2]) + ": latitude within ±90°, longitude within ±360°, a finite height"};
+  if (!a.velocity.empty() && a.velocity.size() != 3) return Error{"--velocity: expected VN,VE,VD [m/s]"};
+  if (!a.attitude.empty() && a.attitude.size() != 3) return Error{"--attitude: expected ROLL,PITCH,YAW [deg]"};
+  if (!(a.imu_rate_Hz > 0.0)) return Error{"--imu-rate " + std::to_string(a.imu_rate_Hz) + ": expected > 0 Hz"};
+  if (!(a.mag_rate_Hz > 0.0)) return Error{"--mag-rate " + std::to_string(a.mag_rate_Hz) + ": expected > 0 Hz"};
+  auto m = io::readMap(a.map);
+  if (!m) {
+    // A magvis-flight file's own map (/map) will do as well.
+    auto fm = io::readFlightMap(a.map);
+    if (!fm) return m.error();
+    m = std::move(fm);
+  }
+  s.map.emplace(std::move(*m));
+  s.map_source = a.map;
+  const double hi = a.max_alt_m > 0.0 ? a.max_alt_m : a.start[2] + 3000.0;
+  auto stack = mapStackFor(*s.map, std::max(hi, s.map->grid().alt_m));
+  if (!stack) return Error{s.map_source + ": " + stack.error().message};
+  s.maps = std::make_shared<const mag::MapStack>(std::move(*stack));
+  auto field = mag::loadMainField(a.field, &s.field_warning);
+  if (!field) return Error{"main field: " + field.error().message};
+  s.field = std::make_shared<const mag::MainField>(std::move(*field));
+
+  engine::EngineOptions& o = s.options;
+  auto grade = ins::gradePreset(a.imu_grade);
+  if (!grade) return Error{"--imu-grade '" + a.imu_grade + "': expected one of " + ins::kGradeNames};
+  o.navigator.imu = *grade;
+  if (!a.config.empty())
+    if (auto r = io::readFilterConfig(a.config, o.navigator); !r) return r.error();
+  o.navigator.year = a.year;
+  o.imu_period_s = 1.0 / a.imu_rate_Hz;
+  s.start.lla = {a.start[0] * c::kDegToRad, a.start[1] * c::kDegToRad, a.start[2]};
+  if (!a.velocity.empty()) s.start.v_eb_n = Vec3(a.velocity[0], a.velocity[1], a.velocity[2]);
+  if (!a.attitude.empty())
+    s.start.q_n_b = Quat(geo::eulerToDcm(a.attitude[0] * c::kDegToRad, a.attitude[1] * c::kDegToRad,
+                                         a.attitude[2] * c::kDegToRad))
+                        .normalized();
+  s.mag_period = Time::fromSeconds(1.0 / a.mag_rate_Hz);
+  if (!a.tl.empty()) {
+    auto coef = io::readTlCoefficients(a.tl);
+    if (!coef) return coef.error();
+    if (std::abs(coef->rate_Hz / a.mag_rate_Hz - 1.0) > 5e-3)
+      return Error{a.tl + ": coefficients for " + std::to_string(coef->rate_Hz) + " Hz, --mag-rate is " +
+                   std::to_string(a.mag_rate_Hz) + " Hz"};
+    s.tl = std::move(*coef);
+    s.tl_source = a.tl;
+  }
   if (auto e = s.makeEngine(); !e) return Error{a.tl + ": " + e.error().message};
   return s;
 }

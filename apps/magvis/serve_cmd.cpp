@@ -19,6 +19,7 @@
 
 #include "cli_util.hpp"
 #include "flight_setup.hpp"
+#include "magvis/ins/imu_errors.hpp"
 #include "magvis/net/latency.hpp"
 #include "magvis/net/transport.hpp"
 #include "run_eval.hpp"
@@ -40,6 +41,7 @@ struct ServeArgs {
   double imu_timeout_ms = 50.0;
   int source = 1;
   int receive_buffer = net::UdpReceiver::kReceiveBufferBytes;
+  LiveSetupArgs live;  // without --flight
 };
 
 using Clock = std::chrono::steady_clock;
@@ -61,14 +63,18 @@ NavSolutionSample toWire(const engine::Solution& s) {
 void serve(const ServeArgs& a) {
   if (!(a.history_s >= 0.0)) fail("--history " + std::to_string(a.history_s) + ": expected ≥ 0 s");
   if (!(a.imu_timeout_ms > 0.0)) fail("--imu-timeout " + std::to_string(a.imu_timeout_ms) + ": expected > 0 ms");
-  auto setup = setUpFlight({a.flight, a.map, a.config, a.tl});
+  const bool live_setup = a.flight.empty();
+  if (!live_setup && (!a.live.start.empty() || !a.live.velocity.empty() || !a.live.attitude.empty()))
+    fail("--start, --velocity and --attitude are for serving without --flight (the flight gives the initial state)");
+  LiveSetupArgs la = a.live;
+  la.map = a.map;
+  la.config = a.config;
+  la.tl = a.tl;
+  auto setup = live_setup ? setUpLive(la) : setUpFlight({a.flight, a.map, a.config, a.tl});
   if (!setup) fail(setup.error().message);
   setup->options.history_s = a.history_s;
   setup->options.imu_timeout_s = a.imu_timeout_ms * 1e-3;
   if (!setup->field_warning.empty()) std::fprintf(stderr, "magvis serve: warning: %s\n", setup->field_warning.c_str());
-  auto made = setup->makeEngine();
-  if (!made) fail(made.error().message);
-  engine::Engine& e = **made;
 
   if (a.receive_buffer < 4096) fail("--receive-buffer " + std::to_string(a.receive_buffer) + ": expected ≥ 4096 bytes");
   Result<std::unique_ptr<net::Receiver>> receiver = Error{""};
@@ -96,7 +102,6 @@ void serve(const ServeArgs& a) {
     auto o = RunOutput::create(a.output, 1, every);
     if (!o) fail(o.error().message);
     output = std::move(*o);
-    output->attach(e);
   }
 
   // Counts of what came in and went out.
@@ -106,7 +111,12 @@ void serve(const ServeArgs& a) {
   net::LatencyHistogram latency;
   net::DecodeCounter decoder;
   Clock::time_point receipt{};  // of the message being processed
-  e.onSolution([&](const engine::Solution& s) {
+  // The engine: built now from a flight file, or (without one) at the first
+  // IMU sample, whose start is the initial state's time; aids before it are
+  // counted and not used.
+  std::unique_ptr<engine::Engine> engine;
+  std::array<std::uint64_t, net::kMessageTypeCount> before_start{};
+  const auto onLive = [&](const engine::Solution& s) {
     if (s.health & engine::kHealthMagTimeout) ++mag_timeout_solutions;
     if (sender) {
       if (auto r = sender->send(toWire(s)); !r) {
@@ -117,7 +127,16 @@ void serve(const ServeArgs& a) {
       }
     }
     latency.add(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - receipt).count());
-  });
+  };
+  const auto build = [&](Time t0) {
+    if (live_setup) setup->start.t = t0;
+    auto made = setup->makeEngine();
+    if (!made) fail(made.error().message);
+    engine = std::move(*made);
+    engine->onSolution(onLive);
+    if (output) output->attach(*engine);
+  };
+  if (!live_setup) build(setup->start.t);
 
   struct sigaction sa {};
   sa.sa_handler = onSignal;  // no SA_RESTART: poll returns on a signal
@@ -144,6 +163,14 @@ void serve(const ServeArgs& a) {
     if (!d) return;  // counted by kind
     ++in[static_cast<std::size_t>(d.value().type)];
     receipt = raw.received;
+    if (!engine) {
+      if (const auto* imu = std::get_if<ImuSample>(&d.value().sample); imu && imu->dt.nanoseconds() > 0)
+        build(imu->t - imu->dt);
+      else if (d.value().type != net::MessageType::camera_frame && d.value().type != net::MessageType::solution) {
+        ++before_start[static_cast<std::size_t>(d.value().type)];
+        return;
+      }
+    }
     std::visit(
         [&](const auto& x) {
           using T = std::decay_t<decltype(x)>;
@@ -155,7 +182,7 @@ void serve(const ServeArgs& a) {
           if constexpr (std::is_same_v<T, ImuSample> || std::is_same_v<T, ScalarMagSample> ||
                         std::is_same_v<T, VectorMagSample> || std::is_same_v<T, BaroSample> ||
                         std::is_same_v<T, PositionFix>)
-            e.push(x);
+            engine->push(x);
           // Camera frame metadata (no pixels on the wire) and solutions are counted only.
         },
         d.value().sample);
@@ -188,12 +215,17 @@ void serve(const ServeArgs& a) {
       {net::MessageType::vector_mag, engine::Sensor::kVectorMag},
       {net::MessageType::baro, engine::Sensor::kBaro},
       {net::MessageType::position_fix, engine::Sensor::kPositionFix}};
-  for (const auto& [type, sensor] : kinds) e.recordDropped(sensor, seq.summary(type).lost);
   const std::uint64_t buffer_drops = udp ? udp->bufferDrops() : 0;
-  e.flush();
+  engine::Accounting acc;
+  if (engine) {
+    for (const auto& [type, sensor] : kinds) engine->recordDropped(sensor, seq.summary(type).lost);
+    engine->flush();
+    acc = engine->accounting();
+  }
   if (output)
     if (auto r = output->finish(); !r) fail(r.error().message);
-  const engine::Accounting acc = e.accounting();
+  std::uint64_t early = 0;
+  for (std::uint64_t n : before_start) early += n;
 
   // Report.
   std::uint64_t lost = 0;
@@ -212,6 +244,8 @@ void serve(const ServeArgs& a) {
               static_cast<unsigned long long>(sent), sender ? "" : " (no --out)", latency.quantileUs(0.5),
               latency.quantileUs(0.99), latency.maxUs());
   if (send_errors) std::printf("              %llu sends failed, last: %s\n", static_cast<unsigned long long>(send_errors), last_send_error.c_str());
+  if (early) std::printf("              %llu aiding samples before the first IMU sample not used\n", static_cast<unsigned long long>(early));
+  if (!engine) std::printf("              no IMU sample came in: the engine never started\n");
   printAccounting(acc);
 
   if (!a.stats.empty()) {
@@ -233,6 +267,7 @@ void serve(const ServeArgs& a) {
       << ",\n  \"out_of_order\": " << perType([&](std::size_t k) { return counts(k).out_of_order; })
       << ",\n  \"restarts\": " << perType([&](std::size_t k) { return counts(k).restarts; })
       << ",\n  \"receive_buffer_drops\": " << buffer_drops
+      << ",\n  \"before_start\": " << perType([&](std::size_t k) { return before_start[k]; })
       << ",\n  \"malformed\": {\"total\": " << decoder.refusedTotal();
     for (std::size_t k = 0; k < net::kDecodeErrorKindCount; ++k)
       j << ", \"" << net::toString(static_cast<net::DecodeErrorKind>(k))
@@ -258,7 +293,8 @@ void addServe(CLI::App& app) {
       "are fused at their own time), and the solution of every IMU sample is published on --out at once.\n"
       "The engine is set up from a magvis-flight file (--flight: its map, main field, IMU model and initial\n"
       "state, as `magvis run` does), so a flight streamed by `magvis replay` gives the same final solutions\n"
-      "(-o) as `magvis run` of the file. Stops on SIGINT/SIGTERM, after --idle-exit seconds without input,\n"
+      "(-o) as `magvis run` of the file; or, without one, from --map, --start (and --velocity, --attitude,\n"
+      "--imu-grade, ...), starting at the first IMU sample. Stops on SIGINT/SIGTERM, after --idle-exit seconds without input,\n"
       "or at the end of an LCM log; then prints and writes (--stats) the messages in and out per type, the\n"
       "messages lost (from the sequence numbers), the malformed datagrams by kind, every sample's outcome,\n"
       "and the latency percentiles from a datagram's arrival to its solution being sent.\n"
@@ -266,7 +302,32 @@ void addServe(CLI::App& app) {
       "LCM URL (memq://, file://LOG?mode=r to serve a recorded log, udpm://... on a deployment).");
   cmd->add_option("--in", a->in, "Input URL")->required();
   cmd->add_option("--out", a->out, "Solution output URL (none: solutions are not published)");
-  cmd->add_option("--flight", a->flight, "magvis-flight file the engine is set up from")->required();
+  cmd->add_option("--flight", a->flight,
+                  "magvis-flight file the engine is set up from (map, main field, IMU model, initial state);\n"
+                  "without it: --map and --start (the engine starts at the first IMU sample)");
+  cmd->add_option("--start", a->live.start, "Without --flight: initial position LAT,LON,H [deg, deg, m]")
+      ->delimiter(',')
+      ->expected(3);
+  cmd->add_option("--velocity", a->live.velocity, "Without --flight: initial velocity VN,VE,VD [m/s] (default 0)")
+      ->delimiter(',')
+      ->expected(3);
+  cmd->add_option("--attitude", a->live.attitude,
+                  "Without --flight: initial attitude ROLL,PITCH,YAW [deg] (default 0)")
+      ->delimiter(',')
+      ->expected(3);
+  cmd->add_option("--imu-grade", a->live.imu_grade, std::string("Without --flight: IMU grade for the error model: ") +
+                                                         ins::kGradeNames)
+      ->capture_default_str();
+  cmd->add_option("--imu-rate", a->live.imu_rate_Hz, "Without --flight: nominal IMU rate [Hz]")->capture_default_str();
+  cmd->add_option("--mag-rate", a->live.mag_rate_Hz, "Without --flight: scalar magnetometer rate [Hz]")
+      ->capture_default_str();
+  cmd->add_option("--year", a->live.year, "Without --flight: decimal year for the main field")->capture_default_str();
+  cmd->add_option("--max-alt", a->live.max_alt_m,
+                  "Without --flight: highest height flown, for the map's continuation [m] (0: start + 3000)")
+      ->capture_default_str();
+  cmd->add_option("--model-dir", a->live.field.dir, "Without --flight: folder of the WMM files (GeographicLib format)");
+  cmd->add_flag("--allow-dipole", a->live.field.allow_dipole,
+                "Without --flight: the built-in dipole if the WMM files are absent (simulation only)");
   cmd->add_option("--map", a->map, "Anomaly map (.h5 or CSV folder); default: the one in the flight file");
   cmd->add_option("--tl", a->tl, "Tolles-Lawson coefficient file (from `magvis calibrate`)");
   cmd->add_option("--config", a->config, "Filter configuration (YAML, docs/file-formats.md)");

@@ -305,5 +305,64 @@ TEST_F(ServeReplay, AnOverloadedServerCountsWhatItLost) {
               statValue(j, "", "receive_buffer_drops"));
 }
 
+// GIVEN no flight file for serve: the map (here the flight's own), the WMM
+// (the dipole, as the simulation) and the initial state of the scenario by
+// hand (39.02°, -95.47°, 300 m; 60 m/s heading 45°)
+// WHEN a 20 s flight is replayed to it
+// THEN the engine starts at the first IMU sample, the three aiding samples
+// stamped before it are counted and not used, every IMU sample is fused, and
+// the final position is that of `magvis run` of the file within 0.5 m.
+TEST_F(ServeReplay, WithoutAFlightFileTheEngineStartsFromTheGivenState) {
+  const std::string flight = dir_ + "/flight.h5";
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration 20 -q");
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  auto run = runMagvis("run '" + flight + "' -o '" + dir_ + "/run'");
+  ASSERT_EQ(run.status, 0) << run.output;
+  const std::string ready = dir_ + "/ready.txt", stats = dir_ + "/stats.json";
+  test::Command serve;
+  std::thread server;
+  const std::string in_url = startServe(
+      "--in udp://127.0.0.1:0 --map '" + flight +
+          "' --start 39.02,-95.47,300 --velocity 42.42640687,42.42640687,0 --attitude 0,0,45 --allow-dipole -o '" +
+          dir_ + "/serve' --stats '" + stats + "' --idle-exit 1",
+      ready, serve, server);
+  if (in_url.empty()) {
+    if (server.joinable()) server.join();
+    FAIL() << "serve did not start: " << serve.output;
+  }
+  const auto replay = runMagvis("replay '" + flight + "' --to " + in_url + " --speed 4");
+  server.join();
+  ASSERT_EQ(replay.status, 0) << replay.output;
+  ASSERT_EQ(serve.status, 0) << serve.output;
+  const std::string j = slurp(stats);
+  EXPECT_EQ(statValue(j, "before_start", "scalar_mag"), 1.0) << j;
+  EXPECT_EQ(statValue(j, "before_start", "vector_mag"), 1.0);
+  EXPECT_EQ(statValue(j, "before_start", "baro"), 1.0);
+  EXPECT_EQ(statValue(j, "before_start", "imu"), 0.0);
+  EXPECT_EQ(statValue(j.substr(j.find("\"accounting\"")), "imu", "fused"), 8000.0);
+  const auto a = solutionTable(dir_ + "/run/solution.h5"), b = solutionTable(dir_ + "/serve/solution.h5");
+  ASSERT_EQ(a.size(), 8000u * 23u);
+  ASSERT_EQ(b.size(), a.size());
+  const std::size_t last = a.size() - 23;
+  const double R = 6.371e6;
+  const double dn = (b[last + 1] - a[last + 1]) * R, de = (b[last + 2] - a[last + 2]) * R * std::cos(a[last + 1]);
+  EXPECT_LT(std::hypot(dn, de), 0.5) << "north " << dn << " m, east " << de << " m";
+  EXPECT_LT(std::abs(b[last + 3] - a[last + 3]), 0.5);
+  std::printf("final position against the offline run: %.3f m horizontal, %.3f m in height\n", std::hypot(dn, de),
+              std::abs(b[last + 3] - a[last + 3]));
+}
+
+// GIVEN serve without a flight file and without --start, or with both
+// THEN it refuses, saying what it needs.
+TEST_F(ServeReplay, WithoutAFlightFileTheStartIsNeeded) {
+  const auto a = runMagvis("serve --in udp://127.0.0.1:0 --map " MAGVIS_SOURCE_DIR "/nonexistent.h5");
+  EXPECT_NE(a.status, 0);
+  EXPECT_NE(a.output.find("without --flight, --start LAT,LON,H is needed"), std::string::npos) << a.output;
+  const auto b = runMagvis("serve --in udp://127.0.0.1:0 --flight x.h5 --start 1,2,3");
+  EXPECT_NE(b.status, 0);
+  EXPECT_NE(b.output.find("--start, --velocity and --attitude are for serving without --flight"), std::string::npos)
+      << b.output;
+}
+
 }  // namespace
 }  // namespace magvis
