@@ -12,6 +12,28 @@
 
 namespace magvis::app {
 
+namespace {
+
+// The magnetometer's period and the Tolles-Lawson coefficient file (if any),
+// checked against the magnetometer's rate and by building an engine once, so
+// that makeEngine() cannot fail on them later.
+Result<void> compensation(FlightSetup& s, const std::string& tl, double mag_rate_Hz, const char* rate_is) {
+  s.mag_period = Time::fromSeconds(1.0 / mag_rate_Hz);
+  if (!tl.empty()) {
+    auto coef = io::readTlCoefficients(tl);
+    if (!coef) return coef.error();
+    if (std::abs(coef->rate_Hz / mag_rate_Hz - 1.0) > 5e-3)
+      return Error{tl + ": coefficients for " + std::to_string(coef->rate_Hz) + " Hz, " + rate_is + " " +
+                   std::to_string(mag_rate_Hz) + " Hz"};
+    s.tl = std::move(*coef);
+    s.tl_source = tl;
+  }
+  if (auto e = s.makeEngine(); !e) return Error{tl + ": " + e.error().message};
+  return {};
+}
+
+}  // namespace
+
 Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
   FlightSetup s;
   auto fl = io::readFlight(a.flight);
@@ -52,18 +74,8 @@ Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
   s.start.v_eb_n = f.truth.front().v_eb_n;
   s.start.q_n_b = f.truth.front().q_n_b;
 
-  s.mag_period = Time::fromSeconds(1.0 / f.scenario.scalar_mag.rate_Hz);
-  if (!a.tl.empty()) {
-    auto coef = io::readTlCoefficients(a.tl);
-    if (!coef) return coef.error();
-    if (std::abs(coef->rate_Hz / f.scenario.scalar_mag.rate_Hz - 1.0) > 5e-3)
-      return Error{a.tl + ": coefficients for " + std::to_string(coef->rate_Hz) +
-                   " Hz, the flight's magnetometer runs at " + std::to_string(f.scenario.scalar_mag.rate_Hz) + " Hz"};
-    s.tl = std::move(*coef);
-    s.tl_source = a.tl;
-  }
-  // Checked once here, so makeEngine() cannot fail on it later.
-  if (auto e = s.makeEngine(); !e) return Error{a.tl + ": " + e.error().message};
+  if (auto r = compensation(s, a.tl, f.scenario.scalar_mag.rate_Hz, "the flight's magnetometer runs at"); !r)
+    return r.error();
   return s;
 }
 
@@ -110,17 +122,7 @@ Result<FlightSetup> setUpLive(const LiveSetupArgs& a) {
     s.start.q_n_b = Quat(geo::eulerToDcm(a.attitude[0] * c::kDegToRad, a.attitude[1] * c::kDegToRad,
                                          a.attitude[2] * c::kDegToRad))
                         .normalized();
-  s.mag_period = Time::fromSeconds(1.0 / a.mag_rate_Hz);
-  if (!a.tl.empty()) {
-    auto coef = io::readTlCoefficients(a.tl);
-    if (!coef) return coef.error();
-    if (std::abs(coef->rate_Hz / a.mag_rate_Hz - 1.0) > 5e-3)
-      return Error{a.tl + ": coefficients for " + std::to_string(coef->rate_Hz) + " Hz, --mag-rate is " +
-                   std::to_string(a.mag_rate_Hz) + " Hz"};
-    s.tl = std::move(*coef);
-    s.tl_source = a.tl;
-  }
-  if (auto e = s.makeEngine(); !e) return Error{a.tl + ": " + e.error().message};
+  if (auto r = compensation(s, a.tl, a.mag_rate_Hz, "--mag-rate is"); !r) return r.error();
   return s;
 }
 
