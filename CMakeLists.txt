@@ -14,6 +14,8 @@ option(MAGVIS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MAGVIS_BUILD_BENCH "Build the Google Benchmark suites" ON)
 option(MAGVIS_BUILD_APPS "Build the magvis command line (and its tests)" ON)
 option(MAGVIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(MAGVIS_TEST_LABELS "" CACHE STRING "Build only the tests with one of these labels (a ;-list; empty: all)")
+option(MAGVIS_PCH "Precompiled headers (the standard library, Eigen, GoogleTest)" ON)
 option(MAGVIS_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz.sh)" OFF)
 set(MAGVIS_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Folder with the conformance vectors and reference data (conformance/, data/)")
@@ -21,6 +23,11 @@ set(MAGVIS_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
 add_library(magvis_warnings INTERFACE)
 target_compile_options(magvis_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion)
+# -pthread on every target (threads: vision, net; LCM's and glib's flags carry
+# it too), so that every translation unit has the same predefined macros and
+# the precompiled headers fit them all.
+target_compile_options(magvis_warnings INTERFACE -pthread)
+target_link_options(magvis_warnings INTERFACE -pthread)
 if(MAGVIS_SANITIZE)
   target_compile_options(magvis_warnings INTERFACE
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -52,6 +59,9 @@ foreach(m calib3d features2d flann imgcodecs imgproc core)
 endforeach()
 
 include(MagvisModule)
+if(MAGVIS_PCH)
+  magvis_pch_target(magvis_pch_lib DEPS Eigen3::Eigen HEADERS ${MAGVIS_PCH_STD} <Eigen/Core> <Eigen/Geometry>)
+endif()
 
 add_subdirectory(src/magvis)
 if(MAGVIS_BUILD_APPS)

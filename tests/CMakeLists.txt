@@ -1,8 +1,14 @@
+if(MAGVIS_PCH)
+  magvis_pch_target(magvis_pch_test DEPS Eigen3::Eigen GTest::gtest
+    HEADERS ${MAGVIS_PCH_STD} <Eigen/Core> <Eigen/Geometry> <gtest/gtest.h>)
+endif()
+
 add_library(magvis_test_support INTERFACE)
 target_include_directories(magvis_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
 magvis_test(core_time_test SOURCES core/time_test.cpp DEPS magvis::core)
 magvis_test(core_result_test SOURCES core/result_test.cpp DEPS magvis::core)
+magvis_test(sample_sample_test SOURCES sample/sample_test.cpp DEPS magvis::sample)
 magvis_test(core_ring_buffer_test SOURCES core/ring_buffer_test.cpp DEPS magvis::core)
 magvis_test(geo_wgs84_test SOURCES geo/wgs84_test.cpp DEPS magvis::geo)
 magvis_test(geo_attitude_test SOURCES geo/attitude_test.cpp
@@ -23,8 +29,8 @@ magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io magvis_test_suppor
 magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
 magvis_test(io_flat_flight_test SOURCES io/flat_flight_test.cpp DEPS magvis::io)
 magvis_test(io_flat_ins_test SOURCES io/flat_ins_test.cpp DEPS magvis::io magvis::geo)
-magvis_test(io_vision_files_test SOURCES io/vision_files_test.cpp DEPS magvis::io)
-magvis_test(io_flight_reader_test SOURCES io/flight_reader_test.cpp DEPS magvis::io magvis::sim magvis::config)
+magvis_test(io_flight_reader_test SOURCES io/flight_reader_test.cpp DEPS magvis::io magvis::session magvis::config)
+magvis_test(vision_vision_files_test SOURCES vision/vision_files_test.cpp DEPS magvis::vision)
 magvis_test(io_solution_writer_test SOURCES io/solution_writer_test.cpp DEPS magvis::io)
 # config: the schema engine and every YAML reader (scenarios, run configuration, Tolles-Lawson files).
 magvis_test(config_schema_test SOURCES config/schema_test.cpp DEPS magvis::config)

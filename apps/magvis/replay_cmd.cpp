@@ -20,9 +20,9 @@ void replay(const session::ReplayOptions& a) {
   if (a.to.empty() && a.record.empty()) fail("nothing to do: give --to URL and/or --record LOG");
   if (!(a.speed >= 0.0)) fail("--speed " + std::to_string(a.speed) + ": expected ≥ 0 (0: as fast as possible)");
   if (!(a.duration_s >= 0.0)) fail("--duration " + std::to_string(a.duration_s) + ": expected ≥ 0 s");
-  auto fl = io::readFlight(a.flight);
+  auto fl = io::FlightReader::open(a.flight);
   if (!fl) fail(fl.error().message + "\n(`magvis replay` streams magvis-flight files, e.g. from `magvis simulate`)");
-  auto r = session::replay(*fl, a);
+  auto r = session::replay(**fl, a);
   if (!r) fail(r.error().message);
   std::fputs(session::text(a, *r).c_str(), stdout);
 }

@@ -12,9 +12,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: fuzz_datagram_seeds FOLDER\n");
     return 2;
   }
-  const WireSample samples[] = {magvis::ImuSample{},        magvis::ScalarMagSample{}, magvis::VectorMagSample{},
-                                magvis::BaroSample{},       magvis::PositionFix{},     magvis::CameraFrameInfo{},
-                                magvis::NavSolutionSample{}};
+  const WireSample samples[] = {magvis::ImuSample{},  magvis::ScalarMagSample{}, magvis::VectorMagSample{},
+                                magvis::BaroSample{}, magvis::PositionFix{},     magvis::CameraFrameInfo{},
+                                magvis::Solution{}};
   for (const WireSample& s : samples) {
     const auto d = encodeDatagram(s, 1, 1, 1);
     const std::string path = std::string(argv[1]) + "/seed_" + toString(messageTypeOf(s));

@@ -1,10 +1,11 @@
 // The magvis-flight reader (io/flight_reader.hpp) on files made here: a file
-// written by FlightFileWriter reads back to the same samples, scenario and
-// map; mergeInTimeOrder interleaves the streams in time with the documented
-// tie order; files that are not magvis-flight, or miss a stream, or hold one
-// of the wrong shape, are refused naming the file and the dataset. Also the
-// position fixes' has_height dataset (io/flight_file.hpp readFixHasHeight):
-// round trip, old files without it, and its refusals.
+// written by FlightFileWriter (session/flight_writers.hpp) streams back to
+// the same samples, scenario and map, read two rows at a time; the streams
+// are interleaved in time with the canonical tie order (sample/sample.hpp);
+// files that are not magvis-flight, or miss a stream, or hold one of the
+// wrong shape, or a time that is not one, are refused naming the file, the
+// dataset and the row. Also the position fixes' has_height dataset: round
+// trip, old files without it, and its refusals.
 #include "magvis/io/flight_reader.hpp"
 
 #include <gtest/gtest.h>
@@ -17,10 +18,60 @@
 #include "magvis/config/scenario_file.hpp"
 #include "magvis/io/flight_file.hpp"
 #include "magvis/io/h5.hpp"
+#include "magvis/session/flight_writers.hpp"
 #include "magvis/sim/calibration_flight.hpp"
 
 namespace magvis::io {
 namespace {
+
+using session::FlightFileWriter;
+
+/// Everything a FlightReader gives, gathered (the tests' files are small).
+struct Collected {
+  std::string path;
+  std::vector<ImuSample> imu;
+  std::vector<ScalarMagSample> scalar_mag;
+  std::vector<VectorMagSample> vector_mag;
+  std::vector<BaroSample> baro;
+  std::vector<PositionFix> fixes;
+  std::vector<TruthSample> truth;
+  sim::Scenario scenario;
+  std::optional<mag::Map> map;
+  std::vector<SampleKey> order;  ///< the key of every item, as they came
+};
+
+Result<Collected> readFlight(const std::string& p, std::size_t chunk_rows = 2) {
+  auto r = FlightReader::open(p, chunk_rows);
+  if (!r) return r.error();
+  Collected c;
+  c.path = (*r)->header().path;
+  c.map = (*r)->header().map;
+  auto sc = config::parseScenario((*r)->header().scenario_yaml, p + " /scenario");
+  if (!sc) return sc.error();
+  c.scenario = *sc;
+  for (;;) {
+    auto n = (*r)->next();
+    if (!n) return n.error();
+    if (!*n) break;
+    const FlightItem& item = **n;
+    c.order.push_back(keyOf(item));
+    if (const auto* t = std::get_if<TruthSample>(&item)) {
+      c.truth.push_back(*t);
+      continue;
+    }
+    std::visit(
+        [&](const auto& x) {
+          using T = std::decay_t<decltype(x)>;
+          if constexpr (std::is_same_v<T, ImuSample>) c.imu.push_back(x);
+          if constexpr (std::is_same_v<T, ScalarMagSample>) c.scalar_mag.push_back(x);
+          if constexpr (std::is_same_v<T, VectorMagSample>) c.vector_mag.push_back(x);
+          if constexpr (std::is_same_v<T, BaroSample>) c.baro.push_back(x);
+          if constexpr (std::is_same_v<T, PositionFix>) c.fixes.push_back(x);
+        },
+        std::get<Sample>(item));
+  }
+  return c;
+}
 
 namespace fs = std::filesystem;
 
@@ -180,14 +231,12 @@ TEST_F(FlightReaderTest, HasHeightOfEveryFixRoundTrips) {
   if (HasFatalFailure()) return;
   auto r = readFlight(p);
   ASSERT_TRUE(r) << r.error().message;
-  for (PositionFix& f : r->fixes) f.has_height = false;  // so that the call below must set the true ones
-  auto file = H5File::open(p);
-  ASSERT_TRUE(file);
-  ASSERT_TRUE(readFixHasHeight(*file, r->fixes)) << "read has_height";
   ASSERT_EQ(r->fixes.size(), 3u);
   EXPECT_TRUE(r->fixes[0].has_height);
   EXPECT_FALSE(r->fixes[1].has_height);
   EXPECT_TRUE(r->fixes[2].has_height);
+  auto file = H5File::open(p);
+  ASSERT_TRUE(file);
   auto col = file->read("/position_fix_has_height");
   ASSERT_TRUE(col);
   EXPECT_EQ(col->dims, (std::vector<std::size_t>{3, 1}));
@@ -197,31 +246,115 @@ TEST_F(FlightReaderTest, HasHeightOfEveryFixRoundTrips) {
   EXPECT_EQ(*names, "has_height");
 }
 
-// --- mergeInTimeOrder ------------------------------------------------------
+TEST_F(FlightReaderTest, TheHeaderHoldsTheFirstAndLastRowsAndTheHighestTruth) {
+  const std::string p = path("flight.h5");
+  writeFlight(p);
+  if (HasFatalFailure()) return;
+  auto h = readFlightHeader(p);
+  ASSERT_TRUE(h) << h.error().message;
+  EXPECT_EQ(h->imu_rows, 3u);
+  EXPECT_EQ(h->fix_rows, 3u);
+  EXPECT_EQ(h->truth_rows, 1u);
+  ASSERT_TRUE(h->first_imu && h->last_imu && h->first_truth && h->last_truth);
+  EXPECT_EQ(h->first_imu->t, ms(10));
+  EXPECT_EQ(h->last_imu->t, ms(30));
+  EXPECT_EQ(h->first_truth->t, ms(20));
+  EXPECT_EQ(h->max_truth_h_m, 401.0);
+  EXPECT_EQ(config::parseScenario(h->scenario_yaml, "x")->name, "reader-test");
+}
 
-TEST(MergeInTimeOrder, InterleavesByTimeWithTheDocumentedTieOrder) {
-  RecordedFlight f;
-  for (int i = 1; i <= 3; ++i) f.imu.push_back(ImuSample{ms(10 * i), ms(10), Vec3::Zero(), Vec3::Zero()});
-  f.baro.push_back(BaroSample{ms(20), 1.0});
-  f.scalar_mag.push_back(ScalarMagSample{ms(20), 1.0, 1});
-  f.scalar_mag.push_back(ScalarMagSample{ms(25), 2.0, 1});
-  f.vector_mag.push_back(VectorMagSample{ms(20), Vec3::Zero(), 1});
-  f.fixes.push_back(fixAt(5, 0.68, true));   // before the first IMU sample
-  f.fixes.push_back(fixAt(20, 0.68, true));  // a tie with everything at 20 ms
-  using K = RecordedSample::Kind;
-  const std::vector<RecordedSample> s = mergeInTimeOrder(f);
-  const std::vector<std::pair<K, std::size_t>> expected{{K::kFix, 0},  {K::kImu, 0},       {K::kImu, 1},
-                                                        {K::kBaro, 0}, {K::kScalarMag, 0}, {K::kVectorMag, 0},
-                                                        {K::kFix, 1},  {K::kScalarMag, 1}, {K::kImu, 2}};
-  ASSERT_EQ(s.size(), expected.size());
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    EXPECT_EQ(s[i].kind, expected[i].first) << "sample " << i;
-    EXPECT_EQ(s[i].index, expected[i].second) << "sample " << i;
-    if (i > 0) {
-      EXPECT_LE(s[i - 1].t, s[i].t);
+// --- the canonical order ------------------------------------------------------
+
+/// Writes the streams given (rows of t_s first) in a file the reader takes.
+void writeStreams(const std::string& p, const std::vector<std::vector<double>>& imu,
+                  const std::vector<std::vector<double>>& truth, const std::vector<std::vector<double>>& baro,
+                  const std::vector<std::vector<double>>& scalar, const std::vector<std::vector<double>>& vector,
+                  const std::vector<std::vector<double>>& fix) {
+  auto f = H5File::open(p, H5File::Mode::kTruncate);
+  ASSERT_TRUE(f);
+  ASSERT_TRUE(f->writeStringAttribute("/", "format", "magvis-flight"));
+  ASSERT_TRUE(f->writeString("/scenario", config::scenarioToYaml(scenario())));
+  auto put = [&](const char* name, const std::vector<std::vector<double>>& rows, std::size_t cols) {
+    std::vector<double> v;
+    for (const auto& r : rows) {
+      std::vector<double> row(cols, 0.0);
+      std::copy(r.begin(), r.end(), row.begin());
+      v.insert(v.end(), row.begin(), row.end());
+    }
+    ASSERT_TRUE(f->write(name, H5Array{{rows.size(), cols}, v})) << name;
+  };
+  put("/imu", imu, 8);
+  if (!truth.empty()) put("/truth", truth, 21);
+  put("/baro", baro, 2);
+  put("/scalar_mag", scalar, 2);
+  put("/vector_mag", vector, 4);
+  put("/position_fix", fix, 8);
+}
+
+TEST_F(FlightReaderTest, InterleavesByTimeWithTheCanonicalTieOrder) {
+  const std::string p = path("order.h5");
+  // IMU at 10, 20, 30 ms (dt 10 ms); everything else at 20 ms, a second
+  // scalar at 25 ms, a fix before the first IMU sample and one at 20 ms.
+  writeStreams(p, {{0.01, 0.01}, {0.02, 0.01}, {0.03, 0.01}}, {{0.02, 0.68, -1.66, 400.0, 0, 0, 0, 1.0}}, {{0.02, 1.0}},
+               {{0.02, 1.0}, {0.025, 2.0}}, {{0.02}}, {{0.005, 0.305, 0.68}, {0.02, 0.32, 0.68}});
+  if (HasFatalFailure()) return;
+  for (std::size_t chunk : {1, 2, 4096}) {
+    auto r = readFlight(p, chunk);
+    ASSERT_TRUE(r) << r.error().message;
+    const std::vector<std::pair<std::int64_t, std::uint8_t>> expected{
+        {5, canonicalRank<PositionFix>()},      {10, canonicalRank<ImuSample>()},
+        {20, canonicalRank<ImuSample>()},       {20, canonicalRank<TruthSample>()},
+        {20, canonicalRank<BaroSample>()},      {20, canonicalRank<ScalarMagSample>()},
+        {20, canonicalRank<VectorMagSample>()}, {20, canonicalRank<PositionFix>()},
+        {25, canonicalRank<ScalarMagSample>()}, {30, canonicalRank<ImuSample>()}};
+    ASSERT_EQ(r->order.size(), expected.size()) << "chunk " << chunk;
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+      EXPECT_EQ(r->order[i].t, ms(expected[i].first)) << "item " << i << ", chunk " << chunk;
+      EXPECT_EQ(r->order[i].rank, expected[i].second) << "item " << i << ", chunk " << chunk;
     }
   }
-  EXPECT_EQ(s[7].t, ms(25));
+}
+
+TEST_F(FlightReaderTest, RowsOutOfOrderArePassedOnAsTheyAreNotSorted) {
+  const std::string p = path("reversed.h5");
+  writeStreams(p, {{0.03, 0.01}, {0.01, 0.01}, {0.02, 0.01}}, {}, {}, {}, {}, {});
+  if (HasFatalFailure()) return;
+  auto r = readFlight(p);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_EQ(r->imu.size(), 3u);
+  EXPECT_EQ(r->imu[0].t, ms(30));
+  EXPECT_EQ(r->imu[1].t, ms(10));
+  EXPECT_EQ(r->imu[2].t, ms(20));
+}
+
+TEST_F(FlightReaderTest, RefusesATimeThatIsNotOneNamingTheDatasetAndRow) {
+  const std::string p = path("nan.h5");
+  writeStreams(p, {{0.01, 0.01}, {0.02, 0.01}, {std::nan(""), 0.01}, {0.04, 0.01}}, {}, {}, {}, {}, {});
+  if (HasFatalFailure()) return;
+  auto fr = FlightReader::open(p, 2);
+  ASSERT_TRUE(fr) << fr.error().message;
+  // The samples before the bad row come out, then the error.
+  std::size_t items = 0;
+  std::string error;
+  for (;;) {
+    auto n = (*fr)->next();
+    if (!n) {
+      error = n.error().message;
+      break;
+    }
+    if (!*n) break;
+    ++items;
+  }
+  EXPECT_EQ(items, 2u);
+  EXPECT_TRUE(contains(error, p + ": dataset '/imu' row 2: t_s = nan is not a time")) << error;
+  // The barometer's 1e30 s: refused as its head row is read at open.
+  const std::string q = path("huge.h5");
+  writeStreams(q, {{0.01, 0.01}}, {}, {{1e30, 1.0}}, {}, {}, {});
+  if (HasFatalFailure()) return;
+  auto b = FlightReader::open(q);
+  ASSERT_FALSE(b);
+  EXPECT_TRUE(contains(b.error().message, q + ": dataset '/baro' row 0: t_s = 1e+30 is not a time"))
+      << b.error().message;
 }
 
 // --- refusals ----------------------------------------------------------------
@@ -316,10 +449,6 @@ TEST_F(FlightReaderTest, AFileWithoutHasHeightHasTheHeightInEveryFix) {
   writeRaw(p, Streams{});
   auto r = readFlight(p);
   ASSERT_TRUE(r) << r.error().message;
-  for (PositionFix& f : r->fixes) f.has_height = false;
-  auto file = H5File::open(p);
-  ASSERT_TRUE(file);
-  ASSERT_TRUE(readFixHasHeight(*file, r->fixes));
   ASSERT_EQ(r->fixes.size(), 2u);
   EXPECT_TRUE(r->fixes[0].has_height);
   EXPECT_TRUE(r->fixes[1].has_height);
@@ -332,10 +461,7 @@ std::string hasHeightError(const std::string& p, const H5Array& a) {
     EXPECT_TRUE(f);
     EXPECT_TRUE(f->write("/position_fix_has_height", a));
   }
-  auto f = H5File::open(p);
-  EXPECT_TRUE(f);
-  std::vector<PositionFix> fixes(2);
-  auto r = readFixHasHeight(*f, fixes);
+  auto r = readFlight(p);
   EXPECT_FALSE(r);
   return r ? std::string() : r.error().message;
 }
@@ -346,7 +472,7 @@ TEST_F(FlightReaderTest, RefusesAHasHeightOfTheWrongLengthShapeOrValue) {
   std::string e = hasHeightError(p, H5Array{{3, 1}, {1.0, 0.0, 1.0}});
   EXPECT_TRUE(contains(e, where + " has 3 rows, /position_fix has 2")) << e;
   e = hasHeightError(p, H5Array{{2, 2}, {1.0, 0.0, 1.0, 0.0}});
-  EXPECT_TRUE(contains(e, where + " has shape (2 x 2)")) << e;
+  EXPECT_TRUE(contains(e, where + " has 2 columns; it must be one column")) << e;
   e = hasHeightError(p, H5Array{{2, 1}, {1.0, 2.0}});
   EXPECT_TRUE(contains(e, where + " row 1 is 2, not 0 or 1")) << e;
   e = hasHeightError(p, H5Array{{2}, {0.5, 1.0}});
@@ -358,12 +484,11 @@ TEST_F(FlightReaderTest, RefusesAHasHeightOfTheWrongLengthShapeOrValue) {
     ASSERT_TRUE(f);
     ASSERT_TRUE(f->write("/position_fix_has_height", H5Array{{2}, {0.0, 1.0}}));
   }
-  auto f = H5File::open(p);
-  ASSERT_TRUE(f);
-  std::vector<PositionFix> fixes(2);
-  ASSERT_TRUE(readFixHasHeight(*f, fixes));
-  EXPECT_FALSE(fixes[0].has_height);
-  EXPECT_TRUE(fixes[1].has_height);
+  auto r = readFlight(p);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_EQ(r->fixes.size(), 2u);
+  EXPECT_FALSE(r->fixes[0].has_height);
+  EXPECT_TRUE(r->fixes[1].has_height);
 }
 
 }  // namespace

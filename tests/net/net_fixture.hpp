@@ -77,16 +77,18 @@ inline ::testing::AssertionResult sameSample(const WireSample& x, const WireSamp
     if (a.height != b.height) return fail("height");
     return sameVec("exposure_s", &a.exposure_s, &b.exposure_s, 1);
   }
-  const auto& a = std::get<NavSolutionSample>(x);
-  const auto& b = std::get<NavSolutionSample>(y);
+  const auto& a = std::get<Solution>(x);
+  const auto& b = std::get<Solution>(y);
   if (a.t != b.t) return fail("t");
+  if (a.state.t != b.state.t) return fail("state.t");
   if (a.health != b.health) return fail("health");
-  const double pa[] = {a.lat_rad, a.lon_rad, a.h_m, a.mag_bias_nT};
-  const double pb[] = {b.lat_rad, b.lon_rad, b.h_m, b.mag_bias_nT};
+  const double pa[] = {a.state.lla.lat_rad, a.state.lla.lon_rad, a.state.lla.h_m, a.mag_bias_nT};
+  const double pb[] = {b.state.lla.lat_rad, b.state.lla.lon_rad, b.state.lla.h_m, b.mag_bias_nT};
   if (auto r = sameVec("lat, lon, h, mag_bias", pa, pb, 4); !r) return r;
-  if (auto r = sameVec("v_eb_n", a.v_eb_n.data(), b.v_eb_n.data(), 3); !r) return r;
-  if (auto r = sameVec("q_n_b", a.q_n_b.coeffs().data(), b.q_n_b.coeffs().data(), 4); !r) return r;
-  return sameVec("sigma", a.sigma.data(), b.sigma.data(), 17);
+  if (auto r = sameVec("v_eb_n", a.state.v_eb_n.data(), b.state.v_eb_n.data(), 3); !r) return r;
+  if (auto r = sameVec("q_n_b", a.state.q_n_b.coeffs().data(), b.state.q_n_b.coeffs().data(), 4); !r) return r;
+  if (auto r = sameVec("cov_nav", a.cov_nav.data(), b.cov_nav.data(), kNavErrorStates * kNavErrorStates); !r) return r;
+  return sameVec("sigma", a.sigma.data(), b.sigma.data(), kFilterStates);
 }
 
 /// A sample of `type` whose every field is drawn from `rng` (full-range
@@ -137,14 +139,17 @@ inline WireSample randomSample(MessageType type, std::mt19937_64& rng) {
       return c;
     }
     case MessageType::solution: {
-      NavSolutionSample s;
+      Solution s;
       s.t = t;
-      s.lat_rad = num();
-      s.lon_rad = num();
-      s.h_m = num();
-      s.v_eb_n = vec3();
-      s.q_n_b = Quat(num(), num(), num(), num());
-      for (double& v : s.sigma) v = num();
+      s.state.t = t;
+      s.state.lla.lat_rad = num();
+      s.state.lla.lon_rad = num();
+      s.state.lla.h_m = num();
+      s.state.v_eb_n = vec3();
+      s.state.q_n_b = Quat(num(), num(), num(), num());
+      for (int i = 0; i < kFilterStates; ++i) s.sigma[i] = num();
+      for (int i = 0; i < kNavErrorStates; ++i)  // symmetric, as the wire carries its upper triangle
+        for (int j = i; j < kNavErrorStates; ++j) s.cov_nav(i, j) = s.cov_nav(j, i) = num();
       s.health = any32(rng);
       s.mag_bias_nT = num();
       return s;

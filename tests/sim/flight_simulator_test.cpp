@@ -186,3 +186,79 @@ TEST(FlightSimulator, CameraExposuresAtTheirRateLeaveTheOtherStreamsAlone) {
 }
 
 }  // namespace magvis::sim
+
+namespace magvis::sim {
+
+// The simulated flight as a SampleSource: the same samples, truth and camera
+// exposures as through a sink, in the canonical order (sample/sample.hpp).
+TEST(SimulatedSource, GivesTheSinksSamplesInTheCanonicalOrder) {
+  Scenario s = defaultScenario();
+  s.duration_s = 6.0;
+  s.camera.enabled = true;
+  s.camera.rate_Hz = 1.0;
+  const World w = makeWorld(s);
+  struct All : SimulationSink {
+    std::vector<SampleKey> keys;
+    std::vector<ImuSample> imus;
+    std::vector<PositionFix> fixes;
+    std::size_t truths = 0;
+    void imu(const ImuSample& m) override {
+      keys.push_back(keyOfValue(m));
+      imus.push_back(m);
+    }
+    void truth(const TruthSample& t, const Vec3&, const ins::NavState&, std::size_t) override {
+      keys.push_back(keyOfValue(t));
+      ++truths;
+    }
+    void scalarMag(const ScalarMagSample& m, const ScalarMagTerms&) override { keys.push_back(keyOfValue(m)); }
+    void vectorMag(const VectorMagSample& m, const Vec3&, const Vec3&) override { keys.push_back(keyOfValue(m)); }
+    void baro(const BaroSample& b, double, double) override { keys.push_back(keyOfValue(b)); }
+    void fix(const PositionFix& f) override {
+      keys.push_back(keyOfValue(f));
+      fixes.push_back(f);
+    }
+    void cameraExposure(const CameraFrameInfo& f, const ins::NavState&) override { keys.push_back(keyOfValue(f)); }
+  } sink;
+  auto r = simulate(w.scenario, w.world, sink);
+  ASSERT_TRUE(r) << r.error().message;
+
+  auto src = SimulatedSource::create(w.scenario, w.world);
+  ASSERT_TRUE(src) << src.error().message;
+  std::vector<SampleKey> keys;
+  std::size_t imu = 0, fix = 0, cameras = 0;
+  for (;;) {
+    auto item = (*src)->next();
+    ASSERT_TRUE(item) << item.error().message;
+    if (!*item) break;
+    keys.push_back(keyOf(**item));
+    if (const auto* sample = std::get_if<Sample>(&**item)) {
+      if (const auto* m = std::get_if<ImuSample>(sample)) {
+        ASSERT_LT(imu, sink.imus.size());
+        EXPECT_EQ(m->dtheta_b, sink.imus[imu].dtheta_b);  // the same random streams
+        EXPECT_EQ(m->dv_b, sink.imus[imu].dv_b);
+        ++imu;
+      }
+      if (const auto* f = std::get_if<PositionFix>(sample)) {
+        ASSERT_LT(fix, sink.fixes.size());
+        EXPECT_EQ(f->lat_rad, sink.fixes[fix].lat_rad);
+        ++fix;
+      }
+    } else if (std::holds_alternative<CameraFrameInfo>(**item)) {
+      ++cameras;
+    }
+  }
+  EXPECT_EQ(imu, sink.imus.size());
+  EXPECT_EQ(imu, r->imu);
+  EXPECT_EQ(fix, r->fixes);
+  EXPECT_EQ(cameras, 7u);  // t = 0, 1, ..., 6 s
+  ASSERT_EQ(keys.size(), sink.keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    EXPECT_TRUE(keys[i] == sink.keys[i]) << "item " << i;
+    if (i > 0) {
+      EXPECT_FALSE(keys[i] < keys[i - 1]) << "item " << i << " before the one ahead of it";
+    }
+  }
+  EXPECT_EQ((*src)->summary().imu, r->imu);
+}
+
+}  // namespace magvis::sim

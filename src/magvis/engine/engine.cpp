@@ -7,19 +7,6 @@
 
 namespace magvis::engine {
 
-const char* toString(Sensor s) {
-  switch (s) {
-    case Sensor::kImu: return "imu";
-    case Sensor::kScalarMag: return "scalar_mag";
-    case Sensor::kVectorMag: return "vector_mag";
-    case Sensor::kBaro: return "baro";
-    case Sensor::kPositionFix: return "position_fix";
-    case Sensor::kInsSolution: return "ins_solution";
-    case Sensor::kCount: break;
-  }
-  return "?";
-}
-
 const char* toString(Outcome o) {
   switch (o) {
     case Outcome::kFused: return "fused";
@@ -45,8 +32,6 @@ std::uint64_t Accounting::total(Sensor s) const {
 }
 
 namespace {
-
-Sensor sensorOf(const Sample& s) { return static_cast<Sensor>(s.index()); }
 
 bool finite(const Sample& s) {
   return std::visit(
@@ -238,18 +223,7 @@ void Engine::push(const Sample& s) {
     emitFinal(scratch_);
     return;
   }
-  const Key k = std::visit(
-      [](const auto& x) {
-        using T = std::decay_t<decltype(x)>;
-        Key key;
-        key.t = x.t;
-        if constexpr (std::is_same_v<T, BaroSample>) key.rank = 1;
-        if constexpr (std::is_same_v<T, ScalarMagSample>) key = {x.t, 2, x.sensor};
-        if constexpr (std::is_same_v<T, VectorMagSample>) key = {x.t, 3, x.sensor};
-        if constexpr (std::is_same_v<T, PositionFix>) key = {x.t, 4, x.source};
-        return key;
-      },
-      s);
+  const Key k = keyOf(s);
   if (hist_.empty() || hist_.back().key < k)
     append(s, k);
   else

@@ -77,14 +77,17 @@
 
 #include "magvis/engine/navigator.hpp"
 #include "magvis/mag/tolles_lawson.hpp"
+#include "magvis/sample/sample.hpp"
 #include "magvis/sample/samples.hpp"
+#include "magvis/sample/solution.hpp"
 
 namespace magvis::engine {
 
-using Sample = std::variant<ImuSample, ScalarMagSample, VectorMagSample, BaroSample, PositionFix, InsSolutionSample>;
-
-enum class Sensor : std::uint8_t { kImu, kScalarMag, kVectorMag, kBaro, kPositionFix, kInsSolution, kCount };
-const char* toString(Sensor s);
+// The vocabulary's types (sample/sample.hpp, sample/solution.hpp).
+using magvis::Sample;
+using magvis::Sensor;
+using magvis::Solution;
+using magvis::toString;
 
 enum class Outcome : std::uint8_t {
   kFused,
@@ -140,17 +143,6 @@ struct AidReport {
   Outcome outcome = Outcome::kFused;
   filter::UpdateReport update;
   bool reachedFilter() const { return update.dim > 0; }
-};
-
-struct Solution {
-  Time t;
-  ins::NavState state;
-  filter::StateVec sigma = filter::StateVec::Zero();
-  /// Covariance of the position, velocity and tilt errors (δp, δv, ψ; the
-  /// first 9 error states), for the NEES of an evaluation of the solutions.
-  Mat<9, 9> cov_nav = Mat<9, 9>::Zero();
-  std::uint32_t health = 0;
-  double mag_bias_nT = 0.0;
 };
 
 struct EngineOptions {
@@ -226,18 +218,8 @@ class Engine {
     std::uint32_t health = 0;
     bool use_mag = true, use_fixes = true, use_baro = true;
   };
-  // The canonical order of samples.
-  struct Key {
-    Time t;
-    std::uint8_t rank = 0;
-    std::uint32_t id = 0;
-    bool operator<(const Key& o) const {
-      if (t != o.t) return t < o.t;
-      if (rank != o.rank) return rank < o.rank;
-      return id < o.id;
-    }
-    bool operator==(const Key& o) const { return t == o.t && rank == o.rank && id == o.id; }
-  };
+  // The canonical order of samples (sample/sample.hpp).
+  using Key = SampleKey;
   static constexpr std::size_t kNoCheckpoint = ~std::size_t{0};
   struct Entry {
     Key key;

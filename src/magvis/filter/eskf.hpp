@@ -40,6 +40,7 @@
 #include "magvis/core/eigen.hpp"
 #include "magvis/core/state_block.hpp"
 #include "magvis/ins/error_state.hpp"
+#include "magvis/sample/solution.hpp"
 
 namespace magvis::filter {
 
@@ -60,18 +61,11 @@ using StateMat = Mat<st::kDim, st::kDim>;
 /// χ² quantile for the gate (core/chi_square.hpp).
 double chiSquareQuantile(int dof, double p);
 
-enum class RejectReason : std::uint8_t { kNone, kGate, kNotPositive };
+static_assert(st::kDim == kFilterStates, "sample/solution.hpp: kFilterStates is the filter's state count");
 
-/// What one update did (ARCHITECTURE §4).
-struct UpdateReport {
-  bool accepted = false;
-  int dim = 0;                     ///< measurement dimension (1..3)
-  Vec3 innovation = Vec3::Zero();  ///< ν (first `dim` entries)
-  Mat3 S = Mat3::Zero();           ///< innovation covariance (top-left dim×dim)
-  double nis = 0.0;                ///< νᵀ S⁻¹ ν
-  double gate = 0.0;               ///< the χ² threshold used (0: no gate)
-  RejectReason reason = RejectReason::kNone;
-};
+/// What one update did (ARCHITECTURE §4): the vocabulary's types (sample/solution.hpp).
+using RejectReason = magvis::RejectReason;
+using UpdateReport = magvis::UpdateReport;
 
 class Eskf {
  public:

@@ -1,4 +1,4 @@
 magvis_module(geo SOURCES wgs84.cpp attitude.cpp
-  DEPS magvis::core
+  DEPS magvis::core magvis::sample
   EXTERNAL ${GeographicLib_LIBRARIES})
 target_include_directories(magvis_geo SYSTEM PUBLIC ${GeographicLib_INCLUDE_DIRS})

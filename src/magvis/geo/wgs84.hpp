@@ -20,15 +20,13 @@
 
 #include "magvis/core/constants.hpp"
 #include "magvis/core/eigen.hpp"
+#include "magvis/sample/nav_state.hpp"
 
 namespace magvis::geo {
 
-/// Geodetic position: latitude, longitude [rad], height above ellipsoid [m].
-struct Lla {
-  double lat_rad = 0.0;
-  double lon_rad = 0.0;
-  double h_m = 0.0;
-};
+/// Geodetic position: latitude, longitude [rad], height above ellipsoid [m]
+/// (the vocabulary's type, sample/nav_state.hpp).
+using Lla = magvis::Lla;
 
 /// Meridian radius of curvature R_N(L) [m] (Groves eq. 2.105).
 double meridianRadius(double lat_rad);

@@ -25,17 +25,13 @@
 #include "magvis/core/time.hpp"
 #include "magvis/geo/wgs84.hpp"
 #include "magvis/sample/imu_sample.hpp"
+#include "magvis/sample/nav_state.hpp"
 
 namespace magvis::ins {
 
-/// Full navigation state of the strapdown INS.
-struct NavState {
-  Time t;
-  geo::Lla lla;                   ///< geodetic position
-  Vec3 v_eb_n = Vec3::Zero();     ///< velocity w.r.t. Earth, NED [m/s]
-  Quat q_n_b = Quat::Identity();  ///< attitude body -> NED (Hamilton)
-  Mat3 C_n_b() const { return q_n_b.toRotationMatrix(); }
-};
+/// Full navigation state of the strapdown INS (the vocabulary's type,
+/// sample/nav_state.hpp).
+using NavState = magvis::NavState;
 
 struct StrapdownOptions {
   bool coning = true;    ///< apply the two-sample coning correction

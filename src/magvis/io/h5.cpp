@@ -536,4 +536,66 @@ Result<void> H5RowWriter::flush() {
   return {};
 }
 
+Result<H5RowReader> H5RowReader::open(const H5File& file, const std::string& name) {
+  const std::string where = file.path_ + ": dataset '" + name + "'";
+  if (file.id_ < 0) return Error{where + ": the file is not open"};
+  if (!file.has(name)) return Error{where + " not found"};
+  const hid_t d = H5Dopen2(static_cast<hid_t>(file.id_), name.c_str(), H5P_DEFAULT);
+  if (d < 0) return Error{where + " cannot be opened"};
+  Handle t(H5Dget_type(d), H5Tclose);
+  const H5T_class_t cls = H5Tget_class(t.get());
+  Handle s(H5Dget_space(d), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(s.get());
+  if ((cls != H5T_FLOAT && cls != H5T_INTEGER) || rank < 1 || rank > 2) {
+    H5Dclose(d);
+    return Error{where + " is not a numeric table (1-D or 2-D)"};
+  }
+  hsize_t dims[2] = {0, 1};
+  H5Sget_simple_extent_dims(s.get(), dims, nullptr);
+  return H5RowReader(where, d, static_cast<std::size_t>(dims[0]), rank == 2 ? static_cast<std::size_t>(dims[1]) : 1,
+                     static_cast<std::size_t>(rank));
+}
+
+H5RowReader::H5RowReader(H5RowReader&& o) noexcept
+    : where_(std::move(o.where_)),
+      id_(std::exchange(o.id_, -1)),
+      rows_(o.rows_),
+      columns_(o.columns_),
+      rank_(o.rank_) {}
+
+H5RowReader& H5RowReader::operator=(H5RowReader&& o) noexcept {
+  if (this != &o) {
+    if (id_ >= 0) H5Dclose(static_cast<hid_t>(id_));
+    where_ = std::move(o.where_);
+    id_ = std::exchange(o.id_, -1);
+    rows_ = o.rows_;
+    columns_ = o.columns_;
+    rank_ = o.rank_;
+  }
+  return *this;
+}
+
+H5RowReader::~H5RowReader() {
+  if (id_ >= 0) H5Dclose(static_cast<hid_t>(id_));
+}
+
+Result<void> H5RowReader::read(std::size_t first, std::size_t count, std::vector<double>& out) const {
+  if (first > rows_ || count > rows_ - first)
+    return Error{where_ + ": rows " + std::to_string(first) + " to " + std::to_string(first + count) + " of " +
+                 std::to_string(rows_)};
+  out.resize(count * columns_);
+  if (count == 0) return {};
+  Handle file_space(H5Dget_space(static_cast<hid_t>(id_)), H5Sclose);
+  const hsize_t start[2] = {first, 0};
+  const hsize_t n[2] = {count, columns_};
+  if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, n, nullptr) < 0)
+    return Error{where_ + ": cannot select rows " + std::to_string(first) + " to " + std::to_string(first + count)};
+  Handle mem_space(H5Screate_simple(static_cast<int>(rank_), n, nullptr), H5Sclose);
+  if (H5Dread(static_cast<hid_t>(id_), H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT, out.data()) <
+      0)
+    return Error{where_ + ": read of rows " + std::to_string(first) + " to " + std::to_string(first + count) +
+                 " failed"};
+  return {};
+}
+
 }  // namespace magvis::io

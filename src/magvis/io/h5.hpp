@@ -78,6 +78,7 @@ class H5File {
 
  private:
   friend class H5RowWriter;
+  friend class H5RowReader;
   H5File(std::string path, std::int64_t id) : path_(std::move(path)), id_(id) {}
   std::string path_;
   std::int64_t id_ = -1;  ///< hid_t
@@ -134,6 +135,38 @@ class H5RowWriter {
   std::vector<double> buffer_;  ///< chunk_rows_ x columns_, row-major
   std::size_t buffered_ = 0;    ///< rows in buffer_
   std::size_t rows_ = 0;        ///< rows appended
+};
+
+/// Reads a 2-D numeric dataset of shape (rows, columns) a block of rows at a
+/// time (an HDF5 hyperslab), so that a long table is never in memory whole;
+/// a 1-D dataset reads as one column. Like H5RowWriter it holds its own
+/// dataset identifier.
+class H5RowReader {
+ public:
+  /// Opens `name` in an open file; errors name the file and the dataset (not
+  /// found, not numeric, not 1-D or 2-D).
+  static Result<H5RowReader> open(const H5File& file, const std::string& name);
+
+  H5RowReader(H5RowReader&& o) noexcept;
+  H5RowReader& operator=(H5RowReader&& o) noexcept;
+  H5RowReader(const H5RowReader&) = delete;
+  H5RowReader& operator=(const H5RowReader&) = delete;
+  ~H5RowReader();
+
+  std::size_t rows() const { return rows_; }
+  std::size_t columns() const { return columns_; }
+  std::size_t rank() const { return rank_; }
+  const std::string& where() const { return where_; }  ///< "file: dataset 'name'"
+  /// Rows [first, first + count) into `out` (count × columns(), row-major;
+  /// resized). A range past the end is an error.
+  Result<void> read(std::size_t first, std::size_t count, std::vector<double>& out) const;
+
+ private:
+  H5RowReader(std::string where, std::int64_t id, std::size_t rows, std::size_t columns, std::size_t rank)
+      : where_(std::move(where)), id_(id), rows_(rows), columns_(columns), rank_(rank) {}
+  std::string where_;
+  std::int64_t id_ = -1;
+  std::size_t rows_ = 0, columns_ = 0, rank_ = 0;
 };
 
 }  // namespace magvis::io

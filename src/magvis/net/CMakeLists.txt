@@ -23,5 +23,7 @@ target_include_directories(magvis_net SYSTEM PRIVATE ${lcm_gen_dir})
 # LCM 1.3's lcm_coretypes.h encodes and decodes doubles through int64_t
 # pointers to the double fields; with strict aliasing the optimiser may drop
 # those stores (decoded doubles then read as 0). The codec is the only file
-# that includes the generated code.
-set_source_files_properties(codec.cpp PROPERTIES COMPILE_OPTIONS -fno-strict-aliasing)
+# that includes the generated code. Not with the precompiled header: GCC takes
+# the optimisation flags of a precompiled header over the command line's, and
+# the shared one is built with strict aliasing.
+set_source_files_properties(codec.cpp PROPERTIES COMPILE_OPTIONS -fno-strict-aliasing SKIP_PRECOMPILE_HEADERS ON)

@@ -178,41 +178,48 @@ struct Wire<CameraFrameInfo> {
 };
 
 template <>
-struct Wire<NavSolutionSample> {
+struct Wire<Solution> {
   using Msg = magvis_lcm::solution_t;
-  static Msg to(const NavSolutionSample& s) {
+  static Msg to(const Solution& s) {
     Msg m{};
-    m.lat_rad = s.lat_rad;
-    m.lon_rad = s.lon_rad;
-    m.h_m = s.h_m;
-    copy3(s.v_eb_n, m.v_eb_n);
-    m.q_n_b[0] = s.q_n_b.w();
-    m.q_n_b[1] = s.q_n_b.x();
-    m.q_n_b[2] = s.q_n_b.y();
-    m.q_n_b[3] = s.q_n_b.z();
-    for (std::size_t i = 0; i < s.sigma.size(); ++i) m.sigma[i] = s.sigma[i];
+    m.lat_rad = s.state.lla.lat_rad;
+    m.lon_rad = s.state.lla.lon_rad;
+    m.h_m = s.state.lla.h_m;
+    copy3(s.state.v_eb_n, m.v_eb_n);
+    m.q_n_b[0] = s.state.q_n_b.w();
+    m.q_n_b[1] = s.state.q_n_b.x();
+    m.q_n_b[2] = s.state.q_n_b.y();
+    m.q_n_b[3] = s.state.q_n_b.z();
+    for (int i = 0; i < kFilterStates; ++i) m.sigma[i] = s.sigma[i];
     m.health = toWire(s.health);
     m.mag_bias_nT = s.mag_bias_nT;
+    int k = 0;
+    for (int i = 0; i < kNavErrorStates; ++i)
+      for (int j = i; j < kNavErrorStates; ++j) m.cov_nav[k++] = s.cov_nav(i, j);
     return m;
   }
-  static NavSolutionSample from(const Msg& m) {
-    NavSolutionSample s;
-    s.lat_rad = m.lat_rad;
-    s.lon_rad = m.lon_rad;
-    s.h_m = m.h_m;
-    s.v_eb_n = read3(m.v_eb_n);
+  static Solution from(const Msg& m) {
+    Solution s;
+    s.state.lla.lat_rad = m.lat_rad;
+    s.state.lla.lon_rad = m.lon_rad;
+    s.state.lla.h_m = m.h_m;
+    s.state.v_eb_n = read3(m.v_eb_n);
     // Coefficients as sent, not normalised: the wire does not judge values.
-    s.q_n_b = Quat(m.q_n_b[0], m.q_n_b[1], m.q_n_b[2], m.q_n_b[3]);
-    for (std::size_t i = 0; i < s.sigma.size(); ++i) s.sigma[i] = m.sigma[i];
+    s.state.q_n_b = Quat(m.q_n_b[0], m.q_n_b[1], m.q_n_b[2], m.q_n_b[3]);
+    for (int i = 0; i < kFilterStates; ++i) s.sigma[i] = m.sigma[i];
     s.health = fromWire(m.health);
     s.mag_bias_nT = m.mag_bias_nT;
+    int k = 0;
+    for (int i = 0; i < kNavErrorStates; ++i)
+      for (int j = i; j < kNavErrorStates; ++j) s.cov_nav(i, j) = s.cov_nav(j, i) = m.cov_nav[k++];
     return s;
   }
 };
 
-static_assert(sizeof(magvis_lcm::solution_t::sigma) / sizeof(double) ==
-                  std::tuple_size<decltype(NavSolutionSample::sigma)>::value,
-              "solution_t.lcm and NavSolutionSample disagree on the number of error states");
+static_assert(sizeof(magvis_lcm::solution_t::sigma) / sizeof(double) == kFilterStates,
+              "solution_t.lcm and Solution disagree on the number of error states");
+static_assert(sizeof(magvis_lcm::solution_t::cov_nav) / sizeof(double) == kNavErrorStates * (kNavErrorStates + 1) / 2,
+              "solution_t.lcm's cov_nav is the upper triangle of Solution::cov_nav");
 
 template <class S>
 std::size_t encodedSize() {
@@ -284,6 +291,7 @@ DecodeResult decodeAs(MessageType type, std::string_view channel, const std::uin
     return fail(DecodeErrorKind::truncated, where() + ": the LCM decoder stopped before the end of the message");
   S s = Wire<S>::from(m);
   s.t = Time::fromNanoseconds(m.header.t_ns);
+  if constexpr (std::is_same_v<S, Solution>) s.state.t = s.t;
   return Decoded{type, m.header.seq, m.header.source, WireSample(std::move(s))};
 }
 
@@ -331,7 +339,7 @@ std::size_t payloadSize(MessageType type) {
     case MessageType::baro: return encodedSize<BaroSample>();
     case MessageType::position_fix: return encodedSize<PositionFix>();
     case MessageType::camera_frame: return encodedSize<CameraFrameInfo>();
-    case MessageType::solution: return encodedSize<NavSolutionSample>();
+    case MessageType::solution: return encodedSize<Solution>();
   }
   return 0;
 }
@@ -377,7 +385,7 @@ DecodeResult decodePayload(std::string_view channel, const std::uint8_t* bytes, 
     case MessageType::baro: return decodeAs<BaroSample>(type, channel, bytes, size);
     case MessageType::position_fix: return decodeAs<PositionFix>(type, channel, bytes, size);
     case MessageType::camera_frame: return decodeAs<CameraFrameInfo>(type, channel, bytes, size);
-    case MessageType::solution: return decodeAs<NavSolutionSample>(type, channel, bytes, size);
+    case MessageType::solution: return decodeAs<Solution>(type, channel, bytes, size);
   }
   return fail(DecodeErrorKind::unknown_channel, "channel '" + std::string(channel) + "' has no decoder");
 }

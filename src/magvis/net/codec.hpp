@@ -35,11 +35,12 @@
 
 #include "magvis/sample/imu_sample.hpp"
 #include "magvis/sample/samples.hpp"
+#include "magvis/sample/solution.hpp"
 
 namespace magvis::net {
 
 using WireSample = std::variant<ImuSample, ScalarMagSample, VectorMagSample, BaroSample, PositionFix, CameraFrameInfo,
-                                NavSolutionSample>;
+                                Solution>;
 
 /// One per WireSample alternative, in the same order.
 enum class MessageType { imu, scalar_mag, vector_mag, baro, position_fix, camera_frame, solution };

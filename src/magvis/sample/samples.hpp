@@ -4,7 +4,6 @@
 // Positions are geodetic (WGS-84) in radians and metres (height above the
 // ellipsoid); field values in nT; `sensor` tells apart several sensors of one
 // kind (e.g. magnetometer 1..5 of the SGL aircraft).
-#include <array>
 #include <cstdint>
 
 #include "magvis/core/eigen.hpp"
@@ -75,19 +74,6 @@ struct TruthSample {
   Quat q_n_b = Quat::Identity();
   Vec3 f_ib_b = Vec3::Zero();  ///< specific force, mean over the IMU interval ending at t [m/s²]
   Vec3 w_ib_b = Vec3::Zero();  ///< angular rate, mean over that interval [rad/s]
-};
-
-/// The navigation solution as it travels on the wire (net): a plain value,
-/// converted from the engine's own Solution by the apps, so that `net` needs
-/// only this module.
-struct NavSolutionSample {
-  Time t;
-  double lat_rad = 0.0, lon_rad = 0.0, h_m = 0.0;
-  Vec3 v_eb_n = Vec3::Zero();  ///< [m/s]
-  Quat q_n_b = Quat::Identity();
-  std::array<double, 17> sigma{};  ///< 1σ of the 17 filter error states (order and units of filter/eskf.hpp)
-  std::uint32_t health = 0;        ///< health bit flags
-  double mag_bias_nT = 0.0;        ///< estimated scalar magnetic bias [nT]
 };
 
 }  // namespace magvis

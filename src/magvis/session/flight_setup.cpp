@@ -7,6 +7,7 @@
 #include "magvis/geo/attitude.hpp"
 #include "magvis/ins/imu_errors.hpp"
 #include "magvis/config/filter_config.hpp"
+#include "magvis/config/scenario_file.hpp"
 #include "magvis/io/map_file.hpp"
 
 namespace magvis::session {
@@ -35,12 +36,15 @@ Result<void> compensation(FlightSetup& s, const std::string& tl, double mag_rate
 
 Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
   FlightSetup s;
-  auto fl = io::readFlight(a.flight);
+  auto fl = io::readFlightHeader(a.flight);
   if (!fl) return fl.error();
   s.flight = std::move(*fl);
-  const io::RecordedFlight& f = s.flight;
-  if (f.truth.empty()) return Error{a.flight + ": no /truth: the initial state is taken from it"};
-  if (f.imu.size() < 2) return Error{a.flight + ": fewer than 2 IMU samples"};
+  const io::FlightHeader& f = s.flight;
+  auto sc = config::parseScenario(f.scenario_yaml, a.flight + " /scenario");
+  if (!sc) return sc.error();
+  s.scenario = std::move(*sc);
+  if (!f.first_truth) return Error{a.flight + ": no /truth: the initial state is taken from it"};
+  if (f.imu_rows < 2) return Error{a.flight + ": fewer than 2 IMU samples"};
 
   if (!a.map.empty()) {
     auto m = io::readMap(a.map);
@@ -53,31 +57,31 @@ Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
   } else {
     return Error{a.flight + ": no /map in the file: give --map"};
   }
-  double hi = s.map->grid().alt_m;
-  for (const auto& t : f.truth) hi = std::max(hi, t.h_m);
+  const double hi = std::max(s.map->grid().alt_m, f.max_truth_h_m);
   auto stack = mapStackFor(*s.map, hi);
   if (!stack) return Error{s.map_source + ": " + stack.error().message};
   s.maps = std::make_shared<const mag::MapStack>(std::move(*stack));
-  auto field = mag::loadMainField(f.scenario.main_field, &s.field_warning);
+  auto field = mag::loadMainField(s.scenario.main_field, &s.field_warning);
   if (!field) return Error{"main field: " + field.error().message};
   s.field = std::make_shared<const mag::MainField>(std::move(*field));
 
   engine::EngineOptions& o = s.options;
-  o.navigator.imu = f.scenario.imu.errors;
+  o.navigator.imu = s.scenario.imu.errors;
   if (!a.config.empty())
     if (auto r = config::readFilterConfig(a.config, o.navigator); !r) return r.error();
-  o.navigator.year = f.scenario.year;
-  const double imu_rate_Hz = a.imu_rate_Hz > 0.0 ? a.imu_rate_Hz : f.scenario.trajectory.rate_Hz;
+  o.navigator.year = s.scenario.year;
+  const double imu_rate_Hz = a.imu_rate_Hz > 0.0 ? a.imu_rate_Hz : s.scenario.trajectory.rate_Hz;
   if (!(imu_rate_Hz > 0.0))
     return Error{a.flight + ": the scenario's trajectory.rate_Hz is " + std::to_string(imu_rate_Hz) +
                  ": the nominal IMU rate is needed (gaps and the history are judged against it)"};
   o.imu_period_s = 1.0 / imu_rate_Hz;
-  s.start.t = f.truth.front().t;
-  s.start.lla = {f.truth.front().lat_rad, f.truth.front().lon_rad, f.truth.front().h_m};
-  s.start.v_eb_n = f.truth.front().v_eb_n;
-  s.start.q_n_b = f.truth.front().q_n_b;
+  const TruthSample& t0 = *f.first_truth;
+  s.start.t = t0.t;
+  s.start.lla = {t0.lat_rad, t0.lon_rad, t0.h_m};
+  s.start.v_eb_n = t0.v_eb_n;
+  s.start.q_n_b = t0.q_n_b;
 
-  if (auto r = compensation(s, a.tl, f.scenario.scalar_mag.rate_Hz, "the flight's magnetometer runs at"); !r)
+  if (auto r = compensation(s, a.tl, s.scenario.scalar_mag.rate_Hz, "the flight's magnetometer runs at"); !r)
     return r.error();
   return s;
 }

@@ -18,6 +18,7 @@
 #include "magvis/mag/main_field.hpp"
 #include "magvis/mag/map.hpp"
 #include "magvis/mag/map_stack.hpp"
+#include "magvis/sim/scenario.hpp"
 
 namespace magvis::session {
 
@@ -33,7 +34,8 @@ struct FlightSetupArgs {
 };
 
 struct FlightSetup {
-  io::RecordedFlight flight;
+  io::FlightHeader flight;      ///< the flight file's header (its samples are streamed: io::FlightReader)
+  sim::Scenario scenario;       ///< the effective scenario the file carries
   std::optional<mag::Map> map;  ///< always set by setUpFlight
   std::string map_source;
   std::shared_ptr<const mag::MapStack> maps;

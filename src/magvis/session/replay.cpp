@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -17,40 +18,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-struct Outgoing {
-  Time at;  ///< when it is sent (flight time)
-  net::WireSample sample;
-};
-
-// Every sample with the time it is sent, in the recorded order for ties.
-std::vector<Outgoing> schedule(const io::RecordedFlight& f, Time end) {
-  std::vector<Outgoing> out;
-  for (const io::RecordedSample& r : io::mergeInTimeOrder(f)) {
-    if (r.t > end) continue;
-    using K = io::RecordedSample::Kind;
-    switch (r.kind) {
-      case K::kImu: out.push_back({r.t, f.imu[r.index]}); break;
-      case K::kBaro: out.push_back({r.t, f.baro[r.index]}); break;
-      case K::kScalarMag: out.push_back({r.t, f.scalar_mag[r.index]}); break;
-      case K::kVectorMag: out.push_back({r.t, f.vector_mag[r.index]}); break;
-      case K::kFix: {
-        const PositionFix& x = f.fixes[r.index];
-        out.push_back({std::max(x.t, x.available), x});
-        break;
-      }
-    }
-  }
-  std::stable_sort(out.begin(), out.end(), [](const Outgoing& x, const Outgoing& y) { return x.at < y.at; });
-  return out;
-}
-
 }  // namespace
 
-Result<ReplayResult> replay(const io::RecordedFlight& f, const ReplayOptions& o) {
-  if (f.imu.empty()) return Error{o.flight + ": no IMU samples"};
-  const Time t0 = f.imu.front().t - f.imu.front().dt;
+Result<ReplayResult> replay(io::FlightReader& f, const ReplayOptions& o) {
+  const io::FlightHeader& h = f.header();
+  if (!h.first_imu) return Error{o.flight + ": no IMU samples"};
+  const Time t0 = h.first_imu->t - h.first_imu->dt;
   const Time end = o.duration_s > 0.0 ? t0 + Time::fromSeconds(o.duration_s) : Time::fromNanoseconds(INT64_MAX);
-  const std::vector<Outgoing> out = schedule(f, end);
 
   std::unique_ptr<net::Sender> sender;
   if (!o.to.empty()) {
@@ -68,31 +42,74 @@ Result<ReplayResult> replay(const io::RecordedFlight& f, const ReplayOptions& o)
 
   ReplayResult r;
   const Clock::time_point start = Clock::now();
-  const Time first = out.empty() ? t0 : out.front().at;
-  for (const Outgoing& m : out) {
+  std::optional<Time> first, last;
+  // Sends one sample at flight time `at` (paced against the first).
+  const auto send = [&](Time at, const net::WireSample& sample) -> Result<void> {
+    if (!first) first = at;
+    last = at;
     if (o.speed > 0.0) {
       const auto due = start + std::chrono::nanoseconds(static_cast<std::int64_t>(
-                                   static_cast<double>((m.at - first).nanoseconds()) / o.speed));
+                                   static_cast<double>((at - *first).nanoseconds()) / o.speed));
       std::this_thread::sleep_until(due);
       const double late_ms = std::chrono::duration<double, std::milli>(Clock::now() - due).count();
       if (late_ms > 1.0) ++r.late;
       r.worst_late_ms = std::max(r.worst_late_ms, late_ms);
     }
-    const auto type = static_cast<std::size_t>(net::messageTypeOf(m.sample));
+    const auto type = static_cast<std::size_t>(net::messageTypeOf(sample));
     if (sender)
-      if (auto s = sender->send(m.sample); !s) return s.error();
+      if (auto s = sender->send(sample); !s) return s.error();
     if (log) {
       const std::int64_t wall_us = std::chrono::duration_cast<std::chrono::microseconds>(
                                        std::chrono::system_clock::now().time_since_epoch())
                                        .count();
-      if (auto w = log->write(m.sample, log_seq[type]++, o.source, wall_us); !w) return w.error();
+      if (auto w = log->write(sample, log_seq[type]++, o.source, wall_us); !w) return w.error();
     }
     ++r.sent[type];
+    return {};
+  };
+  // Fixes wait for their available time; at one time they go before the
+  // samples that follow them in the flight's order (a stable order by the
+  // time each is sent).
+  std::multimap<std::pair<Time, std::uint64_t>, PositionFix> pending;
+  std::uint64_t seq = 0;
+  const auto release = [&](Time upto) -> Result<void> {
+    while (!pending.empty() && !(upto < pending.begin()->first.first)) {
+      const auto it = pending.begin();
+      if (auto s = send(it->first.first, it->second); !s) return s;
+      pending.erase(it);
+    }
+    return {};
+  };
+  for (;;) {
+    auto item = f.next();
+    if (!item) return item.error();
+    if (!*item) break;
+    const auto* sample = std::get_if<Sample>(&**item);
+    if (!sample) continue;  // the truth is not streamed
+    const Time t = keyOf(*sample).t;
+    if (t > end) continue;
+    if (auto s = release(t); !s) return s.error();
+    if (const auto* fix = std::get_if<PositionFix>(sample); fix && fix->available > t) {
+      pending.emplace(std::make_pair(fix->available, seq++), *fix);
+      continue;
+    }
+    ++seq;
+    const std::optional<net::WireSample> w = std::visit(
+        [](const auto& x) -> std::optional<net::WireSample> {
+          if constexpr (std::is_same_v<std::decay_t<decltype(x)>, InsSolutionSample>)
+            return std::nullopt;  // no message type carries an external INS solution
+          else
+            return net::WireSample(x);
+        },
+        *sample);
+    if (!w) return Error{o.flight + ": an external INS solution at t = " + t.toString() + " has no message type"};
+    if (auto s = send(t, *w); !s) return s.error();
   }
+  if (auto s = release(Time::fromNanoseconds(INT64_MAX)); !s) return s.error();
   if (log)
     if (auto w = log->close(); !w) return w.error();
   r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
-  r.span_s = out.empty() ? 0.0 : (out.back().at - first).seconds();
+  r.span_s = first ? (*last - *first).seconds() : 0.0;
   return r;
 }
 

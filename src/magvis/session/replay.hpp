@@ -33,7 +33,7 @@ struct ReplayResult {
 };
 
 /// Streams the flight; errors: no IMU samples, a destination or log that cannot be opened or written.
-Result<ReplayResult> replay(const io::RecordedFlight& f, const ReplayOptions& o);
+Result<ReplayResult> replay(io::FlightReader& f, const ReplayOptions& o);
 /// The printout (three lines; two when not paced).
 std::string text(const ReplayOptions& o, const ReplayResult& r);
 

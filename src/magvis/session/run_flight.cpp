@@ -28,9 +28,8 @@ std::string seconds(double s) {
 // its scenario's imagery.
 Result<std::unique_ptr<VisionAid>> flightCamera(const FlightSetup& setup, const FlightRunOptions& o,
                                                 std::int64_t& period_ns, int& width, int& height) {
-  const io::RecordedFlight& f = setup.flight;
   if (o.no_fixes) return Error{"--vision and --no-fixes: the vision fixes are position fixes"};
-  sim::Scenario sc = f.scenario;
+  sim::Scenario sc = setup.scenario;
   sc.camera.enabled = true;
   if (!(sc.camera.rate_Hz > 0.0))
     return Error{o.flight + ": the scenario's camera.rate_Hz is " + std::to_string(sc.camera.rate_Hz)};
@@ -54,14 +53,15 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
   auto setup = setUpFlight({o.flight, o.map, o.config, o.tl});
   if (!setup) return setup.error();
   if (!setup->field_warning.empty() && o.warning) o.warning(setup->field_warning);
-  const io::RecordedFlight& f = setup->flight;
+  const io::FlightHeader& f = setup->flight;
+  const sim::Scenario& scenario = setup->scenario;
 
   SessionOptions so;
   so.start = setup->start;
   so.engine = setup->options;
   so.maps = setup->maps;
   so.field = setup->field;
-  so.year = f.scenario.year;
+  so.year = scenario.year;
   if (setup->tl)
     so.compensation = SessionOptions::Compensation{setup->tl->model, setup->tl->fit.coef, setup->mag_period,
                                                    setup->tl->use_scalar_as_bt};
@@ -71,7 +71,7 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
   a.use_baro = !o.no_baro;
   if (o.fixes_until_s >= 0.0) a.gnss_until = Time::fromSeconds(o.fixes_until_s);
   a.mag_from = Time::fromSeconds(o.mag_from_s);
-  a.evaluate_from = f.truth.front().t;
+  a.evaluate_from = f.first_truth->t;
   std::string compensation = setup->tl_source;
   if (o.calibrate_s) {
     const auto [t0, t1] = *o.calibrate_s;
@@ -80,11 +80,11 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
       return Error{"--calibrate " + seconds(t0) + ":" + seconds(t1) +
                    " needs the magnetometer to start after the segment: --mag-from " + seconds(t1) + " or later"};
     a.calibration = std::make_pair(Time::fromSeconds(t0), Time::fromSeconds(t1));
-    so.calibration_fit.band.fs_Hz = f.scenario.scalar_mag.rate_Hz;
+    so.calibration_fit.band.fs_Hz = scenario.scalar_mag.rate_Hz;
     so.calibration_fit.model.derivative = mag::TlDerivative::kBackward;  // no latency in the real-time path
     compensation = "fitted in flight on " + seconds(t0) + ":" + seconds(t1) + " s";
   }
-  const bool truth_has_force = f.truth.back().f_ib_b.squaredNorm() > 0.0;
+  const bool truth_has_force = f.last_truth->f_ib_b.squaredNorm() > 0.0;
   LaneSpec main = LaneSpec::make("navigator", "navigator", true, o.vision, o.vision, truth_has_force);
   main.out_dir = o.out;
   main.h5_every = 1;  // every solution into HDF5, the CSV at 10 Hz
@@ -108,50 +108,57 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
   if (!session_or) return session_or.error();
   Session& session = **session_or;
 
-  const auto order = io::mergeInTimeOrder(f);
-  std::size_t next_truth = 0, cam_truth = 0;
+  auto reader = io::FlightReader::open(o.flight);
+  if (!reader) return reader.error();
+  const std::size_t total = f.imu_rows + f.truth_rows + f.baro_rows + f.scalar_rows + f.vector_rows + f.fix_rows;
+  std::optional<TruthSample> last_truth;
   std::uint64_t frame = 0;
   std::optional<Time> camera_at;  // a camera tick whose frame follows the samples of its time
   const auto exposeCamera = [&]() -> Result<void> {
     const Time t = *camera_at;
     camera_at.reset();
-    while (cam_truth < f.truth.size() && f.truth[cam_truth].t < t) ++cam_truth;
-    if (cam_truth >= f.truth.size() || f.truth[cam_truth].t != t)
+    if (!last_truth || last_truth->t != t)
       return Error{o.flight + ": no truth at the camera exposure t = " + t.toString() +
                    ": --vision needs the truth at the camera's times (truth_rate_Hz a multiple of camera.rate_Hz)"};
-    session.camera(CameraFrameInfo{t, frame++, 1, cam_w, cam_h, 0.002}, eval::truthState(f.truth[cam_truth]));
+    session.camera(CameraFrameInfo{t, frame++, 1, cam_w, cam_h, 0.002}, eval::truthState(*last_truth));
     return {};
   };
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    const io::RecordedSample& r = order[k];
-    if (o.progress && (k % 4096 == 0 || k + 1 == order.size()))
-      o.progress(static_cast<double>(k + 1) / static_cast<double>(order.size()));
-    if (camera_at && *camera_at < r.t)
+  for (std::size_t k = 0;; ++k) {
+    auto item = (*reader)->next();
+    if (!item) return item.error();
+    if (!*item) break;
+    if (o.progress && k % 4096 == 0) o.progress(static_cast<double>(k + 1) / static_cast<double>(total));
+    const SampleKey key = keyOf(**item);
+    if (camera_at && *camera_at < key.t)
       if (auto c = exposeCamera(); !c) return c.error();
-    using K = io::RecordedSample::Kind;
-    switch (r.kind) {
-      case K::kImu: {
-        if (auto s = session.imu(f.imu[r.index]); !s) return s.error();
-        for (; next_truth < f.truth.size() && !(r.t < f.truth[next_truth].t); ++next_truth)
-          session.truth(f.truth[next_truth]);
-        if (cam_period_ns > 0 && r.t.nanoseconds() % cam_period_ns == 0) camera_at = r.t;
-        break;
-      }
-      case K::kBaro: session.baro(f.baro[r.index]); break;
-      case K::kScalarMag: session.scalarMag(f.scalar_mag[r.index]); break;
-      case K::kVectorMag:
-        if (auto s = session.vectorMag(f.vector_mag[r.index]); !s) return Error{o.flight + ": " + s.error().message};
-        break;
-      case K::kFix: session.fix(f.fixes[r.index]); break;
+    if (const auto* t = std::get_if<TruthSample>(&**item)) {
+      session.truth(*t);
+      last_truth = *t;
+      continue;
+    }
+    const auto* sample = std::get_if<Sample>(&**item);
+    if (!sample) continue;
+    if (const auto* m = std::get_if<ImuSample>(sample)) {
+      if (auto s = session.imu(*m); !s) return s.error();
+      if (cam_period_ns > 0 && m->t.nanoseconds() % cam_period_ns == 0) camera_at = m->t;
+    } else if (const auto* b = std::get_if<BaroSample>(sample)) {
+      session.baro(*b);
+    } else if (const auto* sm = std::get_if<ScalarMagSample>(sample)) {
+      session.scalarMag(*sm);
+    } else if (const auto* v = std::get_if<VectorMagSample>(sample)) {
+      if (auto s = session.vectorMag(*v); !s) return Error{o.flight + ": " + s.error().message};
+    } else if (const auto* x = std::get_if<PositionFix>(sample)) {
+      session.fix(*x);
     }
   }
+  if (o.progress) o.progress(1.0);
   if (camera_at)
     if (auto c = exposeCamera(); !c) return c.error();
   auto res = session.finish();
   if (!res) return res.error();
   res->source = o.flight;
   res->from_file = true;
-  res->duration_s = f.imu.back().t.seconds() - f.imu.front().t.seconds() + setup->options.imu_period_s;
+  res->duration_s = f.last_imu->t.seconds() - f.first_imu->t.seconds() + setup->options.imu_period_s;
   res->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   res->map_source = setup->map_source;
   res->compensation = compensation;

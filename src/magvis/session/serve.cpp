@@ -25,23 +25,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using json = nlohmann::ordered_json;
 
-NavSolutionSample toWire(const engine::Solution& s) {
-  NavSolutionSample w;
-  w.t = s.t;
-  w.lat_rad = s.state.lla.lat_rad;
-  w.lon_rad = s.state.lla.lon_rad;
-  w.h_m = s.state.lla.h_m;
-  w.v_eb_n = s.state.v_eb_n;
-  w.q_n_b = s.state.q_n_b;
-  static_assert(
-      std::tuple_size<decltype(w.sigma)>::value == static_cast<std::size_t>(filter::StateVec::RowsAtCompileTime),
-      "the wire solution carries every filter error state");
-  for (std::size_t k = 0; k < w.sigma.size(); ++k) w.sigma[k] = s.sigma[static_cast<Eigen::Index>(k)];
-  w.health = s.health;
-  w.mag_bias_nT = s.mag_bias_nT;
-  return w;
-}
-
 }  // namespace
 
 Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
@@ -94,7 +77,7 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
   const auto onLive = [&](const engine::Solution& s) {
     if (s.health & engine::HealthFlag::kMagTimeout) ++mag_timeout_solutions;
     if (sender) {
-      if (auto r = sender->send(toWire(s)); !r) {
+      if (auto r = sender->send(s); !r) {
         ++send_errors;
         last_send_error = r.error().message;
       } else {

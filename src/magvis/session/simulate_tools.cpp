@@ -4,7 +4,7 @@
 #include <cmath>
 #include <memory>
 
-#include "magvis/io/flight_file.hpp"
+#include "magvis/session/flight_writers.hpp"
 #include "magvis/io/map_file.hpp"
 #include "magvis/mag/synthetic_map.hpp"
 #include "magvis/session/summary.hpp"
@@ -37,15 +37,15 @@ Result<SimulationReport> simulateToFiles(const SimulationSetup& setup, const Sim
                                          const std::function<void(double)>& progress) {
   const sim::Scenario& s = setup.scenario;
   const sim::SimulationWorld& world = *setup.world;
-  auto writer = io::FlightFileWriter::create(files.flight, s, world, *setup.map);
+  auto writer = FlightFileWriter::create(files.flight, s, world, *setup.map);
   if (!writer) return writer.error();
-  std::unique_ptr<io::MagnavExportWriter> magnav;
+  std::unique_ptr<MagnavExportWriter> magnav;
   if (!files.magnav.empty()) {
-    auto m = io::MagnavExportWriter::create(files.magnav, s);
+    auto m = MagnavExportWriter::create(files.magnav, s);
     if (!m) return Error{setup.name + ": " + m.error().message};
     magnav = std::move(*m);
   }
-  io::SinkPair sink(writer->get(), magnav.get());
+  SinkPair sink(writer->get(), magnav.get());
   const auto t0 = std::chrono::steady_clock::now();
   auto sum = sim::simulate(s, world, sink, progress);
   if (!sum) return Error{setup.name + ": " + sum.error().message};

@@ -10,7 +10,7 @@
 #include "magvis/core/constants.hpp"
 #include "magvis/geo/attitude.hpp"
 #include "magvis/io/map_file.hpp"
-#include "magvis/io/vision_files.hpp"
+#include "magvis/vision/vision_files.hpp"
 #include "magvis/mag/synthetic_map.hpp"
 #include "magvis/session/summary.hpp"
 #include "magvis/sim/camera_sim.hpp"
@@ -68,13 +68,13 @@ Result<std::vector<double>> parseNumbers(const std::string& option, const std::s
 Result<BuildDbReport> buildLandmarkDb(const BuildDbRequest& a) {
   auto kind = vision::detectorFromString(a.detector);
   if (!kind) return Error{"--detector: " + kind.error().message};
-  auto ref = io::readReference(a.reference, a.tile_px, a.utm_zone, !a.south, a.terrain_h_m);
+  auto ref = vision::readReference(a.reference, a.tile_px, a.utm_zone, !a.south, a.terrain_h_m);
   if (!ref) return ref.error();
   vision::DetectorOptions o;
   o.kind = *kind;
   o.tile_features = a.tile_features;
   const vision::TileGrid g = (*ref)->grid();
-  io::LandmarkDatabase db;
+  vision::LandmarkDatabase db;
   db.grid = g;
   db.georef = (*ref)->georef();
   db.detector = o;
@@ -89,7 +89,7 @@ Result<BuildDbReport> buildLandmarkDb(const BuildDbRequest& a) {
       db.tiles.push_back(std::move(t));
     }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (auto w = io::writeLandmarks(a.out, db); !w) return w.error();
+  if (auto w = vision::writeLandmarks(a.out, db); !w) return w.error();
   r.reference = a.reference;
   r.out = a.out;
   r.grid = g;
@@ -110,7 +110,7 @@ std::string text(const BuildDbReport& r) {
 }
 
 Result<LandmarkDbInfo> describeLandmarkDb(const std::string& path) {
-  auto db = io::readLandmarks(path);
+  auto db = vision::readLandmarks(path);
   if (!db) return db.error();
   LandmarkDbInfo i;
   i.path = path;
@@ -148,7 +148,7 @@ std::string text(const LandmarkDbInfo& i) {
 Result<LocateReport> locateFrame(const LocateRequest& a) {
   auto img = vision::readImageFile(a.frame);
   if (!img) return img.error();
-  auto db = io::readLandmarks(a.db);
+  auto db = vision::readLandmarks(a.db);
   if (!db) return db.error();
   vision::Intrinsics k;
   if (!a.camera.empty()) {
@@ -240,7 +240,7 @@ Result<ReferenceReport> exportReference(const ReferenceRequest& a) {
   if (!wg) return wg.error();
   wg->terrain_h_m = g.terrain_h_m;
   if (endsWith(a.out, ".h5") || endsWith(a.out, ".hdf5")) {
-    if (auto w = io::writeReferenceH5(a.out, img, *wg); !w) return w.error();
+    if (auto w = vision::writeReferenceH5(a.out, img, *wg); !w) return w.error();
     return rep;
   }
   if (auto w = vision::writeImageFile(a.out, img); !w) return w.error();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -106,50 +107,42 @@ Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& map, const
   return w;
 }
 
-Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, SimulationSink& sink,
-                                   const std::function<void(double)>& progress) {
-  const TrajectoryOptions& to = s.trajectory;
-  FlightSynthesizer synth(w.route, to);
-  ImuErrorSimulator imu_err(s.imu.errors, streamSeed(s.seed, kStreamImu));
-  ins::Strapdown free_ins(synth.truth());
+struct Simulation::Impl {
+  Impl(const Scenario& sc, const SimulationWorld& wo)
+      : s(sc),
+        w(wo),
+        to(sc.trajectory),
+        synth(wo.route, sc.trajectory),
+        imu_err(sc.imu.errors, streamSeed(sc.seed, kStreamImu)),
+        free_ins(synth.truth()),
+        temporal(sc.scalar_mag.temporal_fogm_sigma_nT, sc.scalar_mag.temporal_fogm_tau_s,
+                 streamSeed(sc.seed, kStreamTemporal)),
+        baro_bias(sc.baro.fogm_sigma_m, sc.baro.fogm_tau_s, streamSeed(sc.seed, kStreamBaroBias)),
+        rng_scalar(streamSeed(sc.seed, kStreamScalarNoise)),
+        rng_flux(streamSeed(sc.seed, kStreamFluxNoise)),
+        rng_baro(streamSeed(sc.seed, kStreamBaroNoise)),
+        rng_fix(streamSeed(sc.seed, kStreamFix)),
+        flux_bias(sc.fluxgate.bias_nT[0], sc.fluxgate.bias_nT[1], sc.fluxgate.bias_nT[2]) {}
 
-  // The scenario reader checks this too; a scenario built in code may not have been read.
-  std::vector<std::pair<double, const char*>> rates{{s.scalar_mag.rate_Hz, "scalar_mag.rate_Hz"},
-                                                    {s.baro.rate_Hz, "baro.rate_Hz"},
-                                                    {s.position_fix.rate_Hz, "position_fix.rate_Hz"},
-                                                    {s.truth_rate_Hz, "truth_rate_Hz"}};
-  if (s.camera.enabled) rates.emplace_back(s.camera.rate_Hz, "camera.rate_Hz");
-  for (auto [rate, name] : rates) {
-    const double ratio = to.rate_Hz / rate;
-    if (!(rate > 0.0) || ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-9)
-      return Error{std::string(name) + " " + fmt(rate) + " Hz must divide trajectory.rate_Hz " + fmt(to.rate_Hz) +
-                   " Hz into a whole number of IMU samples"};
-  }
-  const std::int64_t n_mag = divisor(to.rate_Hz, s.scalar_mag.rate_Hz);
-  const std::int64_t n_baro = divisor(to.rate_Hz, s.baro.rate_Hz);
-  const std::int64_t n_fix = divisor(to.rate_Hz, s.position_fix.rate_Hz);
-  const std::int64_t n_truth = divisor(to.rate_Hz, s.truth_rate_Hz);
-  const std::int64_t n_cam = s.camera.enabled ? divisor(to.rate_Hz, s.camera.rate_Hz) : 1;
-  if (s.camera.enabled && !w.camera)
-    return Error{"camera.enabled: the world was built without the camera (buildWorld)"};
-  const double dt_mag = 1.0 / s.scalar_mag.rate_Hz, dt_baro = 1.0 / s.baro.rate_Hz;
-
-  Fogm temporal(s.scalar_mag.temporal_fogm_sigma_nT, s.scalar_mag.temporal_fogm_tau_s,
-                streamSeed(s.seed, kStreamTemporal));
-  Fogm baro_bias(s.baro.fogm_sigma_m, s.baro.fogm_tau_s, streamSeed(s.seed, kStreamBaroBias));
-  std::mt19937_64 rng_scalar(streamSeed(s.seed, kStreamScalarNoise)), rng_flux(streamSeed(s.seed, kStreamFluxNoise)),
-      rng_baro(streamSeed(s.seed, kStreamBaroNoise)), rng_fix(streamSeed(s.seed, kStreamFix));
-  std::normal_distribution<double> n01(0.0, 1.0);
-  const Vec3 flux_bias(s.fluxgate.bias_nT[0], s.fluxgate.bias_nT[1], s.fluxgate.bias_nT[2]);
-
+  const Scenario& s;
+  const SimulationWorld& w;
+  const TrajectoryOptions& to;
+  FlightSynthesizer synth;
+  ImuErrorSimulator imu_err;
+  ins::Strapdown free_ins;
+  std::int64_t n_mag = 1, n_baro = 1, n_fix = 1, n_truth = 1, n_cam = 1;
+  double dt_mag = 0.0, dt_baro = 0.0;
+  Fogm temporal, baro_bias;
+  std::mt19937_64 rng_scalar, rng_flux, rng_baro, rng_fix;
+  std::normal_distribution<double> n01{0.0, 1.0};
+  Vec3 flux_bias;
   SimulationSummary sum;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  sum.item_spans_s.assign(to.items.size(), {nan, nan});
-  const double est = s.duration_s > 0.0 ? s.duration_s : std::max(1.0, w.route.estimatedDuration_s());
-  double next_progress = 0.0;
-
   ImuSample ideal;  // the last ideal increments (truth of the IMU)
-  auto emitAt = [&](std::int64_t k) -> Result<void> {
+  std::int64_t k = 0;
+  bool started = false, ended = false;
+
+  // The samples of tick k (after the IMU sample that ends at it).
+  Result<void> emitAt(SimulationSink& sink) {
     const ins::NavState& tr = synth.truth();
     const Vec3 euler = synth.truthEuler();
     const Mat3 C_n_b = tr.q_n_b.toRotationMatrix();
@@ -229,32 +222,125 @@ Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, 
       ++sum.camera_frames;
     }
     return {};
-  };
+  }
+};
 
-  if (auto r = emitAt(0); !r) return r.error();
-  std::int64_t k = 0;
-  while (!synth.done()) {
-    if (s.duration_s > 0.0 && synth.elapsed_s() >= s.duration_s - 1e-9) break;
-    ideal = synth.next();
-    const ImuSample measured = imu_err.corrupt(ideal);
-    ++k;
-    free_ins.step(measured);
-    sink.imu(measured);
-    ++sum.imu;
-    if (synth.legIndex() < w.route.legs.size()) {
-      auto& span = sum.item_spans_s[w.route.legs[synth.legIndex()].item];
-      if (std::isnan(span.first)) span.first = synth.elapsed_s();
-      span.second = synth.elapsed_s();
-    }
-    if (auto r = emitAt(k); !r) return r.error();
-    if (progress && synth.elapsed_s() >= next_progress) {
-      progress(std::min(1.0, synth.elapsed_s() / est));
+Result<std::unique_ptr<Simulation>> Simulation::create(const Scenario& s, const SimulationWorld& w) {
+  const TrajectoryOptions& to = s.trajectory;
+  // The scenario reader checks this too; a scenario built in code may not have been read.
+  std::vector<std::pair<double, const char*>> rates{{s.scalar_mag.rate_Hz, "scalar_mag.rate_Hz"},
+                                                    {s.baro.rate_Hz, "baro.rate_Hz"},
+                                                    {s.position_fix.rate_Hz, "position_fix.rate_Hz"},
+                                                    {s.truth_rate_Hz, "truth_rate_Hz"}};
+  if (s.camera.enabled) rates.emplace_back(s.camera.rate_Hz, "camera.rate_Hz");
+  for (auto [rate, name] : rates) {
+    const double ratio = to.rate_Hz / rate;
+    if (!(rate > 0.0) || ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-9)
+      return Error{std::string(name) + " " + fmt(rate) + " Hz must divide trajectory.rate_Hz " + fmt(to.rate_Hz) +
+                   " Hz into a whole number of IMU samples"};
+  }
+  if (s.camera.enabled && !w.camera)
+    return Error{"camera.enabled: the world was built without the camera (buildWorld)"};
+  auto impl = std::make_unique<Impl>(s, w);
+  impl->n_mag = divisor(to.rate_Hz, s.scalar_mag.rate_Hz);
+  impl->n_baro = divisor(to.rate_Hz, s.baro.rate_Hz);
+  impl->n_fix = divisor(to.rate_Hz, s.position_fix.rate_Hz);
+  impl->n_truth = divisor(to.rate_Hz, s.truth_rate_Hz);
+  impl->n_cam = s.camera.enabled ? divisor(to.rate_Hz, s.camera.rate_Hz) : 1;
+  impl->dt_mag = 1.0 / s.scalar_mag.rate_Hz;
+  impl->dt_baro = 1.0 / s.baro.rate_Hz;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  impl->sum.item_spans_s.assign(to.items.size(), {nan, nan});
+  return std::unique_ptr<Simulation>(new Simulation(std::move(impl)));
+}
+
+Simulation::Simulation(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Simulation::~Simulation() = default;
+
+Result<bool> Simulation::step(SimulationSink& sink) {
+  Impl& m = *impl_;
+  if (m.ended) return false;
+  if (!m.started) {
+    m.started = true;
+    if (auto r = m.emitAt(sink); !r) return r.error();
+    return true;
+  }
+  if (m.synth.done() || (m.s.duration_s > 0.0 && m.synth.elapsed_s() >= m.s.duration_s - 1e-9)) {
+    m.ended = true;
+    m.sum.duration_s = m.synth.elapsed_s();
+    return false;
+  }
+  m.ideal = m.synth.next();
+  const ImuSample measured = m.imu_err.corrupt(m.ideal);
+  ++m.k;
+  m.free_ins.step(measured);
+  sink.imu(measured);
+  ++m.sum.imu;
+  if (m.synth.legIndex() < m.w.route.legs.size()) {
+    auto& span = m.sum.item_spans_s[m.w.route.legs[m.synth.legIndex()].item];
+    if (std::isnan(span.first)) span.first = m.synth.elapsed_s();
+    span.second = m.synth.elapsed_s();
+  }
+  if (auto r = m.emitAt(sink); !r) return r.error();
+  return true;
+}
+
+const SimulationSummary& Simulation::summary() const { return impl_->sum; }
+double Simulation::elapsed_s() const { return impl_->synth.elapsed_s(); }
+
+Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, SimulationSink& sink,
+                                   const std::function<void(double)>& progress) {
+  auto sim = Simulation::create(s, w);
+  if (!sim) return sim.error();
+  const double est = s.duration_s > 0.0 ? s.duration_s : std::max(1.0, w.route.estimatedDuration_s());
+  double next_progress = 0.0;
+  for (;;) {
+    auto more = (*sim)->step(sink);
+    if (!more) return more.error();
+    if (!*more) break;
+    if (progress && (*sim)->elapsed_s() >= next_progress) {
+      progress(std::min(1.0, (*sim)->elapsed_s() / est));
       next_progress += est / 100.0;
     }
   }
-  sum.duration_s = synth.elapsed_s();
   if (progress) progress(1.0);
-  return sum;
+  return (*sim)->summary();
+}
+
+namespace {
+
+// Gathers one tick's samples for SimulatedSource, in the order they come
+// (the canonical order: imu, truth, baro, scalar, vector, fix, camera).
+struct TickBuffer : SimulationSink {
+  std::deque<FlightItem>* out = nullptr;
+  void imu(const ImuSample& m) override { out->emplace_back(Sample(m)); }
+  void truth(const TruthSample& t, const Vec3&, const ins::NavState&, std::size_t) override { out->emplace_back(t); }
+  void scalarMag(const ScalarMagSample& s, const ScalarMagTerms&) override { out->emplace_back(Sample(s)); }
+  void vectorMag(const VectorMagSample& s, const Vec3&, const Vec3&) override { out->emplace_back(Sample(s)); }
+  void baro(const BaroSample& b, double, double) override { out->emplace_back(Sample(b)); }
+  void fix(const PositionFix& f) override { out->emplace_back(Sample(f)); }
+  void cameraExposure(const CameraFrameInfo& f, const ins::NavState&) override { out->emplace_back(f); }
+};
+
+}  // namespace
+
+Result<std::unique_ptr<SimulatedSource>> SimulatedSource::create(const Scenario& s, const SimulationWorld& w) {
+  auto sim = Simulation::create(s, w);
+  if (!sim) return sim.error();
+  return std::unique_ptr<SimulatedSource>(new SimulatedSource(std::move(*sim)));
+}
+
+Result<std::optional<FlightItem>> SimulatedSource::next() {
+  while (pending_.empty()) {
+    TickBuffer b;
+    b.out = &pending_;
+    auto more = sim_->step(b);
+    if (!more) return more.error();
+    if (!*more) return std::optional<FlightItem>{};
+  }
+  std::optional<FlightItem> item = std::move(pending_.front());
+  pending_.pop_front();
+  return item;
 }
 
 }  // namespace magvis::sim

@@ -19,6 +19,7 @@
 //   available after the latency; none over water or forest or under cloud
 //   (as configured), each outage reported with its reason.
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <string>
@@ -29,6 +30,7 @@
 #include "magvis/ins/strapdown.hpp"
 #include "magvis/mag/main_field.hpp"
 #include "magvis/mag/map_stack.hpp"
+#include "magvis/sample/sample.hpp"
 #include "magvis/sample/samples.hpp"
 #include "magvis/sim/camera_sim.hpp"
 #include "magvis/sim/flight_plan.hpp"
@@ -99,6 +101,43 @@ struct SimulationSummary {
   /// Time span [s] flown on each plan item (first and last IMU time on its
   /// legs); NaN for items not reached.
   std::vector<std::pair<double, double>> item_spans_s;
+};
+
+/// The simulation one IMU tick at a time (simulate() runs it to the end).
+/// The scenario and the world must outlive it.
+class Simulation {
+ public:
+  /// Errors: a sensor rate that does not divide the IMU rate, a camera the
+  /// world was built without.
+  static Result<std::unique_ptr<Simulation>> create(const Scenario& s, const SimulationWorld& w);
+  ~Simulation();
+  /// The next tick's samples into `sink`: the first call those at the start,
+  /// each later one an IMU interval and the samples at its end; false (and
+  /// nothing emitted) once the flight has ended. Errors: the flight leaves the
+  /// anomaly map (with time and position).
+  Result<bool> step(SimulationSink& sink);
+  const SimulationSummary& summary() const;
+  double elapsed_s() const;
+
+ private:
+  struct Impl;
+  explicit Simulation(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The simulated flight as a SampleSource (sample/sample.hpp): each tick's
+/// IMU sample, truth, aids and camera exposures, in the canonical order, a
+/// tick at a time. The scenario and the world must outlive it.
+class SimulatedSource : public SampleSource {
+ public:
+  static Result<std::unique_ptr<SimulatedSource>> create(const Scenario& s, const SimulationWorld& w);
+  Result<std::optional<FlightItem>> next() override;
+  const SimulationSummary& summary() const { return sim_->summary(); }
+
+ private:
+  explicit SimulatedSource(std::unique_ptr<Simulation> sim) : sim_(std::move(sim)) {}
+  std::unique_ptr<Simulation> sim_;
+  std::deque<FlightItem> pending_;
 };
 
 /// Runs the scenario. Fails (with time and position) if the flight leaves the

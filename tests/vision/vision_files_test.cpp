@@ -1,6 +1,6 @@
 // The landmark database and the HDF5 reference image: written and read back
 // exactly; bad files refused with the file and dataset named.
-#include "magvis/io/vision_files.hpp"
+#include "magvis/vision/vision_files.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -12,7 +12,11 @@
 #include "magvis/core/constants.hpp"
 #include "magvis/io/h5.hpp"
 
-namespace magvis::io {
+namespace magvis::vision {
+
+using io::H5Array;
+using io::H5Bytes;
+using io::H5File;
 namespace {
 
 namespace fs = std::filesystem;
@@ -194,4 +198,4 @@ TEST(ReferenceH5, RefusesABadGroundSampleDistance) {
 }
 
 }  // namespace
-}  // namespace magvis::io
+}  // namespace magvis::vision

@@ -1,11 +1,15 @@
-#include "magvis/io/vision_files.hpp"
+#include "magvis/vision/vision_files.hpp"
 
 #include <cmath>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/io/h5.hpp"
 
-namespace magvis::io {
+namespace magvis::vision {
+
+using io::H5Array;
+using io::H5Bytes;
+using io::H5File;
 
 namespace c = magvis::constants;
 
@@ -322,4 +326,4 @@ Result<std::unique_ptr<vision::InMemoryImagery>> readReference(const std::string
   return std::make_unique<vision::InMemoryImagery>(std::move(img), *g, tile_px);
 }
 
-}  // namespace magvis::io
+}  // namespace magvis::vision

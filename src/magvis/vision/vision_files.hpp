@@ -10,7 +10,7 @@
 #include "magvis/vision/landmarks.hpp"
 #include "magvis/vision/reference.hpp"
 
-namespace magvis::io {
+namespace magvis::vision {
 
 struct LandmarkDatabase {
   vision::TileGrid grid;
@@ -34,4 +34,4 @@ Result<std::unique_ptr<vision::InMemoryImagery>> readReference(const std::string
                                                                int utm_zone = 0, bool utm_north = true,
                                                                double terrain_h_m = 0.0);
 
-}  // namespace magvis::io
+}  // namespace magvis::vision
