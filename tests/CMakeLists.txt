@@ -133,7 +133,7 @@ set_tests_properties(app_field_model_dir_from_config PROPERTIES LABELS integrati
 
 # `magvis calibrate` / `magvis compensate` on a seeded calibration + validation flight.
 add_executable(tl_flight_fixture tools/tl_flight_fixture.cpp)
-target_link_libraries(tl_flight_fixture PRIVATE magvis::io magvis::sim magvis_warnings)
+target_link_libraries(tl_flight_fixture PRIVATE magvis::io magvis::sim magvis_test_support magvis_warnings)
 set(TL_CLI_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_tl)
 file(MAKE_DIRECTORY ${TL_CLI_DIR})
 add_test(NAME app_tl_fixture COMMAND tl_flight_fixture write ${TL_CLI_DIR}/flight.h5)
@@ -269,7 +269,7 @@ target_compile_definitions(session_monte_carlo_slow_test PRIVATE MAGVIS_SOURCE_D
 magvis_test(session_vision_tools_test SOURCES session/vision_tools_test.cpp DEPS magvis::session magvis::config
   PREFIX session. LABELS integration)
 target_compile_definitions(session_vision_tools_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-magvis_test(session_compensation_tools_test SOURCES session/compensation_tools_test.cpp DEPS magvis::session
+magvis_test(session_compensation_tools_test SOURCES session/compensation_tools_test.cpp DEPS magvis::session magvis_test_support
   PREFIX session.)
 
 # vision: camera model, georeference, reference imagery, landmark tiles, fixes.
@@ -283,6 +283,7 @@ magvis_test(vision_fix_worker_test SOURCES vision/fix_worker_test.cpp DEPS magvi
 # net: wire codec, sequence accounting, transports (loopback and in-process
 # only), LCM log files; the datagram decoder's fuzzer (slow: a minute).
 magvis_test(net_codec_test SOURCES net/codec_test.cpp DEPS magvis::net PREFIX net.)
+magvis_test(net_receiver_source_test SOURCES net/receiver_source_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_sequence_test SOURCES net/sequence_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_transport_test SOURCES net/transport_test.cpp DEPS magvis::net PREFIX net. LABELS integration)
 magvis_test(net_log_test SOURCES net/log_test.cpp DEPS magvis::net PREFIX net.)

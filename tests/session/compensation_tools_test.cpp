@@ -15,6 +15,7 @@
 #include "magvis/io/flat_flight.hpp"
 #include "magvis/mag/main_field.hpp"
 #include "magvis/sim/calibration_flight.hpp"
+#include "support/tl_flight.hpp"
 
 namespace magvis::session {
 
@@ -26,33 +27,11 @@ class CompensationTools : public ::testing::Test {
  protected:
   void SetUp() override {
     fs::create_directories(dir_);
-    const mag::MainField field = mag::MainField::dipoleFallback();
-    const VecX coef = sim::exampleTlCoefficients();
-    sim::CalibrationBoxOptions o;
-    o.seed = 21;
-    const auto cal = sim::simulateCalibrationFlight(o, field, mag::TlModel{}, coef);
-    sim::CalibrationBoxOptions v = o;
-    v.heading0_deg = 45.0;
-    v.manoeuvre_period_s = 5.0;
-    v.seed = 22;
-    const auto val = sim::simulateCalibrationFlight(v, field, mag::TlModel{}, coef);
-    nc_ = cal.t_s.size();
-    const Eigen::Index n = nc_ + val.t_s.size();
-    auto cat = [&](const VecX& a, const VecX& b) {
-      VecX r(n);
-      r << a, b;
-      return r;
-    };
-    io::FlatColumns f;
-    f.tt = cat(cal.t_s, (val.t_s.array() + cal.t_s[nc_ - 1] + 10.0).matrix());
-    VecX fy = cat(cal.flux_y_nT, val.flux_y_nT);
-    fy[nc_ + 500] = std::numeric_limits<double>::quiet_NaN();
-    f.columns = {{"flux_a_x", cat(cal.flux_x_nT, val.flux_x_nT)},
-                 {"flux_a_y", fy},
-                 {"flux_a_z", cat(cal.flux_z_nT, val.flux_z_nT)},
-                 {"mag_1_uc", cat(cal.scalar_nT, val.scalar_nT)}};
-    truth_ = cat(cal.aircraft_nT, val.aircraft_nT);
-    segment_ = "0:" + std::to_string(cal.t_s[nc_ - 1]);
+    const test::TlFlight fl = test::tlFlight();
+    const io::FlatColumns& f = fl.columns;
+    nc_ = fl.calibration_rows;
+    truth_ = f["truth_aircraft"];
+    segment_ = "0:" + std::to_string(f.tt[nc_ - 1]);
     ASSERT_TRUE(io::writeFlatColumns(flight_, f).ok());
   }
   void TearDown() override {

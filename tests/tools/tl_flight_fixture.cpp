@@ -16,47 +16,21 @@
 #include <string>
 
 #include "magvis/io/flat_flight.hpp"
-#include "magvis/sim/calibration_flight.hpp"
+#include "support/tl_flight.hpp"
 
 using namespace magvis;
 
 namespace {
 
 int write(const std::string& path) {
-  const mag::MainField field = mag::MainField::dipoleFallback();
-  const VecX coef = sim::exampleTlCoefficients();
-  sim::CalibrationBoxOptions o;
-  o.seed = 21;
-  const auto cal = sim::simulateCalibrationFlight(o, field, mag::TlModel{}, coef);
-  sim::CalibrationBoxOptions v = o;
-  v.heading0_deg = 45.0;
-  v.manoeuvre_period_s = 5.0;
-  v.seed = 22;
-  const auto val = sim::simulateCalibrationFlight(v, field, mag::TlModel{}, coef);
-  const Eigen::Index nc = cal.t_s.size(), nv = val.t_s.size(), n = nc + nv;
-  auto cat = [&](const VecX& a, const VecX& b) {
-    VecX r(n);
-    r << a, b;
-    return r;
-  };
-  io::FlatColumns f;
-  // 10 s without data between the boxes: the compensator must restart there.
-  f.tt = cat(cal.t_s, (val.t_s.array() + cal.t_s[nc - 1] + 10.0).matrix());
-  VecX fy = cat(cal.flux_y_nT, val.flux_y_nT);
-  fy[nc + 500] = std::numeric_limits<double>::quiet_NaN();
-  f.columns = {{"flux_a_x", cat(cal.flux_x_nT, val.flux_x_nT)},
-               {"flux_a_y", fy},
-               {"flux_a_z", cat(cal.flux_z_nT, val.flux_z_nT)},
-               {"mag_1_uc", cat(cal.scalar_nT, val.scalar_nT)},
-               {"lat", cat(cal.lat_rad, val.lat_rad) * (180.0 / M_PI)},
-               {"lon", cat(cal.lon_rad, val.lon_rad) * (180.0 / M_PI)},
-               {"alt", cat(cal.alt_m, val.alt_m)},
-               {"truth_aircraft", cat(cal.aircraft_nT, val.aircraft_nT)}};
+  const test::TlFlight fl = test::tlFlight();
+  const io::FlatColumns& f = fl.columns;
+  const Eigen::Index nc = fl.calibration_rows, n = f.tt.size();
   if (auto r = io::writeFlatColumns(path, f); !r) {
     std::fprintf(stderr, "%s\n", r.error().message.c_str());
     return 1;
   }
-  std::printf("calibration box 0:%.1f s, validation box %.1f:%.1f s\n", cal.t_s[nc - 1], f.tt[nc], f.tt[n - 1]);
+  std::printf("calibration box 0:%.1f s, validation box %.1f:%.1f s\n", f.tt[nc - 1], f.tt[nc], f.tt[n - 1]);
   return 0;
 }
 

@@ -214,44 +214,15 @@ bool Reader::readString(const YAML::Node& n, const std::string& path, std::strin
   return true;
 }
 
-bool Reader::readNumbers(const YAML::Node& n, const std::string& path, const Range& range, std::size_t count,
-                         std::vector<double>& out) {
-  std::vector<double> v;
+template <class T, class ReadOne>
+bool Reader::readList(const YAML::Node& n, const std::string& path, std::size_t count, const char* what, ReadOne one,
+                      std::vector<T>& out) {
+  std::vector<T> v;
   if (n.IsSequence()) {
     bool ok = true;
     for (std::size_t i = 0; i < n.size(); ++i) {
-      double x = 0.0;
-      const std::string where = path + "[" + std::to_string(i) + "]";
-      if (readNumber(n[i], where, x) && checkRange(where, x, range)) {
-        v.push_back(x);
-      } else {
-        ok = false;
-      }
-    }
-    if (!ok) {
-      failed_.insert(path);
-      return false;
-    }
-  } else if (!n.IsNull()) {
-    fail(path, show(n) + " is not a list of numbers");
-    return false;
-  }
-  if (count != 0 && v.size() != count) {
-    fail(path, "must have " + std::to_string(count) + " entries (got " + std::to_string(v.size()) + ")");
-    return false;
-  }
-  out = std::move(v);
-  return true;
-}
-
-bool Reader::readStrings(const YAML::Node& n, const std::string& path, std::size_t count,
-                         std::vector<std::string>& out) {
-  std::vector<std::string> v;
-  if (n.IsSequence()) {
-    bool ok = true;
-    for (std::size_t i = 0; i < n.size(); ++i) {
-      std::string x;
-      if (readString(n[i], path + "[" + std::to_string(i) + "]", x)) {
+      T x{};
+      if (one(n[i], path + "[" + std::to_string(i) + "]", x)) {
         v.push_back(std::move(x));
       } else {
         ok = false;
@@ -262,7 +233,7 @@ bool Reader::readStrings(const YAML::Node& n, const std::string& path, std::size
       return false;
     }
   } else if (!n.IsNull()) {
-    fail(path, show(n) + " is not a list of names");
+    fail(path, show(n) + " is not a list of " + what);
     return false;
   }
   if (count != 0 && v.size() != count) {
@@ -271,6 +242,23 @@ bool Reader::readStrings(const YAML::Node& n, const std::string& path, std::size
   }
   out = std::move(v);
   return true;
+}
+
+bool Reader::readNumbers(const YAML::Node& n, const std::string& path, const Range& range, std::size_t count,
+                         std::vector<double>& out) {
+  return readList<double>(
+      n, path, count, "numbers",
+      [&](const YAML::Node& e, const std::string& where, double& x) {
+        return readNumber(e, where, x) && checkRange(where, x, range);
+      },
+      out);
+}
+
+bool Reader::readStrings(const YAML::Node& n, const std::string& path, std::size_t count,
+                         std::vector<std::string>& out) {
+  return readList<std::string>(
+      n, path, count, "names",
+      [&](const YAML::Node& e, const std::string& where, std::string& x) { return readString(e, where, x); }, out);
 }
 
 bool Reader::readChoice(const YAML::Node& n, const std::string& path, const std::vector<std::string>& names,

@@ -172,6 +172,10 @@ class Reader {
                    std::vector<double>& out);
   /// A list of strings; `count` entries unless 0.
   bool readStrings(const YAML::Node& n, const std::string& path, std::size_t count, std::vector<std::string>& out);
+  // A list of `count` entries (0: any number), each read by `one(node, path, value)`; `what` names the list.
+  template <class T, class ReadOne>
+  bool readList(const YAML::Node& n, const std::string& path, std::size_t count, const char* what, ReadOne one,
+                std::vector<T>& out);
   /// One of `names`: its index.
   bool readChoice(const YAML::Node& n, const std::string& path, const std::vector<std::string>& names,
                   std::size_t& out);
