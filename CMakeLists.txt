@@ -17,8 +17,6 @@ option(MAGVIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 set(MAGVIS_TEST_LABELS "" CACHE STRING "Build only the tests with one of these labels (a ;-list; empty: all)")
 option(MAGVIS_PCH "Precompiled headers (the standard library, Eigen, GoogleTest)" ON)
 option(MAGVIS_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz.sh)" OFF)
-set(MAGVIS_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
-    "Folder with the conformance vectors and reference data (conformance/, data/)")
 
 add_library(magvis_warnings INTERFACE)
 target_compile_options(magvis_warnings INTERFACE
@@ -42,6 +40,8 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# matio (MATLAB v5 .mat flight files; Debian libmatio-dev).
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 # LCM 1.3 (the net module only). Its pkg-config file requires glib-2.0 and
 # gthread-2.0 (libglib2.0-dev); lcm-gen turns the message definitions into
 # C++ headers at build time.

@@ -16,3 +16,5 @@ add_executable(bench_engine bench_engine.cpp)
 target_link_libraries(bench_engine PRIVATE magvis::engine magvis::sim magvis::io magvis::config benchmark::benchmark
   magvis_warnings)
 target_compile_definitions(bench_engine PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(bench_xyz bench_xyz.cpp)
+target_link_libraries(bench_xyz PRIVATE magvis::io benchmark::benchmark magvis_warnings)

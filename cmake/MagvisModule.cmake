@@ -42,9 +42,9 @@ function(magvis_module name)
 endfunction()
 
 # magvis_test(<name> SOURCES ... DEPS ... [LABELS ...] [PREFIX <prefix>] [RUN_SERIAL])
-# A GoogleTest executable registered with gtest_discover_tests. Tests that need
-# ../shared read MAGVIS_SHARED_DIR from the environment (set here to the cache
-# value unless the caller's environment already overrides it). PREFIX is put
+# A GoogleTest executable registered with gtest_discover_tests. The vendored
+# reference data are found through MAGVIS_TEST_DATA_DIR (tests/data) and
+# MAGVIS_DATA_DIR (data: the bundled magnetic model). PREFIX is put
 # before each discovered test name (e.g. "vision." so `ctest -R vision` selects
 # a module's tests). RUN_SERIAL: ctest runs these tests alone (timing tests).
 function(magvis_test name)
@@ -76,7 +76,7 @@ function(magvis_test name)
     return()
   endif()
   target_compile_definitions(${name} PRIVATE
-    MAGVIS_SHARED_DIR_DEFAULT="${MAGVIS_SHARED_DIR}")
+    MAGVIS_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data" MAGVIS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   set(prefix_args)
   if(T_PREFIX)
     set(prefix_args TEST_PREFIX "${T_PREFIX}")

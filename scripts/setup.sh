@@ -16,6 +16,7 @@ packages=(
   liblcm-dev liblcm-bin libglib2.0-dev
   clang-14 libclang-rt-14-dev   # libFuzzer runtime for scripts/fuzz.sh
   clang-format-14 clang-tidy-14 nlohmann-json3-dev
+  libmatio-dev
 )
 
 missing=()

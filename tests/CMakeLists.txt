@@ -29,6 +29,8 @@ magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io magvis_test_suppor
 magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
 magvis_test(io_flat_flight_test SOURCES io/flat_flight_test.cpp DEPS magvis::io)
 magvis_test(io_flat_ins_test SOURCES io/flat_ins_test.cpp DEPS magvis::io magvis::geo)
+magvis_test(io_flat_table_test SOURCES io/flat_table_test.cpp DEPS magvis::io)
+magvis_test(io_xyz_convert_test SOURCES io/xyz_convert_test.cpp DEPS magvis::io)
 magvis_test(io_flight_reader_test SOURCES io/flight_reader_test.cpp DEPS magvis::io magvis::session magvis::config)
 magvis_test(vision_vision_files_test SOURCES vision/vision_files_test.cpp DEPS magvis::vision)
 magvis_test(io_solution_writer_test SOURCES io/solution_writer_test.cpp DEPS magvis::io)
@@ -114,11 +116,23 @@ add_test(NAME app_map_downward_needs_alpha
 set_tests_properties(app_map_downward_needs_alpha PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "needs a Tikhonov regularization alpha > 0")
 
-# `magvis field` against the first official WMM2025 test point (skips without ../shared).
+# `magvis field` against the first official WMM2025 test point: the bundled
+# model found by itself (data/magnetic, beside the source tree the binary was
+# built from), the same folder given by hand, and found beside an installed
+# binary (share/magvis/magnetic) with the source tree out of reach.
+set(MAGVIS_WMM_POINT "north east down  6521\\.6 145\\.9 54791\\.5 nT.*F 55178\\.5 nT, H 6523\\.2 nT, D 1\\.28 deg, I 83\\.21 deg")
 add_test(NAME app_field_wmm_test_point
-  COMMAND sh -c "d=\${MAGVIS_SHARED_DIR:-${MAGVIS_SHARED_DIR}}/data/geographiclib/magnetic; test -d \"$d\" || { echo \"$d not found\"; exit 77; }; $<TARGET_FILE:magvis> field --lat 80 --lon 0 --alt 0 --date 2025 --model-dir \"$d\"")
-set_tests_properties(app_field_wmm_test_point PROPERTIES LABELS integration SKIP_RETURN_CODE 77
-  PASS_REGULAR_EXPRESSION "north east down  6521\\.6 145\\.9 54791\\.5 nT.*F 55178\\.5 nT, H 6523\\.2 nT, D 1\\.28 deg, I 83\\.21 deg")
+  COMMAND sh -c "env -u GEOGRAPHICLIB_MAGNETIC_PATH $<TARGET_FILE:magvis> field --lat 80 --lon 0 --alt 0 --date 2025")
+set_tests_properties(app_field_wmm_test_point PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "model +wmm2025 from ${PROJECT_SOURCE_DIR}/data/magnetic.*${MAGVIS_WMM_POINT}")
+add_test(NAME app_field_wmm_model_dir
+  COMMAND sh -c "$<TARGET_FILE:magvis> field --lat 80 --lon 0 --alt 0 --date 2025 --model-dir ${PROJECT_SOURCE_DIR}/data/magnetic")
+set_tests_properties(app_field_wmm_model_dir PROPERTIES LABELS integration PASS_REGULAR_EXPRESSION "${MAGVIS_WMM_POINT}")
+set(INSTALL_DIR ${CMAKE_CURRENT_BINARY_DIR}/install_test)
+add_test(NAME app_field_wmm_installed
+  COMMAND sh -c "rm -rf ${INSTALL_DIR} && ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${INSTALL_DIR} >/dev/null && env -u GEOGRAPHICLIB_MAGNETIC_PATH ${INSTALL_DIR}/bin/magvis field --lat 80 --lon 0 --alt 0 --date 2025")
+set_tests_properties(app_field_wmm_installed PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "model +wmm2025 from ${INSTALL_DIR}/share/magvis/magnetic.*${MAGVIS_WMM_POINT}")
 add_test(NAME app_field_refuses_missing_model
   COMMAND sh -c "$<TARGET_FILE:magvis> field --lat 10 --lon 10 --model-dir /nonexistent 2>&1")
 set_tests_properties(app_field_refuses_missing_model PROPERTIES LABELS unit
@@ -127,8 +141,8 @@ set_tests_properties(app_field_refuses_missing_model PROPERTIES LABELS unit
 magvis_test(mag_continuation_gmt_test SOURCES mag/continuation_gmt_test.cpp
   DEPS magvis::mag magvis_test_support LABELS slow)
 add_test(NAME app_field_model_dir_from_config
-  COMMAND sh -c "d=\${MAGVIS_SHARED_DIR:-${MAGVIS_SHARED_DIR}}/data/geographiclib/magnetic; test -d \"$d\" || exit 77; printf 'magnetic_model:\\n  dir: %s\\n' \"$d\" > ${MAP_CLI_DIR}/field.yaml; $<TARGET_FILE:magvis> field --config ${MAP_CLI_DIR}/field.yaml --lat 0 --lon 120 --date 2025")
-set_tests_properties(app_field_model_dir_from_config PROPERTIES LABELS integration SKIP_RETURN_CODE 77
+  COMMAND sh -c "printf 'magnetic_model:\\n  dir: %s\\n' ${PROJECT_SOURCE_DIR}/data/magnetic > ${MAP_CLI_DIR}/field.yaml; $<TARGET_FILE:magvis> field --config ${MAP_CLI_DIR}/field.yaml --lat 0 --lon 120 --date 2025")
+set_tests_properties(app_field_model_dir_from_config PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "north east down  39677\\.8 -109\\.6 -10580\\.2 nT")
 
 # `magvis calibrate` / `magvis compensate` on a seeded calibration + validation flight.

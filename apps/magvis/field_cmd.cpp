@@ -20,8 +20,10 @@ void addField(CLI::App& app) {
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
       "field", "Main magnetic field (World Magnetic Model via GeographicLib) at a point: NED components,\n"
-               "F, H, declination, inclination. Model files: `geographiclib-get-magnetic wmm2025`, or a\n"
-               "folder given by --model-dir, the config key magnetic_model.dir, or GEOGRAPHICLIB_MAGNETIC_PATH.");
+               "F, H, declination, inclination. WMM2025 ships with magvis (data/magnetic; share/magvis/magnetic\n"
+               "when installed) and is found by itself; other models or files: a folder given by --model-dir,\n"
+               "the config key magnetic_model.dir, GEOGRAPHICLIB_MAGNETIC_PATH, or GeographicLib's default folder\n"
+               "(`geographiclib-get-magnetic NAME`).");
   cmd->add_option("--lat", a->lat, "Geodetic latitude [deg]")->required()->check(CLI::Range(-90.0, 90.0));
   cmd->add_option("--lon", a->lon, "Longitude [deg]")->required()->check(CLI::Range(-180.0, 360.0));
   cmd->add_option("--alt", a->alt, "Height above the WGS-84 ellipsoid [m]")->capture_default_str();
@@ -50,7 +52,7 @@ void addField(CLI::App& app) {
                    f->name().c_str(), f->validFromYear(), f->validUntilYear());
     }
     const auto v = f->at(a->year, {a->lat * constants::kDegToRad, a->lon * constants::kDegToRad, a->alt});
-    std::printf("model        %s\n", f->name().c_str());
+    std::printf("model        %s\n", f->description().c_str());
     std::printf("north east down  %.1f %.1f %.1f nT\n", v.B_n_nT.x(), v.B_n_nT.y(), v.B_n_nT.z());
     std::printf("F %.1f nT, H %.1f nT, D %.2f deg, I %.2f deg\n", v.total_nT, v.horizontal_nT,
                 v.declination_rad * constants::kRadToDeg, v.inclination_rad * constants::kRadToDeg);

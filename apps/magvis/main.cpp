@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   magvis::app::addVision(app);
   magvis::app::addServe(app);
   magvis::app::addReplay(app);
+  magvis::app::addConvert(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -15,5 +15,6 @@ void addReport(CLI::App& app);
 void addVision(CLI::App& app);
 void addServe(CLI::App& app);
 void addReplay(CLI::App& app);
+void addConvert(CLI::App& app);
 
 }  // namespace magvis::app

@@ -112,6 +112,53 @@ TEST_F(RunFlatTest, TheSglConventionGivesTheSameSolution) {
   EXPECT_NEAR(db, da, 1e-6 * da);
 }
 
+// GIVEN the export rewritten as MagNav.jl's minimal layout documents it: no
+// velocities (ins_vn, ins_ve, ins_vd and the truth's vn, ve, vd removed), its
+// own ins_tt THEN the run says it derived them, reports the CRLB, and its
+// open-loop DRMS is within 5 % of the run with them; the same file as CSV and
+// as MATLAB v5 gives the same run bit for bit.
+TEST_F(RunFlatTest, TheMinimalLayoutWithoutVelocitiesRunsAsWell) {
+  auto f = io::readFlatColumns(flat(), kColumns);
+  ASSERT_TRUE(f.ok()) << f.error().message;
+  io::FlatColumns m;
+  m.tt = f->tt;
+  for (const auto& c : f->columns)
+    if (c.first != "ins_vn" && c.first != "ins_ve" && c.first != "ins_vd" && c.first != "vn" && c.first != "ve" &&
+        c.first != "vd")
+      m.columns.push_back(c);
+  m.columns.emplace_back("ins_tt", f->tt);
+  ASSERT_TRUE(io::writeFlatColumns(dir_ + "/minimal.h5", m).ok());
+  const auto a = runMagvis("run '" + flat() + "' --map '" + map() + "' -o '" + dir_ + "/with_v'");
+  const auto b = runMagvis("run '" + dir_ + "/minimal.h5' --map '" + map() + "' -o '" + dir_ + "/without_v'");
+  ASSERT_EQ(a.status, 0) << a.output;
+  ASSERT_EQ(b.status, 0) << b.output;
+  EXPECT_TRUE(contains(b.output, "INS velocity: derived from the INS positions by central differences")) << b.output;
+  EXPECT_TRUE(contains(b.output, "truth: lat, lon, alt, velocity from the positions, roll, pitch, yaw")) << b.output;
+  // The truth's velocity derived too: the CRLB is reported.
+  EXPECT_TRUE(std::isfinite(jsonValue(dir_ + "/without_v", "crlb_drms_m")));
+  const double da = jsonValue(dir_ + "/with_v", "drms_m"), db = jsonValue(dir_ + "/without_v", "drms_m");
+  std::printf("open loop DRMS with the INS velocities %.3f m, derived from the positions %.3f m (%+.2f %%)\n", da, db,
+              100.0 * (db / da - 1.0));
+  EXPECT_NEAR(db, da, 0.05 * da);
+  // The same minimal flight as CSV and as MATLAB v5: the same run, bit for bit.
+  ASSERT_TRUE(io::writeFlatColumns(dir_ + "/minimal.csv", m).ok());
+  ASSERT_TRUE(io::writeFlatColumns(dir_ + "/minimal.mat", m).ok());
+  const auto read = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  for (const char* ext : {"csv", "mat"}) {
+    const std::string out = dir_ + "/without_v_" + ext;
+    const auto c = runMagvis("run '" + dir_ + "/minimal." + ext + "' --map '" + map() + "' -o '" + out + "'");
+    ASSERT_EQ(c.status, 0) << c.output;
+    EXPECT_EQ(jsonValue(out, "drms_m"), db) << ext;
+    EXPECT_EQ(read(out + "/errors.csv"), read(dir_ + "/without_v/errors.csv")) << ext;
+    EXPECT_EQ(read(out + "/solution.csv"), read(dir_ + "/without_v/solution.csv")) << ext;
+  }
+}
+
 // GIVEN NaN magnetometer values, a NaN INS row, two rows swapped (late by one
 // row, inside the 2 s horizon), a row 10 s in the past and a 5 s gap
 // THEN the swapped rows are fused at their own times, the others rejected and

@@ -12,7 +12,7 @@
 
 #include "magvis/core/constants.hpp"
 #include "magvis/io/h5.hpp"
-#include "support/shared_dir.hpp"
+#include "support/test_data.hpp"
 
 // Counts heap allocations (operator new, and malloc — Eigen's allocator —
 // through --wrap=malloc on this executable).
@@ -178,7 +178,7 @@ TEST(MagnavEkf, OffMapStepsOnlyPropagate) {
 }
 
 // ---------------------------------------------------------------------------
-// MagNav.jl test vectors (../shared/conformance/magnavjl, see its README).
+// MagNav.jl test vectors (tests/data/magnavjl, see tests/data/PROVENANCE.md).
 
 namespace {
 
@@ -263,9 +263,9 @@ double scaledStateErr(const StateVec& x, const StateVec& ref, const StateCov& Pr
 }  // namespace
 
 TEST(MagnavEkfConformance, GridMeasurementModel) {
-  MAGVIS_REQUIRE_SHARED(map_path, "conformance/magnavjl/map.h5");
-  MAGVIS_REQUIRE_SHARED(grid_path, "conformance/magnavjl/grid.h5");
-  MAGVIS_REQUIRE_SHARED(traj_path, "conformance/magnavjl/traj.h5");
+  MAGVIS_TEST_DATA(map_path, "magnavjl/map.h5");
+  MAGVIS_TEST_DATA(grid_path, "magnavjl/grid.h5");
+  MAGVIS_TEST_DATA(traj_path, "magnavjl/traj.h5");
   auto mf = io::H5File::open(map_path);
   auto gf = io::H5File::open(grid_path);
   auto tf = io::H5File::open(traj_path);
@@ -302,13 +302,10 @@ class MagnavEkfReference : public ::testing::Test {
   void SetUp() override {
     const char* names[] = {"ekf.h5", "ins.h5", "traj.h5", "map.h5", "params.h5"};
     for (const char* n : names) {
-      const std::string rel = std::string("conformance/magnavjl/") + n;
-      if (::magvis::test::sharedFile(rel).empty())
-        GTEST_SKIP() << "reference file " << (::magvis::test::sharedDir() / rel).string()
-                     << " not found; set MAGVIS_SHARED_DIR to the shared folder to run this test";
+      MAGVIS_TEST_DATA(path, std::string("magnavjl/") + n);
     }
     auto open = [](const char* n) {
-      auto f = io::H5File::open(::magvis::test::sharedFile(std::string("conformance/magnavjl/") + n));
+      auto f = io::H5File::open(::magvis::test::testData(std::string("magnavjl/") + n));
       EXPECT_TRUE(f) << f.error().message;
       return std::move(f).value();
     };

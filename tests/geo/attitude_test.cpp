@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "magvis/io/h5.hpp"
-#include "support/shared_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace magvis::geo {
 
@@ -59,7 +59,7 @@ TEST(Attitude, OrthonormalizeRestoresRotation) {
 
 // MagNav.jl test_dcm.mat: euler2dcm (:body2nav) and correct_Cnb, to 1e-12.
 TEST(AttitudeConformance, MagnavDcm) {
-  MAGVIS_REQUIRE_SHARED(path, "conformance/magnavjl/dcm.h5");
+  MAGVIS_TEST_DATA(path, "magnavjl/dcm.h5");
   auto f = io::H5File::open(path);
   ASSERT_TRUE(f) << f.error().message;
   auto roll = f->read("dcm_data/roll"), pitch = f->read("dcm_data/pitch"), yaw = f->read("dcm_data/yaw");

@@ -8,7 +8,7 @@
 #include "magvis/core/assert.hpp"
 #include "magvis/core/constants.hpp"
 #include "magvis/io/h5.hpp"
-#include "support/shared_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace magvis::ins::magnav {
 
@@ -27,9 +27,9 @@ double relFrobenius(const MatX& A, const MatX& ref) { return (A - ref).norm() / 
 }  // namespace
 
 TEST(MagnavCompatConformance, PinsonAndPhiMatchReference) {
-  MAGVIS_REQUIRE_SHARED(pinson_path, "conformance/magnavjl/pinson.h5");
-  MAGVIS_REQUIRE_SHARED(traj_path, "conformance/magnavjl/traj.h5");
-  MAGVIS_REQUIRE_SHARED(params_path, "conformance/magnavjl/params.h5");
+  MAGVIS_TEST_DATA(pinson_path, "magnavjl/pinson.h5");
+  MAGVIS_TEST_DATA(traj_path, "magnavjl/traj.h5");
+  MAGVIS_TEST_DATA(params_path, "magnavjl/params.h5");
   auto ref = io::H5File::open(pinson_path);
   auto traj = io::H5File::open(traj_path);
   auto params = io::H5File::open(params_path);

@@ -148,8 +148,43 @@ TEST_F(FlatInsTest, AMissingDatasetIsNamed) {
   f.columns.erase(f.columns.begin() + 8);  // ins_vd
   auto r = write(f);
   ASSERT_FALSE(r.ok());
-  EXPECT_TRUE(contains(r.error().message, "no dataset 'ins_vd'")) << r.error().message;
+  EXPECT_TRUE(contains(r.error().message, "no dataset 'ins_vd' while the file has the other INS velocity components"))
+      << r.error().message;
   EXPECT_TRUE(contains(r.error().message, "MagNav.jl minimal layout")) << r.error().message;
+}
+
+// GIVEN MagNav.jl's minimal layout without the INS velocities (and with its own
+// ins_tt) THEN the velocity is derived from the positions by central
+// differences, to the fixture's velocity within 1e-6 m/s, the specific force
+// follows from it, and
+// the notes say so; an ins_tt that differs from tt is refused with its row.
+TEST_F(FlatInsTest, WithoutVelocitiesTheyAreDerivedFromThePositions) {
+  FlatColumns f = flight(false);
+  f.columns.erase(f.columns.begin() + 6, f.columns.begin() + 9);  // ins_vn, ins_ve, ins_vd
+  f.columns.emplace_back("ins_tt", f.tt);
+  auto r = write(f);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(r->velocity_in_file);
+  // The fixture moves at a constant rate of latitude and longitude, 60 and
+  // -80 m/s at lat0: at row i that is 60·(R_N + h)(L_i)/(R_N + h)(L_0) north
+  // and likewise east.
+  const double lat0 = 39.1 * c::kDegToRad, h = 1000.0;  // the fixture's truth origin
+  for (std::size_t i : {std::size_t{0}, std::size_t{1}, std::size_t{300}, std::size_t{600}}) {
+    const double L = r->ins[i].lat_rad;
+    EXPECT_NEAR(r->ins[i].v_eb_n.x(), 60.0 * geo::metresPerRadianLat(L, h) / geo::metresPerRadianLat(lat0, h), 1e-6)
+        << i;
+    EXPECT_NEAR(r->ins[i].v_eb_n.y(), -80.0 * geo::metresPerRadianLon(L, h) / geo::metresPerRadianLon(lat0, h), 1e-6)
+        << i;
+    EXPECT_NEAR(r->ins[i].v_eb_n.z(), 0.0, 1e-9) << i;
+    EXPECT_NEAR(r->ins[i].f_ib_n.z(), -9.80, 0.01) << i;
+  }
+  bool said = false;
+  for (const std::string& n : r->notes) said = said || contains(n, "INS velocity: derived from the INS positions");
+  EXPECT_TRUE(said);
+  set(f, "ins_tt", 42, 1004.25);
+  auto bad = write(f);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_TRUE(contains(bad.error().message, "'ins_tt' row 42 is 1004.25 s, 'tt' is 1004.2 s")) << bad.error().message;
 }
 
 // GIVEN a NaN velocity on one row, a NaN magnetometer value and a time

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/geo/attitude.hpp"
 
 namespace magvis::io {
 namespace {
@@ -35,23 +36,47 @@ class SolutionWriterTest : public ::testing::Test {
 
 /// Row i: every field a distinct function of i; the innovation NaN in row 0
 /// (before the first magnetometer update).
+struct SolutionRow {
+  Solution s;
+  Vec3 euler_rad;
+  double mag_innovation_nT = std::nan(""), mag_sqrt_s_nT = std::nan("");
+  // The fields as the file has them.
+  Time t;
+  double lat_rad = 0.0, lon_rad = 0.0, h_m = 0.0, mag_bias_nT = 0.0;
+  Vec3 v_eb_n;
+  Vec<9> sigma;
+  std::uint32_t health = 0;
+};
+
 SolutionRow row(int i) {
   SolutionRow r;
-  r.t = milliseconds(10 * i);
-  r.lat_rad = 0.68 + 1e-7 * i;
-  r.lon_rad = -1.66 - 2e-7 * i;
-  r.h_m = 300.0 + 0.5 * i;
-  r.v_eb_n = Vec3(60.0 + i, -1.0, 0.25 * i);
-  r.euler_rad = Vec3(0.01 * i, -0.02, 0.5 + 1e-3 * i);
-  for (int k = 0; k < 9; ++k) r.sigma[k] = 0.1 * (k + 1) + 1e-4 * i;
-  r.mag_bias_nT = -3.5 + 0.01 * i;
-  r.health = static_cast<std::uint32_t>(i % 4);
+  Solution& s = r.s;
+  s.t = milliseconds(10 * i);
+  s.state.t = s.t;
+  s.state.lla = {0.68 + 1e-7 * i, -1.66 - 2e-7 * i, 300.0 + 0.5 * i};
+  s.state.v_eb_n = Vec3(60.0 + (i % 50), -1.0, 0.25 * (i % 7));
+  s.state.q_n_b = Quat(geo::eulerToDcm(0.01 * (i % 100), -0.02, 0.5 + 1e-4 * i)).normalized();
+  for (int k = 0; k < kFilterStates; ++k) s.sigma[k] = 0.1 * (k + 1) + 1e-4 * i;
+  s.mag_bias_nT = -3.5 + 0.01 * i;
+  s.health = static_cast<std::uint32_t>(i % 4);
   if (i > 0) {
     r.mag_innovation_nT = 0.2 * i - 1.0;
     r.mag_sqrt_s_nT = 0.4 + 0.001 * i;
   }
+  r.euler_rad = geo::dcmToEuler(s.state.C_n_b());
+  EXPECT_LT((r.euler_rad - Vec3(0.01 * (i % 100), -0.02, 0.5 + 1e-4 * i)).norm(), 1e-12);
+  r.t = s.t;
+  r.lat_rad = s.state.lla.lat_rad;
+  r.lon_rad = s.state.lla.lon_rad;
+  r.h_m = s.state.lla.h_m;
+  r.v_eb_n = s.state.v_eb_n;
+  r.sigma = s.sigma.head<9>();
+  r.mag_bias_nT = s.mag_bias_nT;
+  r.health = s.health;
   return r;
 }
+
+Result<void> put(SolutionWriter& w, const SolutionRow& r) { return w.write(r.s, r.mag_innovation_nT, r.mag_sqrt_s_nT); }
 
 std::vector<double> expectedColumns(const SolutionRow& r) {
   std::vector<double> v{r.t.seconds(), r.lat_rad,    r.lon_rad,       r.h_m,           r.v_eb_n.x(),
@@ -80,7 +105,7 @@ TEST_F(SolutionWriterTest, EveryRowInTheTableAndEveryKthInTheCsv) {
   {
     auto w = SolutionWriter::create(path("sol.h5"), path("sol.csv"), 1000);
     ASSERT_TRUE(w) << w.error().message;
-    for (int i = 0; i < n; ++i) ASSERT_TRUE((*w)->write(row(i)));
+    for (int i = 0; i < n; ++i) ASSERT_TRUE(put(**w, row(i)));
     EXPECT_EQ((*w)->rows(), static_cast<std::size_t>(n));
     ASSERT_TRUE((*w)->finish());
   }
@@ -141,7 +166,7 @@ TEST_F(SolutionWriterTest, NoCsvWhenEveryIsZero) {
   {
     auto w = SolutionWriter::create(path("only.h5"), path("none.csv"), 0);
     ASSERT_TRUE(w) << w.error().message;
-    for (int i = 0; i < 3; ++i) ASSERT_TRUE((*w)->write(row(i)));
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(put(**w, row(i)));
     ASSERT_TRUE((*w)->finish());
   }
   EXPECT_FALSE(fs::exists(path("none.csv")));

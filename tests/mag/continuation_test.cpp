@@ -6,7 +6,7 @@
 #include <cstdio>
 
 #include "magvis/io/h5.hpp"
-#include "support/shared_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace magvis::mag {
 
@@ -134,7 +134,7 @@ TEST(Continuation, MapsWithMaskedCellsAreRefused) {
 
 // MagNav.jl map test vectors: unpadded upward continuation by dz = 100 m.
 TEST(ContinuationConformance, MagnavUnpaddedUpward) {
-  MAGVIS_REQUIRE_SHARED(path, "conformance/magnavjl/map.h5");
+  MAGVIS_TEST_DATA(path, "magnavjl/map.h5");
   auto f = io::H5File::open(path);
   ASSERT_TRUE(f);
   const auto map = f->read("map_data/map"), out = f->read("map_data/map_out");

@@ -11,7 +11,7 @@
 
 #include "magvis/core/constants.hpp"
 #include "magvis/geo/attitude.hpp"
-#include "support/shared_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace magvis::mag {
 
@@ -41,11 +41,11 @@ using Row = std::vector<double>;
 
 // Loads WMM2025 and a NOAA test table (year, height km, lat, lon, then the
 // table's own columns), checks its row count and calls `check` with the model's
-// value at each row's point. Skips when the shared files are absent.
+// value at each row's point. Fails when the vendored files are absent.
 template <typename Check>
 void forEachTablePoint(const std::string& table_rel, std::size_t rows_expected, Check check) {
-  MAGVIS_REQUIRE_SHARED(dir, "data/geographiclib/magnetic");
-  MAGVIS_REQUIRE_SHARED(table, table_rel);
+  const std::string dir = ::magvis::test::bundledMagneticDir();
+  MAGVIS_TEST_DATA(table, table_rel);
   auto wmm = MainField::load("wmm2025", dir);
   ASSERT_TRUE(wmm) << wmm.error().message;
   const auto rows = readTable(table);
@@ -57,7 +57,7 @@ void forEachTablePoint(const std::string& table_rel, std::size_t rows_expected, 
 
 // Table for the report: ..., X, Y, Z, H, F, I, D, ... to 0.1 nT / 0.01°.
 TEST(MainFieldConformance, OfficialTwelvePoints) {
-  forEachTablePoint("data/wmm/WMM2025_TEST_VALUE_TABLE_FOR_REPORT.txt", 12, [](const MainFieldValue& v, const Row& r) {
+  forEachTablePoint("wmm/WMM2025_TEST_VALUE_TABLE_FOR_REPORT.txt", 12, [](const MainFieldValue& v, const Row& r) {
     EXPECT_NEAR(v.B_n_nT.x(), r[4], 0.1);
     EXPECT_NEAR(v.B_n_nT.y(), r[5], 0.1);
     EXPECT_NEAR(v.B_n_nT.z(), r[6], 0.1);
@@ -71,7 +71,7 @@ TEST(MainFieldConformance, OfficialTwelvePoints) {
 // High-precision values: ..., D, I, H, X, Y, Z, F, ... to 0.01 nT.
 TEST(MainFieldConformance, HundredHighPrecisionPoints) {
   double worst = 0.0;
-  forEachTablePoint("data/wmm/WMM2025_FINAL_TEST_VALUES_HIGHPREC.txt", 100, [&](const MainFieldValue& v, const Row& r) {
+  forEachTablePoint("wmm/WMM2025_FINAL_TEST_VALUES_HIGHPREC.txt", 100, [&](const MainFieldValue& v, const Row& r) {
     worst = std::max(worst, (v.B_n_nT - Vec3(r[7], r[8], r[9])).cwiseAbs().maxCoeff());
     EXPECT_NEAR(v.B_n_nT.x(), r[7], 0.01);
     EXPECT_NEAR(v.B_n_nT.y(), r[8], 0.01);
@@ -83,7 +83,7 @@ TEST(MainFieldConformance, HundredHighPrecisionPoints) {
 }
 
 TEST(MainFieldConformance, ValidityInterval) {
-  MAGVIS_REQUIRE_SHARED(dir, "data/geographiclib/magnetic");
+  const std::string dir = ::magvis::test::bundledMagneticDir();
   auto wmm = MainField::load("wmm2025", dir);
   ASSERT_TRUE(wmm) << wmm.error().message;
   EXPECT_NEAR(wmm->validFromYear(), 2025.0, 1e-9);
@@ -106,8 +106,7 @@ TEST(MainField, DipoleFallback) {
   EXPECT_TRUE(f.isDipoleFallback());
   EXPECT_NE(warning.find("simulation only"), std::string::npos);
 
-  const std::string dir = ::magvis::test::sharedFile("data/geographiclib/magnetic");
-  if (dir.empty()) GTEST_SKIP() << "comparison with WMM2025 needs the shared model folder";
+  const std::string dir = ::magvis::test::bundledMagneticDir();
   const MainField wmm = MainField::loadOrDipole("wmm2025", dir, &warning);
   ASSERT_FALSE(wmm.isDipoleFallback());
   double worst = 0.0, sum2 = 0.0;

@@ -7,7 +7,7 @@
 #include "magvis/core/constants.hpp"
 #include "magvis/geo/wgs84.hpp"
 #include "magvis/io/h5.hpp"
-#include "support/shared_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace magvis::mag {
 
@@ -139,9 +139,9 @@ TEST(Map, CreateRejectsBadGridsNamingTheField) {
 // MagNav.jl grid test vectors: bilinear value and gradient at traj sample 1,
 // predicted measurement h = map(p + δp) + S and its Jacobian, ~1e-9 rel.
 TEST(MapConformance, MagnavBilinearGrid) {
-  MAGVIS_REQUIRE_SHARED(map_path, "conformance/magnavjl/map.h5");
-  MAGVIS_REQUIRE_SHARED(grid_path, "conformance/magnavjl/grid.h5");
-  MAGVIS_REQUIRE_SHARED(traj_path, "conformance/magnavjl/traj.h5");
+  MAGVIS_TEST_DATA(map_path, "magnavjl/map.h5");
+  MAGVIS_TEST_DATA(grid_path, "magnavjl/grid.h5");
+  MAGVIS_TEST_DATA(traj_path, "magnavjl/traj.h5");
   auto mf = io::H5File::open(map_path);
   auto gf = io::H5File::open(grid_path);
   auto tf = io::H5File::open(traj_path);

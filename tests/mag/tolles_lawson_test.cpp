@@ -9,7 +9,7 @@
 
 #include "magvis/io/h5.hpp"
 #include "magvis/sim/calibration_flight.hpp"
-#include "support/shared_dir.hpp"
+#include "support/test_data.hpp"
 
 // Counts heap allocations, to show the streaming compensator makes none per
 // sample: operator new (support/alloc_hook.hpp), and malloc (Eigen's
@@ -167,10 +167,10 @@ TEST(TollesLawsonSolve, DetrendRemovesALine) {
 }
 
 // ---------------------------------------------------------------------------
-// Conformance: MagNav.jl tl.h5 (../shared/conformance/README.md)
+// Conformance: MagNav.jl tl.h5 (tests/data/PROVENANCE.md)
 
 TEST(TollesLawsonConformance, DesignMatrixEqualsMagnav) {
-  MAGVIS_REQUIRE_SHARED(path, "conformance/magnavjl/tl.h5");
+  MAGVIS_TEST_DATA(path, "magnavjl/tl.h5");
   const TlData d = loadTl(path);
   const MatX A = tlDesignMatrix(d.x, d.y, d.z, VecX(), TlModel{});
   ASSERT_EQ(A.rows(), 1000);
@@ -180,7 +180,7 @@ TEST(TollesLawsonConformance, DesignMatrixEqualsMagnav) {
 }
 
 TEST(TollesLawsonConformance, RidgeOnStoredFilteredArraysEqualsMagnav) {
-  MAGVIS_REQUIRE_SHARED(path, "conformance/magnavjl/tl.h5");
+  MAGVIS_TEST_DATA(path, "magnavjl/tl.h5");
   const TlData d = loadTl(path);
   const VecX c = ridgeSolve(d.A_f_t, d.uc_f_t, 1e-3);
   const double rel = (c - d.coef).norm() / d.coef.norm();
@@ -189,7 +189,7 @@ TEST(TollesLawsonConformance, RidgeOnStoredFilteredArraysEqualsMagnav) {
 }
 
 TEST(TollesLawsonConformance, DetrendEqualsMagnav) {
-  MAGVIS_REQUIRE_SHARED(path, "conformance/magnavjl/tl.h5");
+  MAGVIS_TEST_DATA(path, "magnavjl/tl.h5");
   const TlData d = loadTl(path);
   const double err = (detrend(d.comp) - d.comp_d).cwiseAbs().maxCoeff();
   std::printf("detrend vs mag_1_comp_d: max abs error %.3g nT\n", err);
@@ -202,7 +202,7 @@ TEST(TollesLawsonConformance, DetrendEqualsMagnav) {
 }
 
 TEST(TollesLawsonConformance, FullPipelineMatchesMagnavCompensation) {
-  MAGVIS_REQUIRE_SHARED(path, "conformance/magnavjl/tl.h5");
+  MAGVIS_TEST_DATA(path, "magnavjl/tl.h5");
   const TlData d = loadTl(path);
   TlFitOptions o;
   o.lambda = 1e-3;

@@ -1,11 +1,13 @@
 #include "magvis/io/flat_flight.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cstring>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
-#include "magvis/io/h5.hpp"
+#include "magvis/io/flat_table.hpp"
 
 namespace magvis::io {
 
@@ -17,18 +19,6 @@ std::string g(double v) {
   return b;
 }
 
-Result<VecX> read1d(const H5File& f, const std::string& name) {
-  auto a = f.read("/" + name);
-  if (!a) return a.error();
-  std::size_t n = 1, non_unit = 0;
-  for (std::size_t d : a->dims) {
-    n *= d;
-    if (d != 1) ++non_unit;
-  }
-  if (non_unit > 1 || a->dims.empty()) return Error{f.path() + ": dataset '" + name + "' is not one-dimensional"};
-  return VecX(Eigen::Map<const VecX>(a->data.data(), static_cast<Eigen::Index>(n)));
-}
-
 }  // namespace
 
 const VecX& FlatColumns::operator[](const std::string& name) const {
@@ -38,17 +28,16 @@ const VecX& FlatColumns::operator[](const std::string& name) const {
 }
 
 Result<FlatColumns> readFlatColumns(const std::string& path, const std::vector<std::string>& names) {
-  auto f = H5File::open(path);
-  if (!f) return f.error();
+  auto t = FlatTable::open(path);
+  if (!t) return t.error();
   FlatColumns out;
   out.path = path;
-  if (!f->has("/tt")) return Error{path + ": no dataset 'tt' (time [s]); is this a MagNav.jl/SGL flat flight file?"};
-  auto tt = read1d(*f, "tt");
+  if (!t->has("tt")) return Error{path + ": no dataset 'tt' (time [s]); is this a MagNav.jl/SGL flat flight file?"};
+  auto tt = t->column("tt");
   if (!tt) return tt.error();
   out.tt = std::move(*tt);
   for (const std::string& n : names) {
-    if (!f->has("/" + n)) return Error{path + ": no dataset '" + n + "'"};
-    auto v = read1d(*f, n);
+    auto v = t->column(n);
     if (!v) return v.error();
     if (v->size() != out.tt.size())
       return Error{path + ": dataset '" + n + "' has " + std::to_string(v->size()) + " samples, 'tt' has " +
@@ -58,19 +47,25 @@ Result<FlatColumns> readFlatColumns(const std::string& path, const std::vector<s
   return out;
 }
 
-Result<void> writeFlatColumns(const std::string& path, const FlatColumns& fl) {
-  auto f = H5File::open(path, H5File::Mode::kTruncate);
-  if (!f) return f.error();
-  auto put = [&](const std::string& name, const VecX& v) {
-    H5Array a;
-    a.dims = {static_cast<std::size_t>(v.size())};
-    a.data.assign(v.data(), v.data() + v.size());
-    return f->write("/" + name, a);
+FlatFormat flatFormatFor(const std::string& path) {
+  const auto ends = [&](const char* e) {
+    const std::size_t n = std::strlen(e);
+    if (path.size() < n) return false;
+    for (std::size_t i = 0; i < n; ++i)
+      if (std::tolower(static_cast<unsigned char>(path[path.size() - n + i])) != e[i]) return false;
+    return true;
   };
-  if (auto r = put("tt", fl.tt); !r) return r;
-  for (const auto& [n, v] : fl.columns)
-    if (auto r = put(n, v); !r) return r;
-  return {};
+  if (ends(".csv")) return FlatFormat::kCsv;
+  if (ends(".mat")) return FlatFormat::kMat5;
+  return FlatFormat::kHdf5;
+}
+
+Result<void> writeFlatColumns(const std::string& path, const FlatColumns& fl) {
+  std::vector<std::pair<std::string, VecX>> cols;
+  cols.reserve(fl.columns.size() + 1);
+  cols.emplace_back("tt", fl.tt);
+  for (const auto& c : fl.columns) cols.push_back(c);
+  return writeFlatTable(path, flatFormatFor(path), cols);
 }
 
 Result<TimeBase> timeBase(const VecX& tt, const std::string& where) {

@@ -1,14 +1,17 @@
 #pragma once
-// Flight files in the MagNav.jl / SGL flat layout: HDF5 with one 1-D dataset
-// per signal at the root, all of the same length, sampled together at a
-// uniform rate (10 Hz for the public SGL flights): `tt` [s], `lat`, `lon`,
-// `alt`, `ins_*`, `flux_a_x/y/z`, `mag_1_uc`, `mag_1_c`, … (docs/file-formats.md).
+// Flight files in the MagNav.jl / SGL flat layout: one column per signal, all
+// of the same length, sampled together at a uniform rate (10 Hz for the public
+// SGL flights): `tt` [s], `lat`, `lon`, `alt`, `ins_*`, `flux_a_x/y/z`,
+// `mag_1_uc`, `mag_1_c`, … (docs/file-formats.md), in HDF5 (root 1-D
+// datasets), CSV or MATLAB .mat (io/flat_table.hpp: the same flight in any of
+// them reads to the same numbers).
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "magvis/core/eigen.hpp"
 #include "magvis/core/result.hpp"
+#include "magvis/io/flat_table.hpp"
 
 namespace magvis::io {
 
@@ -24,8 +27,11 @@ struct FlatColumns {
 /// `tt`. Errors name the file, the dataset and what is wrong.
 Result<FlatColumns> readFlatColumns(const std::string& path, const std::vector<std::string>& names);
 
-/// Writes `tt` and the columns as root 1-D datasets (truncating the file).
+/// Writes `tt` and the columns (truncating the file) in the format of the
+/// path's extension (flatFormatFor): .csv, .mat (v5), else HDF5 root 1-D datasets.
 Result<void> writeFlatColumns(const std::string& path, const FlatColumns& f);
+/// The format a path's extension asks for: .csv CSV, .mat MATLAB v5, else HDF5.
+FlatFormat flatFormatFor(const std::string& path);
 
 /// Time base of a record: finite, strictly increasing; the nominal period is
 /// the median step.

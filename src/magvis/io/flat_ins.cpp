@@ -8,7 +8,7 @@
 #include "magvis/geo/attitude.hpp"
 #include "magvis/geo/wgs84.hpp"
 #include "magvis/io/flat_flight.hpp"
-#include "magvis/io/h5.hpp"
+#include "magvis/io/flat_table.hpp"
 
 namespace magvis::io {
 
@@ -74,6 +74,36 @@ std::vector<Vec3> specificForceFromVelocity(const std::vector<double>& t, const 
   return f;
 }
 
+std::vector<Vec3> velocityFromPosition(const std::vector<double>& t, const std::vector<double>& lat_rad,
+                                       const std::vector<double>& lon_rad, const std::vector<double>& h_m) {
+  const std::size_t n = t.size();
+  std::vector<Vec3> v(n, Vec3::Constant(std::nan("")));
+  // As specificForceFromVelocity: central differences between the nearest
+  // rows with a finite, increasing time and a finite position.
+  std::vector<std::size_t> good;
+  for (std::size_t i = 0; i < n; ++i)
+    if (std::isfinite(t[i]) && std::isfinite(lat_rad[i]) && std::isfinite(lon_rad[i]) && std::isfinite(h_m[i]) &&
+        (good.empty() || t[i] > t[good.back()]))
+      good.push_back(i);
+  if (good.size() < 2) return v;
+  for (std::size_t k = 0; k < good.size(); ++k) {
+    const std::size_t a = good[k == 0 ? 0 : k - 1], b = good[k + 1 < good.size() ? k + 1 : k], i = good[k];
+    const double dt = t[b] - t[a];
+    double dlon = lon_rad[b] - lon_rad[a];
+    dlon -= 2.0 * c::kPi * std::round(dlon / (2.0 * c::kPi));  // across ±180°
+    v[i] = Vec3((lat_rad[b] - lat_rad[a]) * geo::metresPerRadianLat(lat_rad[i], h_m[i]) / dt,
+                dlon * geo::metresPerRadianLon(lat_rad[i], h_m[i]) / dt, -(h_m[b] - h_m[a]) / dt);
+  }
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    while (k + 1 < good.size() && good[k + 1] <= i) ++k;
+    if (!v[i].allFinite() && std::isfinite(t[i]) && std::isfinite(lat_rad[i]) && std::isfinite(lon_rad[i]) &&
+        std::isfinite(h_m[i]))
+      v[i] = v[good[k]];
+  }
+  return v;
+}
+
 const char* describe(FlatInsConvention c) {
   switch (c) {
     case FlatInsConvention::kMagnavMinimal:
@@ -84,14 +114,14 @@ const char* describe(FlatInsConvention c) {
 }
 
 bool isFlatInsFlight(const std::string& path) {
-  auto f = H5File::open(path);
-  return f && f->has("/tt") && f->has("/ins_lat");
+  auto f = FlatTable::open(path);
+  return f && f->has("tt") && f->has("ins_lat");
 }
 
 Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOptions& o) {
-  auto file = H5File::open(path);
+  auto file = FlatTable::open(path);
   if (!file) return file.error();
-  const auto has = [&](const std::string& n) { return file->has("/" + n); };
+  const auto has = [&](const std::string& n) { return file->has(n); };
   if (!has("tt")) return Error{path + ": no dataset 'tt' (time [s]); not a MagNav.jl/SGL flat flight file"};
   if (!has("ins_lat"))
     return Error{path + ": no dataset 'ins_lat': the file has no INS solution (open loop needs ins_lat, ins_lon, "
@@ -103,9 +133,21 @@ Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOp
   const std::vector<std::string> vel = sgl ? std::vector<std::string>{"ins_vn", "ins_vw", "ins_vu"}
                                            : std::vector<std::string>{"ins_vn", "ins_ve", "ins_vd"};
   std::vector<std::string> names{"ins_lat", "ins_lon", "ins_alt", "ins_roll", "ins_pitch", "ins_yaw"};
-  names.insert(names.end(), vel.begin(), vel.end());
   for (const std::string& n : names)
     if (!has(n)) return Error{path + ": no dataset '" + n + "' (" + describe(out.convention) + ")"};
+  // The INS velocity: all three datasets, or (MagNav.jl's minimal layout) none,
+  // then derived from the INS positions and times.
+  const int vel_present = has(vel[0]) + has(vel[1]) + has(vel[2]);
+  out.velocity_in_file = vel_present == 3;
+  if (vel_present != 0 && vel_present != 3)
+    for (const std::string& n : vel)
+      if (!has(n))
+        return Error{path + ": no dataset '" + n + "' while the file has the other INS velocity components (" +
+                     describe(out.convention) + "; give all three, or none to derive them from the positions)"};
+  if (out.velocity_in_file) names.insert(names.end(), vel.begin(), vel.end());
+  // MagNav.jl's own INS time, when present, must be the file's time.
+  const bool ins_tt = has("ins_tt");
+  if (ins_tt) names.push_back("ins_tt");
   if (!has(o.mag)) return Error{path + ": no dataset '" + o.mag + "' (the compensated scalar magnetometer; --mag)"};
   names.push_back(o.mag);
   out.specific_force_in_file = has("ins_fn") && has("ins_fe") && has("ins_fd");
@@ -166,10 +208,15 @@ Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOp
     out.period_s = steps[steps.size() / 2];
   }
 
+  if (ins_tt) {
+    const VecX& it = f["ins_tt"];
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (!(it[i] == f.tt[i]) && !(std::isnan(it[i]) && std::isnan(f.tt[i])))
+        return Error{path + ": 'ins_tt' row " + std::to_string(i) + " is " + g(it[i]) + " s, 'tt' is " + g(f.tt[i]) +
+                     " s: the INS and the magnetometer must share their times"};
+  }
+
   const VecX& alt = f["ins_alt"];
-  const VecX& vn = f[vel[0]];
-  const VecX& v2 = f[vel[1]];
-  const VecX& v3 = f[vel[2]];
   const VecX& roll = f["ins_roll"];
   const VecX& pitch = f["ins_pitch"];
   const VecX& yaw = f["ins_yaw"];
@@ -180,8 +227,22 @@ Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOp
     s.lat_rad = lat[i] * to_rad;
     s.lon_rad = lon[i] * to_rad;
     s.h_m = alt[i];
-    s.v_eb_n = sgl ? Vec3(vn[i], -v2[i], -v3[i]) : Vec3(vn[i], v2[i], v3[i]);
+    if (out.velocity_in_file) {
+      const double vn = f[vel[0]][i], v2 = f[vel[1]][i], v3 = f[vel[2]][i];
+      s.v_eb_n = sgl ? Vec3(vn, -v2, -v3) : Vec3(vn, v2, v3);
+    }
     s.q_n_b = Quat(geo::eulerToDcm(roll[i] * c::kDegToRad, pitch[i] * c::kDegToRad, yaw[i] * c::kDegToRad));
+  }
+  if (!out.velocity_in_file) {
+    std::vector<double> t(static_cast<std::size_t>(n)), la(t.size()), lo(t.size()), h(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      t[i] = f.tt[static_cast<Eigen::Index>(i)];
+      la[i] = out.ins[i].lat_rad;
+      lo[i] = out.ins[i].lon_rad;
+      h[i] = out.ins[i].h_m;
+    }
+    const std::vector<Vec3> v = velocityFromPosition(t, la, lo, h);
+    for (std::size_t i = 0; i < t.size(); ++i) out.ins[i].v_eb_n = v[i];
   }
   if (out.specific_force_in_file) {
     for (Eigen::Index i = 0; i < n; ++i)
@@ -217,6 +278,21 @@ Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOp
         t.q_n_b = Quat(
             geo::eulerToDcm(f["roll"][i] * c::kDegToRad, f["pitch"][i] * c::kDegToRad, f["yaw"][i] * c::kDegToRad));
     }
+    if (!out.truth_has_velocity && out.truth_has_attitude) {
+      // MagNav.jl's minimal layout has no truth velocity: derived from the
+      // truth positions as the INS's is, so the NEES and the CRLB can use it.
+      std::vector<double> t(out.truth.size()), la(t.size()), lo(t.size()), h(t.size());
+      for (std::size_t i = 0; i < t.size(); ++i) {
+        t[i] = out.truth[i].t.seconds();
+        la[i] = out.truth[i].lat_rad;
+        lo[i] = out.truth[i].lon_rad;
+        h[i] = out.truth[i].h_m;
+      }
+      const std::vector<Vec3> v = velocityFromPosition(t, la, lo, h);
+      for (std::size_t i = 0; i < t.size(); ++i) out.truth[i].v_eb_n = v[i];
+      out.truth_has_velocity = true;
+      out.truth_velocity_derived = true;
+    }
     if (out.truth_has_velocity) {
       std::vector<double> t(out.truth.size()), la(t.size()), h(t.size());
       std::vector<Vec3> v(t.size());
@@ -233,13 +309,20 @@ Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOp
   }
 
   out.notes.push_back(std::string("convention: ") + describe(out.convention));
+  if (!out.velocity_in_file)
+    out.notes.push_back(
+        std::string("INS velocity: derived from the INS positions by central differences in time (no ") + vel[0] + "/" +
+        vel[1] + "/" + vel[2] + " in the file)");
   out.notes.push_back(out.specific_force_in_file ? "specific force: ins_fn, ins_fe, ins_fd"
                                                  : "specific force: from the INS velocity (no ins_fn/ins_fe/ins_fd)");
   std::string mag = "magnetometer: " + o.mag;
   if (!o.core.empty()) mag += " - " + o.core;
   if (!o.diurnal.empty()) mag += " - " + o.diurnal;
   out.notes.push_back(mag);
-  out.notes.push_back(truth ? std::string("truth: lat, lon, alt") + (out.truth_has_velocity ? ", vn, ve, vd" : "") +
+  out.notes.push_back(truth ? std::string("truth: lat, lon, alt") +
+                                  (out.truth_velocity_derived ? ", velocity from the positions"
+                                   : out.truth_has_velocity   ? ", vn, ve, vd"
+                                                              : "") +
                                   (out.truth_has_attitude ? ", roll, pitch, yaw" : "")
                             : "truth: none (no lat/lon/alt)");
   return out;

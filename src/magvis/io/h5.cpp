@@ -399,6 +399,15 @@ Result<std::vector<std::string>> H5File::list(const std::string& group) const {
 
 Result<H5RowWriter> H5RowWriter::create(H5File& file, const std::string& name, std::size_t columns,
                                         const std::vector<std::string>& column_names, std::size_t chunk_rows) {
+  return make(file, name, columns, column_names, chunk_rows, 2);
+}
+
+Result<H5RowWriter> H5RowWriter::createColumn(H5File& file, const std::string& name, std::size_t chunk_rows) {
+  return make(file, name, 1, {}, chunk_rows, 1);
+}
+
+Result<H5RowWriter> H5RowWriter::make(H5File& file, const std::string& name, std::size_t columns,
+                                      const std::vector<std::string>& column_names, std::size_t chunk_rows, int rank) {
   const std::string where = file.path_ + ": dataset '" + name + "'";
   if (file.id_ < 0) return Error{where + ": the file is not open"};
   if (columns == 0) return Error{where + ": a row writer needs at least one column"};
@@ -430,17 +439,18 @@ Result<H5RowWriter> H5RowWriter::create(H5File& file, const std::string& name, s
   H5Pset_create_intermediate_group(lcpl.get(), 1);
   const hsize_t dims[2] = {0, static_cast<hsize_t>(columns)};
   const hsize_t max_dims[2] = {H5S_UNLIMITED, static_cast<hsize_t>(columns)};
-  Handle sp(H5Screate_simple(2, dims, max_dims), H5Sclose);
+  Handle sp(H5Screate_simple(rank, dims, max_dims), H5Sclose);
   if (!createParents(static_cast<hid_t>(file.id_), name)) return Error{where + ": cannot create its groups"};
   Handle dcpl(untimedDatasetPlist(), H5Pclose);
   const hsize_t chunk[2] = {static_cast<hsize_t>(chunk_rows), static_cast<hsize_t>(columns)};
-  if (!sp.valid() || !dcpl.valid() || H5Pset_chunk(dcpl.get(), 2, chunk) < 0) {
+  if (!sp.valid() || !dcpl.valid() || H5Pset_chunk(dcpl.get(), rank, chunk) < 0) {
     return Error{where + ": cannot set up a chunked dataset"};
   }
   const hid_t d = H5Dcreate2(static_cast<hid_t>(file.id_), name.c_str(), H5T_IEEE_F64LE, sp.get(), lcpl.get(),
                              dcpl.get(), H5P_DEFAULT);
   if (d < 0) return Error{where + " cannot be created"};
   H5RowWriter w(where, name, d, columns, chunk_rows);  // owns d from here
+  w.rank_ = rank;
   if (!column_names.empty()) {
     auto r = file.writeStringAttribute(name, "columns", joined);
     if (!r) return r.error();
@@ -465,7 +475,8 @@ H5RowWriter::H5RowWriter(H5RowWriter&& o) noexcept
       chunk_rows_(o.chunk_rows_),
       buffer_(std::move(o.buffer_)),
       buffered_(std::exchange(o.buffered_, 0)),
-      rows_(std::exchange(o.rows_, 0)) {}
+      rows_(std::exchange(o.rows_, 0)),
+      rank_(o.rank_) {}
 
 H5RowWriter& H5RowWriter::operator=(H5RowWriter&& o) noexcept {
   if (this != &o) {
@@ -478,6 +489,7 @@ H5RowWriter& H5RowWriter::operator=(H5RowWriter&& o) noexcept {
     buffer_ = std::move(o.buffer_);
     buffered_ = std::exchange(o.buffered_, 0);
     rows_ = std::exchange(o.rows_, 0);
+    rank_ = o.rank_;
   }
   return *this;
 }
@@ -526,7 +538,7 @@ Result<void> H5RowWriter::flush() {
   Handle file_space(H5Dget_space(d), H5Sclose);
   const hsize_t start[2] = {static_cast<hsize_t>(first), 0};
   const hsize_t count[2] = {static_cast<hsize_t>(buffered_), static_cast<hsize_t>(columns_)};
-  Handle mem_space(H5Screate_simple(2, count, nullptr), H5Sclose);
+  Handle mem_space(H5Screate_simple(rank_, count, nullptr), H5Sclose);
   if (!file_space.valid() || !mem_space.valid() ||
       H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr) < 0 ||
       H5Dwrite(d, H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT, buffer_.data()) < 0) {

@@ -103,6 +103,9 @@ class H5RowWriter {
   /// string attribute "columns", comma-separated, on the dataset.
   static Result<H5RowWriter> create(H5File& file, const std::string& name, std::size_t columns,
                                     const std::vector<std::string>& column_names = {}, std::size_t chunk_rows = 4096);
+  /// A one-dimensional dataset of shape (rows) (a flat layout's column),
+  /// appended one value at a time, chunked by `chunk_rows`.
+  static Result<H5RowWriter> createColumn(H5File& file, const std::string& name, std::size_t chunk_rows = 65536);
 
   H5RowWriter(H5RowWriter&& o) noexcept;
   H5RowWriter& operator=(H5RowWriter&& o) noexcept;  ///< flushes and closes this writer's dataset first
@@ -125,6 +128,8 @@ class H5RowWriter {
 
  private:
   H5RowWriter(std::string where, std::string name, std::int64_t id, std::size_t columns, std::size_t chunk_rows);
+  static Result<H5RowWriter> make(H5File& file, const std::string& name, std::size_t columns,
+                                  const std::vector<std::string>& column_names, std::size_t chunk_rows, int rank);
   void close() noexcept;
 
   std::string where_;  ///< "file: dataset 'name'", for errors
@@ -135,6 +140,7 @@ class H5RowWriter {
   std::vector<double> buffer_;  ///< chunk_rows_ x columns_, row-major
   std::size_t buffered_ = 0;    ///< rows in buffer_
   std::size_t rows_ = 0;        ///< rows appended
+  int rank_ = 2;                ///< 1: a column (createColumn)
 };
 
 /// Reads a 2-D numeric dataset of shape (rows, columns) a block of rows at a

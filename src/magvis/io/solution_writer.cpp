@@ -1,6 +1,7 @@
 #include "magvis/io/solution_writer.hpp"
 
 #include "magvis/core/constants.hpp"
+#include "magvis/geo/attitude.hpp"
 
 namespace magvis::io {
 
@@ -39,30 +40,31 @@ Result<std::unique_ptr<SolutionWriter>> SolutionWriter::create(const std::string
   return out;
 }
 
-Result<void> SolutionWriter::write(const SolutionRow& r) {
-  const double row[] = {r.t.seconds(),
-                        r.lat_rad,
-                        r.lon_rad,
-                        r.h_m,
-                        r.v_eb_n.x(),
-                        r.v_eb_n.y(),
-                        r.v_eb_n.z(),
-                        r.euler_rad.x(),
-                        r.euler_rad.y(),
-                        r.euler_rad.z(),
-                        r.sigma[0],
-                        r.sigma[1],
-                        r.sigma[2],
-                        r.sigma[3],
-                        r.sigma[4],
-                        r.sigma[5],
-                        r.sigma[6],
-                        r.sigma[7],
-                        r.sigma[8],
-                        r.mag_bias_nT,
-                        static_cast<double>(r.health),
-                        r.mag_innovation_nT,
-                        r.mag_sqrt_s_nT};
+Result<void> SolutionWriter::write(const Solution& s, double mag_innovation_nT, double mag_sqrt_s_nT) {
+  const Vec3 e = geo::dcmToEuler(s.state.C_n_b());
+  const double row[] = {s.t.seconds(),
+                        s.state.lla.lat_rad,
+                        s.state.lla.lon_rad,
+                        s.state.lla.h_m,
+                        s.state.v_eb_n.x(),
+                        s.state.v_eb_n.y(),
+                        s.state.v_eb_n.z(),
+                        e.x(),
+                        e.y(),
+                        e.z(),
+                        s.sigma[0],
+                        s.sigma[1],
+                        s.sigma[2],
+                        s.sigma[3],
+                        s.sigma[4],
+                        s.sigma[5],
+                        s.sigma[6],
+                        s.sigma[7],
+                        s.sigma[8],
+                        s.mag_bias_nT,
+                        static_cast<double>(s.health),
+                        mag_innovation_nT,
+                        mag_sqrt_s_nT};
   if (auto w = h5_->append(row); !w) return w;
   if (csv_every_ > 0 && rows_ % csv_every_ == 0) {
     const double d = constants::kRadToDeg;
@@ -71,7 +73,7 @@ Result<void> SolutionWriter::write(const SolutionRow& r) {
     for (int k = 7; k < 10; ++k) csv_ << ',' << row[k] * d;
     for (int k = 10; k < 16; ++k) csv_ << ',' << row[k];
     for (int k = 16; k < 19; ++k) csv_ << ',' << row[k] * d;
-    csv_ << ',' << row[19] << ',' << r.health << ',' << row[21] << ',' << row[22] << '\n';
+    csv_ << ',' << row[19] << ',' << s.health << ',' << row[21] << ',' << row[22] << '\n';
   }
   ++rows_;
   return {};

@@ -18,27 +18,20 @@
 #include "magvis/core/result.hpp"
 #include "magvis/core/time.hpp"
 #include "magvis/io/h5.hpp"
+#include "magvis/sample/solution.hpp"
 
 namespace magvis::io {
-
-struct SolutionRow {
-  Time t;
-  double lat_rad = 0.0, lon_rad = 0.0, h_m = 0.0;
-  Vec3 v_eb_n = Vec3::Zero();
-  Vec3 euler_rad = Vec3::Zero();  ///< roll, pitch, yaw
-  Vec<9> sigma = Vec<9>::Zero();  ///< position [m], velocity [m/s], tilt [rad]
-  double mag_bias_nT = 0.0;
-  std::uint32_t health = 0;
-  double mag_innovation_nT = std::numeric_limits<double>::quiet_NaN();
-  double mag_sqrt_s_nT = std::numeric_limits<double>::quiet_NaN();
-};
 
 class SolutionWriter {
  public:
   /// HDF5 at `h5_path`; CSV at `csv_path` keeping every `csv_every`-th row (0: no CSV).
   static Result<std::unique_ptr<SolutionWriter>> create(const std::string& h5_path, const std::string& csv_path,
                                                         std::size_t csv_every);
-  Result<void> write(const SolutionRow& r);
+  /// One row: the solution (its attitude as roll, pitch, yaw; the σ of its
+  /// first 9 error states) and the last scalar-magnetometer innovation and
+  /// √S beside it (NaN before the first update).
+  Result<void> write(const Solution& s, double mag_innovation_nT = std::numeric_limits<double>::quiet_NaN(),
+                     double mag_sqrt_s_nT = std::numeric_limits<double>::quiet_NaN());
   Result<void> finish();
   std::size_t rows() const { return rows_; }
 

@@ -3,6 +3,8 @@
 #include <GeographicLib/MagneticModel.hpp>
 
 #include <cmath>
+#include <filesystem>
+#include <system_error>
 
 #include "magvis/core/constants.hpp"
 
@@ -10,10 +12,33 @@ namespace magvis::mag {
 
 namespace c = magvis::constants;
 
+std::vector<std::string> MainField::bundledFolders() {
+  namespace fs = std::filesystem;
+  std::vector<std::string> out;
+  // Beside the installed binary: <prefix>/bin/magvis -> <prefix>/share/magvis/magnetic.
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) out.push_back((exe.parent_path().parent_path() / "share" / "magvis" / "magnetic").string());
+  // The source tree it was built from.
+  out.emplace_back(MAGVIS_SOURCE_DATA_DIR "/magnetic");
+  return out;
+}
+
 Result<MainField> MainField::load(const std::string& name, const std::string& dir) {
+  std::string folder = dir;
+  if (folder.empty()) {
+    for (const std::string& d : bundledFolders()) {
+      std::error_code ec;
+      if (std::filesystem::exists(std::filesystem::path(d) / (name + ".wmm"), ec)) {
+        folder = std::filesystem::path(d).lexically_normal().string();
+        break;
+      }
+    }
+  }
   try {
-    auto m = std::make_shared<const GeographicLib::MagneticModel>(name, dir);
-    return MainField(name, std::move(m));
+    auto m = std::make_shared<const GeographicLib::MagneticModel>(name, folder);
+    std::string loaded_from = m->MagneticModelDirectory();  // before m is moved into the argument
+    return MainField(name, std::move(loaded_from), std::move(m));
   } catch (const std::exception& e) {
     const std::string where = dir.empty() ? "GeographicLib's default magnetic folder (" +
                                                 GeographicLib::MagneticModel::DefaultMagneticPath() + ")"
@@ -24,7 +49,9 @@ Result<MainField> MainField::load(const std::string& name, const std::string& di
   }
 }
 
-MainField MainField::dipoleFallback() { return MainField("dipole (WMM2025 degree 1)", nullptr); }
+MainField MainField::dipoleFallback() { return MainField("dipole (WMM2025 degree 1)", "", nullptr); }
+
+std::string MainField::description() const { return folder_.empty() ? name_ : name_ + " from " + folder_; }
 
 MainField MainField::loadOrDipole(const std::string& name, const std::string& dir, std::string* warning) {
   auto m = load(name, dir);

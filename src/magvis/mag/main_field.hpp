@@ -4,6 +4,7 @@
 // resolved in NED; angles in radians. Seed chapter §2.1 (core field).
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "magvis/core/eigen.hpp"
 #include "magvis/core/result.hpp"
@@ -33,9 +34,16 @@ struct MainFieldValue {
 class MainField {
  public:
   /// Loads model `name` (e.g. "wmm2025") from folder `dir`. An empty `dir`
-  /// means GeographicLib's own search: $GEOGRAPHICLIB_MAGNETIC_PATH, then its
-  /// compiled-in default. The error names the model, the folder and the cause.
+  /// searches the bundled folders (bundledFolders(): the model shipped with
+  /// magvis), then GeographicLib's own places: $GEOGRAPHICLIB_MAGNETIC_PATH,
+  /// then its compiled-in default. The error names the model, the folder and
+  /// the cause.
   static Result<MainField> load(const std::string& name, const std::string& dir = "");
+  /// Where magvis ships its magnetic models (data/magnetic in the source tree,
+  /// share/magvis/magnetic when installed), in the order searched: beside the
+  /// running binary (../share/magvis/magnetic), then the source tree it was
+  /// built from.
+  static std::vector<std::string> bundledFolders();
 
   /// The degree-1 (dipole) part of WMM2025 with its secular variation, built
   /// in: a fallback for simulation when no model files are installed. Its
@@ -53,13 +61,18 @@ class MainField {
   bool isDipoleFallback() const { return model_ == nullptr; }
 
   const std::string& name() const { return name_; }
+  /// The folder the model was loaded from (empty: the built-in dipole).
+  const std::string& folder() const { return folder_; }
+  /// "wmm2025 from /usr/share/magvis/magnetic", or the dipole's name.
+  std::string description() const;
   double validFromYear() const;
   double validUntilYear() const;
 
  private:
-  MainField(std::string name, std::shared_ptr<const GeographicLib::MagneticModel> m)
-      : name_(std::move(name)), model_(std::move(m)) {}
+  MainField(std::string name, std::string folder, std::shared_ptr<const GeographicLib::MagneticModel> m)
+      : name_(std::move(name)), folder_(std::move(folder)), model_(std::move(m)) {}
   std::string name_;
+  std::string folder_;
   std::shared_ptr<const GeographicLib::MagneticModel> model_;  // null: dipole fallback
 };
 

@@ -22,6 +22,7 @@
 #include "magvis/ins/nav_error.hpp"
 #include "magvis/config/filter_config.hpp"
 #include "magvis/io/flat_ins.hpp"
+#include "magvis/io/flat_table.hpp"
 #include "magvis/io/flight_reader.hpp"
 #include "magvis/io/h5.hpp"
 #include "magvis/io/map_file.hpp"
@@ -89,9 +90,9 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
   fo.baro = a.no_baro ? "" : "baro";
   std::string core = a.core;
   if (core == "auto") {
-    auto h5 = io::H5File::open(a.flight);
-    if (!h5) return Error{h5.error().message};
-    core = h5->has("/igrf") ? "igrf" : "wmm";
+    auto t = io::FlatTable::open(a.flight);
+    if (!t) return Error{t.error().message};
+    core = t->has("igrf") ? "igrf" : "wmm";
   }
   const bool wmm = core == "wmm";
   if (!wmm && core != "none") fo.core = core;
@@ -125,10 +126,11 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
                          a.mode == "open" ? "open loop on the INS solution (magvis filter)"
                                           : "open loop on the INS solution (MagnavCompat: MagNav.jl's 18-state EKF)"));
   for (const std::string& n : f.notes) notes.push_back("              " + n);
-  notes.push_back(std::string("core field    ") + (wmm              ? "WMM2025 at the corrected position"
+  notes.push_back(std::string("core field    ") + (wmm ? field->description() + " at the corrected position"
                                                    : core == "none" ? "none (the data are an anomaly)"
                                                                     : ("dataset " + core).c_str()));
   rr.map_source = a.map;
+  rr.main_field = wmm ? field->description() : "none";
 
   ::mkdir(a.out.c_str(), 0755);
   const auto every = static_cast<std::size_t>(std::max(1.0, std::round(0.1 / f.period_s)));

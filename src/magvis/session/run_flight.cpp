@@ -161,6 +161,7 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
   res->duration_s = f.last_imu->t.seconds() - f.first_imu->t.seconds() + setup->options.imu_period_s;
   res->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   res->map_source = setup->map_source;
+  res->main_field = setup->field->description();
   res->compensation = compensation;
   if (res->tolles_lawson) {
     std::ostringstream d;
@@ -176,6 +177,7 @@ std::string flightText(const RunResult& r) {
   std::string out = format("flight        %s: %.1f s, IMU %.4g Hz (closed loop on the raw IMU)\n", r.source.c_str(),
                            r.duration_s, r.imu_rate_Hz);
   out += format("map           %s\n", r.map_source.c_str());
+  out += format("main field    %s\n", r.main_field.c_str());
   out += format("compensation  %s\n", r.compensation.c_str());
   out += format("processed in  %.2f s (%.0fx real time; %.2f s in the navigator's engine, %.0fx real time)\n", r.wall_s,
                 r.duration_s / r.wall_s, m.engine_s, r.duration_s / m.engine_s);

@@ -36,19 +36,7 @@ Result<std::unique_ptr<RunOutput>> RunOutput::create(const std::string& dir, std
 
 void RunOutput::solution(const engine::Solution& s) {
   if (seen_++ % h5_every_ != 0 || !status_) return;
-  io::SolutionRow row;
-  row.t = s.t;
-  row.lat_rad = s.state.lla.lat_rad;
-  row.lon_rad = s.state.lla.lon_rad;
-  row.h_m = s.state.lla.h_m;
-  row.v_eb_n = s.state.v_eb_n;
-  row.euler_rad = geo::dcmToEuler(s.state.C_n_b());
-  row.sigma = s.sigma.head<9>();
-  row.mag_bias_nT = s.mag_bias_nT;
-  row.health = s.health;
-  row.mag_innovation_nT = innovation_;
-  row.mag_sqrt_s_nT = sqrt_s_;
-  status_ = writer_->write(row);
+  status_ = writer_->write(s, innovation_, sqrt_s_);
 }
 
 void RunOutput::update(const engine::AidReport& a) {

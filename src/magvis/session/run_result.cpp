@@ -48,6 +48,7 @@ json summaryJson(const RunResult& r) {
   j["wall_s"] = jsonNumber(r.wall_s);
   j["realtime_factor"] = jsonNumber(r.duration_s / r.wall_s);
   j["map"] = r.map_source;
+  j["main_field"] = r.main_field;
   j["compensation"] = r.compensation;
   if (r.tolles_lawson)
     j["tolles_lawson"] = {{"improvement_ratio", jsonNumber(r.tolles_lawson->fit.improvement_ratio)},

@@ -52,9 +52,10 @@ struct RunResult {
   std::size_t landmark_tiles = 0;
   std::uint64_t recorded_fixes_not_used = 0;  ///< flight fixes after the loss a vision lane did not take
   double imu_rate_Hz = 0.0;
-  std::string map_source, compensation;                     ///< where the map and the compensation came from
-  bool has_truth = true;                                    ///< false: nothing was evaluated
-  std::vector<std::string> notes;                           ///< what the run said of its input
+  std::string map_source, compensation;  ///< where the map and the compensation came from
+  std::string main_field;                ///< the main-field model and its folder (MainField::description)
+  bool has_truth = true;                 ///< false: nothing was evaluated
+  std::vector<std::string> notes;        ///< what the run said of its input
   std::vector<std::pair<std::string, std::string>> labels;  ///< extra summary.json strings (mode, convention)
   /// The lane with this key, or null.
   const LaneResult* lane(const std::string& key) const;

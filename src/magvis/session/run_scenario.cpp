@@ -155,6 +155,7 @@ Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& 
   r->duration_s = sum->duration_s;
   r->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r->map_source = "synthetic (scenario map.synthetic)";
+  r->main_field = world->main_field.description();
   r->compensation = "fitted in flight on the calibration box";
   return r;
 }
@@ -188,6 +189,7 @@ std::string scenarioText(const RunResult& r) {
         fit.samples, fit.improvement_ratio, fit.std_before_nT, fit.std_after_nT, fit.condition_number_excited,
         r.tolles_lawson->level_nT);
   }
+  out += format("main field: %s\n", r.main_field.c_str());
   out += format("GNSS lost at %.1f s; evaluated over the %.0f s after it at 1 Hz\n\n", r.loss_s,
                 r.duration_s - r.loss_s);
   out += summaryText(r);

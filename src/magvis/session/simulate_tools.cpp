@@ -62,7 +62,7 @@ Result<SimulationReport> simulateToFiles(const SimulationSetup& setup, const Sim
   r.legs = world.route.legs.size();
   r.route_length_m = world.route.length_m();
   r.map_source = setup.map_source;
-  r.field_name = world.main_field.name();
+  r.field_name = world.main_field.description();
   r.dipole_fallback = world.main_field.isDipoleFallback();
   static const char* kTypes[] = {"waypoint", "straight", "racetrack", "survey", "calibration_box"};
   for (const auto& item : s.trajectory.items) r.item_types.emplace_back(kTypes[static_cast<int>(item.type)]);
