@@ -40,8 +40,8 @@ const std::string& xyzFile() {
     double t = 1.5e9;
     for (long row = 0; std::ftell(f) < target; ++row) {
       t += 0.1;
-      std::fprintf(f, "%.2f 1003 %.1f %.9f %.9f %.2f %.3f %.3f", 1003.01 + static_cast<double>(row / 100000) * 0.01,
-                   t, 39.1 + 1e-7 * static_cast<double>(row % 1000), -95.2, 300.0 + u(rng) * 1e-3, 52000 + u(rng) * 1e-2,
+      std::fprintf(f, "%.2f 1003 %.1f %.9f %.9f %.2f %.3f %.3f", 1003.01 + static_cast<double>(row / 100000) * 0.01, t,
+                   39.1 + 1e-7 * static_cast<double>(row % 1000), -95.2, 300.0 + u(rng) * 1e-3, 52000 + u(rng) * 1e-2,
                    52100 + u(rng) * 1e-2);
       for (int k = 0; k < 62; ++k) {
         if ((row + k) % 97 == 0)

@@ -52,3 +52,41 @@ TEST(Metrics, ChiSquareBounds) {
 }
 
 }  // namespace magvis::eval
+
+namespace magvis::eval {
+namespace {
+
+// GIVEN 20 runs of χ²(9) NEES draws (a consistent filter) THEN the ANEES is 9
+// within its own 1σ over 500 epochs (sd of the mean 0.03) and 95 % ± 3 % of
+// the epochs lie inside the interval; NEES twice too large leaves none inside;
+// runs of unequal length are taken over the epochs they share.
+TEST(AneesStatistics, ConsistentRunsSitInsideTheIntervalInflatedOnesDoNot) {
+  std::mt19937_64 rng(17);
+  std::chi_squared_distribution<double> chi2(9.0);
+  std::vector<std::vector<double>> runs(20, std::vector<double>(500));
+  for (auto& r : runs)
+    for (double& v : r) v = chi2(rng);
+  runs[3].resize(480);
+  std::vector<const std::vector<double>*> p, twice_p;
+  std::vector<std::vector<double>> twice = runs;
+  for (auto& r : twice)
+    for (double& v : r) v *= 2.0;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    p.push_back(&runs[k]);
+    twice_p.push_back(&twice[k]);
+  }
+  const AneesStatistics a = aneesStatistics(p, 9.0);
+  EXPECT_EQ(a.epochs, 480u);
+  EXPECT_NEAR(a.mean, 9.0, 3 * std::sqrt(2.0 * 9.0 / 20.0 / 480.0));
+  EXPECT_NEAR(a.fraction_inside, 0.95, 0.03);
+  // M·ANEES ~ χ²(180): the interval is [144.741, 219.044] / 20 (the
+  // regularized incomplete gamma function inverted by bisection).
+  EXPECT_NEAR(a.lo, 7.237063, 1e-5);
+  EXPECT_NEAR(a.hi, 10.952216, 1e-5);
+  const AneesStatistics b = aneesStatistics(twice_p, 9.0);
+  EXPECT_LT(b.fraction_inside, 0.01);
+  EXPECT_TRUE(std::isnan(aneesStatistics({}, 9.0).mean));
+}
+
+}  // namespace
+}  // namespace magvis::eval

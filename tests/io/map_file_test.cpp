@@ -9,6 +9,8 @@
 #include "magvis/core/constants.hpp"
 #include "magvis/io/h5.hpp"
 
+#include <matio.h>
+
 namespace magvis::io {
 
 namespace c = magvis::constants;
@@ -131,6 +133,66 @@ TEST_F(MapFileTest, CsvRoundTripAndErrors) {
   r = readMapCsv(folder);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("alt.csv: line 1, column 2: 'abc' is not a number"), std::string::npos);
+}
+
+}  // namespace magvis::io
+
+namespace magvis::io {
+
+// MATLAB v5 maps: magvis's own written and read back (through readMap, which
+// tells the format by the header), MagNav.jl's struct map_data with a
+// column-major map written here with matio, and a map of the wrong shape.
+TEST_F(MapFileTest, MatRoundTripMagnavStructAndErrors) {
+  for (auto [ny, nx, mask] : {std::tuple{4, 7, false}, std::tuple{5, 5, true}}) {
+    const mag::Map m = sample(ny, nx, mask);
+    const std::string p = (dir_ / "m.mat").string();
+    ASSERT_TRUE(writeMapMat(p, m).ok());
+    auto r = readMap(p);
+    ASSERT_TRUE(r) << r.error().message;
+    expectSame(m, *r);
+  }
+  // map_data.map (3 × 2, MATLAB column-major), xx, yy, alt.
+  const std::string p = (dir_ / "magnav.mat").string();
+  {
+    mat_t* mat = Mat_CreateVer(p.c_str(), nullptr, MAT_FT_MAT5);
+    ASSERT_NE(mat, nullptr);
+    double map[6] = {1.0, 2.0, 3.0, 10.0, 20.0, 30.0};  // columns: x0 = (1, 2, 3), x1 = (10, 20, 30)
+    double xx[2] = {-95.5, -95.48}, yy[3] = {39.0, 39.01, 39.02}, alt = 305.0;
+    std::size_t dm[2] = {3, 2}, dx[2] = {2, 1}, dy[2] = {3, 1}, d1[2] = {1, 1};
+    const char* fields[] = {"map", "xx", "yy", "alt"};
+    matvar_t* s = Mat_VarCreateStruct("map_data", 2, d1, fields, 4);
+    Mat_VarSetStructFieldByName(s, "map", 0, Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dm, map, 0));
+    Mat_VarSetStructFieldByName(s, "xx", 0, Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dx, xx, 0));
+    Mat_VarSetStructFieldByName(s, "yy", 0, Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dy, yy, 0));
+    Mat_VarSetStructFieldByName(s, "alt", 0, Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, d1, &alt, 0));
+    ASSERT_EQ(Mat_VarWrite(mat, s, MAT_COMPRESSION_NONE), 0);
+    Mat_VarFree(s);
+    Mat_Close(mat);
+  }
+  auto r = readMap(p);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->grid().ny, 3);
+  EXPECT_EQ(r->grid().nx, 2);
+  EXPECT_EQ(r->grid().values_nT, (std::vector<double>{1.0, 10.0, 2.0, 20.0, 3.0, 30.0}));  // row i at yy[i]
+  EXPECT_EQ(r->grid().alt_m, 305.0);
+  // A map whose shape does not fit the axes.
+  {
+    mat_t* mat = Mat_CreateVer(p.c_str(), nullptr, MAT_FT_MAT5);
+    double map[6] = {0}, xx[3] = {0.0, 1.0, 2.0}, yy[2] = {0.0, 1.0}, alt = 0.0;
+    std::size_t dm[2] = {3, 2}, dx[2] = {3, 1}, dy[2] = {2, 1}, d1[2] = {1, 1};
+    for (auto [name, dims, data] : {std::tuple{"map", dm, map}, std::tuple{"xx", dx, xx}, std::tuple{"yy", dy, yy},
+                                    std::tuple{"alt", d1, &alt}}) {
+      matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data, 0);
+      Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE);
+      Mat_VarFree(v);
+    }
+    Mat_Close(mat);
+  }
+  auto bad = readMap(p);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find(p + ": variable 'map' is 3 x 2, 'yy' has 2 and 'xx' 3 values (ny x nx)"),
+            std::string::npos)
+      << bad.error().message;
 }
 
 }  // namespace magvis::io

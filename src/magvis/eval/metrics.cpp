@@ -44,4 +44,30 @@ std::pair<double, double> ChiSquareMean::bounds95() const {
   return {chiSquareQuantile(k, 0.025) / static_cast<double>(n_), chiSquareQuantile(k, 0.975) / static_cast<double>(n_)};
 }
 
+AneesStatistics aneesStatistics(const std::vector<const std::vector<double>*>& nees_per_run, double dof) {
+  AneesStatistics a;
+  a.mean = a.fraction_inside = std::nan("");
+  if (nees_per_run.empty()) return a;
+  const auto M = static_cast<double>(nees_per_run.size());
+  a.lo = chiSquareQuantile(dof * M, 0.025) / M;
+  a.hi = chiSquareQuantile(dof * M, 0.975) / M;
+  std::size_t n = nees_per_run.front()->size();
+  for (const auto* r : nees_per_run) n = std::min(n, r->size());
+  double sum = 0.0;
+  std::size_t inside = 0;
+  for (std::size_t e = 0; e < n; ++e) {
+    double x = 0.0;
+    for (const auto* r : nees_per_run) x += (*r)[e];
+    x /= M;
+    sum += x;
+    if (x >= a.lo && x <= a.hi) ++inside;
+  }
+  a.epochs = n;
+  if (n) {
+    a.mean = sum / static_cast<double>(n);
+    a.fraction_inside = static_cast<double>(inside) / static_cast<double>(n);
+  }
+  return a;
+}
+
 }  // namespace magvis::eval

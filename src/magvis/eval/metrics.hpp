@@ -47,4 +47,18 @@ class ChiSquareMean {
   std::size_t n_ = 0;
 };
 
+/// The consistency of M Monte Carlo runs (Bar-Shalom, Li & Kirubarajan 2001,
+/// §5.4.2): at each epoch the average NEES over the runs (ANEES), whose M·ANEES
+/// is χ² with M·dof degrees of freedom for a consistent filter; the two-sided
+/// 95 % interval of the ANEES; its mean over the epochs and the fraction of
+/// epochs inside the interval. Runs of unequal length are taken over the
+/// epochs they share.
+struct AneesStatistics {
+  double lo = 0.0, hi = 0.0;     ///< the 95 % interval of the ANEES
+  double mean = 0.0;             ///< mean over the epochs (NaN: no epoch)
+  double fraction_inside = 0.0;  ///< epochs whose ANEES lies inside [lo, hi] (NaN: no epoch)
+  std::size_t epochs = 0;        ///< common to all runs
+};
+AneesStatistics aneesStatistics(const std::vector<const std::vector<double>*>& nees_per_run, double dof);
+
 }  // namespace magvis::eval

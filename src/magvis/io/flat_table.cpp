@@ -48,8 +48,8 @@ std::vector<std::string> split(const std::string& line) {
 
 bool isNanWord(const std::string& s) {
   if (s.size() != 3) return false;
-  return std::tolower(static_cast<unsigned char>(s[0])) == 'n' && std::tolower(static_cast<unsigned char>(s[1])) == 'a' &&
-         std::tolower(static_cast<unsigned char>(s[2])) == 'n';
+  return std::tolower(static_cast<unsigned char>(s[0])) == 'n' &&
+         std::tolower(static_cast<unsigned char>(s[1])) == 'a' && std::tolower(static_cast<unsigned char>(s[2])) == 'n';
 }
 
 Result<std::map<std::string, VecX>> readCsv(const std::string& path) {
@@ -66,8 +66,9 @@ Result<std::map<std::string, VecX>> readCsv(const std::string& path) {
   }
   if (names.empty()) return Error{path + ": no header row (a CSV flight starts with a row of column names)"};
   for (std::size_t k = 0; k < names.size(); ++k) {
-    if (names[k].empty()) return Error{path + ": line " + std::to_string(line_no) + ": column " +
-                                       std::to_string(k + 1) + " of the header has no name"};
+    if (names[k].empty())
+      return Error{path + ": line " + std::to_string(line_no) + ": column " + std::to_string(k + 1) +
+                   " of the header has no name"};
     for (std::size_t j = 0; j < k; ++j)
       if (names[j] == names[k])
         return Error{path + ": line " + std::to_string(line_no) + ": column '" + names[k] + "' is named twice"};
@@ -211,9 +212,10 @@ Result<FlatTable> FlatTable::open(const std::string& path) {
   static const std::string kHdf5Signature("\x89HDF\r\n\x1a\n", 8);
   const bool mat = h.compare(0, 6, "MATLAB") == 0;
   // MATLAB v7.3 files are HDF5 behind a 512-byte header (version 0x0200).
-  const bool mat73 = mat && h.size() >= 128 && static_cast<unsigned char>(h[124]) * 256 + static_cast<unsigned char>(h[125]) == 0x0200;
-  const bool mat73_swapped =
-      mat && h.size() >= 128 && static_cast<unsigned char>(h[125]) * 256 + static_cast<unsigned char>(h[124]) == 0x0200;
+  const bool mat73 = mat && h.size() >= 128 &&
+                     static_cast<unsigned char>(h[124]) * 256 + static_cast<unsigned char>(h[125]) == 0x0200;
+  const bool mat73_swapped = mat && h.size() >= 128 &&
+                             static_cast<unsigned char>(h[125]) * 256 + static_cast<unsigned char>(h[124]) == 0x0200;
   if (h.compare(0, 8, kHdf5Signature) == 0 || mat73 || mat73_swapped) {
     auto f = H5File::open(path);
     if (!f) return f.error();

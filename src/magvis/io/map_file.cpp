@@ -246,7 +246,25 @@ Result<void> writeMapCsv(const std::string& folder, const mag::Map& map) {
 
 Result<mag::Map> readMap(const std::string& path) {
   if (std::filesystem::is_directory(path)) return readMapCsv(path);
+  // MATLAB v5 starts with its text header; v7.3 (version 0x0200) is HDF5.
+  char head[128] = {};
+  std::ifstream f(path, std::ios::binary);
+  f.read(head, sizeof head);
+  const bool v73 = static_cast<unsigned char>(head[124]) == 0x00 && static_cast<unsigned char>(head[125]) == 0x02;
+  if (f.gcount() == sizeof head && std::string(head, 6) == "MATLAB" && !v73) return readMapMat(path);
   return readMapH5(path);
+}
+
+Result<mag::Map> mapFromAxes(MapAxes a, const std::string& where) {
+  mag::MapGrid g;
+  if (auto r = axisFromDegrees(a.xx_deg, where + ": 'xx'", &g.lon0_rad, &g.dlon_rad); !r) return r.error();
+  if (auto r = axisFromDegrees(a.yy_deg, where + ": 'yy'", &g.lat0_rad, &g.dlat_rad); !r) return r.error();
+  g.nx = static_cast<int>(a.xx_deg.size());
+  g.ny = static_cast<int>(a.yy_deg.size());
+  g.alt_m = a.alt_m;
+  g.values_nT = std::move(a.values_nT);
+  for (double v : a.mask) g.mask.push_back(v != 0.0 ? 1 : 0);
+  return mag::Map::create(std::move(g), where);
 }
 
 }  // namespace magvis::io

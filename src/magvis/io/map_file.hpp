@@ -15,6 +15,7 @@
 // Axes must be ascending and uniform (to 1e-6 of a step); anything else is an
 // error naming the file and field, never silently repaired.
 #include <string>
+#include <vector>
 
 #include "magvis/core/result.hpp"
 #include "magvis/mag/map.hpp"
@@ -29,7 +30,25 @@ Result<void> writeMapH5(const std::string& path, const mag::Map& map);
 Result<mag::Map> readMapCsv(const std::string& folder);
 Result<void> writeMapCsv(const std::string& folder, const mag::Map& map);
 
-/// Reads by path: a folder is a CSV map folder, anything else HDF5.
+/// MATLAB v5 .mat (io/map_mat.cpp): the variables map (ny × nx), xx, yy, alt
+/// and an optional mask, at the root or as the fields of one struct (MagNav.jl's
+/// map_data).
+Result<mag::Map> readMapMat(const std::string& path);
+Result<void> writeMapMat(const std::string& path, const mag::Map& map);
+
+/// Reads by path: a folder is a CSV map folder, a MATLAB v5 file (told by its
+/// header) a MAT map, anything else HDF5.
 Result<mag::Map> readMap(const std::string& path);
+
+/// What every map reader hands over: the axes in degrees (checked ascending
+/// and uniform to 1e-6 of a step), the altitude, the values ny × nx row-major
+/// (row i at yy[i]) and an optional mask of the same shape (nonzero: valid).
+struct MapAxes {
+  std::vector<double> xx_deg, yy_deg;
+  double alt_m = 0.0;
+  std::vector<double> values_nT, mask;
+};
+/// The map of `a`; errors name `where` and the axis.
+Result<mag::Map> mapFromAxes(MapAxes a, const std::string& where);
 
 }  // namespace magvis::io

@@ -33,12 +33,12 @@ struct XyzOptions {
 };
 
 struct XyzSummary {
-  std::uint64_t rows = 0;           ///< rows written
-  std::uint64_t rows_skipped = 0;   ///< data rows of lines not selected
-  std::uint64_t dummies = 0;        ///< `*` values (written as NaN)
-  std::uint64_t bytes = 0;          ///< input size read
+  std::uint64_t rows = 0;                                    ///< rows written
+  std::uint64_t rows_skipped = 0;                            ///< data rows of lines not selected
+  std::uint64_t dummies = 0;                                 ///< `*` values (written as NaN)
+  std::uint64_t bytes = 0;                                   ///< input size read
   std::vector<std::pair<std::string, std::string>> columns;  ///< (XYZ name, output name), in order
-  std::vector<std::string> lines;   ///< the lines written, in order of appearance
+  std::vector<std::string> lines;                            ///< the lines written, in order of appearance
 };
 
 /// MagNav.jl's field name for an SGL XYZ column (`TIME` → `tt`,

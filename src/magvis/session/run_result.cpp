@@ -82,36 +82,28 @@ MonteCarloResult monteCarloStatistics(std::vector<RunResult> runs) {
   if (m.runs.empty()) return m;
   const auto M = static_cast<double>(m.runs.size());
   const double dof = m.runs.front().lanes.front().eval.nees.dof();
-  m.anees_lo = chiSquareQuantile(dof * M, 0.025) / M;
-  m.anees_hi = chiSquareQuantile(dof * M, 0.975) / M;
   for (std::size_t k = 0; k < m.runs.front().lanes.size(); ++k) {
     MonteCarloLane ml;
     ml.name = m.runs.front().lanes[k].name;
     ml.key = m.runs.front().lanes[k].key;
-    std::size_t n = m.runs.front().lanes[k].nees.size();
     double drms2 = 0.0, crlb2 = 0.0;
+    std::vector<const std::vector<double>*> nees;
     for (const RunResult& r : m.runs) {
       const LaneResult& l = r.lanes[k];
       if (l.water_epochs) ml.over_water_max_err_m = std::max(ml.over_water_max_err_m, l.water_max_err_m);
-      n = std::min(n, l.nees.size());
       drms2 += l.eval.errors.drms() * l.eval.errors.drms();
       crlb2 += l.crlb_drms_m * l.crlb_drms_m;
       ml.drms_per_seed_m.push_back(l.eval.errors.drms());
+      nees.push_back(&l.nees);
     }
     ml.drms_m = std::sqrt(drms2 / M);
     ml.crlb_drms_m = std::sqrt(crlb2 / M);
-    double sum = 0.0;
-    std::size_t inside = 0;
-    for (std::size_t e = 0; e < n; ++e) {
-      double a = 0.0;
-      for (const RunResult& r : m.runs) a += r.lanes[k].nees[e];
-      a /= M;
-      sum += a;
-      if (a >= m.anees_lo && a <= m.anees_hi) ++inside;
-    }
-    ml.epochs = n;
-    ml.anees = n ? sum / static_cast<double>(n) : std::nan("");
-    ml.fraction_inside = n ? static_cast<double>(inside) / static_cast<double>(n) : std::nan("");
+    const eval::AneesStatistics a = eval::aneesStatistics(nees, dof);
+    m.anees_lo = a.lo;
+    m.anees_hi = a.hi;
+    ml.epochs = a.epochs;
+    ml.anees = a.mean;
+    ml.fraction_inside = a.fraction_inside;
     m.lanes.push_back(std::move(ml));
   }
   return m;
