@@ -14,6 +14,8 @@
 
 #include "magvis/core/constants.hpp"
 #include "magvis/io/flat_flight.hpp"
+#include "magvis/io/flight_reader.hpp"
+#include "magvis/io/map_file.hpp"
 #include "support/run_magvis.hpp"
 
 namespace magvis {
@@ -156,6 +158,34 @@ TEST_F(RunFlatTest, TheMinimalLayoutWithoutVelocitiesRunsAsWell) {
     EXPECT_EQ(jsonValue(out, "drms_m"), db) << ext;
     EXPECT_EQ(read(out + "/errors.csv"), read(dir_ + "/without_v/errors.csv")) << ext;
     EXPECT_EQ(read(out + "/solution.csv"), read(dir_ + "/without_v/solution.csv")) << ext;
+  }
+}
+
+// GIVEN the flight's map written as a MagNav.jl HDF5 map, a CSV folder and a
+// MATLAB v5 file THEN the three runs are the same, bit for bit.
+TEST_F(RunFlatTest, TheSameMapAsHdf5CsvFolderAndMatGivesTheSameRun) {
+  auto m = io::readFlightMap(map());
+  ASSERT_TRUE(m) << m.error().message;
+  ASSERT_TRUE(io::writeMapH5(dir_ + "/map.h5", *m));
+  ASSERT_TRUE(io::writeMapCsv(dir_ + "/map_csv", *m));
+  ASSERT_TRUE(io::writeMapMat(dir_ + "/map.mat", *m));
+  const auto read = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  std::string first;
+  for (const char* name : {"map.h5", "map_csv", "map.mat"}) {
+    const std::string out = dir_ + "/map_run_" + name;
+    const auto r = runMagvis("run '" + flat() + "' --map '" + dir_ + "/" + name + "' -o '" + out + "'");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const std::string errors = read(out + "/errors.csv");
+    EXPECT_GT(errors.size(), 10000u) << name;
+    if (first.empty())
+      first = errors;
+    else
+      EXPECT_EQ(errors, first) << name;
   }
 }
 
