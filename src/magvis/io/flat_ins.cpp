@@ -42,66 +42,57 @@ double medianDiff(const VecX& a, const VecX& b, double scale) {
 
 }  // namespace
 
-std::vector<Vec3> specificForceFromVelocity(const std::vector<double>& t, const std::vector<double>& lat_rad,
-                                            const std::vector<double>& h_m, const std::vector<Vec3>& v_n) {
+namespace {
+
+// Central differences over a series with bad rows: `diff(i, a, b)` is the
+// value at row i from its neighbours a and b, taken among the rows with a
+// finite, increasing time for which `usable(i)` holds (one-sided at the
+// ends), so one bad row does not spoil its neighbours. A usable row left out
+// only for its time (a reversal) takes the value of the good row before it,
+// so that it reaches the engine as what it is, a time reversal, not as a
+// non-finite sample. Rows that are not usable get NaN.
+template <class Usable, class Diff>
+std::vector<Vec3> centralDifferences(const std::vector<double>& t, Usable usable, Diff diff) {
   const std::size_t n = t.size();
-  std::vector<Vec3> f(n, Vec3::Constant(std::nan("")));
-  // Central differences between the nearest rows with a finite, increasing
-  // time and finite position and velocity (one-sided at the ends), so one bad
-  // row does not spoil its neighbours.
+  std::vector<Vec3> out(n, Vec3::Constant(std::nan("")));
   std::vector<std::size_t> good;
   for (std::size_t i = 0; i < n; ++i)
-    if (std::isfinite(t[i]) && std::isfinite(lat_rad[i]) && std::isfinite(h_m[i]) && v_n[i].allFinite() &&
-        (good.empty() || t[i] > t[good.back()]))
-      good.push_back(i);
-  if (good.size() < 2) return f;
-  for (std::size_t k = 0; k < good.size(); ++k) {
-    const std::size_t a = good[k == 0 ? 0 : k - 1], b = good[k + 1 < good.size() ? k + 1 : k], i = good[k];
-    const Vec3 dv = (v_n[b] - v_n[a]) / (t[b] - t[a]);
-    const Vec3 w = 2.0 * geo::earthRateNed(lat_rad[i]) + geo::transportRateNed(lat_rad[i], h_m[i], v_n[i]);
-    f[i] = dv + w.cross(v_n[i]) - geo::gravityNed(lat_rad[i], h_m[i]);
-  }
-  // A finite row left out only for its time (a reversal) takes the specific
-  // force of the good row before it, so that it reaches the engine as what it
-  // is, a time reversal, not as a non-finite sample.
+    if (std::isfinite(t[i]) && usable(i) && (good.empty() || t[i] > t[good.back()])) good.push_back(i);
+  if (good.size() < 2) return out;
+  for (std::size_t k = 0; k < good.size(); ++k)
+    out[good[k]] = diff(good[k], good[k == 0 ? 0 : k - 1], good[k + 1 < good.size() ? k + 1 : k]);
   std::size_t k = 0;
   for (std::size_t i = 0; i < n; ++i) {
     while (k + 1 < good.size() && good[k + 1] <= i) ++k;
-    if (!f[i].allFinite() && std::isfinite(t[i]) && std::isfinite(lat_rad[i]) && std::isfinite(h_m[i]) &&
-        v_n[i].allFinite())
-      f[i] = f[good[k]];
+    if (!out[i].allFinite() && std::isfinite(t[i]) && usable(i)) out[i] = out[good[k]];
   }
-  return f;
+  return out;
+}
+
+}  // namespace
+
+std::vector<Vec3> specificForceFromVelocity(const std::vector<double>& t, const std::vector<double>& lat_rad,
+                                            const std::vector<double>& h_m, const std::vector<Vec3>& v_n) {
+  return centralDifferences(
+      t, [&](std::size_t i) { return std::isfinite(lat_rad[i]) && std::isfinite(h_m[i]) && v_n[i].allFinite(); },
+      [&](std::size_t i, std::size_t a, std::size_t b) {
+        const Vec3 dv = (v_n[b] - v_n[a]) / (t[b] - t[a]);
+        const Vec3 w = 2.0 * geo::earthRateNed(lat_rad[i]) + geo::transportRateNed(lat_rad[i], h_m[i], v_n[i]);
+        return Vec3(dv + w.cross(v_n[i]) - geo::gravityNed(lat_rad[i], h_m[i]));
+      });
 }
 
 std::vector<Vec3> velocityFromPosition(const std::vector<double>& t, const std::vector<double>& lat_rad,
                                        const std::vector<double>& lon_rad, const std::vector<double>& h_m) {
-  const std::size_t n = t.size();
-  std::vector<Vec3> v(n, Vec3::Constant(std::nan("")));
-  // As specificForceFromVelocity: central differences between the nearest
-  // rows with a finite, increasing time and a finite position.
-  std::vector<std::size_t> good;
-  for (std::size_t i = 0; i < n; ++i)
-    if (std::isfinite(t[i]) && std::isfinite(lat_rad[i]) && std::isfinite(lon_rad[i]) && std::isfinite(h_m[i]) &&
-        (good.empty() || t[i] > t[good.back()]))
-      good.push_back(i);
-  if (good.size() < 2) return v;
-  for (std::size_t k = 0; k < good.size(); ++k) {
-    const std::size_t a = good[k == 0 ? 0 : k - 1], b = good[k + 1 < good.size() ? k + 1 : k], i = good[k];
-    const double dt = t[b] - t[a];
-    double dlon = lon_rad[b] - lon_rad[a];
-    dlon -= 2.0 * c::kPi * std::round(dlon / (2.0 * c::kPi));  // across ±180°
-    v[i] = Vec3((lat_rad[b] - lat_rad[a]) * geo::metresPerRadianLat(lat_rad[i], h_m[i]) / dt,
-                dlon * geo::metresPerRadianLon(lat_rad[i], h_m[i]) / dt, -(h_m[b] - h_m[a]) / dt);
-  }
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    while (k + 1 < good.size() && good[k + 1] <= i) ++k;
-    if (!v[i].allFinite() && std::isfinite(t[i]) && std::isfinite(lat_rad[i]) && std::isfinite(lon_rad[i]) &&
-        std::isfinite(h_m[i]))
-      v[i] = v[good[k]];
-  }
-  return v;
+  return centralDifferences(
+      t, [&](std::size_t i) { return std::isfinite(lat_rad[i]) && std::isfinite(lon_rad[i]) && std::isfinite(h_m[i]); },
+      [&](std::size_t i, std::size_t a, std::size_t b) {
+        const double dt = t[b] - t[a];
+        double dlon = lon_rad[b] - lon_rad[a];
+        dlon -= 2.0 * c::kPi * std::round(dlon / (2.0 * c::kPi));  // across ±180°
+        return Vec3((lat_rad[b] - lat_rad[a]) * geo::metresPerRadianLat(lat_rad[i], h_m[i]) / dt,
+                    dlon * geo::metresPerRadianLon(lat_rad[i], h_m[i]) / dt, -(h_m[b] - h_m[a]) / dt);
+      });
 }
 
 const char* describe(FlatInsConvention c) {

@@ -1,6 +1,6 @@
 #include "magvis/io/flat_table.hpp"
 
-#include <matio.h>
+#include "magvis/io/matio_handles.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -101,13 +101,6 @@ Result<std::map<std::string, VecX>> readCsv(const std::string& path) {
   return out;
 }
 
-struct MatCloser {
-  void operator()(mat_t* m) const { Mat_Close(m); }
-};
-struct VarFree {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
-};
-
 // A numeric vector (or scalar) variable as doubles; none for anything else.
 std::optional<VecX> matVector(const matvar_t* v) {
   if (v == nullptr || v->rank != 2 || v->isComplex) return std::nullopt;
@@ -128,17 +121,17 @@ std::optional<VecX> matVector(const matvar_t* v) {
 }
 
 Result<std::map<std::string, VecX>> readMat5(const std::string& path) {
-  std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  MatFile mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) return Error{path + ": matio cannot open it as a MATLAB file"};
   std::vector<std::string> vars;
   for (;;) {
-    std::unique_ptr<matvar_t, VarFree> info(Mat_VarReadNextInfo(mat.get()));
+    MatVar info(Mat_VarReadNextInfo(mat.get()));
     if (!info) break;
     if (info->name) vars.emplace_back(info->name);
   }
   std::map<std::string, VecX> out;
   for (const std::string& name : vars) {
-    std::unique_ptr<matvar_t, VarFree> v(Mat_VarRead(mat.get(), name.c_str()));
+    MatVar v(Mat_VarRead(mat.get(), name.c_str()));
     if (!v) return Error{path + ": variable '" + name + "' cannot be read"};
     if (v->class_type == MAT_C_STRUCT) {
       // MagNav.jl's MATLAB companion: struct traj (by name) and ins_data (ins_ prefix).
@@ -179,12 +172,12 @@ Result<void> writeCsv(const std::string& path, const std::vector<std::pair<std::
 }
 
 Result<void> writeMat5(const std::string& path, const std::vector<std::pair<std::string, VecX>>& columns) {
-  std::unique_ptr<mat_t, MatCloser> mat(Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5));
+  MatFile mat(Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5));
   if (!mat) return Error{path + ": cannot be created as a MATLAB v5 file"};
   for (const auto& [name, v] : columns) {
     std::size_t dims[2] = {static_cast<std::size_t>(v.size()), 1};
-    std::unique_ptr<matvar_t, VarFree> var(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
-                                                         const_cast<double*>(v.data()), MAT_F_DONT_COPY_DATA));
+    MatVar var(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, const_cast<double*>(v.data()),
+                             MAT_F_DONT_COPY_DATA));
     if (!var || Mat_VarWrite(mat.get(), var.get(), MAT_COMPRESSION_NONE) != 0)
       return Error{path + ": variable '" + name + "' cannot be written"};
   }

@@ -2,27 +2,19 @@
 // variables map (ny × nx, rows at yy), xx, yy [deg], alt [m] and an optional
 // mask, at the root or as the fields of one struct (MagNav.jl's map_data).
 // MATLAB stores matrices column by column; the grid is handed over row-major.
-#include <matio.h>
-
 #include <cstring>
 #include <memory>
 #include <optional>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/io/map_file.hpp"
+#include "magvis/io/matio_handles.hpp"
 
 namespace magvis::io {
 
 namespace {
 
 namespace c = magvis::constants;
-
-struct MatCloser {
-  void operator()(mat_t* m) const { Mat_Close(m); }
-};
-struct VarFree {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
-};
 
 // A real double array's values, column-major as MATLAB stores them, and its dims.
 std::optional<std::pair<std::vector<double>, std::vector<std::size_t>>> doubles(const matvar_t* v) {
@@ -42,12 +34,12 @@ std::optional<std::pair<std::vector<double>, std::vector<std::size_t>>> doubles(
 }  // namespace
 
 Result<mag::Map> readMapMat(const std::string& path) {
-  std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  MatFile mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) return Error{path + ": matio cannot open it as a MATLAB file"};
   // The fields: root variables, or those of the one struct that holds `map`.
-  std::vector<std::unique_ptr<matvar_t, VarFree>> vars;
+  std::vector<MatVar> vars;
   for (;;) {
-    std::unique_ptr<matvar_t, VarFree> v(Mat_VarReadNext(mat.get()));
+    MatVar v(Mat_VarReadNext(mat.get()));
     if (!v) break;
     vars.push_back(std::move(v));
   }
@@ -103,7 +95,7 @@ Result<mag::Map> readMapMat(const std::string& path) {
 Result<void> writeMapMat(const std::string& path, const mag::Map& map) {
   const mag::MapGrid& g = map.grid();
   const auto ny = static_cast<std::size_t>(g.ny), nx = static_cast<std::size_t>(g.nx);
-  std::unique_ptr<mat_t, MatCloser> mat(Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5));
+  MatFile mat(Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5));
   if (!mat) return Error{path + ": cannot be created as a MATLAB v5 file"};
   std::vector<double> col(ny * nx), xx(nx), yy(ny), mask;
   for (std::size_t i = 0; i < ny; ++i)
@@ -113,8 +105,7 @@ Result<void> writeMapMat(const std::string& path, const mag::Map& map) {
   double alt = g.alt_m;
   const auto put = [&](const char* name, std::size_t rows, std::size_t cols, double* data) -> Result<void> {
     std::size_t dims[2] = {rows, cols};
-    std::unique_ptr<matvar_t, VarFree> v(
-        Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data, MAT_F_DONT_COPY_DATA));
+    MatVar v(Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data, MAT_F_DONT_COPY_DATA));
     if (!v || Mat_VarWrite(mat.get(), v.get(), MAT_COMPRESSION_NONE) != 0)
       return Error{path + ": variable '" + name + "' cannot be written"};
     return {};
