@@ -42,6 +42,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 # matio (MATLAB v5 .mat flight files; Debian libmatio-dev).
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+# GDAL 3.6 (raster maps and orthophotos; Debian libgdal-dev, its CMake package).
+find_package(GDAL 3.6 CONFIG REQUIRED)
 # LCM 1.3 (the net module only). Its pkg-config file requires glib-2.0 and
 # gthread-2.0 (libglib2.0-dev); lcm-gen turns the message definitions into
 # C++ headers at build time.

@@ -17,6 +17,7 @@ packages=(
   clang-14 libclang-rt-14-dev   # libFuzzer runtime for scripts/fuzz.sh
   clang-format-14 clang-tidy-14 nlohmann-json3-dev
   libmatio-dev
+  libgdal-dev gdal-bin   # gdal-bin: the tests make GeoTIFF/netCDF maps with GDAL's own tools
 )
 
 missing=()

@@ -114,6 +114,34 @@ TEST(Map, OffMapNanAndMaskAreInvalidNotErrors) {
   EXPECT_NEAR(corner.value_nT, 18.0, 1e-9);
 }
 
+// A masked block does not enter the bicubic values of the valid queries around
+// it: a smooth field with a hole gives the field to its interpolation error
+// right up to the stencil that masks the queries (a zero fill in the spline
+// solve put errors of ~1 nT four cells away on this grid).
+TEST(Map, BicubicBesideAMaskedBlockIsNotPulledByIt) {
+  const auto f = [](double i, double j) { return 100.0 * std::sin(i / 5.0) * std::cos(j / 6.0) + 40.0; };
+  MapGrid g = gridOf(30, 30, f);
+  g.mask.assign(900, 1);
+  for (int i = 12; i < 16; ++i)
+    for (int j = 12; j < 16; ++j) {
+      g.mask[static_cast<std::size_t>(i * 30 + j)] = 0;
+      g.values_nT[static_cast<std::size_t>(i * 30 + j)] = std::nan("");
+    }
+  auto m = Map::create(g);
+  ASSERT_TRUE(m) << m.error().message;
+  double worst = 0.0;
+  int valid = 0;
+  for (double fi = 8.0; fi <= 20.0; fi += 0.25)
+    for (double fj = 8.0; fj <= 20.0; fj += 0.25) {
+      const MapSample s = m->at(0.7 + fi * 1e-4, -1.6 + fj * 1.5e-4, Interpolation::kBicubic);
+      if (!s.valid) continue;
+      ++valid;
+      worst = std::max(worst, std::abs(s.value_nT - f(fi, fj)));
+    }
+  EXPECT_GT(valid, 1000);
+  EXPECT_LT(worst, 0.05);
+}
+
 TEST(Map, CreateRejectsBadGridsNamingTheField) {
   MapGrid g = gridOf(4, 5, [](double, double) { return 1.0; });
   MapGrid bad = g;
@@ -134,6 +162,15 @@ TEST(Map, CreateRejectsBadGridsNamingTheField) {
   r = Map::create(bad);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("'mask'"), std::string::npos);
+  bad = g;
+  bad.sigma_nT.assign(20, 1.0);
+  bad.sigma_nT[6] = -0.5;
+  r = Map::create(bad, "survey.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("survey.h5: field 'std' is -0.500000 at row 1, column 1"), std::string::npos)
+      << r.error().message;
+  bad.sigma_nT.pop_back();
+  EXPECT_FALSE(Map::create(bad));
 }
 
 // MagNav.jl grid test vectors: bilinear value and gradient at traj sample 1,

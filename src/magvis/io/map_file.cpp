@@ -9,6 +9,8 @@
 #include "magvis/core/constants.hpp"
 #include "magvis/io/h5.hpp"
 
+#include <cctype>
+
 namespace magvis::io {
 
 namespace c = magvis::constants;
@@ -67,38 +69,62 @@ Result<std::vector<double>> orientGrid(const H5File& f, const std::string& name,
 Result<mag::Map> readMapH5(const std::string& path) {
   auto f = H5File::open(path);
   if (!f) return f.error();
-  auto xx = f->read("xx"), yy = f->read("yy"), map = f->read("map");
+  // The fields at the root, or in the one group that holds `map` (a MATLAB
+  // v7.3 file's struct, such as MagNav.jl's map_data).
+  std::string prefix;
+  if (!f->has("map")) {
+    auto names = f->list("/");
+    if (names) {
+      for (const auto& n : *names) {
+        if (f->has(n + "/map")) {
+          prefix = n + "/";
+          break;
+        }
+      }
+    }
+  }
+  auto xx = f->read(prefix + "xx"), yy = f->read(prefix + "yy"), map = f->read(prefix + "map");
   if (!xx) return xx.error();
   if (!yy) return yy.error();
   if (!map) return map.error();
   mag::MapGrid g;
-  if (auto r = axisFromDegrees(xx->data, path + ": dataset 'xx'", &g.lon0_rad, &g.dlon_rad); !r) return r.error();
-  if (auto r = axisFromDegrees(yy->data, path + ": dataset 'yy'", &g.lat0_rad, &g.dlat_rad); !r) return r.error();
+  if (auto r = axisFromDegrees(xx->data, path + ": dataset '" + prefix + "xx'", &g.lon0_rad, &g.dlon_rad); !r)
+    return r.error();
+  if (auto r = axisFromDegrees(yy->data, path + ": dataset '" + prefix + "yy'", &g.lat0_rad, &g.dlat_rad); !r)
+    return r.error();
   g.nx = static_cast<int>(xx->size());
   g.ny = static_cast<int>(yy->size());
-  auto layout = f->readStringAttribute("map", "layout");
+  auto layout = f->readStringAttribute(prefix + "map", "layout");
   const bool julia_square = !(layout && *layout == kRowMajorLayout);
-  auto values = orientGrid(*f, "map", *map, yy->size(), xx->size(), julia_square);
+  auto values = orientGrid(*f, prefix + "map", *map, yy->size(), xx->size(), julia_square);
   if (!values) return values.error();
   g.values_nT = std::move(*values);
+  map->data = {};
 
-  auto alt = f->read("alt");
+  auto alt = f->read(prefix + "alt");
   if (!alt) return alt.error();
   if (alt->size() != 1) {
-    return Error{path + ": dataset 'alt' has " + std::to_string(alt->size()) +
+    return Error{path + ": dataset '" + prefix + "alt' has " + std::to_string(alt->size()) +
                  " values; only a constant-altitude map (scalar 'alt') is supported"};
   }
   g.alt_m = alt->data[0];
-  if (f->has("mask")) {
-    auto mask = f->read("mask");
+  if (f->has(prefix + "mask")) {
+    auto mask = f->read(prefix + "mask");
     if (!mask) return mask.error();
-    auto m = orientGrid(*f, "mask", *mask, yy->size(), xx->size(), julia_square);
+    auto m = orientGrid(*f, prefix + "mask", *mask, yy->size(), xx->size(), julia_square);
     if (!m) return m.error();
     g.mask.reserve(m->size());
     for (double v : *m) g.mask.push_back(v != 0.0 ? 1 : 0);
   }
-  if (f->has("info")) {
-    auto info = f->readString("info");
+  if (f->has(prefix + "std")) {
+    auto sd = f->read(prefix + "std");
+    if (!sd) return sd.error();
+    auto m = orientGrid(*f, prefix + "std", *sd, yy->size(), xx->size(), julia_square);
+    if (!m) return m.error();
+    g.sigma_nT = std::move(*m);
+  }
+  if (f->has(prefix + "info")) {
+    auto info = f->readString(prefix + "info");
     if (info) g.info = *info;
   }
   return mag::Map::create(std::move(g), path);
@@ -116,6 +142,10 @@ Result<void> writeMapH5(const std::string& path, const mag::Map& map) {
   if (auto r = f->write("alt", H5Array{{}, {g.alt_m}}); !r) return r;
   if (!g.mask.empty()) {
     if (auto r = f->write("mask", H5Array{{ny, nx}, std::vector<double>(g.mask.begin(), g.mask.end())}); !r) return r;
+  }
+  if (!g.sigma_nT.empty()) {
+    if (auto r = f->write("std", H5Array{{ny, nx}, g.sigma_nT}); !r) return r;
+    if (auto r = f->writeStringAttribute("std", "layout", kRowMajorLayout); !r) return r;
   }
   if (!g.info.empty()) {
     if (auto r = f->writeString("info", g.info); !r) return r;
@@ -223,6 +253,13 @@ Result<mag::Map> readMapCsv(const std::string& folder) {
     if (!m) return m.error();
     for (double v : *m) g.mask.push_back(v != 0.0 ? 1 : 0);
   }
+  if (std::filesystem::exists(d / "std.csv")) {
+    auto srows = readCsv((d / "std.csv").string());
+    if (!srows) return srows.error();
+    auto m = flatten(*srows, "std.csv");
+    if (!m) return m.error();
+    g.sigma_nT = std::move(*m);
+  }
   return mag::Map::create(std::move(g), folder);
 }
 
@@ -241,18 +278,75 @@ Result<void> writeMapCsv(const std::string& folder, const mag::Map& map) {
     if (auto r = writeCsvRows((d / "mask.csv").string(), std::vector<double>(g.mask.begin(), g.mask.end()), nx); !r)
       return r;
   }
+  if (!g.sigma_nT.empty()) {
+    if (auto r = writeCsvRows((d / "std.csv").string(), g.sigma_nT, nx); !r) return r;
+  }
   return {};
 }
 
-Result<mag::Map> readMap(const std::string& path) {
+Result<mag::Map> readMap(const std::string& path, const MapReadOptions& options) {
   if (std::filesystem::is_directory(path)) return readMapCsv(path);
-  // MATLAB v5 starts with its text header; v7.3 (version 0x0200) is HDF5.
   char head[128] = {};
   std::ifstream f(path, std::ios::binary);
+  if (!f) return Error{path + ": cannot open"};
   f.read(head, sizeof head);
+  const auto got = f.gcount();
+  // MATLAB v5 starts with its text header; v7.3 (version 0x0200) is HDF5.
   const bool v73 = static_cast<unsigned char>(head[124]) == 0x00 && static_cast<unsigned char>(head[125]) == 0x02;
-  if (f.gcount() == sizeof head && std::string(head, 6) == "MATLAB" && !v73) return readMapMat(path);
-  return readMapH5(path);
+  if (got == sizeof head && std::string(head, 6) == "MATLAB" && !v73) return readMapMat(path);
+  // HDF5 (its signature at 0, or after a user block: 512, 1024, ...), unless
+  // it holds no `map` (a netCDF-4 grid is HDF5 too: GDAL reads it).
+  if (auto h = H5File::open(path)) {
+    bool magnav = h->has("map");
+    if (!magnav) {
+      if (auto names = h->list("/"))
+        for (const auto& n : *names) magnav = magnav || h->has(n + "/map");
+    }
+    if (magnav) return readMapH5(path);
+  }
+  return readMapGdal(path, options);
+}
+
+Result<MapFormat> mapFormatFor(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (ext.empty()) return MapFormat::kCsvFolder;
+  if (ext == ".h5" || ext == ".hdf5") return MapFormat::kHdf5;
+  if (ext == ".mat") return MapFormat::kMat5;
+  if (ext == ".tif" || ext == ".tiff") return MapFormat::kGeoTiff;
+  if (ext == ".nc") return MapFormat::kNetCdf;
+  if (ext == ".ers") return MapFormat::kErs;
+  if (ext == ".grd") return MapFormat::kSurferGrd;
+  return Error{path + ": no map format for the extension '" + ext +
+               "' (.h5, .mat, .tif, .nc, .ers, .grd, or none for a CSV folder)"};
+}
+
+std::string toString(MapFormat f) {
+  switch (f) {
+    case MapFormat::kHdf5: return "HDF5 (MagNav.jl)";
+    case MapFormat::kCsvFolder: return "CSV folder";
+    case MapFormat::kMat5: return "MATLAB v5";
+    case MapFormat::kGeoTiff: return "GeoTIFF (MAMMAL)";
+    case MapFormat::kNetCdf: return "netCDF";
+    case MapFormat::kErs: return "ER Mapper ERS";
+    case MapFormat::kSurferGrd: return "Surfer 7 GRD";
+  }
+  return "?";
+}
+
+Result<void> writeMap(const std::string& path, const mag::Map& map, std::vector<std::string>* dropped) {
+  auto fmt = mapFormatFor(path);
+  if (!fmt) return fmt.error();
+  switch (*fmt) {
+    case MapFormat::kHdf5: return writeMapH5(path, map);
+    case MapFormat::kCsvFolder: return writeMapCsv(path, map);
+    case MapFormat::kMat5: return writeMapMat(path, map);
+    case MapFormat::kGeoTiff: return writeMapGeoTiff(path, map);
+    case MapFormat::kNetCdf: return writeMapRaster(path, "netCDF", map, dropped);
+    case MapFormat::kErs: return writeMapRaster(path, "ERS", map, dropped);
+    case MapFormat::kSurferGrd: return writeMapRaster(path, "GS7BG", map, dropped);
+  }
+  return Error{path + ": unknown map format"};
 }
 
 Result<mag::Map> mapFromAxes(MapAxes a, const std::string& where) {
@@ -264,6 +358,8 @@ Result<mag::Map> mapFromAxes(MapAxes a, const std::string& where) {
   g.alt_m = a.alt_m;
   g.values_nT = std::move(a.values_nT);
   for (double v : a.mask) g.mask.push_back(v != 0.0 ? 1 : 0);
+  g.sigma_nT = std::move(a.sigma_nT);
+  g.info = std::move(a.info);
   return mag::Map::create(std::move(g), where);
 }
 

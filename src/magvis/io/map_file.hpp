@@ -12,8 +12,13 @@
 // CSV folder: `map.csv` (ny rows × nx columns, row i at yy[i]), `xx.csv`,
 // `yy.csv`, `alt.csv`, optional `mask.csv`, comma-separated.
 //
+// Every layout may carry `std`, the per-cell 1σ of the map [nT], of the map's
+// shape. A MATLAB v7.3 .mat file is HDF5: its fields are read at the root or in
+// the one group that holds `map` (a struct such as map_data).
+//
 // Axes must be ascending and uniform (to 1e-6 of a step); anything else is an
 // error naming the file and field, never silently repaired.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,9 +41,39 @@ Result<void> writeMapCsv(const std::string& folder, const mag::Map& map);
 Result<mag::Map> readMapMat(const std::string& path);
 Result<void> writeMapMat(const std::string& path, const mag::Map& map);
 
+/// What a foreign raster may lack (io/map_gdal.cpp).
+struct MapReadOptions {
+  std::string crs;              ///< the CRS of a file that names none (GXF often): "EPSG:4326", WKT, PROJ
+  std::optional<double> alt_m;  ///< the map surface's height above the ellipsoid, for a file without an ALT band
+};
+
+/// Any raster GDAL reads (GeoTIFF, GXF, netCDF, ERS, Surfer GRD, ...), in
+/// any CRS: see io/map_gdal.cpp for the band names, the no-data mask and the
+/// resampling of projected grids.
+Result<mag::Map> readMapGdal(const std::string& path, const MapReadOptions& options = {});
+/// A GeoTIFF in the MAMMAL convention: WGS-84 longitude/latitude, north-up,
+/// Float64, NaN no-data, bands F (nT), STD (nT; when the map has σ), dX and dY
+/// (east and north gradients, nT/m; with `gradients`), ALT (m).
+Result<void> writeMapGeoTiff(const std::string& path, const mag::Map& map, bool gradients = false);
+/// Any other format GDAL writes, by driver name (netCDF, ERS, GS7BG, ...):
+/// band F only, NaN no-data; the altitude and σ are not kept (`dropped` lists them).
+Result<void> writeMapRaster(const std::string& path, const std::string& driver, const mag::Map& map,
+                            std::vector<std::string>* dropped = nullptr);
+
 /// Reads by path: a folder is a CSV map folder, a MATLAB v5 file (told by its
-/// header) a MAT map, anything else HDF5.
-Result<mag::Map> readMap(const std::string& path);
+/// header) a MAT map, an HDF5 file with a `map` dataset (at the root or in one
+/// group: MATLAB v7.3) a MagNav.jl map, anything else a raster through GDAL.
+/// `options` apply to the GDAL path only.
+Result<mag::Map> readMap(const std::string& path, const MapReadOptions& options = {});
+
+/// The format a map path is written in, by its extension: .h5/.hdf5,
+/// .mat (v5), .tif/.tiff (MAMMAL GeoTIFF), .nc (netCDF), .ers (ER Mapper),
+/// .grd (Surfer 7 binary); no extension: a CSV folder.
+enum class MapFormat { kHdf5, kCsvFolder, kMat5, kGeoTiff, kNetCdf, kErs, kSurferGrd };
+Result<MapFormat> mapFormatFor(const std::string& path);
+std::string toString(MapFormat f);
+/// Writes in the format of `path`'s extension; `dropped` lists what the format cannot hold.
+Result<void> writeMap(const std::string& path, const mag::Map& map, std::vector<std::string>* dropped = nullptr);
 
 /// What every map reader hands over: the axes in degrees (checked ascending
 /// and uniform to 1e-6 of a step), the altitude, the values ny × nx row-major
@@ -47,6 +82,8 @@ struct MapAxes {
   std::vector<double> xx_deg, yy_deg;
   double alt_m = 0.0;
   std::vector<double> values_nT, mask;
+  std::vector<double> sigma_nT;  ///< empty, or the per-cell 1σ of the same shape
+  std::string info;
 };
 /// The map of `a`; errors name `where` and the axis.
 Result<mag::Map> mapFromAxes(MapAxes a, const std::string& where);

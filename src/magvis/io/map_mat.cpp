@@ -89,6 +89,12 @@ Result<mag::Map> readMapMat(const std::string& path) {
       return Error{path + ": variable 'mask' is not a real double array of the map's shape"};
     axes.mask = rowMajor(d->first);
   }
+  if (const matvar_t* m = field("std")) {
+    auto d = doubles(m);
+    if (!d || d->second.size() != 2 || d->second[0] != ny || d->second[1] != nx)
+      return Error{path + ": variable 'std' is not a real double array of the map's shape"};
+    axes.sigma_nT = rowMajor(d->first);
+  }
   return mapFromAxes(std::move(axes), path);
 }
 
@@ -119,6 +125,12 @@ Result<void> writeMapMat(const std::string& path, const mag::Map& map) {
     for (std::size_t i = 0; i < ny; ++i)
       for (std::size_t j = 0; j < nx; ++j) mask[j * ny + i] = g.mask[i * nx + j];
     if (auto r = put("mask", ny, nx, mask.data()); !r) return r;
+  }
+  if (!g.sigma_nT.empty()) {
+    std::vector<double> sd(ny * nx);
+    for (std::size_t i = 0; i < ny; ++i)
+      for (std::size_t j = 0; j < nx; ++j) sd[j * ny + i] = g.sigma_nT[i * nx + j];
+    if (auto r = put("std", ny, nx, sd.data()); !r) return r;
   }
   return {};
 }

@@ -69,11 +69,21 @@ Result<Map> Map::create(MapGrid g, const std::string& source) {
   if (!g.mask.empty() && g.mask.size() != n) {
     return fail("field 'mask' has " + std::to_string(g.mask.size()) + " values, expected " + std::to_string(n));
   }
+  if (!g.sigma_nT.empty() && g.sigma_nT.size() != n) {
+    return fail("field 'std' has " + std::to_string(g.sigma_nT.size()) + " values, expected " + std::to_string(n));
+  }
   if (!std::isfinite(g.alt_m)) return fail("field 'alt' is not finite");
+  const auto cell = [&](std::size_t k) {
+    return "row " + std::to_string(k / static_cast<std::size_t>(g.nx)) + ", column " +
+           std::to_string(k % static_cast<std::size_t>(g.nx));
+  };
   for (std::size_t k = 0; k < n; ++k) {
-    if (!std::isfinite(g.values_nT[k]) && (g.mask.empty() || g.mask[k])) {
-      return fail("field 'map' has a non-finite value at row " + std::to_string(k / static_cast<std::size_t>(g.nx)) +
-                  ", column " + std::to_string(k % static_cast<std::size_t>(g.nx)) + " outside the mask");
+    if (!g.mask.empty() && !g.mask[k]) continue;
+    if (!std::isfinite(g.values_nT[k]))
+      return fail("field 'map' has a non-finite value at " + cell(k) + " outside the mask");
+    if (!g.sigma_nT.empty() && !(g.sigma_nT[k] >= 0.0 && std::isfinite(g.sigma_nT[k]))) {
+      return fail("field 'std' is " + std::to_string(g.sigma_nT[k]) + " at " + cell(k) +
+                  ", a valid cell (a 1σ must be finite and >= 0)");
     }
   }
   Map m(std::move(g));
@@ -114,8 +124,11 @@ MapSummary Map::summary() const {
   s.ny = g_.ny;
   s.nx = g_.nx;
   s.alt_m = g_.alt_m;
-  double sum = 0.0, sum2 = 0.0;
+  double sum = 0.0, sum2 = 0.0, ssum = 0.0;
   std::size_t n = 0, bad = 0;
+  s.has_sigma = hasSigma();
+  s.sigma_min_nT = std::numeric_limits<double>::infinity();
+  s.sigma_max_nT = -s.sigma_min_nT;
   s.min_nT = std::numeric_limits<double>::infinity();
   s.max_nT = -s.min_nT;
   for (std::size_t k = 0; k < g_.values_nT.size(); ++k) {
@@ -129,7 +142,14 @@ MapSummary Map::summary() const {
     sum += v;
     sum2 += v * v;
     ++n;
+    if (s.has_sigma) {
+      s.sigma_min_nT = std::min(s.sigma_min_nT, g_.sigma_nT[k]);
+      s.sigma_max_nT = std::max(s.sigma_max_nT, g_.sigma_nT[k]);
+      ssum += g_.sigma_nT[k];
+    }
   }
+  s.sigma_mean_nT = ssum / (n > 0 ? static_cast<double>(n) : 1.0);
+  if (!s.has_sigma || n == 0) s.sigma_min_nT = s.sigma_max_nT = 0.0;
   const double dn = n > 0 ? static_cast<double>(n) : 1.0;
   s.mean_nT = sum / dn;
   s.rms_nT = std::sqrt(sum2 / dn);
@@ -144,8 +164,39 @@ void Map::computeSplineCoefficients() {
   for (int i = 0; i < ny; ++i)
     for (int j = 0; j < nx; ++j) C(i, j) = std::isfinite(value(i, j)) ? value(i, j) : 0.0;
   std::vector<double> work;
-  for (int i = 0; i < ny; ++i) naturalSplineLine(&C(i, 0), nx, 1, work);
-  for (int j = 0; j < nx; ++j) naturalSplineLine(&C(0, j), ny, W, work);
+  if (g_.mask.empty()) {
+    for (int i = 0; i < ny; ++i) naturalSplineLine(&C(i, 0), nx, 1, work);
+    for (int j = 0; j < nx; ++j) naturalSplineLine(&C(0, j), ny, W, work);
+  } else {
+    // Each run of valid cells along a row, then along a column, is its own
+    // natural spline: a masked cell ends a run instead of entering the solve
+    // as a value (a zero there would pull the coefficients of its neighbours
+    // several cells beyond the 4×4 stencil that masks the queries). The
+    // coefficients at masked cells are never used: any query whose stencil
+    // holds one is invalid.
+    for (int i = 0; i < ny; ++i)
+      for (int a = 0; a < nx;) {
+        if (!cellValid(i, a)) {
+          ++a;
+          continue;
+        }
+        int b = a;
+        while (b < nx && cellValid(i, b)) ++b;
+        naturalSplineLine(&C(i, a), b - a, 1, work);
+        a = b;
+      }
+    for (int j = 0; j < nx; ++j)
+      for (int a = 0; a < ny;) {
+        if (!cellValid(a, j)) {
+          ++a;
+          continue;
+        }
+        int b = a;
+        while (b < ny && cellValid(b, j)) ++b;
+        naturalSplineLine(&C(a, j), b - a, W, work);
+        a = b;
+      }
+  }
   // Ghost ring from the natural end condition c₋₁ = 2c₀ - c₁.
   for (int i = 0; i < ny; ++i) {
     C(i, -1) = 2.0 * C(i, 0) - C(i, 1);
@@ -203,6 +254,12 @@ MapSample Map::at(double lat, double lon, Interpolation method) const {
     }
   }
   s.value_nT = v;
+  if (hasSigma()) {
+    const auto k = static_cast<std::size_t>(i * g_.nx + j), W = static_cast<std::size_t>(g_.nx);
+    const double* sg = g_.sigma_nT.data();
+    s.sigma_nT = sg[k] * (1 - tx) * (1 - ty) + sg[k + 1] * tx * (1 - ty) + sg[k + W] * (1 - tx) * ty +
+                 sg[k + W + 1] * tx * ty;
+  }
   s.d_dlat_nT_per_rad = dv_dy / g_.dlat_rad;
   s.d_dlon_nT_per_rad = dv_dx / g_.dlon_rad;
   const auto ui = static_cast<std::size_t>(i);

@@ -16,8 +16,11 @@
 //    (de Boor 2001 ch. IX; Unser 1999). This is the interpolant of
 //    Interpolations.jl `BSpline(Cubic(Line(OnGrid())))`, MagNav.jl's default.
 //    Defined over the whole map (the natural end condition supplies the ghost
-//    coefficients at the edges).
+//    coefficients at the edges). With a mask, every run of valid cells along
+//    a row or column is its own natural spline, so masked cells never enter
+//    the values of valid queries.
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -37,7 +40,10 @@ struct MapGrid {
   double alt_m = 0.0;              ///< altitude of the map surface, height above ellipsoid [m]
   std::vector<double> values_nT;   ///< ny·nx, row-major
   std::vector<std::uint8_t> mask;  ///< empty, or ny·nx with 1 = valid cell
-  std::string info;                ///< free-text metadata
+  /// Empty, or ny·nx per-cell 1σ of the map values [nT] (a survey's error
+  /// estimate, the STD band of a MAMMAL GeoTIFF); finite and ≥ 0 in valid cells.
+  std::vector<double> sigma_nT;
+  std::string info;  ///< free-text metadata
 };
 
 struct MapSample {
@@ -46,6 +52,9 @@ struct MapSample {
   double d_dlon_nT_per_rad = 0.0;  ///< ∂value/∂longitude [nT/rad]
   double dN_nT_per_m = 0.0;        ///< ∂value/∂north [nT/m]
   double dE_nT_per_m = 0.0;        ///< ∂value/∂east [nT/m]
+  /// The map's 1σ here [nT]: bilinear in the four surrounding cells' σ; NaN
+  /// when the map carries no uncertainty.
+  double sigma_nT = std::numeric_limits<double>::quiet_NaN();
   bool valid = false;
 };
 
@@ -54,8 +63,10 @@ struct MapSummary {
   double dlat_deg = 0.0, dlon_deg = 0.0, dy_m = 0.0, dx_m = 0.0;
   int ny = 0, nx = 0;
   double alt_m = 0.0;
-  double min_nT = 0.0, max_nT = 0.0, mean_nT = 0.0, rms_nT = 0.0;  ///< over valid cells
-  double masked_fraction = 0.0;                                    ///< cells masked or NaN / all cells
+  double min_nT = 0.0, max_nT = 0.0, mean_nT = 0.0, rms_nT = 0.0;      ///< over valid cells
+  double masked_fraction = 0.0;                                        ///< cells masked or NaN / all cells
+  bool has_sigma = false;                                              ///< the map carries a per-cell 1σ
+  double sigma_min_nT = 0.0, sigma_max_nT = 0.0, sigma_mean_nT = 0.0;  ///< over valid cells
 };
 
 class Map {
@@ -72,6 +83,7 @@ class Map {
   const MapGrid& grid() const { return g_; }
   double value(int i, int j) const { return g_.values_nT[static_cast<std::size_t>(i * g_.nx + j)]; }
   bool cellValid(int i, int j) const;
+  bool hasSigma() const { return !g_.sigma_nT.empty(); }
   double latMax() const { return g_.lat0_rad + (g_.ny - 1) * g_.dlat_rad; }
   double lonMax() const { return g_.lon0_rad + (g_.nx - 1) * g_.dlon_rad; }
   /// Extent, spacing and value statistics (what `magvis map info` prints).

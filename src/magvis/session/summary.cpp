@@ -20,19 +20,6 @@ std::string csvNumber(double v) {
   return buf;
 }
 
-std::string format(const char* fmt, ...) {
-  va_list a;
-  va_start(a, fmt);
-  va_list b;
-  va_copy(b, a);
-  const int n = std::vsnprintf(nullptr, 0, fmt, a);
-  va_end(a);
-  std::string out(static_cast<std::size_t>(n > 0 ? n : 0), '\0');
-  if (n > 0) std::vsnprintf(out.data(), out.size() + 1, fmt, b);
-  va_end(b);
-  return out;
-}
-
 nlohmann::ordered_json accountingJson(const engine::Accounting& a) {
   using engine::Outcome;
   using engine::Sensor;

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "magvis/core/format.hpp"
 #include "magvis/engine/engine.hpp"
 #include "magvis/eval/run_evaluation.hpp"
 
@@ -16,8 +17,7 @@ namespace magvis::session {
 nlohmann::ordered_json jsonNumber(double v);
 /// A CSV cell: 6 significant digits, `nan` when not finite.
 std::string csvNumber(double v);
-/// printf into a std::string.
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+using magvis::format;  ///< printf into a std::string (core/format.hpp)
 
 /// {"imu": {"fused": n, "rejected": {reason: n, …}}, …, "imu_gaps": …, "delayed": …}
 nlohmann::ordered_json accountingJson(const engine::Accounting& a);
