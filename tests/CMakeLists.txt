@@ -112,6 +112,17 @@ add_test(NAME app_map_upward_levels_csv
   COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 4,4 -o ${MAP_CLI_DIR}/b.h5 && $<TARGET_FILE:magvis> map upward ${MAP_CLI_DIR}/b.h5 ${MAP_CLI_DIR}/up --levels 500,800 && $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/up_800m")
 set_tests_properties(app_map_upward_levels_csv PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "wrote [^\n]*up_500m \\(altitude 500.00 m\\).*altitude +800.00 m")
+# `magvis map convert` and `map info` through GDAL: a MAMMAL GeoTIFF shows its
+# CRS, bands and no-data; netCDF keeps only F and says so; reading it back
+# needs --alt, and info then shows the same grid.
+add_test(NAME app_map_convert_geotiff_info
+  COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 3,2 --seed 5 -o ${MAP_CLI_DIR}/g.h5 >/dev/null && $<TARGET_FILE:magvis> map convert ${MAP_CLI_DIR}/g.h5 ${MAP_CLI_DIR}/g.tif --gradients && $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/g.tif")
+set_tests_properties(app_map_convert_geotiff_info PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "wrote [^\n]*g.tif: GeoTIFF \\(MAMMAL\\).*31 rows \\(lat\\) x 21 columns.*1 sigma +none in the file.*format +GDAL GTiff, 21 x 31 pixels.*crs +WGS 84 \\(EPSG:4326\\).*band +1 F: Float64, no-data nan.*band +2 dX.*band +3 dY.*band +4 ALT")
+add_test(NAME app_map_convert_netcdf_needs_alt
+  COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 3,2 --seed 5 -o ${MAP_CLI_DIR}/n.h5 >/dev/null && $<TARGET_FILE:magvis> map convert ${MAP_CLI_DIR}/n.h5 ${MAP_CLI_DIR}/n.nc && ! $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/n.nc 2>&1 && $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/n.nc --alt 300")
+set_tests_properties(app_map_convert_netcdf_needs_alt PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "not kept in netCDF: the altitude \\(300.000 m\\).*n.nc: no ALT band; give the altitude.*31 rows \\(lat\\) x 21 columns.*altitude +300.00 m.*format +GDAL netCDF")
 add_test(NAME app_map_downward_needs_alpha
   COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 2,2 -o ${MAP_CLI_DIR}/d.h5 >/dev/null && $<TARGET_FILE:magvis> map upward ${MAP_CLI_DIR}/d.h5 ${MAP_CLI_DIR}/dd.h5 --dz -50 2>&1; test $? -eq 2")
 set_tests_properties(app_map_downward_needs_alpha PROPERTIES LABELS integration

@@ -1,4 +1,4 @@
-// `magvis map info | upward | synth`: anomaly map tools.
+// `magvis map info | convert | upward | synth`: anomaly map tools.
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -14,19 +14,63 @@ namespace {
 
 [[noreturn]] void fail(const std::string& msg) { app::fail("map", msg); }
 
+// --crs and --alt: what a foreign raster may not say about itself.
+void addReadOptions(CLI::App* c, io::MapReadOptions& o, std::shared_ptr<double> alt, CLI::Option** alt_opt) {
+  c->add_option("--crs", o.crs,
+                "CRS of an input that names none (GXF often): EPSG:4326 (lon/lat WGS-84), EPSG:326ZZ (UTM zone ZZ N), "
+                "WKT or PROJ");
+  *alt_opt = c->add_option(
+      "--alt", *alt, "Altitude of the input map surface above the ellipsoid [m], for a raster without an ALT band");
+}
+
 }  // namespace
 
 void addMap(CLI::App& app) {
-  CLI::App* map = app.add_subcommand("map", "Anomaly map tools: info, upward continuation, synthetic maps.\n"
-                                            "Maps are MagNav.jl HDF5 files (.h5) or MagNav.jl CSV folders.");
+  CLI::App* map = app.add_subcommand(
+      "map",
+      "Anomaly map tools: info, convert, upward continuation, synthetic maps.\n"
+      "Maps are read from MagNav.jl HDF5 (.h5), MATLAB (.mat, v5 and v7.3), CSV folders and every raster GDAL\n"
+      "reads (GeoTIFF, GXF, netCDF, ERS, Surfer GRD, ...; projected grids are resampled onto longitude/latitude,\n"
+      "no-data cells are masked). They are written by extension: .h5 .mat .tif (MAMMAL GeoTIFF: bands F, STD,\n"
+      "dX/dY, ALT) .nc .ers .grd, or a CSV folder for a path without one.");
   map->require_subcommand(1);
 
+  struct ReadArgs {
+    io::MapReadOptions o;
+    std::shared_ptr<double> alt = std::make_shared<double>(0.0);
+    CLI::Option* alt_opt = nullptr;
+    io::MapReadOptions options() const {
+      io::MapReadOptions r = o;
+      if (alt_opt->count() > 0) r.alt_m = *alt;
+      return r;
+    }
+  };
   auto info_path = std::make_shared<std::string>();
-  CLI::App* info = map->add_subcommand("info",
-                                       "Print extent, spacing (deg and m), altitude, value range, masked fraction");
-  info->add_option("FILE", *info_path, "Map file (.h5) or CSV folder")->required();
-  info->callback([info_path] {
-    auto t = session::mapInfo(*info_path);
+  auto info_read = std::make_shared<ReadArgs>();
+  CLI::App* info = map->add_subcommand(
+      "info", "Print extent, spacing (deg and m), altitude, value range, masked share, 1 sigma, format, CRS, bands");
+  info->add_option("FILE", *info_path, "Map file or CSV folder")->required();
+  addReadOptions(info, info_read->o, info_read->alt, &info_read->alt_opt);
+  info->callback([info_path, info_read] {
+    auto t = session::mapInfo(*info_path, info_read->options());
+    if (!t) fail(t.error().message);
+    std::fputs(t->c_str(), stdout);
+  });
+
+  struct ConvertArgs {
+    std::string in, out;
+    bool gradients = false;
+    ReadArgs read;
+  };
+  auto cv = std::make_shared<ConvertArgs>();
+  CLI::App* convert = map->add_subcommand(
+      "convert", "Convert a map between formats (the output's by its extension); says what the output cannot hold");
+  convert->add_option("IN", cv->in, "Input map")->required();
+  convert->add_option("OUT", cv->out, "Output map: .h5 .mat .tif .nc .ers .grd, or a CSV folder")->required();
+  convert->add_flag("--gradients", cv->gradients, "GeoTIFF: add the dX (east) and dY (north) gradient bands [nT/m]");
+  addReadOptions(convert, cv->read.o, cv->read.alt, &cv->read.alt_opt);
+  convert->callback([cv] {
+    auto t = session::convertMapFile(cv->in, cv->out, cv->read.options(), cv->gradients);
     if (!t) fail(t.error().message);
     std::fputs(t->c_str(), stdout);
   });
@@ -35,13 +79,15 @@ void addMap(CLI::App& app) {
     session::UpwardRequest r;
     double dz = 0.0;
     bool no_pad = false;
+    ReadArgs read;
   };
   auto up = std::make_shared<UpArgs>();
   CLI::App* upward = map->add_subcommand(
       "upward", "Continue a map to another altitude by FFT (exp(-|k| dz), padded with a periodic linear ramp).\n"
                 "Downward (negative dz, or levels below the map) needs --alpha > 0 (Tikhonov).");
   upward->add_option("IN", up->r.in, "Input map")->required();
-  upward->add_option("OUT", up->r.out, "Output map (.h5 or CSV folder); with --levels, one per level named OUT_<alt>m")
+  upward
+      ->add_option("OUT", up->r.out, "Output map (format by extension); with --levels, one per level named OUT_<alt>m")
       ->required();
   auto* dz = upward->add_option("--dz", up->dz, "Altitude change [m], up > 0");
   auto* lv = upward->add_option("--levels", up->r.levels_m, "Target altitudes [m], e.g. 300,500,1000")->delimiter(',');
@@ -49,9 +95,11 @@ void addMap(CLI::App& app) {
   upward->add_flag("--no-pad", up->no_pad, "Treat the grid as periodic (no padding), as MagNav.jl upward_fft");
   upward->add_option("--alpha", up->r.options.alpha_m2, "Tikhonov regularization for downward continuation [m^2]")
       ->check(CLI::NonNegativeNumber);
+  addReadOptions(upward, up->read.o, up->read.alt, &up->read.alt_opt);
   upward->callback([up, dz, lv] {
     if (dz->count() == 0 && lv->count() == 0) fail("give --dz or --levels");
     session::UpwardRequest r = up->r;
+    r.read = up->read.options();
     if (dz->count() > 0) r.dz_m = up->dz;
     r.options.pad = !up->no_pad;
     auto w = session::continueMapFile(
@@ -84,7 +132,7 @@ void addMap(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   synth->add_option("--seed", so->seed, "Random seed")->capture_default_str();
-  synth->add_option("-o,--output", *synth_out, "Output map (.h5 or CSV folder)")->required();
+  synth->add_option("-o,--output", *synth_out, "Output map (format by extension, e.g. .h5 or .tif)")->required();
   synth->callback([so, synth_out, extent] {
     so->extent_north_m = (*extent)[0] * 1e3;
     so->extent_east_m = (*extent)[1] * 1e3;

@@ -65,8 +65,8 @@ class MapGdalTest : public ::testing::Test {
   // The grid as an Arc/Info ASCII grid (north row first), for gdal_translate.
   void writeAsc(const std::string& p) const {
     std::FILE* f = std::fopen(p.c_str(), "w");
-    std::fprintf(f, "ncols %d\nnrows %d\nxllcorner %.17g\nyllcorner %.17g\ncellsize %.17g\nNODATA_value %g\n", kNx,
-                 kNy, kLon0 - 0.5 * kStep, kLat0 - 0.5 * kStep, kStep, kNoData);
+    std::fprintf(f, "ncols %d\nnrows %d\nxllcorner %.17g\nyllcorner %.17g\ncellsize %.17g\nNODATA_value %g\n", kNx, kNy,
+                 kLon0 - 0.5 * kStep, kLat0 - 0.5 * kStep, kStep, kNoData);
     for (int i = kNy - 1; i >= 0; --i) {
       for (int j = 0; j < kNx; ++j)
         std::fprintf(f, "%.17g ", holeCell(i, j) ? kNoData : field(kLat0 + i * kStep, kLon0 + j * kStep));
@@ -117,11 +117,14 @@ class MapGdalTest : public ::testing::Test {
 };
 
 TEST_F(MapGdalTest, GeoTiffNetCdfAndGxfFromTheSameGridGiveTheSameQueries) {
-  if (std::system("gdal_translate --version > /dev/null 2>&1") != 0) GTEST_FAIL() << "gdal_translate (gdal-bin) missing";
+  if (std::system("gdal_translate --version > /dev/null 2>&1") != 0)
+    GTEST_FAIL() << "gdal_translate (gdal-bin) missing";
   const mag::Map ref = reference(false);
   writeAsc(path("grid.asc"));
-  run("gdal_translate -q --config AAIGRID_DATATYPE Float64 -of GTiff -a_srs EPSG:4326 -ot Float64 " + path("grid.asc") + " " + path("grid.tif"));
-  run("gdal_translate -q --config AAIGRID_DATATYPE Float64 -of netCDF -a_srs EPSG:4326 -ot Float64 " + path("grid.asc") + " " + path("grid.nc"));
+  run("gdal_translate -q --config AAIGRID_DATATYPE Float64 -of GTiff -a_srs EPSG:4326 -ot Float64 " + path("grid.asc") +
+      " " + path("grid.tif"));
+  run("gdal_translate -q --config AAIGRID_DATATYPE Float64 -of netCDF -a_srs EPSG:4326 -ot Float64 " +
+      path("grid.asc") + " " + path("grid.nc"));
   writeGxf(path("grid.gxf"));
   MapReadOptions o;
   o.alt_m = 400.0;
@@ -328,8 +331,7 @@ TEST_F(MapGdalTest, MatlabV73StructIsRead) {
   matvar_t* st = Mat_VarCreateStruct("map_data", 2, one, fields, 5);
   const auto put = [&](const char* name, std::size_t r, std::size_t cc, double* data) {
     std::size_t dims[2] = {r, cc};
-    Mat_VarSetStructFieldByName(st, name, 0,
-                                Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data, 0));
+    Mat_VarSetStructFieldByName(st, name, 0, Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data, 0));
   };
   put("map", ny, nx, col.data());
   put("xx", nx, 1, xx.data());

@@ -126,9 +126,9 @@ Result<void> checkWindow(const RasterInfo& info, int band, int x0, int y0, int w
     return Error{info.path + ": band " + std::to_string(band) + " does not exist (the file has " +
                  std::to_string(info.bands.size()) + ")"};
   if (w <= 0 || h <= 0 || x0 < 0 || y0 < 0 || x0 + w > info.width || y0 + h > info.height)
-    return Error{info.path + ": window " + std::to_string(w) + "x" + std::to_string(h) + " at (" +
-                 std::to_string(x0) + ", " + std::to_string(y0) + ") is outside the " + std::to_string(info.width) +
-                 "x" + std::to_string(info.height) + " raster"};
+    return Error{info.path + ": window " + std::to_string(w) + "x" + std::to_string(h) + " at (" + std::to_string(x0) +
+                 ", " + std::to_string(y0) + ") is outside the " + std::to_string(info.width) + "x" +
+                 std::to_string(info.height) + " raster"};
   return {};
 }
 
@@ -138,8 +138,8 @@ Result<std::vector<double>> GdalRaster::readDoubles(int band, int x0, int y0, in
   if (auto r = checkWindow(info_, band, x0, y0, w, h); !r) return r.error();
   QuietGdal quiet;
   std::vector<double> out(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-  if (impl_->ds->GetRasterBand(band)->RasterIO(GF_Read, x0, y0, w, h, out.data(), w, h, GDT_Float64, 0, 0,
-                                               nullptr) != CE_None)
+  if (impl_->ds->GetRasterBand(band)->RasterIO(GF_Read, x0, y0, w, h, out.data(), w, h, GDT_Float64, 0, 0, nullptr) !=
+      CE_None)
     return Error{info_.path + ": band " + std::to_string(band) + " cannot be read (" + QuietGdal::last() + ")"};
   return out;
 }

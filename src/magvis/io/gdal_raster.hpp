@@ -35,8 +35,8 @@ struct RasterInfo {
   int width = 0, height = 0;
   std::array<double, 6> geotransform{0, 1, 0, 0, 0, 1};
   bool has_geotransform = false;
-  std::string crs_wkt;   ///< WKT2 of the CRS; empty when the file has none
-  std::string crs_name;  ///< e.g. "WGS 84 / UTM zone 15N"
+  std::string crs_wkt;        ///< WKT2 of the CRS; empty when the file has none
+  std::string crs_name;       ///< e.g. "WGS 84 / UTM zone 15N"
   std::string crs_authority;  ///< e.g. "EPSG:32615"; empty when unknown
   bool geographic = false, projected = false;
   double semi_major_m = 0.0, inv_flattening = 0.0;  ///< of the CRS's ellipsoid

@@ -284,27 +284,63 @@ Result<void> writeMapCsv(const std::string& folder, const mag::Map& map) {
   return {};
 }
 
-Result<mag::Map> readMap(const std::string& path, const MapReadOptions& options) {
-  if (std::filesystem::is_directory(path)) return readMapCsv(path);
+namespace {
+
+enum class MapSource { kCsvFolder, kMat5, kMagnavHdf5, kGdal };
+
+// How a path is read: a folder is CSV; MATLAB v5 starts with its text header
+// (v7.3, version 0x0200, is HDF5); an HDF5 file (signature at 0 or after a
+// user block) with a `map` at its root or in one group is MagNav.jl's layout
+// (`group` names it); anything else, a netCDF-4 grid among them, goes to GDAL.
+Result<MapSource> mapSourceOf(const std::string& path, std::string* group) {
+  if (std::filesystem::is_directory(path)) return MapSource::kCsvFolder;
   char head[128] = {};
   std::ifstream f(path, std::ios::binary);
   if (!f) return Error{path + ": cannot open"};
   f.read(head, sizeof head);
-  const auto got = f.gcount();
-  // MATLAB v5 starts with its text header; v7.3 (version 0x0200) is HDF5.
   const bool v73 = static_cast<unsigned char>(head[124]) == 0x00 && static_cast<unsigned char>(head[125]) == 0x02;
-  if (got == sizeof head && std::string(head, 6) == "MATLAB" && !v73) return readMapMat(path);
-  // HDF5 (its signature at 0, or after a user block: 512, 1024, ...), unless
-  // it holds no `map` (a netCDF-4 grid is HDF5 too: GDAL reads it).
+  if (f.gcount() == sizeof head && std::string(head, 6) == "MATLAB" && !v73) return MapSource::kMat5;
   if (auto h = H5File::open(path)) {
-    bool magnav = h->has("map");
-    if (!magnav) {
-      if (auto names = h->list("/"))
-        for (const auto& n : *names) magnav = magnav || h->has(n + "/map");
-    }
-    if (magnav) return readMapH5(path);
+    if (h->has("map")) return MapSource::kMagnavHdf5;
+    if (auto names = h->list("/"))
+      for (const auto& n : *names)
+        if (h->has(n + "/map")) {
+          if (group) *group = n;
+          return MapSource::kMagnavHdf5;
+        }
   }
-  return readMapGdal(path, options);
+  return MapSource::kGdal;
+}
+
+}  // namespace
+
+Result<mag::Map> readMap(const std::string& path, const MapReadOptions& options) {
+  auto src = mapSourceOf(path, nullptr);
+  if (!src) return src.error();
+  switch (*src) {
+    case MapSource::kCsvFolder: return readMapCsv(path);
+    case MapSource::kMat5: return readMapMat(path);
+    case MapSource::kMagnavHdf5: return readMapH5(path);
+    case MapSource::kGdal: return readMapGdal(path, options);
+  }
+  return Error{path + ": unknown map source"};
+}
+
+Result<MapFileInfo> mapFileInfo(const std::string& path) {
+  std::string group;
+  auto src = mapSourceOf(path, &group);
+  if (!src) return src.error();
+  MapFileInfo i;
+  i.crs = "WGS-84 longitude/latitude (MagNav.jl layout)";
+  switch (*src) {
+    case MapSource::kCsvFolder: i.format = "CSV folder (MagNav.jl)"; break;
+    case MapSource::kMat5: i.format = "MATLAB v5"; break;
+    case MapSource::kMagnavHdf5:
+      i.format = group.empty() ? "HDF5 (MagNav.jl)" : "HDF5 (MATLAB v7.3, fields in group '" + group + "')";
+      break;
+    case MapSource::kGdal: return rasterMapInfo(path);
+  }
+  return i;
 }
 
 Result<MapFormat> mapFormatFor(const std::string& path) {

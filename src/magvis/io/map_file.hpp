@@ -66,6 +66,17 @@ Result<void> writeMapRaster(const std::string& path, const std::string& driver, 
 /// `options` apply to the GDAL path only.
 Result<mag::Map> readMap(const std::string& path, const MapReadOptions& options = {});
 
+/// How readMap reads `path`, and what a raster holds: its format, CRS and
+/// bands (what `magvis map info` shows beside the grid's summary).
+struct MapFileInfo {
+  std::string format;              ///< "HDF5 (MagNav.jl)", "MATLAB v5", "GDAL GTiff (GeoTIFF)", ...
+  std::string crs;                 ///< the file's CRS, name and authority
+  std::vector<std::string> bands;  ///< a raster's bands: "1 F: Float64, no-data nan"
+};
+Result<MapFileInfo> mapFileInfo(const std::string& path);
+/// The same for a raster GDAL reads (io/map_gdal.cpp).
+Result<MapFileInfo> rasterMapInfo(const std::string& path);
+
 /// The format a map path is written in, by its extension: .h5/.hdf5,
 /// .mat (v5), .tif/.tiff (MAMMAL GeoTIFF), .nc (netCDF), .ers (ER Mapper),
 /// .grd (Surfer 7 binary); no extension: a CSV folder.

@@ -50,7 +50,7 @@ bool wgs84Like(const RasterInfo& i) {
 struct SourceGrid {
   int nx = 0, ny = 0;
   double x0 = 0, y0 = 0, dx = 0, dy = 0;  // node (0, 0) and spacing, rows ascending in y
-  std::vector<double> values, sigma;       // ny·nx, NaN where no data
+  std::vector<double> values, sigma;      // ny·nx, NaN where no data
   double alt_m = 0.0;
 };
 
@@ -62,8 +62,8 @@ Result<mag::Map> readMapGdal(const std::string& path, const MapReadOptions& o) {
   RasterInfo info = ras->info();
   if (!info.has_geotransform) return Error{path + ": the raster has no georeference (no geotransform)"};
   if (!info.northUp())
-    return Error{path + ": the raster is rotated (geotransform terms " + format("%g, %g", info.geotransform[2],
-                                                                                info.geotransform[4]) +
+    return Error{path + ": the raster is rotated (geotransform terms " +
+                 format("%g, %g", info.geotransform[2], info.geotransform[4]) +
                  "); only north-up or south-up grids are read"};
   // ER Mapper's own names for WGS-84 longitude/latitude, which GDAL 3.6
   // leaves without a CRS when its ERS dictionary (ecw_cs.wkt) is not installed.
@@ -82,12 +82,14 @@ Result<mag::Map> readMapGdal(const std::string& path, const MapReadOptions& o) {
   int fb = ras->bandNamed("F");
   if (fb == 0) {
     if (info.bands.size() != 1)
-      return Error{path + ": " + std::to_string(info.bands.size()) +
-                   " bands and none described 'F'; a map is a single-band grid or a MAMMAL GeoTIFF (bands F, STD, ...)"};
+      return Error{
+          path + ": " + std::to_string(info.bands.size()) +
+          " bands and none described 'F'; a map is a single-band grid or a MAMMAL GeoTIFF (bands F, STD, ...)"};
     fb = 1;
   }
   const int w = info.width, h = info.height;
-  if (w < 2 || h < 2) return Error{path + ": the grid is " + std::to_string(w) + "x" + std::to_string(h) + ", needs 2x2"};
+  if (w < 2 || h < 2)
+    return Error{path + ": the grid is " + std::to_string(w) + "x" + std::to_string(h) + ", needs 2x2"};
   const auto& gt = info.geotransform;
   const bool north_up = gt[5] < 0.0;
   if (!(gt[1] > 0.0) || gt[5] == 0.0)
@@ -212,7 +214,8 @@ Result<mag::Map> readMapGdal(const std::string& path, const MapReadOptions& o) {
   const int nx = static_cast<int>(std::floor((lon_hi - lon_lo) / dlon_deg)) + 1;
   const int ny = static_cast<int>(std::floor((lat_hi - lat_lo) / dlat_deg)) + 1;
   const auto N = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
-  if (N > (std::size_t{1} << 31)) return Error{path + ": the resampled grid would have " + std::to_string(N) + " cells"};
+  if (N > (std::size_t{1} << 31))
+    return Error{path + ": the resampled grid would have " + std::to_string(N) + " cells"};
   for (int j = 0; j < nx; ++j) axes.xx_deg.push_back(lon_lo + j * dlon_deg);
   for (int i = 0; i < ny; ++i) axes.yy_deg.push_back(lat_lo + i * dlat_deg);
   axes.values_nT.assign(N, kNaN);
@@ -248,8 +251,12 @@ namespace {
 std::array<double, 6> geotransformOf(const mag::Map& map) {
   const mag::MapGrid& g = map.grid();
   const double r2d = c::kRadToDeg;
-  return {(g.lon0_rad - 0.5 * g.dlon_rad) * r2d, g.dlon_rad * r2d, 0.0, (map.latMax() + 0.5 * g.dlat_rad) * r2d,
-          0.0, -g.dlat_rad * r2d};
+  return {(g.lon0_rad - 0.5 * g.dlon_rad) * r2d,
+          g.dlon_rad * r2d,
+          0.0,
+          (map.latMax() + 0.5 * g.dlat_rad) * r2d,
+          0.0,
+          -g.dlat_rad * r2d};
 }
 
 // A per-cell array of the map in north-up file order, NaN at invalid cells.
@@ -274,13 +281,20 @@ Result<void> writeMapGeoTiff(const std::string& path, const mag::Map& map, bool 
   const auto f = northUp(map, [&](int i, int j) { return map.value(i, j); });
   std::vector<double> sd, dx, dy;
   if (map.hasSigma())
-    sd = northUp(map, [&](int i, int j) { return g.sigma_nT[static_cast<std::size_t>(i) * W + static_cast<std::size_t>(j)]; });
+    sd = northUp(
+        map, [&](int i, int j) { return g.sigma_nT[static_cast<std::size_t>(i) * W + static_cast<std::size_t>(j)]; });
   if (gradients) {
     const auto grad = [&](int i, int j) {
       return map.at(g.lat0_rad + i * g.dlat_rad, g.lon0_rad + j * g.dlon_rad, mag::Interpolation::kBicubic);
     };
-    dx = northUp(map, [&](int i, int j) { const auto s = grad(i, j); return s.valid ? s.dE_nT_per_m : kNaN; });
-    dy = northUp(map, [&](int i, int j) { const auto s = grad(i, j); return s.valid ? s.dN_nT_per_m : kNaN; });
+    dx = northUp(map, [&](int i, int j) {
+      const auto s = grad(i, j);
+      return s.valid ? s.dE_nT_per_m : kNaN;
+    });
+    dy = northUp(map, [&](int i, int j) {
+      const auto s = grad(i, j);
+      return s.valid ? s.dN_nT_per_m : kNaN;
+    });
   }
   const std::vector<double> alt(f.size(), g.alt_m);
   std::vector<GeoTiffBand> bands{{"F", &f}};
@@ -291,6 +305,22 @@ Result<void> writeMapGeoTiff(const std::string& path, const mag::Map& map, bool 
   md.emplace_back("UNITS", "F, STD: nT; dX (east), dY (north): nT/m; ALT: m above the WGS-84 ellipsoid");
   if (!g.info.empty()) md.emplace_back("MAGVIS_INFO", g.info);
   return writeRaster(path, "GTiff", g.nx, g.ny, geotransformOf(map), "EPSG:4326", bands, md);
+}
+
+Result<MapFileInfo> rasterMapInfo(const std::string& path) {
+  auto ras = GdalRaster::open(path);
+  if (!ras) return ras.error();
+  const RasterInfo& r = ras->info();
+  MapFileInfo i;
+  i.format = "GDAL " + r.driver + ", " + std::to_string(r.width) + " x " + std::to_string(r.height) + " pixels";
+  i.crs = r.crs_wkt.empty() ? std::string("none in the file")
+                            : r.crs_name + (r.crs_authority.empty() ? "" : " (" + r.crs_authority + ")");
+  for (std::size_t b = 0; b < r.bands.size(); ++b) {
+    const RasterBand& rb = r.bands[b];
+    i.bands.push_back(std::to_string(b + 1) + " " + (rb.description.empty() ? "(no description)" : rb.description) +
+                      ": " + rb.type + ", no-data " + (rb.nodata ? format("%g", *rb.nodata) : std::string("none")));
+  }
+  return i;
 }
 
 Result<void> writeMapRaster(const std::string& path, const std::string& driver, const mag::Map& map,

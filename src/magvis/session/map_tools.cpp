@@ -9,30 +9,23 @@
 
 namespace magvis::session {
 
-namespace {
-
-bool isHdf5Path(const std::string& p) {
-  const std::string ext = std::filesystem::path(p).extension().string();
-  return ext == ".h5" || ext == ".hdf5";
-}
-
-}  // namespace
-
-Result<void> writeMapFile(const std::string& path, const mag::Map& m) {
-  return isHdf5Path(path) ? io::writeMapH5(path, m) : io::writeMapCsv(path, m);
+Result<void> writeMapFile(const std::string& path, const mag::Map& m, std::vector<std::string>* dropped) {
+  return io::writeMap(path, m, dropped);
 }
 
 std::string levelPath(const std::string& out, double alt_m) {
   std::ostringstream s;
   s << alt_m;
   const std::filesystem::path p(out);
-  if (isHdf5Path(out))
+  if (p.has_extension())
     return (p.parent_path() / (p.stem().string() + "_" + s.str() + "m" + p.extension().string())).string();
   return out + "_" + s.str() + "m";
 }
 
-Result<std::string> mapInfo(const std::string& path) {
-  auto m = io::readMap(path);
+Result<std::string> mapInfo(const std::string& path, const io::MapReadOptions& read) {
+  auto fi = io::mapFileInfo(path);
+  if (!fi) return fi.error();
+  auto m = io::readMap(path, read);
   if (!m) return m.error();
   const mag::MapSummary s = m->summary();
   std::string t = format("map        %s\n", path.c_str()) +
@@ -46,7 +39,12 @@ Result<std::string> mapInfo(const std::string& path) {
                   format("altitude   %.2f m (HAE)\n", s.alt_m) +
                   format("values     min %.3f, max %.3f, mean %.3f, rms %.3f nT\n", s.min_nT, s.max_nT, s.mean_nT,
                          s.rms_nT) +
-                  format("masked     %.2f %% of cells\n", 100.0 * s.masked_fraction);
+                  format("masked     %.2f %% of cells (no-data, NaN or the mask)\n", 100.0 * s.masked_fraction) +
+                  (s.has_sigma ? format("1 sigma    %.3f .. %.3f nT, mean %.3f nT (per cell)\n", s.sigma_min_nT,
+                                        s.sigma_max_nT, s.sigma_mean_nT)
+                               : std::string("1 sigma    none in the file\n")) +
+                  format("format     %s\n", fi->format.c_str()) + format("crs        %s\n", fi->crs.c_str());
+  for (const auto& b : fi->bands) t += format("band       %s\n", b.c_str());
   if (!m->grid().info.empty()) t += format("info       %s\n", m->grid().info.c_str());
   return t;
 }
@@ -54,12 +52,13 @@ Result<std::string> mapInfo(const std::string& path) {
 Result<std::vector<MapFileWritten>> continueMapFile(const UpwardRequest& r,
                                                     const std::function<void(const MapFileWritten&)>& written) {
   if (!r.dz_m && r.levels_m.empty()) return Error{r.in + ": give dz or the levels to continue to"};
-  auto base = io::readMap(r.in);
+  auto base = io::readMap(r.in, r.read);
   if (!base) return base.error();
   std::vector<MapFileWritten> out;
   auto write = [&](const std::string& path, const mag::Map& m) -> Result<void> {
-    if (auto w = writeMapFile(path, m); !w) return w;
-    out.push_back({path, m.grid().alt_m});
+    std::vector<std::string> dropped;
+    if (auto w = writeMapFile(path, m, &dropped); !w) return w;
+    out.push_back({path, m.grid().alt_m, std::move(dropped)});
     if (written) written(out.back());
     return {};
   };
@@ -82,7 +81,35 @@ Result<std::vector<MapFileWritten>> continueMapFile(const UpwardRequest& r,
   return out;
 }
 
-std::string text(const MapFileWritten& w) { return format("wrote %s (altitude %.2f m)\n", w.path.c_str(), w.alt_m); }
+Result<std::string> convertMapFile(const std::string& in, const std::string& out, const io::MapReadOptions& read,
+                                   bool gradients) {
+  auto fi = io::mapFileInfo(in);
+  if (!fi) return fi.error();
+  auto fmt = io::mapFormatFor(out);
+  if (!fmt) return fmt.error();
+  if (gradients && *fmt != io::MapFormat::kGeoTiff) return Error{out + ": --gradients is for GeoTIFF output (.tif)"};
+  auto m = io::readMap(in, read);
+  if (!m) return m.error();
+  std::vector<std::string> dropped;
+  if (*fmt == io::MapFormat::kGeoTiff) {
+    if (auto w = io::writeMapGeoTiff(out, *m, gradients); !w) return w.error();
+  } else if (auto w = io::writeMap(out, *m, &dropped); !w) {
+    return w.error();
+  }
+  const mag::MapSummary s = m->summary();
+  std::string t = format("read  %s: %s, %d x %d cells, %.2f %% masked\n", in.c_str(), fi->format.c_str(), s.ny, s.nx,
+                         100.0 * s.masked_fraction) +
+                  format("wrote %s: %s\n", out.c_str(), io::toString(*fmt).c_str());
+  if (m->grid().info.rfind("resampled", 0) == 0) t += format("note  %s\n", m->grid().info.c_str());
+  for (const auto& d : dropped) t += format("not kept in %s: %s\n", io::toString(*fmt).c_str(), d.c_str());
+  return t;
+}
+
+std::string text(const MapFileWritten& w) {
+  std::string t = format("wrote %s (altitude %.2f m)\n", w.path.c_str(), w.alt_m);
+  for (const auto& d : w.dropped) t += format("  not kept in that format: %s\n", d.c_str());
+  return t;
+}
 
 Result<std::string> synthesizeMapFile(const mag::SyntheticMapOptions& o, const std::string& out) {
   auto m = mag::synthesizeMap(o);

@@ -1,38 +1,49 @@
 #pragma once
-// Anomaly map tools (`magvis map info | upward | synth`) as library calls:
-// describe a map file, continue one to other altitudes, synthesize one. Maps
-// are written as MagNav.jl HDF5 (.h5/.hdf5) or as MagNav.jl CSV folders
-// (any other path). Each returns what it did; none prints or exits.
+// Anomaly map tools (`magvis map info | convert | upward | synth`) as library
+// calls: describe a map file, convert it, continue one to other altitudes,
+// synthesize one. Maps are read from every format io::readMap knows and
+// written in the format of the output's extension (io::writeMap: .h5, .mat,
+// .tif, .nc, .ers, .grd, or a CSV folder without one). Each returns what it
+// did; none prints or exits.
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "magvis/core/result.hpp"
+#include "magvis/io/map_file.hpp"
 #include "magvis/mag/continuation.hpp"
 #include "magvis/mag/map.hpp"
 #include "magvis/mag/synthetic_map.hpp"
 
 namespace magvis::session {
 
-/// HDF5 for a .h5/.hdf5 path, otherwise a MagNav CSV folder.
-Result<void> writeMapFile(const std::string& path, const mag::Map& m);
+/// In the format of the path's extension (io::writeMap); `dropped` lists what it cannot hold.
+Result<void> writeMapFile(const std::string& path, const mag::Map& m, std::vector<std::string>* dropped = nullptr);
 /// The file of one continued level: out.h5 + 500 -> out_500m.h5; folder -> folder_500m.
 std::string levelPath(const std::string& out, double alt_m);
 
-/// The map's extent, spacing, altitude, value range and masked share, a line each.
-Result<std::string> mapInfo(const std::string& path);
+/// The map's extent, spacing, altitude, value range, masked share, 1σ range,
+/// format, CRS and bands, a line each.
+Result<std::string> mapInfo(const std::string& path, const io::MapReadOptions& read = {});
+
+/// Reads `in` and writes it to `out` in the format of its extension; returns
+/// the lines to print (what was read, written, resampled and not kept).
+Result<std::string> convertMapFile(const std::string& in, const std::string& out, const io::MapReadOptions& read = {},
+                                   bool gradients = false);
 
 struct UpwardRequest {
   std::string in, out;
   std::optional<double> dz_m;    ///< one map continued by dz (up > 0) to `out`
   std::vector<double> levels_m;  ///< or these altitudes, each to levelPath(out, alt)
   mag::ContinuationOptions options;
+  io::MapReadOptions read;  ///< for a foreign input without CRS or altitude
 };
 
 struct MapFileWritten {
   std::string path;
   double alt_m = 0.0;
+  std::vector<std::string> dropped;  ///< what the file's format cannot hold
 };
 
 /// Continues the map and writes the result(s); `written` is called after each file.
