@@ -151,6 +151,40 @@ TEST(DelayedFusion, SamplesOlderThanTheHorizonAreRejectedAndCounted) {
   (void)fixes;
 }
 
+// GIVEN the in-order flight with one IMU sample and one scalar magnetometer
+// sample stamped a year ahead (a glitched clock), with delayed fusion on and off
+// THEN both are rejected as `future`, and every other sample gives the solution
+// of the clean run bit for bit: the glitch does not become the engine's time.
+TEST(DelayedFusion, ASampleStampedAYearAheadIsRejectedAsFutureAndChangesNothing) {
+  for (double history_s : {2.0, 0.0}) {
+    EngineOptions o;
+    o.history_s = history_s;
+    const Outcomes ref = run(flight().samples, o);
+    std::vector<Sample> a = flight().samples;
+    std::size_t imu_at = 0, mag_at = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (!imu_at && std::holds_alternative<ImuSample>(a[i]) && timeOf(a[i]).seconds() > 30.0) imu_at = i;
+      if (!mag_at && std::holds_alternative<ScalarMagSample>(a[i]) && timeOf(a[i]).seconds() > 60.0) mag_at = i;
+    }
+    const Time year = Time::fromSeconds(3.15e7);
+    Sample imu = a[imu_at], mag = a[mag_at];
+    std::get<ImuSample>(imu).t = std::get<ImuSample>(imu).t + year;
+    std::get<ScalarMagSample>(mag).t = std::get<ScalarMagSample>(mag).t + year;
+    a.insert(a.begin() + static_cast<std::ptrdiff_t>(mag_at) + 1, mag);
+    a.insert(a.begin() + static_cast<std::ptrdiff_t>(imu_at) + 1, imu);
+    const Outcomes r = run(a, o);
+    EXPECT_EQ(r.acc.count(Sensor::kImu, Outcome::kFuture), 1u) << history_s;
+    EXPECT_EQ(r.acc.count(Sensor::kScalarMag, Outcome::kFuture), 1u) << history_s;
+    EXPECT_EQ(r.acc.count(Sensor::kImu, Outcome::kOutOfHorizon), 0u) << history_s;
+    EXPECT_EQ(r.acc.total(Sensor::kImu), ref.acc.total(Sensor::kImu) + 1);
+    ASSERT_EQ(r.finals.size(), ref.finals.size()) << history_s;
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < ref.finals.size(); ++i) differ += !sameBits(ref.finals[i], r.finals[i]);
+    EXPECT_EQ(differ, 0u) << history_s;
+    EXPECT_NEAR(r.finals.back().t.seconds(), 120.0, 0.02);
+  }
+}
+
 // GIVEN a fix pushed twice (late both times) and an IMU sample pushed twice
 // THEN the second copies are rejected as duplicates and change nothing.
 TEST(DelayedFusion, DuplicatesAreRejectedAndChangeNothing) {

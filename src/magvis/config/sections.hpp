@@ -34,7 +34,7 @@ const Fields<ins::ImuErrorModel>& imuErrorFields();
 const Fields<mag::MainFieldOptions>& mainFieldFields();
 /// The navigator's options in `filter:` other than `imu_grade` and `imu`.
 const Fields<engine::NavigatorOptions>& filterFields();
-/// EngineOptions in `engine:` (history_s, history_entries, mag_timeout_s, imu_timeout_s).
+/// EngineOptions in `engine:` (history_s, history_entries, max_lead_s, mag_timeout_s, imu_timeout_s).
 const Fields<engine::EngineOptions>& engineFields();
 /// vision::FixOptions in `vision:` other than `detector`.
 const Fields<vision::FixOptions>& visionFields();

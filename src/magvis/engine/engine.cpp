@@ -14,6 +14,7 @@ const char* toString(Outcome o) {
     case Outcome::kTimeReversal: return "time_reversal";
     case Outcome::kDuplicate: return "duplicate";
     case Outcome::kOutOfHorizon: return "out_of_horizon";
+    case Outcome::kFuture: return "future";
     case Outcome::kGate: return "chi2_gate";
     case Outcome::kOffMap: return "off_map";
     case Outcome::kNotCompensated: return "not_compensated";
@@ -78,7 +79,9 @@ Engine::Engine(const ins::NavState& initial, const EngineOptions& o, std::shared
       cur_(Navigator(initial, o.navigator, std::move(maps), std::move(main_field))),
       hist_(entriesFor(o), Entry{}),
       checkpoints_(checkpointsFor(o), cur_),
-      horizon_(Time::fromSeconds(o.history_s)) {
+      horizon_(Time::fromSeconds(o.history_s)),
+      max_lead_(Time::fromSeconds(o.max_lead_s)),
+      imu_clock_(initial.t) {
   MAGVIS_ASSERT(o.imu_period_s > 0.0, "EngineOptions::imu_period_s must be positive");
   cur_.last_mag_update = initial.t;
   cur_.use_mag = o.use_mag;
@@ -217,6 +220,12 @@ void Engine::push(const Sample& s) {
     rejectOutside(s, Outcome::kNonFinite);
     return;
   }
+  const Time t = keyOf(s).t;
+  if (max_lead_ > Time{} && t > imu_clock_ + max_lead_) {
+    rejectOutside(s, Outcome::kFuture);
+    return;
+  }
+  if (drives(s) && t > imu_clock_) imu_clock_ = t;
   if (!delayed()) {
     scratch_.sample = s;
     process(scratch_, true);

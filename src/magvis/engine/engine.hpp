@@ -95,6 +95,7 @@ enum class Outcome : std::uint8_t {
   kTimeReversal,  ///< earlier than the previous sample of the sensor (delayed fusion off)
   kDuplicate,     ///< the same time, kind and sensor as a sample already taken
   kOutOfHorizon,  ///< later than the delayed-fusion horizon allows
+  kFuture,        ///< stamped further ahead of the IMU clock than EngineOptions::max_lead_s
   kGate,          ///< χ² gate
   kOffMap,
   kNotCompensated,  ///< scalar sample without its vector sample (or before coefficients)
@@ -154,6 +155,12 @@ struct EngineOptions {
   double mag_timeout_s = 5.0;   ///< health flag when no magnetometer update for this long [s]
   double imu_timeout_s = 0.05;  ///< health flag when no IMU sample for this long [s] (healthAt)
   double history_s = 2.0;       ///< delayed-fusion horizon [s]; 0: off
+  /// A sample stamped more than this ahead of the IMU clock (the newest IMU
+  /// or external INS sample taken, the initial time before the first) is
+  /// rejected as `future` [s]; 0: off. One such sample must not become the
+  /// engine's newest time, or every later sample would be out of the horizon.
+  /// It also bounds the IMU gaps bridged.
+  double max_lead_s = 10.0;
   /// Capacity of the history in samples; 0: sized from history_s and
   /// imu_period_s (4 entries per IMU period, for the aids, plus 64).
   std::size_t history_entries = 0;
@@ -271,6 +278,8 @@ class Engine {
   std::vector<std::size_t> free_slots_;  ///< checkpoints no entry holds (capacity reserved)
   std::optional<Key> finalized_;         ///< the newest key that has left the history
   Time horizon_;
+  Time max_lead_;
+  Time imu_clock_;                 ///< the newest IMU (or external INS) sample taken
   Entry* current_ = nullptr;       ///< the entry being processed
   std::optional<Time> last_live_;  ///< time of the last solution output live
   bool live_ = true;
