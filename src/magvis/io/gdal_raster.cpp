@@ -47,6 +47,25 @@ void fillCrs(RasterInfo& info, const OGRSpatialReference& srs) {
   info.projected = srs.IsProjected() != 0;
   info.semi_major_m = srs.GetSemiMajor();
   info.inv_flattening = srs.GetInvFlattening();
+  // WGS 84 itself (the datum), for the georeferences that need no PROJ.
+  OGRSpatialReference wgs84;
+  wgs84.SetWellKnownGeogCS("WGS84");
+  const char* same[] = {"IGNORE_DATA_AXIS_TO_SRS_AXIS_MAPPING=YES", "CRITERION=EQUIVALENT_EXCEPT_AXIS_ORDER_GEOGCRS",
+                        nullptr};
+  const bool wgs84_datum = srs.IsSameGeogCS(&wgs84, same) != 0;
+  info.wgs84_lonlat = info.geographic && wgs84_datum && srs.GetAxesCount() == 2 &&
+                      std::abs(srs.GetAngularUnits() - 0.0174532925199433) < 1e-12 &&
+                      std::abs(srs.GetPrimeMeridian()) == 0.0;
+  info.utm_zone = 0;
+  info.utm_north = true;
+  if (info.projected && wgs84_datum && std::abs(srs.GetLinearUnits() - 1.0) < 1e-12) {
+    int north = 1;
+    const int zone = srs.GetUTMZone(&north);
+    if (zone >= 1 && zone <= 60) {
+      info.utm_zone = zone;
+      info.utm_north = north != 0;
+    }
+  }
 }
 
 struct SrsDeleter {
@@ -102,6 +121,7 @@ Result<GdalRaster> GdalRaster::open(const std::string& path) {
     const double nd = band->GetNoDataValue(&has);
     if (has) rb.nodata = nd;
     rb.type = GDALGetDataTypeName(band->GetRasterDataType());
+    rb.color = GDALGetColorInterpretationName(band->GetColorInterpretation());
     info.bands.push_back(rb);
   }
   if (info.bands.empty()) return Error{path + ": GDAL reads it (" + info.driver + ") but it has no raster band"};
@@ -126,9 +146,9 @@ Result<void> checkWindow(const RasterInfo& info, int band, int x0, int y0, int w
     return Error{info.path + ": band " + std::to_string(band) + " does not exist (the file has " +
                  std::to_string(info.bands.size()) + ")"};
   if (w <= 0 || h <= 0 || x0 < 0 || y0 < 0 || x0 + w > info.width || y0 + h > info.height)
-    return Error{info.path + ": window " + std::to_string(w) + "x" + std::to_string(h) + " at (" +
-                 std::to_string(x0) + ", " + std::to_string(y0) + ") is outside the " + std::to_string(info.width) +
-                 "x" + std::to_string(info.height) + " raster"};
+    return Error{info.path + ": window " + std::to_string(w) + "x" + std::to_string(h) + " at (" + std::to_string(x0) +
+                 ", " + std::to_string(y0) + ") is outside the " + std::to_string(info.width) + "x" +
+                 std::to_string(info.height) + " raster"};
   return {};
 }
 
@@ -138,8 +158,8 @@ Result<std::vector<double>> GdalRaster::readDoubles(int band, int x0, int y0, in
   if (auto r = checkWindow(info_, band, x0, y0, w, h); !r) return r.error();
   QuietGdal quiet;
   std::vector<double> out(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-  if (impl_->ds->GetRasterBand(band)->RasterIO(GF_Read, x0, y0, w, h, out.data(), w, h, GDT_Float64, 0, 0,
-                                               nullptr) != CE_None)
+  if (impl_->ds->GetRasterBand(band)->RasterIO(GF_Read, x0, y0, w, h, out.data(), w, h, GDT_Float64, 0, 0, nullptr) !=
+      CE_None)
     return Error{info_.path + ": band " + std::to_string(band) + " cannot be read (" + QuietGdal::last() + ")"};
   return out;
 }
@@ -158,6 +178,8 @@ Result<std::vector<std::uint8_t>> GdalRaster::readBytes(int band, int x0, int y0
     return Error{info_.path + ": band " + std::to_string(band) + " cannot be read (" + QuietGdal::last() + ")"};
   return out;
 }
+
+void GdalRaster::dropCache() const { impl_->ds->FlushCache(false); }
 
 struct CrsTransform::Impl {
   std::unique_ptr<OGRCoordinateTransformation> to_ll, from_ll;
@@ -193,6 +215,18 @@ void CrsTransform::fromLonLat(std::vector<double>& x, std::vector<double>& y, st
   ok.assign(x.size(), 0);
   QuietGdal quiet;
   impl_->from_ll->Transform(static_cast<int>(x.size()), x.data(), y.data(), nullptr, ok.data());
+}
+
+bool CrsTransform::toLonLat(double& x, double& y) const {
+  QuietGdal quiet;
+  int ok = 0;
+  return impl_->to_ll->Transform(1, &x, &y, nullptr, &ok) && ok;
+}
+
+bool CrsTransform::fromLonLat(double& x, double& y) const {
+  QuietGdal quiet;
+  int ok = 0;
+  return impl_->from_ll->Transform(1, &x, &y, nullptr, &ok) && ok;
 }
 
 Result<void> setRasterCrs(RasterInfo& info, const std::string& crs) {
@@ -275,6 +309,73 @@ Result<void> writeRaster(const std::string& path, const std::string& driver, int
   if (!ds) return Error{path + ": cannot be written as " + driver + " (" + QuietGdal::last() + ")"};
   return closeDataset(ds, path);
 }
+
+namespace {
+
+template <class T>
+Result<void> writeImage(const std::string& path, int width, int height, const std::vector<std::vector<T>>& bands,
+                        const std::optional<std::array<double, 6>>& geotransform, const std::string& crs,
+                        std::optional<double> nodata, GDALDataType type) {
+  registerOnce();
+  const int nb = static_cast<int>(bands.size());
+  if (nb < 1 || nb > 4) return Error{path + ": an image has 1 to 4 bands, not " + std::to_string(nb)};
+  const auto n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  if (width <= 0 || height <= 0) return Error{path + ": the image size must be positive"};
+  for (const auto& b : bands)
+    if (b.size() != n) return Error{path + ": a band does not have width x height values"};
+  SrsPtr srs;
+  if (!crs.empty()) {
+    auto s = parseCrs(crs, path);
+    if (!s) return s.error();
+    srs = std::move(*s);
+  }
+  QuietGdal quiet;
+  GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
+  if (!drv) return Error{path + ": GDAL has no GTiff driver"};
+  std::vector<const char*> opts = {"COMPRESS=DEFLATE", "PREDICTOR=2", "TILED=YES", "BIGTIFF=IF_SAFER"};
+  if (nb >= 3) opts.push_back("PHOTOMETRIC=RGB");
+  if (nb == 2 || nb == 4) opts.push_back("ALPHA=YES");
+  opts.push_back(nullptr);
+  const std::string partial = path + ".partial";
+  GDALDatasetUniquePtr ds(drv->Create(partial.c_str(), width, height, nb, type, const_cast<char**>(opts.data())));
+  if (!ds) return Error{path + ": cannot be created (" + QuietGdal::last() + ")"};
+  if (geotransform) {
+    double gt[6];
+    for (int k = 0; k < 6; ++k) gt[k] = (*geotransform)[static_cast<std::size_t>(k)];
+    ds->SetGeoTransform(gt);
+  }
+  if (srs) ds->SetSpatialRef(srs.get());
+  for (int b = 0; b < nb; ++b) {
+    GDALRasterBand* band = ds->GetRasterBand(b + 1);
+    if (nodata) band->SetNoDataValue(*nodata);
+    if (band->RasterIO(GF_Write, 0, 0, width, height, const_cast<T*>(bands[static_cast<std::size_t>(b)].data()), width,
+                       height, type, 0, 0, nullptr) != CE_None)
+      return Error{path + ": band " + std::to_string(b + 1) + " cannot be written (" + QuietGdal::last() + ")"};
+  }
+  if (auto r = closeDataset(ds, path); !r) return r;
+  std::error_code ec;
+  std::filesystem::rename(partial, path, ec);
+  if (ec) return Error{path + ": cannot rename " + partial + " to it: " + ec.message()};
+  return {};
+}
+
+}  // namespace
+
+Result<void> writeImageTiff(const std::string& path, int width, int height,
+                            const std::vector<std::vector<std::uint8_t>>& bands,
+                            const std::optional<std::array<double, 6>>& geotransform, const std::string& crs,
+                            std::optional<double> nodata) {
+  return writeImage(path, width, height, bands, geotransform, crs, nodata, GDT_Byte);
+}
+
+Result<void> writeImageTiff(const std::string& path, int width, int height,
+                            const std::vector<std::vector<std::uint16_t>>& bands,
+                            const std::optional<std::array<double, 6>>& geotransform, const std::string& crs,
+                            std::optional<double> nodata) {
+  return writeImage(path, width, height, bands, geotransform, crs, nodata, GDT_UInt16);
+}
+
+std::int64_t gdalCacheBytes() { return GDALGetCacheUsed64(); }
 
 std::string gdalVersion() { return GDALVersionInfo("RELEASE_NAME"); }
 

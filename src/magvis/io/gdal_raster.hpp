@@ -28,6 +28,7 @@ struct RasterBand {
   std::string description;       ///< GDAL's band description (MAMMAL's F, STD, ...); may be empty
   std::optional<double> nodata;  ///< the band's no-data value, if it has one
   std::string type;              ///< GDAL's data type name (Byte, Float32, ...)
+  std::string color;  ///< GDAL's colour interpretation (Gray, Red, Green, Blue, Alpha, Palette, Undefined, ...)
 };
 
 struct RasterInfo {
@@ -35,11 +36,18 @@ struct RasterInfo {
   int width = 0, height = 0;
   std::array<double, 6> geotransform{0, 1, 0, 0, 0, 1};
   bool has_geotransform = false;
-  std::string crs_wkt;   ///< WKT2 of the CRS; empty when the file has none
-  std::string crs_name;  ///< e.g. "WGS 84 / UTM zone 15N"
+  std::string crs_wkt;        ///< WKT2 of the CRS; empty when the file has none
+  std::string crs_name;       ///< e.g. "WGS 84 / UTM zone 15N"
   std::string crs_authority;  ///< e.g. "EPSG:32615"; empty when unknown
   bool geographic = false, projected = false;
   double semi_major_m = 0.0, inv_flattening = 0.0;  ///< of the CRS's ellipsoid
+  /// Geographic WGS 84 (the datum, not only the ellipsoid) in degrees with
+  /// the Greenwich meridian: x = longitude, y = latitude.
+  bool wgs84_lonlat = false;
+  /// A UTM zone (1..60) of WGS 84 in metres (EPSG:326zz / 327zz or the same
+  /// CRS spelled otherwise), else 0; utm_north: the northern hemisphere.
+  int utm_zone = 0;
+  bool utm_north = true;
   std::vector<RasterBand> bands;
   /// The geotransform is north-up (no rotation terms).
   bool northUp() const { return geotransform[2] == 0.0 && geotransform[4] == 0.0; }
@@ -65,6 +73,9 @@ class GdalRaster {
   /// The same window resampled by GDAL to out_w×out_h bytes (values outside
   /// 0..255 are clipped by GDAL); out_w = w, out_h = h reads it as it is.
   Result<std::vector<std::uint8_t>> readBytes(int band, int x0, int y0, int w, int h, int out_w, int out_h) const;
+  /// Releases the blocks GDAL's block cache holds for this dataset (they are
+  /// read again from the file when asked for).
+  void dropCache() const;
 
  private:
   struct Impl;
@@ -77,6 +88,7 @@ class GdalRaster {
 /// OGRSpatialReference::SetFromUserInput takes: WKT, "EPSG:32615", PROJ
 /// strings) and WGS-84 longitude/latitude in degrees, axis order x = easting or
 /// longitude, y = northing or latitude.
+/// Not thread-safe: one object is used by one thread at a time.
 class CrsTransform {
  public:
   static Result<CrsTransform> create(const std::string& crs, const std::string& where);
@@ -87,6 +99,9 @@ class CrsTransform {
   void toLonLat(std::vector<double>& x, std::vector<double>& y, std::vector<int>& ok) const;
   /// In place, lon/lat [deg] → CRS.
   void fromLonLat(std::vector<double>& x, std::vector<double>& y, std::vector<int>& ok) const;
+  /// One point in place (no allocation); false where it cannot be transformed.
+  bool toLonLat(double& x, double& y) const;
+  bool fromLonLat(double& x, double& y) const;
 
  private:
   struct Impl;
@@ -110,6 +125,23 @@ Result<void> writeRaster(const std::string& path, const std::string& driver, int
                          const std::array<double, 6>& geotransform, const std::string& crs,
                          const std::vector<GeoTiffBand>& bands,
                          const std::vector<std::pair<std::string, std::string>>& metadata = {});
+
+/// Writes an 8-bit (Byte) or 16-bit (UInt16) GeoTIFF, e.g. an orthophoto:
+/// one band grey, two grey and alpha, three RGB, four RGB and alpha; every
+/// band width·height values, row-major, file order. Deflate-compressed and
+/// tiled (256 × 256). Without `geotransform` and with `crs` empty the file
+/// has no georeference; `nodata`: every band's no-data value.
+Result<void> writeImageTiff(const std::string& path, int width, int height,
+                            const std::vector<std::vector<std::uint8_t>>& bands,
+                            const std::optional<std::array<double, 6>>& geotransform, const std::string& crs,
+                            std::optional<double> nodata = std::nullopt);
+Result<void> writeImageTiff(const std::string& path, int width, int height,
+                            const std::vector<std::vector<std::uint16_t>>& bands,
+                            const std::optional<std::array<double, 6>>& geotransform, const std::string& crs,
+                            std::optional<double> nodata = std::nullopt);
+
+/// Bytes held by GDAL's block cache now, over every open dataset.
+std::int64_t gdalCacheBytes();
 
 /// GDAL's version string (what `magvis map info` and --version report).
 std::string gdalVersion();
