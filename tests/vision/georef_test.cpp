@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "magvis/core/constants.hpp"
 
@@ -76,6 +78,33 @@ TEST(GeoReference, WorldFileInUtm) {
   EXPECT_NEAR(geo::llaToNed(geo::Lla{la2, lo2, 0.0}, geo::Lla{la, lo, 0.0}).head<2>().norm(), 1000.0, 1.0);
   EXPECT_NEAR(g->gsdAt(0.0, 0.0), 0.5, 5e-4);
   EXPECT_FALSE(GeoReference::worldUtm({0.5, 0.0, 0.0, -0.5, 0.0, 0.0}, 61, true));
+}
+
+TEST(GeoReference, WorldFileInAnyCrsThroughProj) {
+  // Web Mercator (EPSG:3857), 0.3 m pixels near 39° N, slightly rotated:
+  // PROJ against the spherical formulas on the WGS 84 semi-major axis.
+  const std::array<double, 6> wf{0.3, 0.01, 0.02, -0.3, -10630000.0, 4720000.0};
+  auto g = GeoReference::worldCrs(wf, "EPSG:3857");
+  ASSERT_TRUE(g) << g.error().message;
+  EXPECT_EQ(g->kind(), GeoKind::kCrs);
+  EXPECT_EQ(g->crs, "EPSG:3857");
+  const double R = 6378137.0;
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{{0, 0}, {1000.5, -30.25}, {-4000, 9000}}) {
+    double la = 0.0, lo = 0.0;
+    g->toLatLon(x, y, la, lo);
+    const double X = wf[0] * x + wf[2] * y + wf[4], Y = wf[1] * x + wf[3] * y + wf[5];
+    EXPECT_NEAR(lo / kDeg, X / R / kDeg, 1e-9);
+    EXPECT_NEAR(la / kDeg, std::atan(std::sinh(Y / R)) / kDeg, 1e-9);
+    const Vec2 p = g->toPixel(la, lo);
+    EXPECT_NEAR(p.x(), x, 1e-6);
+    EXPECT_NEAR(p.y(), y, 1e-6);
+  }
+  // Copies share the transformation; outside the CRS's domain: NaN, not a throw.
+  const GeoReference copy = *g;
+  const Vec2 beyond = copy.toPixel(91.0 * kDeg, 0.0);
+  EXPECT_TRUE(std::isnan(beyond.x()) && std::isnan(beyond.y()));
+  EXPECT_FALSE(GeoReference::worldCrs(wf, "EPSG:999999"));
+  EXPECT_FALSE(GeoReference::worldCrs({1.0, 2.0, 2.0, 4.0, 0.0, 0.0}, "EPSG:3857"));  // singular
 }
 
 TEST(GeoReference, FlatAndDemHeights) {

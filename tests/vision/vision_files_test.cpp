@@ -127,6 +127,35 @@ TEST(LandmarkFile, SiftDatabaseRoundTrips) {
   fs::remove(p);
 }
 
+TEST(LandmarkFile, CrsGeoreferenceRoundTrips) {
+  // A world file in Web Mercator metres (kCrs), the CRS as WKT.
+  LandmarkDatabase db = sampleDb(true);
+  const char* wkt =
+      "PROJCS[\"WGS 84 / Pseudo-Mercator\",GEOGCS[\"WGS 84\",DATUM[\"WGS_1984\",SPHEROID[\"WGS 84\",6378137,"
+      "298.257223563]],PRIMEM[\"Greenwich\",0],UNIT[\"degree\",0.0174532925199433]],PROJECTION[\"Mercator_1SP\"],"
+      "PARAMETER[\"central_meridian\",0],PARAMETER[\"scale_factor\",1],PARAMETER[\"false_easting\",0],"
+      "PARAMETER[\"false_northing\",0],UNIT[\"metre\",1],EXTENSION[\"PROJ4\",\"+proj=merc +a=6378137 +b=6378137 "
+      "+lat_ts=0 +lon_0=0 +x_0=0 +y_0=0 +k=1 +units=m +nadgrids=@null +wktext +no_defs\"],AUTHORITY[\"EPSG\",\"3857\"]]";
+  auto g = vision::GeoReference::worldCrs({0.6, 0.0, 0.0, -0.6, -10630000.3, 4719999.7}, wkt);
+  ASSERT_TRUE(g) << g.error().message;
+  db.georef = *g;
+  db.georef.terrain_h_m = 212.5;
+  const std::string p = tmp("crs.h5");
+  ASSERT_TRUE(writeLandmarks(p, db));
+  auto back = readLandmarks(p);
+  ASSERT_TRUE(back) << back.error().message;
+  expectSame(db, *back);
+  EXPECT_EQ(back->georef.crs, wkt);
+  EXPECT_EQ(back->georef.wf, db.georef.wf);
+  db.georef.crs = "not a CRS";  // a file from elsewhere
+  ASSERT_TRUE(writeLandmarks(p, db));
+  auto bad = readLandmarks(p);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("the CRS 'not a CRS' is not one GDAL knows"), std::string::npos)
+      << bad.error().message;
+  fs::remove(p);
+}
+
 TEST(LandmarkFile, RefusesOtherFilesNamingThem) {
   const std::string p = tmp("other.h5");
   {

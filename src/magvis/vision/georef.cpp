@@ -4,13 +4,24 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <mutex>
 #include <sstream>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/io/gdal_raster.hpp"
 
 namespace magvis::vision {
 
 namespace c = magvis::constants;
+
+// GDAL's coordinate transformations may not be used by two threads at once;
+// a GeoReference is used from several (the fix worker, lazily built tiles).
+struct GeoReference::CrsLink {
+  explicit CrsLink(io::CrsTransform t) : transform(std::move(t)) {}
+  mutable std::mutex m;
+  io::CrsTransform transform;
+};
 
 GeoReference GeoReference::local(const geo::Lla& origin, double gsd_m) {
   GeoReference g;
@@ -56,6 +67,18 @@ Result<GeoReference> GeoReference::worldUtm(const std::array<double, 6>& wf, int
   return g;
 }
 
+Result<GeoReference> GeoReference::worldCrs(const std::array<double, 6>& wf, const std::string& crs) {
+  GeoReference g;
+  g.kind_ = GeoKind::kCrs;
+  g.wf = wf;
+  g.crs = crs;
+  if (auto r = invert(wf, g.inv_); !r) return r.error();
+  auto t = io::CrsTransform::create(crs, "georeference");
+  if (!t) return t.error();
+  g.crs_link_ = std::make_shared<const CrsLink>(std::move(*t));
+  return g;
+}
+
 void GeoReference::toLatLon(double x, double y, double& lat_rad, double& lon_rad) const {
   switch (kind_) {
     case GeoKind::kLocal:
@@ -78,6 +101,19 @@ void GeoReference::toLatLon(double x, double y, double& lat_rad, double& lon_rad
       lon_rad = lon * c::kDegToRad;
       return;
     }
+    case GeoKind::kCrs: {
+      double X = wf[0] * x + wf[2] * y + wf[4];
+      double Y = wf[1] * x + wf[3] * y + wf[5];
+      bool ok = false;
+      {
+        std::lock_guard<std::mutex> lock(crs_link_->m);
+        ok = crs_link_->transform.toLonLat(X, Y);
+      }
+      if (!ok) X = Y = std::numeric_limits<double>::quiet_NaN();
+      lat_rad = Y * c::kDegToRad;
+      lon_rad = X * c::kDegToRad;
+      return;
+    }
   }
 }
 
@@ -98,6 +134,17 @@ Vec2 GeoReference::toPixel(double lat_rad, double lon_rad) const {
       GeographicLib::UTMUPS::Forward(lat_rad * c::kRadToDeg, lon_rad * c::kRadToDeg, zone, northp, X, Y, gamma, k,
                                      utm_zone);
       if (northp != utm_north) Y += northp ? -10000000.0 : 10000000.0;  // keep the file's false northing
+      break;
+    }
+    case GeoKind::kCrs: {
+      X = lon_rad * c::kRadToDeg;
+      Y = lat_rad * c::kRadToDeg;
+      bool ok = false;
+      {
+        std::lock_guard<std::mutex> lock(crs_link_->m);
+        ok = crs_link_->transform.fromLonLat(X, Y);
+      }
+      if (!ok) return Vec2(std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN());
       break;
     }
   }

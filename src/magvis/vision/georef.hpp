@@ -11,9 +11,15 @@
 //    lat = D x + E y + F.
 //  - kWorldUtm: the same world file in metres of a UTM zone (easting,
 //    northing), converted with GeographicLib's UTMUPS.
+//  - kCrs: the same world file in the coordinates of any other CRS GDAL
+//    knows (Web Mercator, a national grid, a geographic CRS on another
+//    datum), converted to and from WGS-84 latitude and longitude by GDAL/PROJ
+//    (io::CrsTransform). The CRS is kept as WKT (`crs`). GeoTIFF orthophotos
+//    get it for the CRSs the two kinds above do not cover (vision/gdal_imagery.hpp).
 // Heights come from the terrain model (flat at terrain_h_m above the
 // ellipsoid by default, or a DEM grid in the same pixel grid).
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,7 +29,7 @@
 
 namespace magvis::vision {
 
-enum class GeoKind { kLocal, kWorldLonLat, kWorldUtm };
+enum class GeoKind { kLocal, kWorldLonLat, kWorldUtm, kCrs };
 
 class GeoReference {
  public:
@@ -34,11 +40,17 @@ class GeoReference {
   static Result<GeoReference> worldLonLat(const std::array<double, 6>& wf);
   /// A world file's six numbers in metres of UTM `zone` (1..60), north or south.
   static Result<GeoReference> worldUtm(const std::array<double, 6>& wf, int zone, bool north);
+  /// A world file's six numbers in the coordinates (x = easting or longitude,
+  /// y = northing or latitude) of `crs`: WKT, "EPSG:3857", or any definition
+  /// GDAL takes. Errors: GDAL does not know the CRS, or PROJ has no
+  /// transformation between it and WGS 84.
+  static Result<GeoReference> worldCrs(const std::array<double, 6>& wf, const std::string& crs);
 
   GeoKind kind() const { return kind_; }
-  /// Pixel (x, y) -> latitude, longitude [rad].
+  /// Pixel (x, y) -> latitude, longitude [rad]. kCrs: NaN where PROJ cannot
+  /// transform the point (outside the CRS's domain).
   void toLatLon(double x, double y, double& lat_rad, double& lon_rad) const;
-  /// Latitude, longitude [rad] -> pixel (x, y).
+  /// Latitude, longitude [rad] -> pixel (x, y); kCrs: NaN as above.
   Vec2 toPixel(double lat_rad, double lon_rad) const;
   /// Mean ground sample distance [m/pixel] near pixel (x, y).
   double gsdAt(double x, double y) const;
@@ -57,8 +69,11 @@ class GeoReference {
   std::array<double, 6> wf{};  ///< A, D, B, E, C, F
   int utm_zone = 0;
   bool utm_north = true;
+  std::string crs;  ///< kCrs: the CRS as GDAL exports it (WKT2), or as given to worldCrs
 
  private:
+  struct CrsLink;  // the GDAL/PROJ transformation behind a mutex, shared by copies
+  std::shared_ptr<const CrsLink> crs_link_;
   GeoKind kind_ = GeoKind::kLocal;
   double m_per_rad_lat_ = 0.0, m_per_rad_lon_ = 0.0;
   double inv_[4] = {0, 0, 0, 0};  ///< inverse of the 2×2 part of a world file

@@ -20,6 +20,7 @@ const char* kindName(vision::GeoKind k) {
     case vision::GeoKind::kLocal: return "local";
     case vision::GeoKind::kWorldLonLat: return "world_lonlat";
     case vision::GeoKind::kWorldUtm: return "world_utm";
+    case vision::GeoKind::kCrs: return "world_crs";
   }
   return "?";
 }
@@ -40,6 +41,8 @@ Result<void> writeGeoref(H5File& f, const std::string& g, const vision::GeoRefer
   if (auto e = f.write(g + "/world_file", vec({r.wf.begin(), r.wf.end()})); !e) return e;
   if (auto e = f.write(g + "/utm_zone", scalar(r.utm_zone)); !e) return e;
   if (auto e = f.write(g + "/utm_north", scalar(r.utm_north ? 1.0 : 0.0)); !e) return e;
+  if (r.kind() == vision::GeoKind::kCrs)
+    if (auto e = f.writeString(g + "/crs", r.crs); !e) return e;
   if (auto e = f.write(g + "/terrain_h_m", scalar(r.terrain_h_m)); !e) return e;
   if (!r.dem_h_m.empty()) {
     H5Array d;
@@ -67,7 +70,7 @@ Result<vision::GeoReference> readGeoref(const H5File& f, const std::string& g) {
       return Error{f.path() + ": '" + g + "/origin_lat_deg' or 'origin_lon_deg' out of range (" + std::to_string(*lat) +
                    ", " + std::to_string(*lon) + ")"};
     r = vision::GeoReference::local(geo::Lla{*lat * c::kDegToRad, *lon * c::kDegToRad, 0.0}, *gsd);
-  } else if (*kind == "world_lonlat" || *kind == "world_utm") {
+  } else if (*kind == "world_lonlat" || *kind == "world_utm" || *kind == "world_crs") {
     auto wf = f.read(g + "/world_file");
     if (!wf) return wf.error();
     if (wf->size() != 6)
@@ -77,6 +80,10 @@ Result<vision::GeoReference> readGeoref(const H5File& f, const std::string& g) {
     Result<vision::GeoReference> made = Error{""};
     if (*kind == "world_lonlat") {
       made = vision::GeoReference::worldLonLat(w);
+    } else if (*kind == "world_crs") {
+      auto crs = f.readString(g + "/crs");
+      if (!crs) return crs.error();
+      made = vision::GeoReference::worldCrs(w, *crs);
     } else {
       auto zone = num("utm_zone"), north = num("utm_north");
       if (!zone) return zone.error();
@@ -86,7 +93,8 @@ Result<vision::GeoReference> readGeoref(const H5File& f, const std::string& g) {
     if (!made) return Error{f.path() + ": '" + g + "': " + made.error().message};
     r = *made;
   } else {
-    return Error{f.path() + ": dataset '" + g + "/kind' = '" + *kind + "' (expected local, world_lonlat or world_utm)"};
+    return Error{f.path() + ": dataset '" + g + "/kind' = '" + *kind +
+                 "' (expected local, world_lonlat, world_utm or world_crs)"};
   }
   auto th = num("terrain_h_m");
   if (!th) return th.error();
