@@ -291,6 +291,8 @@ magvis_test(session_compensation_tools_test SOURCES session/compensation_tools_t
 magvis_test(vision_camera_test SOURCES vision/camera_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_georef_test SOURCES vision/georef_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_reference_test SOURCES vision/reference_test.cpp DEPS magvis::vision PREFIX vision.)
+magvis_test(vision_gdal_imagery_test SOURCES vision/gdal_imagery_test.cpp DEPS magvis::vision magvis_test_support
+  PREFIX vision.)
 magvis_test(vision_landmarks_test SOURCES vision/landmarks_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_fix_estimator_test SOURCES vision/fix_estimator_test.cpp DEPS magvis::vision PREFIX vision. LABELS integration)
 magvis_test(vision_fix_worker_test SOURCES vision/fix_worker_test.cpp DEPS magvis::vision PREFIX vision. LABELS integration)

@@ -192,7 +192,7 @@ TEST(ReferenceH5, RoundTripsPixelsAndGeoreference) {
   ASSERT_TRUE(writeReferenceH5(p, img, g));
   auto back = readReference(p, 16);
   ASSERT_TRUE(back) << back.error().message;
-  EXPECT_EQ((*back)->image().px, img.px);
+  EXPECT_EQ((*back)->region(0, 0, 37, 53).px, img.px);
   EXPECT_EQ((*back)->grid().tile_px, 16);
   EXPECT_EQ((*back)->grid().tileRows(), 3);
   EXPECT_EQ((*back)->grid().tileCols(), 4);

@@ -24,8 +24,9 @@ struct TileGrid {
   bool contains(int tr, int tc) const { return tr >= 0 && tc >= 0 && tr < tileRows() && tc < tileCols(); }
 };
 
-/// A source of reference pixels: a file held in memory, or a procedural
-/// generator (sim). Implementations are thread-safe for const use.
+/// A source of reference pixels: a file held in memory, a file read window
+/// by window (GdalImagery), or a procedural generator (sim).
+/// Implementations are thread-safe for const use.
 class ReferenceImagery {
  public:
   virtual ~ReferenceImagery() = default;
@@ -34,6 +35,12 @@ class ReferenceImagery {
   /// Pixels of rows [r0, r0 + rows) and columns [c0, c0 + cols) of the full
   /// image; pixels outside the image are 0 (and counted as no data).
   virtual GrayImage region(int r0, int c0, int rows, int cols) const = 0;
+  /// The first error met while reading (a damaged block of a file; its
+  /// pixels were returned as 0), if any.
+  virtual Result<void> status() const { return {}; }
+  /// What the pixels and the georeference come from, for reports ("" when
+  /// there is nothing to say).
+  virtual std::string describe() const { return {}; }
 };
 
 /// A whole image held in memory (a file read by readReferenceImage or io).

@@ -1,9 +1,12 @@
 #include "magvis/vision/vision_files.hpp"
 
+#include <cctype>
 #include <cmath>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/io/gdal_raster.hpp"
 #include "magvis/io/h5.hpp"
+#include "magvis/vision/gdal_imagery.hpp"
 
 namespace magvis::vision {
 
@@ -305,16 +308,57 @@ Result<void> writeReferenceH5(const std::string& path, const vision::GrayImage& 
   return writeGeoref(*f, "/reference", g);
 }
 
-Result<std::unique_ptr<vision::InMemoryImagery>> readReference(const std::string& path, int tile_px, int utm_zone,
-                                                               bool utm_north, double terrain_h_m) {
+namespace {
+
+bool endsWithNoCase(const std::string& s, const std::string& e) {
+  if (s.size() < e.size()) return false;
+  for (std::size_t i = 0; i < e.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(s[s.size() - e.size() + i])) != e[i]) return false;
+  return true;
+}
+
+// A TIFF with its own georeference, read window by window; nullptr (and no
+// error) when the file has none, for the world file to give it.
+Result<std::unique_ptr<vision::ReferenceImagery>> readGeoTiff(const std::string& path, int tile_px, int utm_zone,
+                                                              bool utm_north, double terrain_h_m) {
+  auto raster = io::GdalRaster::open(path);
+  if (!raster || !raster->info().has_geotransform || raster->info().crs_wkt.empty())
+    return std::unique_ptr<vision::ReferenceImagery>();
+  const io::RasterInfo info = raster->info();
+  vision::GdalImageryOptions o;
+  o.tile_px = tile_px;
+  auto im = vision::GdalImagery::fromRaster(std::move(*raster), o);
+  if (!im) return im.error();
+  if (utm_zone > 0 && (info.utm_zone != utm_zone || info.utm_north != utm_north))
+    return Error{path + ": UTM zone " + std::to_string(utm_zone) + (utm_north ? " north" : " south") +
+                 " was given (--utm-zone, --south: for world files), but the GeoTIFF is georeferenced in " +
+                 (info.crs_name.empty() ? std::string("another CRS") : info.crs_name) +
+                 (info.crs_authority.empty() ? "" : " (" + info.crs_authority + ")") +
+                 "; leave the zone out to use the file's own CRS"};
+  (*im)->setTerrainHeight(terrain_h_m);
+  return std::unique_ptr<vision::ReferenceImagery>(std::move(*im));
+}
+
+}  // namespace
+
+Result<std::unique_ptr<vision::ReferenceImagery>> readReference(const std::string& path, int tile_px, int utm_zone,
+                                                                bool utm_north, double terrain_h_m) {
   const bool h5 = path.size() > 3 && (path.substr(path.size() - 3) == ".h5" || path.substr(path.size() - 5) == ".hdf5");
   if (!h5) {
+    const bool tiff = endsWithNoCase(path, ".tif") || endsWithNoCase(path, ".tiff");
+    if (tiff) {
+      auto g = readGeoTiff(path, tile_px, utm_zone, utm_north, terrain_h_m);
+      if (!g) return g.error();
+      if (*g) return std::move(*g);
+    }
     auto r = vision::readReferenceImage(path, utm_zone, utm_north, tile_px);
+    if (!r && tiff) return Error{r.error().message + "; nor does the TIFF carry a georeference of its own (GeoTIFF)"};
     if (!r) return r.error();
     auto g = (*r)->georef();
     g.terrain_h_m = terrain_h_m;
     vision::GrayImage img = (*r)->image();
-    return std::make_unique<vision::InMemoryImagery>(std::move(img), g, tile_px);
+    return std::unique_ptr<vision::ReferenceImagery>(
+        std::make_unique<vision::InMemoryImagery>(std::move(img), g, tile_px));
   }
   auto f = H5File::open(path, H5File::Mode::kRead);
   if (!f) return f.error();
@@ -331,7 +375,8 @@ Result<std::unique_ptr<vision::InMemoryImagery>> readReference(const std::string
   img.rows = static_cast<int>(px->dims[0]);
   img.cols = static_cast<int>(px->dims[1]);
   img.px = std::move(px->data);
-  return std::make_unique<vision::InMemoryImagery>(std::move(img), *g, tile_px);
+  return std::unique_ptr<vision::ReferenceImagery>(
+      std::make_unique<vision::InMemoryImagery>(std::move(img), *g, tile_px));
 }
 
 }  // namespace magvis::vision

@@ -27,11 +27,15 @@ Result<LandmarkDatabase> readLandmarks(const std::string& path);
 /// magvis's reference image: /image (uint8 rows × cols) with a local (north-up)
 /// georeference, or a world-file one, and the terrain height.
 Result<void> writeReferenceH5(const std::string& path, const vision::GrayImage& image, const vision::GeoReference& g);
-/// Any reference image: .h5 through readReferenceH5's layout, anything else
-/// (PNG, JPEG, TIFF with a world file) through vision::readReferenceImage.
-/// `terrain_h_m` sets the flat terrain height of images without one.
-Result<std::unique_ptr<vision::InMemoryImagery>> readReference(const std::string& path, int tile_px = 512,
-                                                               int utm_zone = 0, bool utm_north = true,
-                                                               double terrain_h_m = 0.0);
+/// Any reference image: .h5 through readReferenceH5's layout; a .tif/.tiff
+/// that carries its own georeference (GeoTIFF: a geotransform and a CRS)
+/// through vision::GdalImagery, read window by window; anything else (PNG,
+/// JPEG, TIFF with a world file) through vision::readReferenceImage, in
+/// memory. `utm_zone` (> 0) and `utm_north` are for world files: given with a
+/// GeoTIFF, they must agree with its CRS. `terrain_h_m` sets the flat terrain
+/// height of images without one.
+Result<std::unique_ptr<vision::ReferenceImagery>> readReference(const std::string& path, int tile_px = 512,
+                                                                int utm_zone = 0, bool utm_north = true,
+                                                                double terrain_h_m = 0.0);
 
 }  // namespace magvis::vision
