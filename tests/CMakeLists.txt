@@ -284,6 +284,9 @@ target_compile_definitions(session_monte_carlo_slow_test PRIVATE MAGVIS_SOURCE_D
 magvis_test(session_vision_tools_test SOURCES session/vision_tools_test.cpp DEPS magvis::session magvis::config
   PREFIX session. LABELS integration)
 target_compile_definitions(session_vision_tools_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# build-db on GeoTIFF orthophotos: a UTM GeoTIFF builds the database of the PNG with its world file.
+magvis_test(session_vision_geotiff_test SOURCES session/vision_geotiff_test.cpp DEPS magvis::session magvis_test_support
+  PREFIX session.)
 magvis_test(session_compensation_tools_test SOURCES session/compensation_tools_test.cpp DEPS magvis::session magvis_test_support
   PREFIX session.)
 

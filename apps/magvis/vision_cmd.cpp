@@ -97,16 +97,18 @@ void addVision(CLI::App& app) {
   auto b = std::make_shared<session::BuildDbRequest>();
   CLI::App* bc = v->add_subcommand(
       "build-db", "Detect and describe landmarks in a georeferenced reference image, tile by tile, and write the\n"
-                  "landmark database (HDF5; docs/file-formats.md). The image is PNG, JPEG or TIFF with its world\n"
-                  "file beside it (.pgw/.jgw/.tfw or .wld; degrees of longitude/latitude, or UTM with --utm-zone),\n"
-                  "or magvis's HDF5 reference image.");
+                  "landmark database (HDF5; docs/file-formats.md). The image is a GeoTIFF orthophoto (8-bit grey\n"
+                  "or RGB, in any CRS GDAL knows: WGS 84 longitude/latitude, UTM, Web Mercator, ...; read window by\n"
+                  "window, never whole), PNG, JPEG or TIFF with its world file beside it (.pgw/.jgw/.tfw or .wld;\n"
+                  "degrees of longitude/latitude, or UTM with --utm-zone), or magvis's HDF5 reference image.");
   bc->add_option("REF", b->reference, "Reference image")->required();
   bc->add_option("-o,--out", b->out, "Landmark database to write (.h5)")->required();
   bc->add_option("--detector", b->detector, "orb (default), akaze or sift");
   bc->add_option("--tile-px", b->tile_px, "Tile size [pixels] (default 512)")->check(CLI::Range(64, 8192));
   bc->add_option("--tile-features", b->tile_features, "Landmarks kept per tile (default 3000)")
       ->check(CLI::Range(10, 100000));
-  bc->add_option("--utm-zone", b->utm_zone, "The world file is in metres of this UTM zone (1..60)")
+  bc->add_option("--utm-zone", b->utm_zone,
+                 "The world file is in metres of this UTM zone (1..60); a GeoTIFF's own CRS needs none")
       ->check(CLI::Range(1, 60));
   bc->add_flag("--south", b->south, "With --utm-zone: the southern hemisphere");
   bc->add_option("--terrain-height", b->terrain_h_m, "Flat terrain height above the ellipsoid [m] (default 0)");

@@ -89,8 +89,10 @@ Result<BuildDbReport> buildLandmarkDb(const BuildDbRequest& a) {
       db.tiles.push_back(std::move(t));
     }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (auto st = (*ref)->status(); !st) return st.error();  // a window that could not be read: no database
   if (auto w = vision::writeLandmarks(a.out, db); !w) return w.error();
   r.reference = a.reference;
+  r.source = (*ref)->describe();
   r.out = a.out;
   r.grid = g;
   r.gsd_m = db.georef.gsdAt(0.5 * g.cols_px, 0.5 * g.rows_px);
@@ -102,6 +104,7 @@ Result<BuildDbReport> buildLandmarkDb(const BuildDbRequest& a) {
 std::string text(const BuildDbReport& r) {
   const vision::TileGrid& g = r.grid;
   return format("reference   %s: %d x %d pixels, %.3f m/pixel\n", r.reference.c_str(), g.cols_px, g.rows_px, r.gsd_m) +
+         (r.source.empty() ? std::string() : format("            %s\n", r.source.c_str())) +
          format("tiles       %d x %d of %d pixels (%zu without landmarks)\n", g.tileRows(), g.tileCols(), g.tile_px,
                 r.empty_tiles) +
          format("landmarks   %zu (%s), %.1f per tile\n", r.landmarks, vision::toString(r.detector),

@@ -24,17 +24,18 @@ Result<std::vector<double>> parseNumbers(const std::string& option, const std::s
 // ---- build-db / info ---------------------------------------------------------
 
 struct BuildDbRequest {
-  std::string reference;  ///< georeferenced image (PNG/JPEG/TIFF + world file, or magvis HDF5)
+  std::string reference;  ///< georeferenced image (GeoTIFF, PNG/JPEG/TIFF + world file, or magvis HDF5)
   std::string out;        ///< landmark database to write (.h5)
   std::string detector = "orb";
   int tile_px = 512, tile_features = 3000;
-  int utm_zone = 0;    ///< the world file is in metres of this UTM zone (0: degrees)
+  int utm_zone = 0;    ///< the world file is in metres of this UTM zone (0: degrees; a GeoTIFF: its own CRS)
   bool south = false;  ///< with utm_zone: the southern hemisphere
   double terrain_h_m = 0.0;
 };
 
 struct BuildDbReport {
   std::string reference, out;
+  std::string source;  ///< the reference's format, CRS and bands, when it says (a GeoTIFF)
   vision::TileGrid grid;
   double gsd_m = 0.0;  ///< at the image centre [m/pixel]
   vision::DetectorKind detector = vision::DetectorKind::kOrb;
