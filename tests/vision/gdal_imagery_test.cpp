@@ -191,8 +191,8 @@ TEST_F(GdalImageryTest, GeoreferenceOfEachKindOfCrs) {
   EXPECT_EQ((*p)->georef().kind(), GeoKind::kWorldUtm);
   EXPECT_EQ((*p)->georef().utm_zone, 33);
   // UTM on another datum (ETRS89) goes through PROJ.
-  ASSERT_TRUE(io::writeImageTiff(path("e.tif"), 50, 40, {px}, std::array<double, 6>{400000.0, 0.5, 0.0, 5800000.0, 0.0, -0.5},
-                                 "EPSG:25832"));
+  ASSERT_TRUE(io::writeImageTiff(path("e.tif"), 50, 40, {px},
+                                 std::array<double, 6>{400000.0, 0.5, 0.0, 5800000.0, 0.0, -0.5}, "EPSG:25832"));
   auto e = GdalImagery::open(path("e.tif"));
   ASSERT_TRUE(e) << e.error().message;
   EXPECT_EQ((*e)->georef().kind(), GeoKind::kCrs);
@@ -293,7 +293,7 @@ bool resetPeakRss() {
 }
 
 TEST_F(GdalImageryTest, WindowReadsOfALargeImageNeverHoldItWhole) {
-  // 8000 × 8000 grey pixels (64 MB; ~0.2 MB deflated), read as build-db
+  // 8000 × 8000 grey pixels (64 MB; ~0.5 MB deflated), read as build-db
   // reads it: 512-pixel tiles with a 32-pixel border, row by row.
   GDALSetCacheMax64(256LL << 20);  // room for the whole image, unless released
   const int n = 8000;
@@ -376,7 +376,7 @@ TEST_F(GdalImageryTest, Refusals) {
   EXPECT_NE(z.error().message.find("UTM zone 33 north was given"), std::string::npos) << z.error().message;
   EXPECT_NE(z.error().message.find("WGS 84 / UTM zone 15N (EPSG:32615)"), std::string::npos) << z.error().message;
   EXPECT_FALSE(readReference(path("u15.tif"), 512, 15, false));  // the hemisphere too
-  EXPECT_TRUE(readReference(path("u15.tif"), 512, 15, true));     // agreeing: fine
+  EXPECT_TRUE(readReference(path("u15.tif"), 512, 15, true));    // agreeing: fine
   // Two bands: grey and alpha.
   ASSERT_TRUE(io::writeImageTiff(path("two.tif"), 30, 20, {px, px}, kLonLatGt, "EPSG:4326"));
   auto two = GdalImagery::open(path("two.tif"));

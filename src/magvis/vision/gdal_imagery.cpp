@@ -13,8 +13,8 @@ Result<GeoReference> georeferenceOf(const io::RasterInfo& info) {
   if (info.crs_wkt.empty()) return Error{info.path + ": a geotransform but no CRS (the file is not georeferenced)"};
   const auto& gt = info.geotransform;
   // GDAL: the outer corner of the top-left pixel; a world file: its centre.
-  const std::array<double, 6> wf{gt[1], gt[4], gt[2], gt[5], gt[0] + 0.5 * gt[1] + 0.5 * gt[2],
-                                 gt[3] + 0.5 * gt[4] + 0.5 * gt[5]};
+  const std::array<double, 6> wf{
+      gt[1], gt[4], gt[2], gt[5], gt[0] + 0.5 * gt[1] + 0.5 * gt[2], gt[3] + 0.5 * gt[4] + 0.5 * gt[5]};
   Result<GeoReference> g = Error{""};
   if (info.wgs84_lonlat) {
     g = GeoReference::worldLonLat(wf);
@@ -66,7 +66,8 @@ Result<Bands> chooseBands(const io::RasterInfo& info) {
   }
   for (int b : {s.grey, s.red, s.green, s.blue, s.alpha})
     if (b > 0 && info.bands[static_cast<std::size_t>(b - 1)].type != "Byte")
-      return Error{info.path + ": band " + std::to_string(b) + " is " + info.bands[static_cast<std::size_t>(b - 1)].type +
+      return Error{info.path + ": band " + std::to_string(b) + " is " +
+                   info.bands[static_cast<std::size_t>(b - 1)].type +
                    "; reference orthophotos must be 8-bit (Byte): convert it, choosing the range, with e.g. "
                    "gdal_translate -ot Byte -scale MIN MAX 1 255 IN OUT"};
   return s;
@@ -99,9 +100,7 @@ Result<std::unique_ptr<GdalImagery>> GdalImagery::fromRaster(io::GdalRaster rast
   return im;
 }
 
-std::string GdalImagery::layout() const {
-  return std::string(grey_ ? "grey" : "RGB") + (alpha_ ? " + alpha" : "");
-}
+std::string GdalImagery::layout() const { return std::string(grey_ ? "grey" : "RGB") + (alpha_ ? " + alpha" : ""); }
 
 std::string GdalImagery::describe() const {
   const io::RasterInfo& in = info();
