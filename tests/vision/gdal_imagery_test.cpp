@@ -293,6 +293,9 @@ bool resetPeakRss() {
 }
 
 TEST_F(GdalImageryTest, WindowReadsOfALargeImageNeverHoldItWhole) {
+#ifdef __SANITIZE_ADDRESS__
+  GTEST_SKIP() << "the resident size means nothing under AddressSanitizer (freed memory is held in quarantine)";
+#endif
   // 8000 × 8000 grey pixels (64 MB; ~0.5 MB deflated), read as build-db
   // reads it: 512-pixel tiles with a 32-pixel border, row by row.
   GDALSetCacheMax64(256LL << 20);  // room for the whole image, unless released
