@@ -295,6 +295,9 @@ target_compile_definitions(session_monte_carlo_slow_test PRIVATE MAGVIS_SOURCE_D
 magvis_test(session_vision_tools_test SOURCES session/vision_tools_test.cpp DEPS magvis::session magvis::config
   PREFIX session. LABELS integration)
 target_compile_definitions(session_vision_tools_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# build-db on GeoTIFF orthophotos: a UTM GeoTIFF builds the database of the PNG with its world file.
+magvis_test(session_vision_geotiff_test SOURCES session/vision_geotiff_test.cpp DEPS magvis::session magvis_test_support
+  PREFIX session.)
 magvis_test(session_compensation_tools_test SOURCES session/compensation_tools_test.cpp DEPS magvis::session magvis_test_support
   PREFIX session.)
 
@@ -302,6 +305,8 @@ magvis_test(session_compensation_tools_test SOURCES session/compensation_tools_t
 magvis_test(vision_camera_test SOURCES vision/camera_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_georef_test SOURCES vision/georef_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_reference_test SOURCES vision/reference_test.cpp DEPS magvis::vision PREFIX vision.)
+magvis_test(vision_gdal_imagery_test SOURCES vision/gdal_imagery_test.cpp DEPS magvis::vision magvis_test_support
+  PREFIX vision.)
 magvis_test(vision_landmarks_test SOURCES vision/landmarks_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_fix_estimator_test SOURCES vision/fix_estimator_test.cpp DEPS magvis::vision PREFIX vision. LABELS integration)
 magvis_test(vision_fix_worker_test SOURCES vision/fix_worker_test.cpp DEPS magvis::vision PREFIX vision. LABELS integration)

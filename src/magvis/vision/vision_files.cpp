@@ -1,9 +1,12 @@
 #include "magvis/vision/vision_files.hpp"
 
+#include <cctype>
 #include <cmath>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/io/gdal_raster.hpp"
 #include "magvis/io/h5.hpp"
+#include "magvis/vision/gdal_imagery.hpp"
 
 namespace magvis::vision {
 
@@ -20,6 +23,7 @@ const char* kindName(vision::GeoKind k) {
     case vision::GeoKind::kLocal: return "local";
     case vision::GeoKind::kWorldLonLat: return "world_lonlat";
     case vision::GeoKind::kWorldUtm: return "world_utm";
+    case vision::GeoKind::kCrs: return "world_crs";
   }
   return "?";
 }
@@ -40,6 +44,8 @@ Result<void> writeGeoref(H5File& f, const std::string& g, const vision::GeoRefer
   if (auto e = f.write(g + "/world_file", vec({r.wf.begin(), r.wf.end()})); !e) return e;
   if (auto e = f.write(g + "/utm_zone", scalar(r.utm_zone)); !e) return e;
   if (auto e = f.write(g + "/utm_north", scalar(r.utm_north ? 1.0 : 0.0)); !e) return e;
+  if (r.kind() == vision::GeoKind::kCrs)
+    if (auto e = f.writeString(g + "/crs", r.crs); !e) return e;
   if (auto e = f.write(g + "/terrain_h_m", scalar(r.terrain_h_m)); !e) return e;
   if (!r.dem_h_m.empty()) {
     H5Array d;
@@ -67,7 +73,7 @@ Result<vision::GeoReference> readGeoref(const H5File& f, const std::string& g) {
       return Error{f.path() + ": '" + g + "/origin_lat_deg' or 'origin_lon_deg' out of range (" + std::to_string(*lat) +
                    ", " + std::to_string(*lon) + ")"};
     r = vision::GeoReference::local(geo::Lla{*lat * c::kDegToRad, *lon * c::kDegToRad, 0.0}, *gsd);
-  } else if (*kind == "world_lonlat" || *kind == "world_utm") {
+  } else if (*kind == "world_lonlat" || *kind == "world_utm" || *kind == "world_crs") {
     auto wf = f.read(g + "/world_file");
     if (!wf) return wf.error();
     if (wf->size() != 6)
@@ -77,6 +83,10 @@ Result<vision::GeoReference> readGeoref(const H5File& f, const std::string& g) {
     Result<vision::GeoReference> made = Error{""};
     if (*kind == "world_lonlat") {
       made = vision::GeoReference::worldLonLat(w);
+    } else if (*kind == "world_crs") {
+      auto crs = f.readString(g + "/crs");
+      if (!crs) return crs.error();
+      made = vision::GeoReference::worldCrs(w, *crs);
     } else {
       auto zone = num("utm_zone"), north = num("utm_north");
       if (!zone) return zone.error();
@@ -86,7 +96,8 @@ Result<vision::GeoReference> readGeoref(const H5File& f, const std::string& g) {
     if (!made) return Error{f.path() + ": '" + g + "': " + made.error().message};
     r = *made;
   } else {
-    return Error{f.path() + ": dataset '" + g + "/kind' = '" + *kind + "' (expected local, world_lonlat or world_utm)"};
+    return Error{f.path() + ": dataset '" + g + "/kind' = '" + *kind +
+                 "' (expected local, world_lonlat, world_utm or world_crs)"};
   }
   auto th = num("terrain_h_m");
   if (!th) return th.error();
@@ -297,16 +308,57 @@ Result<void> writeReferenceH5(const std::string& path, const vision::GrayImage& 
   return writeGeoref(*f, "/reference", g);
 }
 
-Result<std::unique_ptr<vision::InMemoryImagery>> readReference(const std::string& path, int tile_px, int utm_zone,
-                                                               bool utm_north, double terrain_h_m) {
+namespace {
+
+bool endsWithNoCase(const std::string& s, const std::string& e) {
+  if (s.size() < e.size()) return false;
+  for (std::size_t i = 0; i < e.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(s[s.size() - e.size() + i])) != e[i]) return false;
+  return true;
+}
+
+// A TIFF with its own georeference, read window by window; nullptr (and no
+// error) when the file has none, for the world file to give it.
+Result<std::unique_ptr<vision::ReferenceImagery>> readGeoTiff(const std::string& path, int tile_px, int utm_zone,
+                                                              bool utm_north, double terrain_h_m) {
+  auto raster = io::GdalRaster::open(path);
+  if (!raster || !raster->info().has_geotransform || raster->info().crs_wkt.empty())
+    return std::unique_ptr<vision::ReferenceImagery>();
+  const io::RasterInfo info = raster->info();
+  vision::GdalImageryOptions o;
+  o.tile_px = tile_px;
+  auto im = vision::GdalImagery::fromRaster(std::move(*raster), o);
+  if (!im) return im.error();
+  if (utm_zone > 0 && (info.utm_zone != utm_zone || info.utm_north != utm_north))
+    return Error{path + ": UTM zone " + std::to_string(utm_zone) + (utm_north ? " north" : " south") +
+                 " was given (--utm-zone, --south: for world files), but the GeoTIFF is georeferenced in " +
+                 (info.crs_name.empty() ? std::string("another CRS") : info.crs_name) +
+                 (info.crs_authority.empty() ? "" : " (" + info.crs_authority + ")") +
+                 "; leave the zone out to use the file's own CRS"};
+  (*im)->setTerrainHeight(terrain_h_m);
+  return std::unique_ptr<vision::ReferenceImagery>(std::move(*im));
+}
+
+}  // namespace
+
+Result<std::unique_ptr<vision::ReferenceImagery>> readReference(const std::string& path, int tile_px, int utm_zone,
+                                                                bool utm_north, double terrain_h_m) {
   const bool h5 = path.size() > 3 && (path.substr(path.size() - 3) == ".h5" || path.substr(path.size() - 5) == ".hdf5");
   if (!h5) {
+    const bool tiff = endsWithNoCase(path, ".tif") || endsWithNoCase(path, ".tiff");
+    if (tiff) {
+      auto g = readGeoTiff(path, tile_px, utm_zone, utm_north, terrain_h_m);
+      if (!g) return g.error();
+      if (*g) return std::move(*g);
+    }
     auto r = vision::readReferenceImage(path, utm_zone, utm_north, tile_px);
+    if (!r && tiff) return Error{r.error().message + "; nor does the TIFF carry a georeference of its own (GeoTIFF)"};
     if (!r) return r.error();
     auto g = (*r)->georef();
     g.terrain_h_m = terrain_h_m;
     vision::GrayImage img = (*r)->image();
-    return std::make_unique<vision::InMemoryImagery>(std::move(img), g, tile_px);
+    return std::unique_ptr<vision::ReferenceImagery>(
+        std::make_unique<vision::InMemoryImagery>(std::move(img), g, tile_px));
   }
   auto f = H5File::open(path, H5File::Mode::kRead);
   if (!f) return f.error();
@@ -323,7 +375,8 @@ Result<std::unique_ptr<vision::InMemoryImagery>> readReference(const std::string
   img.rows = static_cast<int>(px->dims[0]);
   img.cols = static_cast<int>(px->dims[1]);
   img.px = std::move(px->data);
-  return std::make_unique<vision::InMemoryImagery>(std::move(img), *g, tile_px);
+  return std::unique_ptr<vision::ReferenceImagery>(
+      std::make_unique<vision::InMemoryImagery>(std::move(img), *g, tile_px));
 }
 
 }  // namespace magvis::vision
