@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/geo/wgs84.hpp"
@@ -77,13 +78,25 @@ Result<Map> Map::create(MapGrid g, const std::string& source) {
     }
   }
   Map m(std::move(g));
-  m.computeSplineCoefficients();
   for (int i = 0; i < m.g_.ny; ++i) {
     const double lat = m.g_.lat0_rad + i * m.g_.dlat_rad;
     m.inv_m_per_rad_lat_.push_back(1.0 / geo::metresPerRadianLat(lat, m.g_.alt_m));
     m.inv_m_per_rad_lon_.push_back(1.0 / geo::metresPerRadianLon(lat, m.g_.alt_m));
   }
   return m;
+}
+
+struct Map::Spline {
+  std::once_flag once;
+  std::vector<double> coef;
+};
+
+Map::Map(MapGrid g) : g_(std::move(g)), spline_(std::make_shared<Spline>()) {}
+
+const std::vector<double>& Map::splineCoefficients() const {
+  Spline& s = *spline_;
+  std::call_once(s.once, [&] { s.coef = computeSplineCoefficients(g_); });
+  return s.coef;
 }
 
 bool Map::cellValid(int i, int j) const {
@@ -137,12 +150,15 @@ MapSummary Map::summary() const {
   return s;
 }
 
-void Map::computeSplineCoefficients() {
-  const int nx = g_.nx, ny = g_.ny, W = nx + 2;
-  coef_.assign(static_cast<std::size_t>((ny + 2) * W), 0.0);
-  auto C = [&](int i, int j) -> double& { return coef_[static_cast<std::size_t>((i + 1) * W + (j + 1))]; };
+std::vector<double> Map::computeSplineCoefficients(const MapGrid& g) {
+  const int nx = g.nx, ny = g.ny, W = nx + 2;
+  std::vector<double> coef(static_cast<std::size_t>((ny + 2) * W), 0.0);
+  auto C = [&](int i, int j) -> double& { return coef[static_cast<std::size_t>((i + 1) * W + (j + 1))]; };
   for (int i = 0; i < ny; ++i)
-    for (int j = 0; j < nx; ++j) C(i, j) = std::isfinite(value(i, j)) ? value(i, j) : 0.0;
+    for (int j = 0; j < nx; ++j) {
+      const double v = g.values_nT[static_cast<std::size_t>(i * nx + j)];
+      C(i, j) = std::isfinite(v) ? v : 0.0;
+    }
   std::vector<double> work;
   for (int i = 0; i < ny; ++i) naturalSplineLine(&C(i, 0), nx, 1, work);
   for (int j = 0; j < nx; ++j) naturalSplineLine(&C(0, j), ny, W, work);
@@ -155,6 +171,7 @@ void Map::computeSplineCoefficients() {
     C(-1, j) = 2.0 * C(0, j) - C(1, j);
     C(ny, j) = 2.0 * C(ny - 1, j) - C(ny - 2, j);
   }
+  return coef;
 }
 
 MapSample Map::at(double lat, double lon, Interpolation method) const {
@@ -190,8 +207,9 @@ MapSample Map::at(double lat, double lon, Interpolation method) const {
     bsplineBasis(ty, wy, dwy);
     bsplineBasis(tx, wx, dwx);
     const int W = g_.nx + 2;
+    const std::vector<double>& coef = splineCoefficients();
     for (int r = 0; r < 4; ++r) {
-      const double* row = &coef_[static_cast<std::size_t>((i + r) * W + j)];  // ghost offset: (i-1)+1
+      const double* row = &coef[static_cast<std::size_t>((i + r) * W + j)];  // ghost offset: (i-1)+1
       double sx = 0.0, dsx = 0.0;
       for (int q = 0; q < 4; ++q) {
         sx += wx[q] * row[q];

@@ -18,6 +18,7 @@
 //    Defined over the whole map (the natural end condition supplies the ghost
 //    coefficients at the edges).
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -61,8 +62,10 @@ struct MapSummary {
 class Map {
  public:
   /// Checks the grid (positive spacing, sizes, mask size, no NaN in valid
-  /// cells) and precomputes the spline coefficients. `source` names the origin
-  /// (a file) in error messages.
+  /// cells). `source` names the origin (a file) in error messages. The spline
+  /// coefficients are computed by the first bicubic query (once, thread-safe;
+  /// copies of a map share them), so maps that are only read, summarized or
+  /// continued never pay for them.
   static Result<Map> create(MapGrid grid, const std::string& source = "map");
 
   /// Value and gradient at (lat, lon). valid = false off the map, within the
@@ -81,10 +84,12 @@ class Map {
   double dyMetres() const;
 
  private:
-  explicit Map(MapGrid g) : g_(std::move(g)) {}
-  void computeSplineCoefficients();
+  struct Spline;  // (ny+2)·(nx+2) B-spline coefficients with one ghost ring, made on first use
+  explicit Map(MapGrid g);
+  const std::vector<double>& splineCoefficients() const;
+  static std::vector<double> computeSplineCoefficients(const MapGrid& g);
   MapGrid g_;
-  std::vector<double> coef_;  // (ny+2)·(nx+2) B-spline coefficients with one ghost ring
+  std::shared_ptr<Spline> spline_;  // shared by copies (the grid is immutable)
   // 1/(metres per radian) of latitude and longitude at each row's latitude,
   // interpolated linearly inside a cell: relative error ≈ dlat²(1 + 2 tan²L)/8,
   // below 1e-7 for 1 km cells up to 70° latitude (saves two trig calls a query).
