@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
+#include <vector>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/geo/wgs84.hpp"
@@ -92,6 +94,39 @@ TEST(Map, NaturalEndCondition) {
   const double second_edge = (at(0.0) - 2 * at(h) + at(2 * h)) / (h * h);
   EXPECT_NEAR(second_edge, 0.0, 0.05);
   EXPECT_NEAR(at(30.5), 0.5 * 30.5 * 30.5, 1e-6);
+}
+
+// The spline coefficients are made by the first bicubic query: queries racing
+// from several threads on a fresh map (and on copies made before the first
+// query, which share them) give the values of a serial query on another map.
+TEST(Map, LazySplineIsThreadSafeAndSharedByCopies) {
+  auto f = [](double i, double j) { return 20.0 * std::sin(0.21 * i + 0.1) * std::cos(0.17 * j) + 0.5 * i; };
+  const auto serial = Map::create(gridOf(64, 48, f));
+  const auto fresh = Map::create(gridOf(64, 48, f));
+  ASSERT_TRUE(serial && fresh);
+  const Map copy = *fresh;
+  auto point = [](int k) {
+    return std::pair<double, double>{0.7 + (1.3 + 0.37 * k) * 1e-4, -1.6 + (2.1 + 0.29 * k) * 1.5e-4};
+  };
+  constexpr int kPoints = 100, kThreads = 4;
+  std::vector<double> expect(kPoints);
+  for (int k = 0; k < kPoints; ++k) {
+    const auto [lat, lon] = point(k);
+    expect[static_cast<std::size_t>(k)] = serial->at(lat, lon, Interpolation::kBicubic).value_nT;
+  }
+  std::vector<std::vector<double>> got(kThreads, std::vector<double>(kPoints));
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t)
+    threads.emplace_back([&, t] {
+      const Map& m = t % 2 == 0 ? *fresh : copy;
+      for (int k = 0; k < kPoints; ++k) {
+        const auto [lat, lon] = point(k);
+        got[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)] = m.at(lat, lon, Interpolation::kBicubic)
+                                                                            .value_nT;
+      }
+    });
+  for (auto& th : threads) th.join();
+  for (int t = 0; t < kThreads; ++t) EXPECT_EQ(got[static_cast<std::size_t>(t)], expect) << "thread " << t;
 }
 
 TEST(Map, OffMapNanAndMaskAreInvalidNotErrors) {
