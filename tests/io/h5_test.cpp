@@ -47,6 +47,31 @@ TEST_F(H5Test, WriteThenReadRoundTripsShapeAndValues) {
   EXPECT_DOUBLE_EQ(*s, 42.25);
 }
 
+// write/readInto from and to caller memory, shape without reading.
+TEST_F(H5Test, CallerMemoryWriteReadIntoAndShape) {
+  const std::vector<double> v = {1.5, -2.0, 3.25, 4.0, 5.0, 6.5};
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->write("g/grid", {2, 3}, v.data()));
+    ASSERT_TRUE(f->write("ints", H5Array{{3}, {1, 2, 3}}));
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  auto shape = f->shape("g/grid");
+  ASSERT_TRUE(shape) << shape.error().message;
+  EXPECT_EQ(*shape, (std::vector<std::size_t>{2, 3}));
+  std::vector<double> back(6, 0.0);
+  ASSERT_TRUE(f->readInto("g/grid", back.data(), back.size()));
+  EXPECT_EQ(back, v);
+  auto wrong = f->readInto("g/grid", back.data(), 5);
+  ASSERT_FALSE(wrong);
+  EXPECT_NE(wrong.error().message.find("dataset 'g/grid' has 6 values, expected 5"), std::string::npos)
+      << wrong.error().message;
+  EXPECT_FALSE(f->readInto("missing", back.data(), 6));
+  EXPECT_FALSE(f->shape("missing"));
+}
+
 TEST_F(H5Test, StringsAndAttributesRoundTrip) {
   {
     auto f = H5File::open(path_, H5File::Mode::kTruncate);

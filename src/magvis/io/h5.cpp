@@ -165,6 +165,39 @@ Result<H5Array> H5File::read(const std::string& dataset) const {
   return a;
 }
 
+Result<std::vector<std::size_t>> H5File::shape(const std::string& dataset) const {
+  const std::string where = path_ + ": dataset '" + dataset + "'";
+  if (!has(dataset)) return Error{where + " not found"};
+  Handle d(H5Dopen2(static_cast<hid_t>(id_), dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.valid()) return Error{where + " cannot be opened"};
+  Handle s(H5Dget_space(d.get()), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(s.get());
+  if (rank < 0) return Error{where + ": cannot read its shape"};
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
+  return std::vector<std::size_t>(dims.begin(), dims.end());
+}
+
+Result<void> H5File::readInto(const std::string& dataset, double* out, std::size_t count) const {
+  const std::string where = path_ + ": dataset '" + dataset + "'";
+  if (!has(dataset)) return Error{where + " not found"};
+  Handle d(H5Dopen2(static_cast<hid_t>(id_), dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.valid()) return Error{where + " cannot be opened"};
+  Handle t(H5Dget_type(d.get()), H5Tclose);
+  const H5T_class_t cls = H5Tget_class(t.get());
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) return Error{where + " is not numeric"};
+  Handle s(H5Dget_space(d.get()), H5Sclose);
+  const hssize_t n = H5Sget_simple_extent_npoints(s.get());
+  if (n < 0) return Error{where + ": cannot read its shape"};
+  if (static_cast<std::size_t>(n) != count) {
+    return Error{where + " has " + std::to_string(n) + " values, expected " + std::to_string(count)};
+  }
+  if (count > 0 && H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
+    return Error{where + ": read failed"};
+  }
+  return {};
+}
+
 Result<double> H5File::readScalar(const std::string& dataset) const {
   auto a = read(dataset);
   if (!a) return a.error();
@@ -308,6 +341,13 @@ Result<void> createAndWrite(hid_t file, const std::string& where, const std::str
 Result<void> H5File::write(const std::string& dataset, const H5Array& a) {
   return createAndWrite(static_cast<hid_t>(id_), path_ + ": dataset '" + dataset + "'", dataset, a.dims, a.data.size(),
                         H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, a.data.data(), false);
+}
+
+Result<void> H5File::write(const std::string& dataset, const std::vector<std::size_t>& dims, const double* data) {
+  std::size_t count = 1;
+  for (std::size_t n : dims) count *= n;
+  return createAndWrite(static_cast<hid_t>(id_), path_ + ": dataset '" + dataset + "'", dataset, dims, count,
+                        H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, data, false);
 }
 
 Result<void> H5File::writeBytes(const std::string& dataset, const H5Bytes& a) {

@@ -51,6 +51,12 @@ class H5File {
   /// Reads a numeric dataset (converted to double by HDF5). The error names the
   /// file and dataset.
   Result<H5Array> read(const std::string& dataset) const;
+  /// The dimensions of a dataset (empty for a scalar), without reading it.
+  Result<std::vector<std::size_t>> shape(const std::string& dataset) const;
+  /// Reads a numeric dataset of exactly `count` values (converted to double by
+  /// HDF5) into caller memory, e.g. straight into the buffer that works on it.
+  /// Another element count is an error naming both.
+  Result<void> readInto(const std::string& dataset, double* out, std::size_t count) const;
   /// Reads a 0-d (or one-element) dataset.
   Result<double> readScalar(const std::string& dataset) const;
   /// Reads a string dataset (fixed or variable length, scalar or first element).
@@ -59,6 +65,8 @@ class H5File {
   Result<std::string> readStringAttribute(const std::string& object, const std::string& name) const;
   /// Writes a double dataset, creating intermediate groups.
   Result<void> write(const std::string& dataset, const H5Array& array);
+  /// The same from caller memory: `data` holds the product of `dims` values, row-major.
+  Result<void> write(const std::string& dataset, const std::vector<std::size_t>& dims, const double* data);
   /// Writes a uint8 dataset (compressed with deflate when it has more than 4096 values).
   Result<void> writeBytes(const std::string& dataset, const H5Bytes& array);
   /// Reads an 8-bit unsigned integer dataset; any other type is an error naming it.

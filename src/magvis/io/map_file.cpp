@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/core/huge_pages.hpp"
 #include "magvis/io/h5.hpp"
 
 namespace magvis::io {
@@ -48,29 +49,39 @@ std::vector<double> degreesAxis(double origin_rad, double step_rad, int n) {
   return v;
 }
 
-// A map array in ny×nx row-major order, whatever its file orientation.
-Result<std::vector<double>> orientGrid(const H5File& f, const std::string& name, const H5Array& a, std::size_t ny,
-                                       std::size_t nx, bool julia_square) {
+// Whether a map array of HDF5 dims `dims` is stored transposed (Julia's nx×ny)
+// rather than ny×nx row-major; an error if it fits neither.
+Result<bool> transposedInFile(const H5File& f, const std::string& name, const std::vector<std::size_t>& dims,
+                              std::size_t ny, std::size_t nx, bool julia_square) {
   const std::string where = f.path() + ": dataset '" + name + "'";
-  if (a.dims.size() != 2) return Error{where + " has rank " + std::to_string(a.dims.size()) + ", expected 2"};
-  const bool row_major_fits = a.dims[0] == ny && a.dims[1] == nx;
-  const bool julia_fits = a.dims[0] == nx && a.dims[1] == ny;
-  if (row_major_fits && julia_fits) return julia_square ? transpose(a.data, nx, ny) : a.data;
-  if (row_major_fits) return a.data;
-  if (julia_fits) return transpose(a.data, nx, ny);
-  return Error{where + " has dims (" + std::to_string(a.dims[0]) + ", " + std::to_string(a.dims[1]) +
-               ") but 'yy' has " + std::to_string(ny) + " and 'xx' " + std::to_string(nx) + " values"};
+  if (dims.size() != 2) return Error{where + " has rank " + std::to_string(dims.size()) + ", expected 2"};
+  const bool row_major_fits = dims[0] == ny && dims[1] == nx;
+  const bool julia_fits = dims[0] == nx && dims[1] == ny;
+  if (row_major_fits && julia_fits) return julia_square;
+  if (row_major_fits) return false;
+  if (julia_fits) return true;
+  return Error{where + " has dims (" + std::to_string(dims[0]) + ", " + std::to_string(dims[1]) + ") but 'yy' has " +
+               std::to_string(ny) + " and 'xx' " + std::to_string(nx) + " values"};
+}
+
+// A map array in ny×nx row-major order, whatever its file orientation.
+Result<std::vector<double>> orientGrid(const H5File& f, const std::string& name, H5Array a, std::size_t ny,
+                                       std::size_t nx, bool julia_square) {
+  auto t = transposedInFile(f, name, a.dims, ny, nx, julia_square);
+  if (!t) return t.error();
+  return *t ? transpose(a.data, nx, ny) : std::move(a.data);
 }
 
 }  // namespace
 
-Result<mag::Map> readMapH5(const std::string& path) {
+Result<mag::MapGrid> readMapH5Into(const std::string& path, const MapValuesInto& into) {
   auto f = H5File::open(path);
   if (!f) return f.error();
-  auto xx = f->read("xx"), yy = f->read("yy"), map = f->read("map");
+  auto xx = f->read("xx"), yy = f->read("yy");
   if (!xx) return xx.error();
   if (!yy) return yy.error();
-  if (!map) return map.error();
+  auto map_dims = f->shape("map");
+  if (!map_dims) return map_dims.error();
   mag::MapGrid g;
   if (auto r = axisFromDegrees(xx->data, path + ": dataset 'xx'", &g.lon0_rad, &g.dlon_rad); !r) return r.error();
   if (auto r = axisFromDegrees(yy->data, path + ": dataset 'yy'", &g.lat0_rad, &g.dlat_rad); !r) return r.error();
@@ -78,9 +89,8 @@ Result<mag::Map> readMapH5(const std::string& path) {
   g.ny = static_cast<int>(yy->size());
   auto layout = f->readStringAttribute("map", "layout");
   const bool julia_square = !(layout && *layout == kRowMajorLayout);
-  auto values = orientGrid(*f, "map", *map, yy->size(), xx->size(), julia_square);
-  if (!values) return values.error();
-  g.values_nT = std::move(*values);
+  auto transposed = transposedInFile(*f, "map", *map_dims, yy->size(), xx->size(), julia_square);
+  if (!transposed) return transposed.error();
 
   auto alt = f->read("alt");
   if (!alt) return alt.error();
@@ -92,7 +102,7 @@ Result<mag::Map> readMapH5(const std::string& path) {
   if (f->has("mask")) {
     auto mask = f->read("mask");
     if (!mask) return mask.error();
-    auto m = orientGrid(*f, "mask", *mask, yy->size(), xx->size(), julia_square);
+    auto m = orientGrid(*f, "mask", std::move(*mask), yy->size(), xx->size(), julia_square);
     if (!m) return m.error();
     g.mask.reserve(m->size());
     for (double v : *m) g.mask.push_back(v != 0.0 ? 1 : 0);
@@ -101,15 +111,44 @@ Result<mag::Map> readMapH5(const std::string& path) {
     auto info = f->readString("info");
     if (info) g.info = *info;
   }
-  return mag::Map::create(std::move(g), path);
+
+  auto out = into(g);
+  if (!out) return out.error();
+  const std::size_t n = xx->size() * yy->size();
+  if (!*transposed) {
+    if (auto r = f->readInto("map", *out, n); !r) return r.error();
+    return g;
+  }
+  auto map = f->read("map");
+  if (!map) return map.error();
+  const std::vector<double> t = transpose(map->data, xx->size(), yy->size());
+  std::copy(t.begin(), t.end(), *out);
+  return g;
+}
+
+Result<mag::Map> readMapH5(const std::string& path) {
+  std::vector<double> values;
+  auto g = readMapH5Into(path, [&](const mag::MapGrid& h) -> Result<double*> {
+    const std::size_t n = static_cast<std::size_t>(h.ny) * static_cast<std::size_t>(h.nx);
+    values.reserve(n);
+    core::adviseHugePages(values.data(), n * sizeof(double));  // before resize first writes it
+    values.resize(n);
+    return values.data();
+  });
+  if (!g) return g.error();
+  g->values_nT = std::move(values);
+  return mag::Map::create(std::move(*g), path);
 }
 
 Result<void> writeMapH5(const std::string& path, const mag::Map& map) {
+  return writeMapH5(path, map.grid(), map.grid().values_nT.data());
+}
+
+Result<void> writeMapH5(const std::string& path, const mag::MapGrid& g, const double* values) {
   auto f = H5File::open(path, H5File::Mode::kTruncate);
   if (!f) return f.error();
-  const mag::MapGrid& g = map.grid();
   const auto ny = static_cast<std::size_t>(g.ny), nx = static_cast<std::size_t>(g.nx);
-  if (auto r = f->write("map", H5Array{{ny, nx}, g.values_nT}); !r) return r;
+  if (auto r = f->write("map", {ny, nx}, values); !r) return r;
   if (auto r = f->writeStringAttribute("map", "layout", kRowMajorLayout); !r) return r;
   if (auto r = f->write("xx", H5Array{{nx}, degreesAxis(g.lon0_rad, g.dlon_rad, g.nx)}); !r) return r;
   if (auto r = f->write("yy", H5Array{{ny}, degreesAxis(g.lat0_rad, g.dlat_rad, g.ny)}); !r) return r;
@@ -244,14 +283,24 @@ Result<void> writeMapCsv(const std::string& folder, const mag::Map& map) {
   return {};
 }
 
-Result<mag::Map> readMap(const std::string& path) {
-  if (std::filesystem::is_directory(path)) return readMapCsv(path);
-  // MATLAB v5 starts with its text header; v7.3 (version 0x0200) is HDF5.
+namespace {
+
+// MATLAB v5 starts with its text header; v7.3 (version 0x0200) is HDF5.
+bool isMatV5(const std::string& path) {
   char head[128] = {};
   std::ifstream f(path, std::ios::binary);
   f.read(head, sizeof head);
   const bool v73 = static_cast<unsigned char>(head[124]) == 0x00 && static_cast<unsigned char>(head[125]) == 0x02;
-  if (f.gcount() == sizeof head && std::string(head, 6) == "MATLAB" && !v73) return readMapMat(path);
+  return f.gcount() == sizeof head && std::string(head, 6) == "MATLAB" && !v73;
+}
+
+}  // namespace
+
+bool isHdf5MapFile(const std::string& path) { return !std::filesystem::is_directory(path) && !isMatV5(path); }
+
+Result<mag::Map> readMap(const std::string& path) {
+  if (std::filesystem::is_directory(path)) return readMapCsv(path);
+  if (isMatV5(path)) return readMapMat(path);
   return readMapH5(path);
 }
 
