@@ -40,6 +40,9 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# FFTW's threads (libfftw3_threads, part of Debian's libfftw3-dev; it has no
+# pkg-config file of its own): multithreaded continuation.
+find_library(MAGVIS_FFTW3_THREADS_LIBRARY fftw3_threads REQUIRED)
 # matio (MATLAB v5 .mat flight files; Debian libmatio-dev).
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 # LCM 1.3 (the net module only). Its pkg-config file requires glib-2.0 and

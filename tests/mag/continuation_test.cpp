@@ -132,6 +132,133 @@ TEST(Continuation, MapsWithMaskedCellsAreRefused) {
   EXPECT_NEAR(ok->value(3, 3), 1.0, 1e-12);  // a constant field stays constant
 }
 
+namespace {
+
+// A non-periodic test field on ny×nx: two point sources, a plane trend and a
+// short-wavelength ripple.
+std::vector<double> testField(int ny, int nx, double d) {
+  std::vector<double> v(static_cast<std::size_t>(ny) * static_cast<std::size_t>(nx));
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nx; ++j) {
+      const double x = j * d, y = i * d;
+      auto src = [&](double x0, double y0, double depth) {
+        const double r2 = (x - x0) * (x - x0) + (y - y0) * (y - y0);
+        return 1e9 * depth / std::pow(r2 + depth * depth, 1.5);
+      };
+      v[static_cast<std::size_t>(i) * static_cast<std::size_t>(nx) +
+        static_cast<std::size_t>(j)] = src(0.3 * nx * d, 0.4 * ny * d, 900.0) -
+                                       0.5 * src(0.8 * nx * d, 0.7 * ny * d, 600.0) + 0.02 * x - 0.01 * y +
+                                       3.0 * std::sin(0.9 * i + 0.4 * j);
+    }
+  return v;
+}
+
+// max |a - b| / max |b|
+double maxRelative(const double* a, const std::vector<double>& b) {
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    worst = std::max(worst, std::abs(a[k] - b[k]));
+    scale = std::max(scale, std::abs(b[k]));
+  }
+  return worst / scale;
+}
+
+}  // namespace
+
+// GIVEN grids of odd and even, unequal sizes, continued up (padded and
+//       periodic) and down (regularized)
+// WHEN the in-place ContinuationWorkspace runs with 1 and 2 threads
+// THEN it equals the reference continueGrid to 1e-9 of the grid's peak (it
+//      is round-off: the same padding, filter and normalization).
+TEST(ContinuationWorkspace, EqualsTheReferenceContinueGrid) {
+  struct Case {
+    int ny, nx;
+    double dx, dy, dz;
+    bool pad;
+    double alpha;
+  };
+  const Case cases[] = {
+      {97, 130, 100.0, 120.0, 500.0, true, 0.0},  // padded up: 189×240
+      {64, 81, 100.0, 100.0, 300.0, false, 0.0},  // periodic
+      {75, 60, 200.0, 200.0, -150.0, true, 4.0},  // regularized down
+      {128, 128, 50.0, 50.0, 0.0, true, 0.0},     // dz = 0: the identity
+      {33, 257, 100.0, 80.0, 1000.0, true, 0.0},  // wide, large padding
+  };
+  for (const Case& c : cases) {
+    const auto v = testField(c.ny, c.nx, c.dx);
+    ContinuationOptions o;
+    o.pad = c.pad;
+    o.alpha_m2 = c.alpha;
+    const auto ref = continueGrid(v, c.ny, c.nx, c.dx, c.dy, c.dz, o);
+    ASSERT_TRUE(ref) << ref.error().message;
+    for (int threads : {1, 2}) {
+      o.threads = threads;
+      auto w = ContinuationWorkspace::create(c.ny, c.nx, c.dx, c.dy, c.dz, o);
+      ASSERT_TRUE(w) << w.error().message;
+      EXPECT_EQ(w->threads(), threads);
+      const PaddedSize p = paddedSize(c.ny, c.nx, c.dx, c.dy, c.dz, o);
+      EXPECT_EQ(w->padded().ny, p.ny);
+      EXPECT_EQ(w->padded().nx, p.nx);
+      std::copy(v.begin(), v.end(), w->values());
+      ASSERT_TRUE(w->run());
+      const double rel = maxRelative(w->values(), *ref);
+      EXPECT_LT(rel, 1e-9) << c.ny << "x" << c.nx << " dz " << c.dz << " pad " << c.pad << " threads " << threads;
+      std::printf("%dx%d -> %dx%d dz %g, %d thread(s): max |fast - reference| = %.2g of the peak\n", c.ny, c.nx, p.ny,
+                  p.nx, c.dz, threads, rel);
+    }
+  }
+  const PaddedSize big = paddedSize(4096, 4096, 100.0, 100.0, 500.0);  // 50 cells a side
+  EXPECT_EQ(big.ny, 4200);
+  EXPECT_EQ(big.nx, 4200);
+}
+
+// continueMap (the workspace) equals continueGrid on the map's values at the
+// map's spacing; spacingMetres is Map::dxMetres/dyMetres.
+TEST(ContinuationWorkspace, ContinueMapEqualsTheReference) {
+  MapGrid g;
+  g.ny = 90;
+  g.nx = 110;
+  g.lat0_rad = 0.68;
+  g.lon0_rad = -1.66;
+  g.dlat_rad = 1.6e-5;
+  g.dlon_rad = 2.1e-5;
+  g.alt_m = 400.0;
+  g.values_nT = testField(g.ny, g.nx, 100.0);
+  auto m = Map::create(g);
+  ASSERT_TRUE(m) << m.error().message;
+  const GridSpacing s = spacingMetres(g);
+  EXPECT_EQ(s.dx_m, m->dxMetres());
+  EXPECT_EQ(s.dy_m, m->dyMetres());
+  const auto ref = continueGrid(g.values_nT, g.ny, g.nx, m->dxMetres(), m->dyMetres(), 250.0);
+  auto up = continueMap(*m, 250.0);
+  ASSERT_TRUE(ref && up);
+  EXPECT_DOUBLE_EQ(up->grid().alt_m, 650.0);
+  EXPECT_LT(maxRelative(up->grid().values_nT.data(), *ref), 1e-9);
+}
+
+TEST(ContinuationWorkspace, RefusesNonFiniteCellsAndBadRequests) {
+  auto w = ContinuationWorkspace::create(4, 5, 100.0, 100.0, 100.0);
+  ASSERT_TRUE(w);
+  for (std::size_t k = 0; k < w->size(); ++k) w->values()[k] = static_cast<double>(k);
+  w->values()[13] = std::nan("");
+  auto r = w->run();
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("row 2, column 3"), std::string::npos) << r.error().message;
+  EXPECT_EQ(w->values()[12], 12.0);  // left as loaded
+  EXPECT_EQ(w->values()[19], 19.0);
+  EXPECT_FALSE(ContinuationWorkspace::create(1, 5, 100.0, 100.0, 100.0));
+  EXPECT_FALSE(ContinuationWorkspace::create(4, 5, 0.0, 100.0, 100.0));
+  auto down = ContinuationWorkspace::create(4, 5, 100.0, 100.0, -100.0);
+  ASSERT_FALSE(down);
+  EXPECT_NE(down.error().message.find("alpha"), std::string::npos);
+  ContinuationOptions o;
+  o.pad_factor = -1.0;
+  EXPECT_FALSE(ContinuationWorkspace::create(4, 5, 100.0, 100.0, 100.0, o));
+  EXPECT_EQ(continuationThreads(100 * 100), 1);
+  EXPECT_GE(continuationThreads(4200 * 4200), 1);
+  EXPECT_LE(continuationThreads(4200 * 4200), 8);
+}
+
 // MagNav.jl map test vectors: unpadded upward continuation by dz = 100 m.
 TEST(ContinuationConformance, MagnavUnpaddedUpward) {
   MAGVIS_TEST_DATA(path, "magnavjl/map.h5");

@@ -2,12 +2,20 @@
 
 #include <fftw3.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
+#include <utility>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/core/huge_pages.hpp"
+#include "magvis/geo/wgs84.hpp"
 
 namespace magvis::mag {
 
@@ -32,6 +40,44 @@ namespace {
 struct FftwFree {
   void operator()(void* p) const { fftw_free(p); }
 };
+
+// FFTW's planner is not reentrant, and the thread count of new plans is a
+// global setting: every plan made here is made under this lock.
+std::mutex& plannerMutex() {
+  static std::mutex m;
+  return m;
+}
+
+// fftw_init_threads once; false if the threads library cannot start (plans
+// are then single-threaded). The planner is also made thread-safe for FFTW
+// users elsewhere in the program.
+bool fftwThreadsReady() {
+  static const bool ok = [] {
+    if (fftw_init_threads() == 0) return false;
+    fftw_make_planner_thread_safe();
+    return true;
+  }();
+  return ok;
+}
+
+// Runs f(begin, end) over [0, n) split into `threads` contiguous blocks, the
+// first on the calling thread.
+template <typename F>
+void parallelBlocks(int n, int threads, const F& f) {
+  threads = std::max(1, std::min(threads, n));
+  if (threads == 1) {
+    f(0, n);
+    return;
+  }
+  const int block = (n + threads - 1) / threads;
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) {
+    const int b = t * block, e = std::min(n, b + block);
+    if (b < e) pool.emplace_back([&f, b, e] { f(b, e); });
+  }
+  f(0, std::min(n, block));
+  for (auto& th : pool) th.join();
+}
 
 // Periodic linear-ramp expansion of an ny×nx grid into Ny×Nx: the original at
 // the top-left, the gap on each axis a straight line from the last sample back
@@ -64,8 +110,12 @@ void applyRadialFilter(std::vector<double>& v, int Ny, int Nx, double dx, double
   std::unique_ptr<double, FftwFree> buf(static_cast<double*>(fftw_malloc(sizeof(double) * nreal)));
   std::unique_ptr<fftw_complex, FftwFree> spec(static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * ncplx)));
   // Plans are made before the data is copied in (planning may overwrite the arrays).
-  fftw_plan fwd = fftw_plan_dft_r2c_2d(Ny, Nx, buf.get(), spec.get(), FFTW_ESTIMATE);
-  fftw_plan inv = fftw_plan_dft_c2r_2d(Ny, Nx, spec.get(), buf.get(), FFTW_ESTIMATE);
+  fftw_plan fwd = nullptr, inv = nullptr;
+  {
+    const std::lock_guard<std::mutex> lock(plannerMutex());
+    fwd = fftw_plan_dft_r2c_2d(Ny, Nx, buf.get(), spec.get(), FFTW_ESTIMATE);
+    inv = fftw_plan_dft_c2r_2d(Ny, Nx, spec.get(), buf.get(), FFTW_ESTIMATE);
+  }
   std::copy(v.begin(), v.end(), buf.get());
   fftw_execute(fwd);
   const std::vector<double> kx = angularFftFreq(Nx, dx), ky = angularFftFreq(Ny, dy);
@@ -99,17 +149,9 @@ Result<std::vector<double>> continueGrid(const std::vector<double>& values, int 
   for (double x : values)
     if (!std::isfinite(x)) return Error{"continuation: grid has non-finite values"};
 
-  int Ny = ny, Nx = nx;
-  std::vector<double> work;
-  if (o.pad) {
-    const int px = static_cast<int>(std::ceil(o.pad_factor * std::abs(dz) / dx));
-    const int py = static_cast<int>(std::ceil(o.pad_factor * std::abs(dz) / dy));
-    Nx = nextSevenSmooth(nx + 2 * px);
-    Ny = nextSevenSmooth(ny + 2 * py);
-    work = rampExpand(values, ny, nx, Ny, Nx);
-  } else {
-    work = values;
-  }
+  const PaddedSize padded = paddedSize(ny, nx, dx, dy, dz, o);
+  const int Ny = padded.ny, Nx = padded.nx;
+  std::vector<double> work = o.pad ? rampExpand(values, ny, nx, Ny, Nx) : values;
 
   applyRadialFilter(work, Ny, Nx, dx, dy, [&](double k) {
     const double e = std::exp(-k * dz);
@@ -124,19 +166,202 @@ Result<std::vector<double>> continueGrid(const std::vector<double>& values, int 
   return out;
 }
 
-Result<Map> continueMap(const Map& map, double dz, const ContinuationOptions& o) {
-  const MapGrid& g = map.grid();
-  for (std::size_t k = 0; k < g.values_nT.size(); ++k) {
-    if ((!g.mask.empty() && !g.mask[k]) || !std::isfinite(g.values_nT[k])) {
+PaddedSize paddedSize(int ny, int nx, double dx, double dy, double dz, const ContinuationOptions& o) {
+  if (!o.pad) return {ny, nx};
+  const int px = static_cast<int>(std::ceil(o.pad_factor * std::abs(dz) / dx));
+  const int py = static_cast<int>(std::ceil(o.pad_factor * std::abs(dz) / dy));
+  return {nextSevenSmooth(ny + 2 * py), nextSevenSmooth(nx + 2 * px)};
+}
+
+int continuationThreads(std::size_t fft_cells) {
+  if (fft_cells < std::size_t{512} * 512) return 1;
+  const unsigned hw = std::thread::hardware_concurrency();
+  return static_cast<int>(std::clamp(hw, 1u, 8u));
+}
+
+// ---------------------------------------------------------------------------
+// ContinuationWorkspace
+
+Result<ContinuationWorkspace> ContinuationWorkspace::create(int ny, int nx, double dx, double dy, double dz,
+                                                            const ContinuationOptions& o) {
+  if (ny < 2 || nx < 2) {
+    return Error{"continuation: grid of ny×nx = " + std::to_string(ny) + "×" + std::to_string(nx) +
+                 " is too small (at least 2×2)"};
+  }
+  if (!(dx > 0.0) || !(dy > 0.0)) return Error{"continuation: grid spacing must be positive"};
+  if (!std::isfinite(dz)) return Error{"continuation: dz is not finite"};
+  if (dz < 0.0 && !(o.alpha_m2 > 0.0)) {
+    return Error{"continuation: downward continuation (dz = " + std::to_string(dz) +
+                 " m) needs a Tikhonov regularization alpha > 0"};
+  }
+  if (o.pad && !(o.pad_factor >= 0.0 && o.pad_factor * std::abs(dz) / std::min(dx, dy) < 1e6)) {
+    return Error{"continuation: padding of pad_factor·|dz|/spacing = " +
+                 std::to_string(o.pad_factor * std::abs(dz) / std::min(dx, dy)) + " cells is out of range"};
+  }
+  ContinuationWorkspace w;
+  w.ny_ = ny;
+  w.nx_ = nx;
+  const PaddedSize p = paddedSize(ny, nx, dx, dy, dz, o);
+  w.Ny_ = p.ny;
+  w.Nx_ = p.nx;
+  w.dx_ = dx;
+  w.dy_ = dy;
+  w.dz_ = dz;
+  w.alpha_ = o.alpha_m2;
+  const std::size_t cells = static_cast<std::size_t>(w.Ny_) * static_cast<std::size_t>(w.Nx_);
+  w.threads_ = o.threads > 0 ? o.threads : continuationThreads(cells);
+  // Aligned for FFTW's SIMD; a large buffer to whole 2 MiB pages, with huge
+  // pages asked for before it is first written.
+  const std::size_t align = w.bufferBytes() >= core::kHugePageBytes ? core::kHugePageBytes : 64;
+  const std::size_t bytes = (w.bufferBytes() + align - 1) & ~(align - 1);
+  w.data_ = static_cast<double*>(std::aligned_alloc(align, bytes));
+  if (w.data_) core::adviseHugePages(w.data_, bytes);
+  if (!w.data_) {
+    return Error{"continuation: cannot allocate the " + std::to_string(w.bufferBytes() >> 20) + " MiB FFT buffer"};
+  }
+  auto* spec = reinterpret_cast<fftw_complex*>(w.data_);
+  {
+    const std::lock_guard<std::mutex> lock(plannerMutex());
+    const bool threaded = w.threads_ > 1 && fftwThreadsReady();
+    if (threaded) fftw_plan_with_nthreads(w.threads_);
+    w.fwd_ = fftw_plan_dft_r2c_2d(w.Ny_, w.Nx_, w.data_, spec, FFTW_ESTIMATE);
+    w.inv_ = fftw_plan_dft_c2r_2d(w.Ny_, w.Nx_, spec, w.data_, FFTW_ESTIMATE);
+    if (threaded) fftw_plan_with_nthreads(1);
+    if (!threaded) w.threads_ = 1;
+  }
+  if (!w.fwd_ || !w.inv_) return Error{"continuation: FFTW could not plan the transforms"};
+  return w;
+}
+
+ContinuationWorkspace::ContinuationWorkspace(ContinuationWorkspace&& o) noexcept { *this = std::move(o); }
+
+ContinuationWorkspace& ContinuationWorkspace::operator=(ContinuationWorkspace&& o) noexcept {
+  if (this != &o) {
+    release();
+    ny_ = o.ny_;
+    nx_ = o.nx_;
+    Ny_ = o.Ny_;
+    Nx_ = o.Nx_;
+    threads_ = o.threads_;
+    dx_ = o.dx_;
+    dy_ = o.dy_;
+    dz_ = o.dz_;
+    alpha_ = o.alpha_;
+    data_ = std::exchange(o.data_, nullptr);
+    fwd_ = std::exchange(o.fwd_, nullptr);
+    inv_ = std::exchange(o.inv_, nullptr);
+  }
+  return *this;
+}
+
+ContinuationWorkspace::~ContinuationWorkspace() { release(); }
+
+void ContinuationWorkspace::release() noexcept {
+  if (fwd_ || inv_) {
+    const std::lock_guard<std::mutex> lock(plannerMutex());  // fftw_destroy_plan is a planner call
+    if (fwd_) fftw_destroy_plan(fwd_);
+    if (inv_) fftw_destroy_plan(inv_);
+    fwd_ = inv_ = nullptr;
+  }
+  std::free(data_);
+  data_ = nullptr;
+}
+
+std::size_t ContinuationWorkspace::bufferBytes() const {
+  return sizeof(double) * static_cast<std::size_t>(Ny_) * 2 * static_cast<std::size_t>(Nx_ / 2 + 1);
+}
+
+Result<void> ContinuationWorkspace::run() {
+  if (!data_) return Error{"continuation: run on an empty (moved-from) workspace"};
+  const std::size_t ny = static_cast<std::size_t>(ny_), nx = static_cast<std::size_t>(nx_);
+  const std::size_t Nh = static_cast<std::size_t>(Nx_ / 2 + 1), S = 2 * Nh;  // row stride of the buffer
+  double* d = data_;
+  for (std::size_t k = 0; k < ny * nx; ++k) {
+    if (!std::isfinite(d[k])) {
+      return Error{"continuation: the grid has a non-finite value at row " + std::to_string(k / nx) + ", column " +
+                   std::to_string(k % nx) + "; fill it before continuing"};
+    }
+  }
+  // Rows to the buffer's stride, the last first (each row moves to or past
+  // where it was, so no row is overwritten before it has moved).
+  for (std::size_t i = ny - 1; i >= 1; --i) std::memmove(d + i * S, d + i * nx, nx * sizeof(double));
+  // The periodic linear ramp of rampExpand, the same arithmetic.
+  const int gx = Nx_ - nx_, gy = Ny_ - ny_;
+  if (gx > 0) {
+    for (std::size_t i = 0; i < ny; ++i) {
+      double* r = d + i * S;
+      const double a = r[nx - 1], b = r[0];
+      for (int q = 1; q <= gx; ++q) r[nx - 1 + static_cast<std::size_t>(q)] = a + (b - a) * q / (gx + 1);
+    }
+  }
+  const double* last = d + (ny - 1) * S;
+  for (int q = 1; q <= gy; ++q) {
+    double* r = d + (ny - 1 + static_cast<std::size_t>(q)) * S;
+    for (int j = 0; j < Nx_; ++j) r[j] = last[j] + (d[j] - last[j]) * q / (gy + 1);
+  }
+
+  fftw_execute(fwd_);
+  const std::vector<double> kx = angularFftFreq(Nx_, dx_), ky = angularFftFreq(Ny_, dy_);
+  std::vector<double> kx2(Nh);
+  for (std::size_t j = 0; j < Nh; ++j) kx2[j] = kx[j] * kx[j];
+  const double norm = 1.0 / (static_cast<double>(Ny_) * static_cast<double>(Nx_));
+  const double dz = dz_, alpha = alpha_;
+  auto* spec = reinterpret_cast<fftw_complex*>(d);
+  // Rows i and Ny - i have the same ky², so the same filter: made once, for
+  // i = 0 .. Ny/2, and applied to both.
+  const int half = Ny_ / 2 + 1;
+  parallelBlocks(half, threads_, [&](int i0, int i1) {
+    std::vector<double> h(Nh);
+    for (int i = i0; i < i1; ++i) {
+      const double ky2 = ky[static_cast<std::size_t>(i)] * ky[static_cast<std::size_t>(i)];
+      for (std::size_t j = 0; j < Nh; ++j) {
+        const double k = std::sqrt(kx2[j] + ky2);
+        const double e = std::exp(-k * dz);
+        h[j] = (dz >= 0.0 ? e : e / (1.0 + alpha * k * k * e)) * norm;
+      }
+      auto apply = [&](int r) {
+        fftw_complex* row = spec + static_cast<std::size_t>(r) * Nh;
+        for (std::size_t j = 0; j < Nh; ++j) {
+          row[j][0] *= h[j];
+          row[j][1] *= h[j];
+        }
+      };
+      apply(i);
+      if (i > 0 && Ny_ - i != i) apply(Ny_ - i);
+    }
+  });
+  fftw_execute(inv_);
+  // Back to ny·nx contiguous, the first row first.
+  for (std::size_t i = 1; i < ny; ++i) std::memmove(d + i * nx, d + i * S, nx * sizeof(double));
+  return {};
+}
+
+GridSpacing spacingMetres(const MapGrid& g) {
+  const double lat_c = g.lat0_rad + 0.5 * (g.ny - 1) * g.dlat_rad;
+  return {g.dlon_rad * geo::metresPerRadianLon(lat_c, g.alt_m), g.dlat_rad * geo::metresPerRadianLat(lat_c, g.alt_m)};
+}
+
+Result<void> checkContinuable(const MapGrid& g, const double* values) {
+  const std::size_t n = static_cast<std::size_t>(g.ny) * static_cast<std::size_t>(g.nx);
+  for (std::size_t k = 0; k < n; ++k) {
+    if ((!g.mask.empty() && !g.mask[k]) || !std::isfinite(values[k])) {
       return Error{"continuation: the map has masked or NaN cells (first at row " +
                    std::to_string(k / static_cast<std::size_t>(g.nx)) + ", column " +
                    std::to_string(k % static_cast<std::size_t>(g.nx)) + "); fill them before continuing"};
     }
   }
-  auto v = continueGrid(g.values_nT, g.ny, g.nx, map.dxMetres(), map.dyMetres(), dz, o);
-  if (!v) return v.error();
+  return {};
+}
+
+Result<Map> continueMap(const Map& map, double dz, const ContinuationOptions& o) {
+  const MapGrid& g = map.grid();
+  if (auto c = checkContinuable(g, g.values_nT.data()); !c) return c.error();
+  auto w = ContinuationWorkspace::create(g.ny, g.nx, map.dxMetres(), map.dyMetres(), dz, o);
+  if (!w) return w.error();
+  std::copy(g.values_nT.begin(), g.values_nT.end(), w->values());
+  if (auto r = w->run(); !r) return r.error();
   MapGrid out = g;
-  out.values_nT = std::move(*v);
+  std::copy(w->values(), w->values() + w->size(), out.values_nT.begin());
   out.alt_m = g.alt_m + dz;
   return Map::create(std::move(out), "continued map");
 }

@@ -8,13 +8,23 @@
 // numpy fftfreq convention kx = 2π fftfreq(nx, dx). Transforms by FFTW3
 // (real-to-complex and back).
 //
+// Two implementations of the same computation: continueGrid, the plain
+// reference (copies in and out, two FFT arrays, one thread), and
+// ContinuationWorkspace, the fast path behind continueMap and
+// `magvis map upward` (one FFT buffer transformed in place, FFTW threads, the
+// grid loaded into and read back from that buffer). They agree to round-off
+// (tests/mag/continuation_test.cpp).
+//
 // Grids are row-major ny×nx (rows along y/north, columns along x/east),
 // spacing dx, dy in metres.
+#include <cstddef>
 #include <functional>
 #include <vector>
 
 #include "magvis/core/result.hpp"
 #include "magvis/mag/map.hpp"
+
+struct fftw_plan_s;  // FFTW's plan (fftw3.h: typedef struct fftw_plan_s* fftw_plan)
 
 namespace magvis::mag {
 
@@ -25,17 +35,94 @@ struct ContinuationOptions {
   bool pad = true;           ///< pad to 7-smooth sizes with a periodic linear ramp
   double pad_factor = 10.0;  ///< padding ≥ pad_factor·|Δz|/spacing cells on each axis
   double alpha_m2 = 0.0;     ///< Tikhonov α [m²] for downward continuation (required > 0 then)
+  /// Threads of ContinuationWorkspace (FFTW and the filter): 0 = automatic
+  /// (continuationThreads), else this many. continueGrid always uses one.
+  int threads = 0;
 };
 
+/// The automatic thread count: 1 for FFT grids below 512² cells (threads cost
+/// more than they save there), else the hardware threads, at most 8.
+int continuationThreads(std::size_t fft_cells);
+
 /// Continues `values` (ny×nx, no NaN) by dz [m] (up > 0). Without padding the
-/// grid is treated as periodic (MagNav.jl `upward_fft` unpadded).
+/// grid is treated as periodic (MagNav.jl `upward_fft` unpadded). The
+/// reference implementation (one thread, out-of-place transforms).
 Result<std::vector<double>> continueGrid(const std::vector<double>& values, int ny, int nx, double dx_m, double dy_m,
                                          double dz_m, const ContinuationOptions& options = {});
 
-/// The same on a Map: spacing in metres at its centre latitude; the result has
-/// alt = map alt + dz. Maps with masked or NaN cells are refused (the FFT needs
-/// every cell; fill them explicitly first).
+/// The grid spacing continueMap uses: metres east (dx) and north (dy) at the
+/// centre latitude and the altitude of the grid (Map::dxMetres, dyMetres).
+struct GridSpacing {
+  double dx_m = 0.0, dy_m = 0.0;
+};
+GridSpacing spacingMetres(const MapGrid& grid);
+
+/// continueMap's check of a map's cells: none masked, none non-finite;
+/// `values` (ny·nx) stands for grid.values_nT (which may be empty then). The
+/// error names the first bad cell.
+Result<void> checkContinuable(const MapGrid& grid, const double* values);
+
+/// The same on a Map (by ContinuationWorkspace, options.threads threads):
+/// spacing in metres at its centre latitude; the result has alt = map alt +
+/// dz. Maps with masked or NaN cells are refused (the FFT needs every cell;
+/// fill them explicitly first).
 Result<Map> continueMap(const Map& map, double dz_m, const ContinuationOptions& options = {});
+
+/// Padded FFT size of an ny×nx grid continued by dz (what continueGrid and
+/// ContinuationWorkspace use): ny×nx unpadded, else each axis grown by
+/// ceil(pad_factor·|dz|/spacing) cells a side, rounded up to 7-smooth.
+struct PaddedSize {
+  int ny = 0, nx = 0;
+};
+PaddedSize paddedSize(int ny, int nx, double dx_m, double dy_m, double dz_m, const ContinuationOptions& options = {});
+
+/// Continuation of one ny×nx grid in a single FFT buffer of Ny rows by
+/// 2(Nx/2+1) doubles (Ny×Nx the padded size, the layout of FFTW's in-place
+/// real-to-complex transform): the only large allocation, 1.05 times the grid
+/// for a 4096² grid at 100 m continued by 500 m (4200² padded). Load the values (ny·nx,
+/// row-major, contiguous) at values(), call run(), read the continued grid
+/// back from values(). The result equals continueGrid's to round-off (the
+/// same padding, filter and normalization).
+///
+/// The FFTW plans are made by create() (FFTW_ESTIMATE, so no data is
+/// overwritten); planning is serialized inside the library, execution is not
+/// (different workspaces may run concurrently).
+class ContinuationWorkspace {
+ public:
+  /// Errors as continueGrid's (sizes, spacing, downward without alpha).
+  static Result<ContinuationWorkspace> create(int ny, int nx, double dx_m, double dy_m, double dz_m,
+                                              const ContinuationOptions& options = {});
+  ContinuationWorkspace(ContinuationWorkspace&& o) noexcept;
+  ContinuationWorkspace& operator=(ContinuationWorkspace&& o) noexcept;
+  ContinuationWorkspace(const ContinuationWorkspace&) = delete;
+  ContinuationWorkspace& operator=(const ContinuationWorkspace&) = delete;
+  ~ContinuationWorkspace();
+
+  /// The ny·nx grid values, row-major; contents undefined until loaded.
+  double* values() { return data_; }
+  const double* values() const { return data_; }
+  std::size_t size() const { return static_cast<std::size_t>(ny_) * static_cast<std::size_t>(nx_); }
+  int ny() const { return ny_; }
+  int nx() const { return nx_; }
+  PaddedSize padded() const { return {Ny_, Nx_}; }
+  int threads() const { return threads_; }
+  /// Bytes of the FFT buffer.
+  std::size_t bufferBytes() const;
+
+  /// Continues the loaded values in place (again on a second call: the
+  /// values are whatever was loaded or left last). A non-finite value is an
+  /// error naming its row and column; the values are left as loaded then.
+  Result<void> run();
+
+ private:
+  ContinuationWorkspace() = default;
+  void release() noexcept;
+  int ny_ = 0, nx_ = 0, Ny_ = 0, Nx_ = 0, threads_ = 1;
+  double dx_ = 0.0, dy_ = 0.0, dz_ = 0.0, alpha_ = 0.0;
+  double* data_ = nullptr;  // Ny_ × 2(Nx_/2+1), std::aligned_alloc'd to 2 MiB
+  fftw_plan_s* fwd_ = nullptr;
+  fftw_plan_s* inv_ = nullptr;
+};
 
 /// Multiplies the spectrum of a real periodic Ny×Nx grid (in place) by the
 /// radial filter H(|k|), spacing dx, dy [m]; the inverse transform is
