@@ -49,6 +49,11 @@ void addMap(CLI::App& app) {
   upward->add_flag("--no-pad", up->no_pad, "Treat the grid as periodic (no padding), as MagNav.jl upward_fft");
   upward->add_option("--alpha", up->r.options.alpha_m2, "Tikhonov regularization for downward continuation [m^2]")
       ->check(CLI::NonNegativeNumber);
+  upward
+      ->add_option("--threads", up->r.options.threads,
+                   "FFT threads; 0 = automatic (every hardware thread, at most 8, for grids of 512^2 cells or more)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   upward->callback([up, dz, lv] {
     if (dz->count() == 0 && lv->count() == 0) fail("give --dz or --levels");
     session::UpwardRequest r = up->r;

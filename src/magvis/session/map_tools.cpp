@@ -1,6 +1,8 @@
 #include "magvis/session/map_tools.hpp"
 
+#include <cmath>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 #include "magvis/io/map_file.hpp"
@@ -14,6 +16,30 @@ namespace {
 bool isHdf5Path(const std::string& p) {
   const std::string ext = std::filesystem::path(p).extension().string();
   return ext == ".h5" || ext == ".hdf5";
+}
+
+// One HDF5 map continued to another HDF5 file with no Map in between: the
+// values are read straight into the FFT buffer, continued there and written
+// from it, so that buffer (ContinuationWorkspace) is the only copy of the grid
+// in memory. The same result as continueMap on readMap's map. Returns the
+// altitude written.
+Result<double> continueH5ToH5(const std::string& in, const std::string& out, double dz,
+                              const mag::ContinuationOptions& options) {
+  std::optional<mag::ContinuationWorkspace> work;
+  auto header = io::readMapH5Into(in, [&](const mag::MapGrid& h) -> Result<double*> {
+    if (!std::isfinite(h.alt_m)) return Error{in + ": field 'alt' is not finite"};
+    const mag::GridSpacing s = mag::spacingMetres(h);
+    auto w = mag::ContinuationWorkspace::create(h.ny, h.nx, s.dx_m, s.dy_m, dz, options);
+    if (!w) return Error{in + ": " + w.error().message};
+    work.emplace(std::move(*w));
+    return work->values();
+  });
+  if (!header) return header.error();
+  if (auto c = mag::checkContinuable(*header, work->values()); !c) return Error{in + ": " + c.error().message};
+  if (auto r = work->run(); !r) return Error{in + ": " + r.error().message};
+  header->alt_m += dz;
+  if (auto w = io::writeMapH5(out, *header, work->values()); !w) return w.error();
+  return header->alt_m;
 }
 
 }  // namespace
@@ -54,9 +80,16 @@ Result<std::string> mapInfo(const std::string& path) {
 Result<std::vector<MapFileWritten>> continueMapFile(const UpwardRequest& r,
                                                     const std::function<void(const MapFileWritten&)>& written) {
   if (!r.dz_m && r.levels_m.empty()) return Error{r.in + ": give dz or the levels to continue to"};
+  std::vector<MapFileWritten> out;
+  if (r.dz_m && isHdf5Path(r.out) && io::isHdf5MapFile(r.in)) {
+    auto alt = continueH5ToH5(r.in, r.out, *r.dz_m, r.options);
+    if (!alt) return alt.error();
+    out.push_back({r.out, *alt});
+    if (written) written(out.back());
+    return out;
+  }
   auto base = io::readMap(r.in);
   if (!base) return base.error();
-  std::vector<MapFileWritten> out;
   auto write = [&](const std::string& path, const mag::Map& m) -> Result<void> {
     if (auto w = writeMapFile(path, m); !w) return w;
     out.push_back({path, m.grid().alt_m});
