@@ -4,6 +4,7 @@
 // installed, see BM_GmtGrdfftUpward).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <random>
 #include <unistd.h>
@@ -85,6 +86,27 @@ void BM_UpwardContinuation4096(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 4096 * 4096);
 }
 BENCHMARK(BM_UpwardContinuation4096)->ArgName("pad")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The fast path (ContinuationWorkspace: one in-place buffer, FFTW threads) on
+// the same grid, padded; the buffer and plans made in each iteration, as
+// `magvis map upward` does once.
+void BM_UpwardContinuationWorkspace4096(benchmark::State& state) {
+  const auto& v = bigGrid();
+  mag::ContinuationOptions o;
+  o.threads = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    auto w = mag::ContinuationWorkspace::create(4096, 4096, 100.0, 100.0, 500.0, o);
+    std::copy(v.begin(), v.end(), w->values());
+    benchmark::DoNotOptimize(w->run());
+  }
+  state.SetItemsProcessed(state.iterations() * 4096 * 4096);
+}
+BENCHMARK(BM_UpwardContinuationWorkspace4096)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 // GMT grdfft -C500 on the same grid (its own process, netCDF in and out);
 // manual time = the grdfft call alone.
