@@ -180,7 +180,8 @@ std::vector<double> Map::computeSplineCoefficients(const MapGrid& g) {
       C(i, j) = std::isfinite(v) ? v : 0.0;
     }
   std::vector<double> work;
-  if (g_.mask.empty()) {
+  const auto valid = [&](int i, int j) { return g.mask.empty() || g.mask[static_cast<std::size_t>(i * nx + j)] != 0; };
+  if (g.mask.empty()) {
     for (int i = 0; i < ny; ++i) naturalSplineLine(&C(i, 0), nx, 1, work);
     for (int j = 0; j < nx; ++j) naturalSplineLine(&C(0, j), ny, W, work);
   } else {
@@ -192,23 +193,23 @@ std::vector<double> Map::computeSplineCoefficients(const MapGrid& g) {
     // holds one is invalid.
     for (int i = 0; i < ny; ++i)
       for (int a = 0; a < nx;) {
-        if (!cellValid(i, a)) {
+        if (!valid(i, a)) {
           ++a;
           continue;
         }
         int b = a;
-        while (b < nx && cellValid(i, b)) ++b;
+        while (b < nx && valid(i, b)) ++b;
         naturalSplineLine(&C(i, a), b - a, 1, work);
         a = b;
       }
     for (int j = 0; j < nx; ++j)
       for (int a = 0; a < ny;) {
-        if (!cellValid(a, j)) {
+        if (!valid(a, j)) {
           ++a;
           continue;
         }
         int b = a;
-        while (b < ny && cellValid(b, j)) ++b;
+        while (b < ny && valid(b, j)) ++b;
         naturalSplineLine(&C(a, j), b - a, W, work);
         a = b;
       }
