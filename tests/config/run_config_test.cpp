@@ -279,9 +279,10 @@ TEST(RunConfigTest, UnknownKeysAndSectionsAreErrors) {
             "min_inliers, ransac_px, ransac_iterations, ransac_confidence, max_rms_px, attitude_sigma, "
             "attitude_floor_deg, altitude_sigma, altitude_floor_m, georef_sigma_m, min_inlier_spread, "
             "use_attitude_prior, mount_sigma_deg, max_fix_sigma_m)");
-  EXPECT_EQ(errorOf("engine:\n  imu_period_s: 0.01\n"),
-            "run.yaml: engine.imu_period_s: unknown key (expected history_s, history_entries, max_lead_s, mag_timeout_s, "
-            "imu_timeout_s)");
+  EXPECT_EQ(
+      errorOf("engine:\n  imu_period_s: 0.01\n"),
+      "run.yaml: engine.imu_period_s: unknown key (expected history_s, history_entries, max_lead_s, mag_timeout_s, "
+      "imu_timeout_s)");
   EXPECT_EQ(errorOf("scenario:\n  seed: 1\n"),
             "run.yaml: scenario: unknown key (expected filter, engine, vision, magnetic_model)");
   EXPECT_EQ(errorOf("- filter\n"),
