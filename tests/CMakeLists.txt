@@ -182,6 +182,62 @@ add_test(NAME app_calibrate_refuses_missing_dataset
 set_tests_properties(app_calibrate_refuses_missing_dataset PROPERTIES LABELS integration FIXTURES_REQUIRED tl_flight
   PASS_REGULAR_EXPRESSION "flight.h5: no dataset 'mag_3_uc'")
 
+# Hostile input to `magvis run`: short flights of the default scenario with one
+# stream tampered (tools/hostile_flight_fixture.cpp), and flat files edited
+# with sed/awk; each must end in a clear error naming the file, the field, the
+# row and the values, or be counted and reported while the run goes on.
+add_executable(hostile_flight_fixture tools/hostile_flight_fixture.cpp)
+target_link_libraries(hostile_flight_fixture PRIVATE magvis::session magvis::config magvis_warnings)
+set(HOSTILE_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_hostile)
+file(MAKE_DIRECTORY ${HOSTILE_DIR})
+set(HOSTILE_FIXTURE "$<TARGET_FILE:hostile_flight_fixture> ${PROJECT_SOURCE_DIR}/scenarios/default.yaml")
+
+# magvis-flight files (20 s, 8000 IMU rows at 400 Hz): a duplicated IMU row is
+# usable data, counted as a rejected duplicate while the run goes on (every
+# row duplicated: each copy counted); IMU rows in reverse order, an IMU row
+# whose interval overlaps the one before (10 ns after it), a run that fused
+# no IMU sample, and an initial state (the first truth row) that is not one
+# are refused naming the file, the dataset, the row and the values.
+function(hostile_run name mode)
+  add_test(NAME ${name}
+    COMMAND sh -c "F=${HOSTILE_DIR}/${mode}.h5; ${HOSTILE_FIXTURE} ${mode} $F >/dev/null || exit 1; $<TARGET_FILE:magvis> run $F -o ${HOSTILE_DIR}/${mode}_out 2>&1; rc=$?; rm -f $F; echo exit $rc")
+  set_tests_properties(${name} PROPERTIES LABELS integration PASS_REGULAR_EXPRESSION "${ARGN}")
+endfunction()
+hostile_run(app_run_counts_a_duplicated_first_imu_row dup_first_imu
+  "imu +fused 8000, duplicate 1\n.*exit 0")
+hostile_run(app_run_counts_every_imu_row_duplicated dup_all_imu
+  "imu +fused 8000, duplicate 8000\n.*exit 0")
+
+# MagNav.jl flat flights (CSV, 201 rows at 10 Hz) edited with sed and awk.
+set(HOSTILE_FLAT ${HOSTILE_DIR}/flat.csv)
+add_test(NAME app_hostile_flat_fixture
+  COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${PROJECT_SOURCE_DIR}/scenarios/default.yaml -q --duration 20 -o ${HOSTILE_DIR}/flat_map.h5 --magnav ${HOSTILE_FLAT}")
+set_tests_properties(app_hostile_flat_fixture PROPERTIES LABELS integration FIXTURES_SETUP hostile_flat)
+function(hostile_flat name edit)
+  add_test(NAME ${name}
+    COMMAND sh -c "F=${HOSTILE_DIR}/${name}.csv; ${edit} || exit 1; $<TARGET_FILE:magvis> run $F --map ${HOSTILE_DIR}/flat_map.h5 -o ${HOSTILE_DIR}/${name}_out 2>&1; rc=$?; rm -f $F; echo exit $rc")
+  set_tests_properties(${name} PROPERTIES LABELS integration FIXTURES_REQUIRED hostile_flat
+    PASS_REGULAR_EXPRESSION "${ARGN}")
+endfunction()
+set(TT_ROW "awk -F, -v v=VALUE 'BEGIN{OFS=\",\"} NR==ROW{$1=v} {print}' ${HOSTILE_FLAT} > $F")
+string(REPLACE "ROW" "2" TT_ROW0 "${TT_ROW}")
+hostile_flat(app_run_flat_counts_a_duplicated_first_row "(head -2 ${HOSTILE_FLAT}; tail -n +2 ${HOSTILE_FLAT}) > $F"
+  "ins_solution  fused 201, duplicate 1\n.*exit 0")
+hostile_flat(app_run_flat_counts_every_row_duplicated "(head -1 ${HOSTILE_FLAT}; tail -n +2 ${HOSTILE_FLAT} | awk '{print; print}') > $F"
+  "ins_solution  fused 201, duplicate 201\n.*exit 0")
+hostile_flat(app_run_flat_refuses_rows_in_reverse_order "(head -1 ${HOSTILE_FLAT}; tail -n +2 ${HOSTILE_FLAT} | tac) > $F"
+  "app_run_flat_refuses_rows_in_reverse_order.csv: 'tt' runs backwards, from 20 s in row 0 to 0 s in row 200.*exit 2")
+hostile_flat(app_run_flat_refuses_a_10_ns_time_step "(head -2 ${HOSTILE_FLAT}; sed -n 3p ${HOSTILE_FLAT} | awk -F, 'BEGIN{OFS=\",\"} {$1=1e-08; print}') > $F"
+  "'tt': the INS period \\(the median time step\\) is 1e-08 s, a rate of 1e\\+08 Hz[^\n]*10000 Hz.*exit 2")
+string(REPLACE "VALUE" "NaN" TT_NAN "${TT_ROW0}")
+hostile_flat(app_run_flat_refuses_a_nan_first_time "${TT_NAN}"
+  "app_run_flat_refuses_a_nan_first_time.csv: 'tt' row 0: nan is not a time \\(finite seconds within ±1e\\+09 s\\).*exit 2")
+string(REPLACE "ROW" "52" TT_ROW50 "${TT_ROW}")
+string(REPLACE "VALUE" "1e30" TT_HUGE "${TT_ROW50}")
+hostile_flat(app_run_flat_refuses_a_time_of_1e30_s "${TT_HUGE}"
+  "'tt' row 50: 1e\\+30 is not a time \\(finite seconds within ±1e\\+09 s\\).*exit 2")
+
+
 # `magvis simulate`: bit-identical output for the same seed; the MagNav.jl
 # export of the default scenario's calibration box calibrates; malformed
 # scenarios list every problem.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 namespace magvis {
 
 TEST(Time, ArithmeticIsExactInNanoseconds) {
@@ -27,6 +29,19 @@ TEST(Time, HundredHertzAccumulatesWithoutDrift) {
   const Time dt = Time::fromSeconds(0.01);
   for (int i = 0; i < 360000; ++i) t += dt;
   EXPECT_EQ(t, seconds(3600));
+}
+
+// A double that is not a time in int64 nanoseconds (NaN, ±inf, beyond
+// ±9.2e9 s) has no Time: tryFromSeconds says so (llround would give INT64_MIN).
+TEST(Time, SecondsThatAreNotATimeHaveNone) {
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  for (double s : {nan, inf, -inf, 1e30, -1e30, 9.3e9, -9.3e9}) {
+    EXPECT_FALSE(Time::tryFromSeconds(s).has_value()) << s;
+  }
+  ASSERT_TRUE(Time::tryFromSeconds(Time::kMaxSeconds).has_value());
+  EXPECT_EQ(Time::tryFromSeconds(Time::kMaxSeconds)->nanoseconds(), 9'200'000'000'000'000'000);
+  EXPECT_EQ(Time::tryFromSeconds(-Time::kMaxSeconds)->nanoseconds(), -9'200'000'000'000'000'000);
+  EXPECT_EQ(Time::tryFromSeconds(-2.5e-9)->nanoseconds(), -3);
 }
 
 TEST(Time, ToStringShowsSignAndNanoseconds) {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <tuple>
 #include <unistd.h>
 
 #include "magvis/core/constants.hpp"
@@ -204,6 +205,47 @@ TEST_F(FlatInsTest, BadRowsAreKeptNotRepaired) {
   EXPECT_FALSE(std::isfinite(r->mag_nT[200]));
   EXPECT_GT(r->ins[300].t, r->ins[301].t);
   EXPECT_NEAR(r->period_s, 0.1, 1e-12);
+}
+
+// GIVEN a time that is not one (NaN, 1e30 s, -inf) in any row THEN the
+// reader refuses it naming the file, 'tt', the row and the value: it is never
+// rounded into a nanosecond time (NaN became INT64_MIN, a solution at -9.2e9 s).
+TEST_F(FlatInsTest, TimesThatAreNotOnesAreRefusedWithTheRowAndValue) {
+  for (const auto& [row, value, text] : std::vector<std::tuple<Eigen::Index, double, std::string>>{
+           {0, std::numeric_limits<double>::quiet_NaN(), "'tt' row 0: nan is not a time"},
+           {50, 1e30, "'tt' row 50: 1e+30 is not a time"},
+           {600, -std::numeric_limits<double>::infinity(), "'tt' row 600: -inf is not a time"}}) {
+    FlatColumns f = flight(false);
+    f.tt[row] = value;
+    auto r = write(f);
+    ASSERT_FALSE(r.ok()) << text;
+    EXPECT_TRUE(contains(r.error().message, path_ + ": " + text + " (finite seconds within ±1e+09 s)"))
+        << r.error().message;
+  }
+}
+
+// GIVEN the rows in reverse time order, or a median step of 10 ns (an INS
+// rate of 1e8 Hz, for which the engine's delayed-fusion history could not be
+// allocated) THEN the reader refuses the file with the rows and values.
+TEST_F(FlatInsTest, ABackwardsOrTooFastTimeBaseIsRefused) {
+  FlatColumns rev = flight(false);
+  rev.tt.reverseInPlace();
+  auto r = write(rev);
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(contains(r.error().message, path_ + ": 'tt' runs backwards, from 1060 s in row 0 to 1000 s in row 600"))
+      << r.error().message;
+  FlatColumns fast = flight(false);
+  fast.tt = VecX::LinSpaced(fast.tt.size(), 0.0, 600e-8);
+  auto ns = write(fast);
+  ASSERT_FALSE(ns.ok());
+  EXPECT_TRUE(contains(ns.error().message,
+                       path_ + ": 'tt': the INS period (the median time step) is 1e-08 s, a rate of 1e+08 Hz"))
+      << ns.error().message;
+  // 10 kHz is taken.
+  FlatColumns top = flight(false);
+  top.tt = VecX::LinSpaced(top.tt.size(), 0.0, 600e-4);
+  auto ok = write(top);
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
 }
 
 }  // namespace magvis::io

@@ -6,6 +6,11 @@
 
 namespace magvis {
 
+std::optional<Time> Time::tryFromSeconds(double s) {
+  if (!(std::abs(s) <= kMaxSeconds)) return std::nullopt;  // NaN too
+  return Time(static_cast<std::int64_t>(std::llround(s * 1e9)));
+}
+
 Time Time::fromSeconds(double s) { return Time(static_cast<std::int64_t>(std::llround(s * 1e9))); }
 
 std::string Time::toString() const {

@@ -3,6 +3,7 @@
 // Time is never a floating-point key; double seconds appear only as a local dt
 // inside math (ARCHITECTURE.md §3).
 #include <cstdint>
+#include <optional>
 #include <string>
 
 namespace magvis {
@@ -11,8 +12,13 @@ class Time {
  public:
   constexpr Time() = default;
   static constexpr Time fromNanoseconds(std::int64_t ns) { return Time(ns); }
-  /// Nearest nanosecond to `s` seconds (round half away from zero).
+  /// The largest |s| [s] that is a Time (int64 nanoseconds reach ±9.22e9 s).
+  static constexpr double kMaxSeconds = 9.2e9;
+  /// Nearest nanosecond to `s` seconds (round half away from zero); `s` must
+  /// be finite and within ±kMaxSeconds (check data with tryFromSeconds first).
   static Time fromSeconds(double s);
+  /// As fromSeconds; none when `s` is not finite or beyond ±kMaxSeconds.
+  static std::optional<Time> tryFromSeconds(double s);
   static constexpr Time zero() { return Time(0); }
 
   constexpr std::int64_t nanoseconds() const { return ns_; }

@@ -16,6 +16,9 @@ namespace {
 
 namespace c = magvis::constants;
 
+constexpr double kMaxTime_s = 1e9;   // |tt| [s], as the magvis-flight reader takes
+constexpr double kMaxRate_Hz = 1e4;  // the highest INS rate taken [Hz]
+
 std::string g(double v) {
   char b[40];
   std::snprintf(b, sizeof b, "%.10g", v);
@@ -189,14 +192,34 @@ Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOp
                    " (median): INS and truth do not describe the same flight"};
   }
 
-  // Time base: the median positive step (time reversals stay in and are the engine's to reject).
+  // Every time is one: a row without a time cannot be placed, so it is an
+  // error, as in the magvis-flight reader (never rounded into a nanosecond time).
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!(std::abs(f.tt[i]) <= kMaxTime_s))
+      return Error{path + ": 'tt' row " + std::to_string(i) + ": " + g(f.tt[i]) +
+                   " is not a time (finite seconds within ±1e+09 s)"};
+  // Time base: the median positive step (single rows out of order or
+  // duplicated stay in and are the engine's to count); a record that runs
+  // backwards or never moves has none.
+  if (f.tt[n - 1] < f.tt[0])
+    return Error{path + ": 'tt' runs backwards, from " + g(f.tt[0]) + " s in row 0 to " + g(f.tt[n - 1]) +
+                 " s in row " + std::to_string(n - 1) + " (the last): the rows are in reverse time order"};
   {
     std::vector<double> steps;
     for (Eigen::Index i = 1; i < n; ++i)
       if (f.tt[i] > f.tt[i - 1]) steps.push_back(f.tt[i] - f.tt[i - 1]);
-    if (steps.empty()) return Error{path + ": 'tt' never increases"};
+    if (steps.empty())
+      return Error{path + ": 'tt' never increases (" + g(f.tt[0]) + " s in row 0 and in row " + std::to_string(n - 1) +
+                   ")"};
     std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
     out.period_s = steps[steps.size() / 2];
+  }
+  if (out.period_s * kMaxRate_Hz < 1.0 - 1e-9) {
+    char rate[32];
+    std::snprintf(rate, sizeof rate, "%.4g", 1.0 / out.period_s);
+    return Error{path + ": 'tt': the INS period (the median time step) is " + g(out.period_s) + " s, a rate of " +
+                 rate + " Hz; flat flights are taken up to " + g(kMaxRate_Hz) +
+                 " Hz (the engine's delayed-fusion history is sized by the rate)"};
   }
 
   if (ins_tt) {
@@ -214,7 +237,7 @@ Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOp
   out.ins.resize(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
     InsSolutionSample& s = out.ins[static_cast<std::size_t>(i)];
-    s.t = Time::fromSeconds(f.tt[i]);
+    s.t = Time::fromSeconds(f.tt[i]);  // checked above
     s.lat_rad = lat[i] * to_rad;
     s.lon_rad = lon[i] * to_rad;
     s.h_m = alt[i];

@@ -20,6 +20,12 @@
 // equation, f = dv/dt + (2ω_ie + ω_en) × v − g (MagNav.jl differences the
 // velocity likewise, with gravity alone).
 //
+// Times: every `tt` must be a time (finite, within ±1e9 s; else an error
+// naming the row and the value). A row out of order or a duplicated time is
+// passed on as it is, for the engine to count (time reversal, duplicate); a
+// record that runs backwards (its last time before its first) or whose
+// median step is below 0.1 ms (an INS rate above 10 kHz) is refused.
+//
 // The truth, when present (`lat`, `lon` [deg], `alt` [m]; optionally `vn`,
 // `ve`, `vd` [m/s] and `roll`, `pitch`, `yaw` [deg]), is returned for
 // evaluation only; with the attitude but without `vn`, `ve`, `vd` (MagNav.jl's
