@@ -207,6 +207,18 @@ hostile_run(app_run_counts_a_duplicated_first_imu_row dup_first_imu
   "imu +fused 8000, duplicate 1\n.*exit 0")
 hostile_run(app_run_counts_every_imu_row_duplicated dup_all_imu
   "imu +fused 8000, duplicate 8000\n.*exit 0")
+hostile_run(app_run_refuses_imu_rows_in_reverse_order reversed_imu
+  "reversed_imu.h5: dataset '/imu': t_s runs backwards, from 20 s in row 0 to 0.0025 s in row 7999[^\n]*\n.*exit 2")
+hostile_run(app_run_refuses_an_imu_row_overlapping_the_one_before ns_first_step
+  "ns_first_step.h5: dataset '/imu' row 1: t_s = 0.00250001 s is 1e-08 s after row 0 \\(t_s = 0.0025 s\\) but dt_s = 0.0025 s[^\n]*overlap.*exit 2")
+hostile_run(app_run_refuses_a_run_that_fused_no_imu_sample nan_imu
+  "nan_imu.h5: no IMU sample was fused \\(8000 rejected: non_finite 8000\\)[^\n]*not a result.*exit 2")
+hostile_run(app_run_refuses_a_nan_initial_state nan_first_truth
+  "nan_first_truth.h5: dataset '/truth' row 0 \\(the initial state\\): lat_rad = nan.*exit 2")
+hostile_run(app_run_refuses_an_initial_latitude_of_114_deg lat114_truth
+  "lat114_truth.h5: dataset '/truth' row 0 \\(the initial state\\): lat_rad = 1.9896[0-9]* \\(114 deg\\) is not a latitude.*exit 2")
+hostile_run(app_run_refuses_a_zero_initial_quaternion zero_quat_truth
+  "zero_quat_truth.h5: dataset '/truth' row 0 \\(the initial state\\): the attitude quaternion \\(qw qx qy qz\\) = \\(0 0 0 0\\) has norm 0[^\n]*unit.*exit 2")
 
 # MagNav.jl flat flights (CSV, 201 rows at 10 Hz) edited with sed and awk.
 set(HOSTILE_FLAT ${HOSTILE_DIR}/flat.csv)

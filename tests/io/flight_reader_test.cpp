@@ -357,6 +357,31 @@ TEST_F(FlightReaderTest, RefusesATimeThatIsNotOneNamingTheDatasetAndRow) {
       << b.error().message;
 }
 
+// GIVEN an IMU row whose dt_s is not an interval, or whose interval
+// (t_s - dt_s .. t_s) starts more than half an interval before the end of the
+// row before it (10 ns after it, with dt_s 10 ms) THEN the reader refuses it
+// naming the file, the dataset, the row and the values; a duplicated row and
+// a row out of order are passed on for the engine to count, as before.
+TEST_F(FlightReaderTest, RefusesAnImuRowThatIsNotAnIntervalAfterThePrevious) {
+  const auto errorOf = [&](const std::string& name, const std::vector<std::vector<double>>& imu) {
+    const std::string p = path(name);
+    writeStreams(p, imu, {}, {}, {}, {}, {});
+    auto r = readFlight(p);
+    return r ? std::string() : r.error().message;
+  };
+  std::string e = errorOf("zero_dt.h5", {{0.01, 0.01}, {0.02, 0.0}, {0.03, 0.01}});
+  EXPECT_TRUE(contains(e, path("zero_dt.h5") + ": dataset '/imu' row 1: dt_s = 0 s is not an interval (> 0)")) << e;
+  e = errorOf("overlap.h5", {{0.01, 0.01}, {0.01000001, 0.01}, {0.02, 0.01}, {0.03, 0.01}});
+  EXPECT_TRUE(contains(e, path("overlap.h5") +
+                              ": dataset '/imu' row 1: t_s = 0.01000001 s is 1e-08 s after row 0 (t_s = 0.01 s) but "
+                              "dt_s = 0.01 s: the intervals overlap"))
+      << e;
+  EXPECT_EQ(errorOf("dup.h5", {{0.01, 0.01}, {0.01, 0.01}, {0.02, 0.01}}), "");
+  EXPECT_EQ(errorOf("swap.h5", {{0.01, 0.01}, {0.03, 0.01}, {0.02, 0.01}, {0.04, 0.01}}), "");
+  // Jitter within half an interval is data, not an error.
+  EXPECT_EQ(errorOf("jitter.h5", {{0.01, 0.01}, {0.0196, 0.01}, {0.03, 0.01}}), "");
+}
+
 // --- refusals ----------------------------------------------------------------
 
 struct Streams {

@@ -60,12 +60,37 @@ Result<Time> toTime(double s, const Stream& st, std::size_t row, const char* col
   return Time::fromNanoseconds(std::llround(s * 1e9));
 }
 
+// Seconds for messages (10 significant digits: 0.01000001, 1e-08).
+std::string secondsText(Time t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", t.seconds());
+  return buf;
+}
+
 Result<ImuSample> imuRow(const double* r, const Stream& st, std::size_t row) {
   auto t = toTime(r[0], st, row, "t_s");
   if (!t) return t.error();
   auto dt = toTime(r[1], st, row, "dt_s");
   if (!dt) return dt.error();
+  if (!(*dt > Time::zero()))
+    return Error{st.reader->where() + " row " + std::to_string(row) + ": dt_s = " + number(r[1]) +
+                 " s is not an interval (> 0)"};
   return ImuSample{*t, *dt, Vec3(r[2], r[3], r[4]), Vec3(r[5], r[6], r[7])};
+}
+
+// An IMU row after the latest one before it: its interval (t - dt, t] may
+// start at most half an interval before that row's end (recorder jitter);
+// more is two rows claiming the same time (a row 10 ns after the one before
+// with dt 2.5 ms). Rows at or before it (duplicates, reversals) are the
+// engine's to count.
+Result<void> checkImuStep(const ImuSample& m, std::size_t row, const ImuSample& prev, std::size_t prev_row,
+                          const Stream& st) {
+  if (!(m.t > prev.t) || 2 * (m.t - prev.t).nanoseconds() >= m.dt.nanoseconds()) return {};
+  return Error{st.reader->where() + " row " + std::to_string(row) + ": t_s = " + secondsText(m.t) + " s is " +
+               secondsText(m.t - prev.t) + " s after row " + std::to_string(prev_row) +
+               " (t_s = " + secondsText(prev.t) + " s) but dt_s = " + secondsText(m.dt) +
+               " s: the intervals overlap (an IMU row's interval t_s - dt_s .. t_s may start at most half an interval "
+               "before the end of the row before it)"};
 }
 
 Result<TruthSample> truthRow(const double* r, std::size_t cols, const Stream& st, std::size_t row) {
@@ -122,7 +147,9 @@ struct FlightReader::Impl {
   Stream has_height;  // one row per /position_fix row (absent: every fix is 3-D)
   std::array<std::optional<FlightItem>, kKinds> head;
   std::array<SampleKey, kKinds> key{};
-  std::optional<Error> failed;  // a row that could not be read: returned after the items before it
+  std::optional<Error> failed;          // a row that could not be read: returned after the items before it
+  std::optional<ImuSample> latest_imu;  // the latest IMU row so far (checkImuStep), and its row
+  std::size_t latest_imu_row = 0;
 
   explicit Impl(H5File f) : file(std::move(f)) {}
 
@@ -140,6 +167,13 @@ struct FlightReader::Impl {
       case kImu: {
         auto m = imuRow(v, s, row);
         if (!m) return m.error();
+        if (latest_imu) {
+          if (auto c = checkImuStep(*m, row, *latest_imu, latest_imu_row, s); !c) return c.error();
+        }
+        if (!latest_imu || m->t > latest_imu->t) {
+          latest_imu = *m;
+          latest_imu_row = row;
+        }
         h = FlightItem(Sample(*m));
         break;
       }

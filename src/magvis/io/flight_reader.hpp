@@ -12,7 +12,10 @@
 // time that is not finite or beyond ±1e9 s is an error naming the file, the
 // dataset and the row. The streams are merged as they are: rows out of time
 // order within a stream are passed on in file order (the engine counts them
-// as time reversals), never re-sorted.
+// as time reversals, or duplicates at the same time), never re-sorted. An
+// IMU row's dt_s must be > 0, and its interval (t_s - dt_s .. t_s) may start
+// at most half an interval before the end of the latest row before it (more
+// is an error naming the rows and values: the intervals overlap).
 #include <cstddef>
 #include <memory>
 #include <optional>

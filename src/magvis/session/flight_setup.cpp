@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/geo/attitude.hpp"
@@ -13,6 +14,38 @@
 namespace magvis::session {
 
 namespace {
+
+std::string g(double v, const char* fmt = "%.10g") {
+  char b[40];
+  std::snprintf(b, sizeof b, fmt, v);
+  return b;
+}
+
+// The initial state taken from the truth's first row must be one: a latitude
+// off the poles, a longitude, a height and a velocity that are finite and
+// within reach of an aircraft, a unit quaternion. Errors name the row's
+// field and value; nothing is normalized or clamped.
+Result<void> checkInitialState(const TruthSample& t, const std::string& where) {
+  namespace c = magvis::constants;
+  const std::string at = where + " row 0 (the initial state): ";
+  if (!(std::abs(t.lat_rad) < c::kPi / 2.0))
+    return Error{at + "lat_rad = " + g(t.lat_rad, "%.17g") + " (" + g(t.lat_rad * c::kRadToDeg) +
+                 " deg) is not a latitude (within ±90 deg, the poles excluded)"};
+  if (!(std::abs(t.lon_rad) <= 2.0 * c::kPi))
+    return Error{at + "lon_rad = " + g(t.lon_rad, "%.17g") + " (" + g(t.lon_rad * c::kRadToDeg) +
+                 " deg) is not a longitude (within ±360 deg)"};
+  if (!(t.h_m >= -1e4 && t.h_m <= 1e5))
+    return Error{at + "h_m = " + g(t.h_m) + " m is not a height (-10 km .. 100 km)"};
+  if (!(t.v_eb_n.allFinite() && t.v_eb_n.norm() <= 1e4))
+    return Error{at + "the velocity (vn ve vd) = (" + g(t.v_eb_n.x()) + " " + g(t.v_eb_n.y()) + " " + g(t.v_eb_n.z()) +
+                 ") m/s is not one (finite, at most 10 km/s)"};
+  const double norm = t.q_n_b.coeffs().norm();
+  if (!(std::abs(norm - 1.0) <= 1e-6))
+    return Error{at + "the attitude quaternion (qw qx qy qz) = (" + g(t.q_n_b.w()) + " " + g(t.q_n_b.x()) + " " +
+                 g(t.q_n_b.y()) + " " + g(t.q_n_b.z()) + ") has norm " + g(norm) +
+                 ": an attitude is a unit quaternion (norm 1 within 1e-6)"};
+  return {};
+}
 
 // The magnetometer's period and the Tolles-Lawson coefficient file (if any),
 // checked against the magnetometer's rate and by building an engine once, so
@@ -45,6 +78,11 @@ Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
   s.scenario = std::move(*sc);
   if (!f.first_truth) return Error{a.flight + ": no /truth: the initial state is taken from it"};
   if (f.imu_rows < 2) return Error{a.flight + ": fewer than 2 IMU samples"};
+  if (f.last_imu->t < f.first_imu->t)
+    return Error{a.flight + ": dataset '/imu': t_s runs backwards, from " + g(f.first_imu->t.seconds()) +
+                 " s in row 0 to " + g(f.last_imu->t.seconds()) + " s in row " + std::to_string(f.imu_rows - 1) +
+                 " (the last): the IMU rows are in reverse time order"};
+  if (auto r = checkInitialState(*f.first_truth, a.flight + ": dataset '/truth'"); !r) return r.error();
 
   if (!a.map.empty()) {
     auto m = io::readMap(a.map);

@@ -55,7 +55,11 @@ struct FlightSetup {
 /// 200 m above `max_alt_m`.
 Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m);
 
-/// Reads and checks everything; errors name the file and what is wrong.
+/// Reads and checks everything; errors name the file and what is wrong: among
+/// them IMU rows that run backwards (the last before the first) and an
+/// initial state (the first /truth row) that is not one (a latitude within
+/// ±90° off the poles, a longitude within ±360°, a height of -10 .. 100 km, a
+/// finite velocity up to 10 km/s, a unit quaternion within 1e-6).
 Result<FlightSetup> setUpFlight(const FlightSetupArgs& a);
 
 /// The setup without a flight file, for live input: the initial state given

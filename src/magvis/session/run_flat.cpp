@@ -328,6 +328,9 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (auto r = out.finish(); !r) return r.error();
+  if (res.acc.count(engine::Sensor::kInsSolution, engine::Outcome::kFused) == 0)
+    return Error{a.flight + ": no INS row was fused (" + rejectedText(res.acc, engine::Sensor::kInsSolution) +
+                 "): a run that fused none is not a result"};
   rr.duration_s = f.ins.back().t.seconds() - f.ins.front().t.seconds() + f.period_s;
   rr.wall_s = wall;
   rr.imu_rate_Hz = 1.0 / f.period_s;

@@ -26,7 +26,8 @@ struct FlatRunOptions {
 };
 
 /// Navigates the flight; lanes[0] is the filter, lanes[1] the recorded INS
-/// alone (its horizontal errors only).
+/// alone (its horizontal errors only). A run in which no INS row was fused is
+/// an error.
 Result<RunResult> runFlatFlight(const FlatRunOptions& o);
 /// `magvis run`'s printout of it.
 std::string flatText(const RunResult& r);

@@ -156,6 +156,12 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
     if (auto c = exposeCamera(); !c) return c.error();
   auto res = session.finish();
   if (!res) return res.error();
+  // A run that fused no IMU sample navigated nothing: its figures are the
+  // initial state's, not a result.
+  const engine::Accounting& acc = res->lanes.front().accounting;
+  if (acc.count(engine::Sensor::kImu, engine::Outcome::kFused) == 0)
+    return Error{o.flight + ": no IMU sample was fused (" + rejectedText(acc, engine::Sensor::kImu) +
+                 "): a run that fused none is not a result"};
   res->source = o.flight;
   res->from_file = true;
   res->duration_s = f.last_imu->t.seconds() - f.first_imu->t.seconds() + setup->options.imu_period_s;

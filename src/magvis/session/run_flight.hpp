@@ -35,6 +35,9 @@ struct FlightRunOptions {
   std::function<void(const std::string&)> warning;
 };
 
+/// Replays the flight through the session. Errors: those of setUpFlight and
+/// of the reader, and a run in which no IMU sample was fused (every one
+/// rejected, e.g. all NaN: its figures would be the initial state's).
 Result<RunResult> runFlight(const FlightRunOptions& o);
 
 /// `magvis run`'s printout of a run.

@@ -72,4 +72,18 @@ std::string accountingText(const engine::Accounting& acc) {
   return out;
 }
 
+std::string rejectedText(const engine::Accounting& acc, engine::Sensor s) {
+  using engine::Outcome;
+  std::string reasons;
+  std::uint64_t n = 0;
+  for (int oc = 1; oc < static_cast<int>(Outcome::kCount); ++oc) {
+    const std::uint64_t k = acc.count(s, static_cast<Outcome>(oc));
+    if (k == 0) continue;
+    n += k;
+    reasons += format("%s%s %llu", reasons.empty() ? "" : ", ", engine::toString(static_cast<Outcome>(oc)),
+                      static_cast<unsigned long long>(k));
+  }
+  return format("%llu rejected%s%s", static_cast<unsigned long long>(n), reasons.empty() ? "" : ": ", reasons.c_str());
+}
+
 }  // namespace magvis::session

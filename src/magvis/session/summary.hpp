@@ -25,5 +25,7 @@ nlohmann::ordered_json accountingJson(const engine::Accounting& a);
 nlohmann::ordered_json evaluationJson(const eval::RunEvaluation& e);
 /// The fused and rejected counts per sensor, a line each.
 std::string accountingText(const engine::Accounting& a);
+/// "8000 rejected: non_finite 8000" — a sensor's rejections by reason.
+std::string rejectedText(const engine::Accounting& a, engine::Sensor s);
 
 }  // namespace magvis::session
