@@ -49,11 +49,35 @@ TEST_F(FilterConfigTest, ReportsEveryBadKeyWithFileAndKey) {
   const std::string& m = r.error().message;
   EXPECT_TRUE(contains(m, path_ + ": filter.mag_noise: unknown key")) << m;
   EXPECT_TRUE(contains(m, "filter.baro_noise_m: 'loud' is not a number")) << m;
-  EXPECT_TRUE(contains(m, path_ + ": filter.mag_bias_sigma_nT: must be > 0 (got -3)")) << m;
+  EXPECT_TRUE(contains(m, path_ + ": filter.mag_bias_sigma_nT: must be in (0, 1e+05] (got -3)")) << m;
   EXPECT_TRUE(contains(m, path_ + ": filter.gate_probability: must be in [0, 1) (got 1.5)")) << m;
   EXPECT_TRUE(contains(m, "filter.imu_grade: unknown grade 'superb'")) << m;
   EXPECT_TRUE(contains(m, "filter.covariance_propagation: 'sometimes'")) << m;
   EXPECT_EQ(o.baro_noise_m, before.baro_noise_m);
+}
+
+// GIVEN values that are numbers but not sigmas a filter can square and
+// invert (1e300 m/s squares to infinity and the covariance to NaN) THEN each
+// is refused with its key and its range; the largest value of each range runs.
+TEST_F(FilterConfigTest, RefusesSigmasAndTimesBeyondTheirRange) {
+  engine::NavigatorOptions o;
+  auto r = read("filter:\n  init_vel_sigma_m_s: 1e300\n  init_pos_sigma_m: 1e7\n  init_heading_sigma_rad: 7\n"
+                "  mag_noise_nT: 1e6\n  mag_bias_tau_s: 1e300\n  imu:\n    gyro_arw_deg_per_rt_hr: 1e300\n"
+                "    accel_bias_turn_on_ug: 1e7\n",
+                o);
+  ASSERT_FALSE(r.ok());
+  const std::string& m = r.error().message;
+  EXPECT_TRUE(contains(m, path_ + ": filter.init_vel_sigma_m_s: must be in (0, 1000] (got 1e+300)")) << m;
+  EXPECT_TRUE(contains(m, path_ + ": filter.init_pos_sigma_m: must be in (0, 1e+06] (got 1e+07)")) << m;
+  EXPECT_TRUE(contains(m, "filter.init_heading_sigma_rad: must be in (0, 3.141592653589793] (got 7)")) << m;
+  EXPECT_TRUE(contains(m, "filter.mag_noise_nT: must be in (0, 1e+05] (got 1e+06)")) << m;
+  EXPECT_TRUE(contains(m, "filter.mag_bias_tau_s: must be in (0, 1e+09] (got 1e+300)")) << m;
+  EXPECT_TRUE(contains(m, "filter.imu.gyro_arw_deg_per_rt_hr: must be in [0, 100] (got 1e+300)")) << m;
+  EXPECT_TRUE(contains(m, "filter.imu.accel_bias_turn_on_ug: must be in [0, 1e+06] (got 1e+07)")) << m;
+  engine::NavigatorOptions top;
+  auto ok = read("filter:\n  init_vel_sigma_m_s: 1000\n  init_pos_sigma_m: 1e6\n  mag_noise_nT: 1e5\n", top);
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  EXPECT_EQ(top.init_vel_sigma_m_s, 1000.0);
 }
 
 TEST_F(FilterConfigTest, NeedsTheFilterSection) {

@@ -305,7 +305,7 @@ magnetic_model:
 extra: 1
 )");
   EXPECT_EQ(lineCount(e), 7u) << e;
-  EXPECT_TRUE(contains(e, "run.yaml: filter.mag_noise_nT: must be > 0 (got -1)\n")) << e;
+  EXPECT_TRUE(contains(e, "run.yaml: filter.mag_noise_nT: must be in (0, 1e+05] (got -1)\n")) << e;
   EXPECT_TRUE(contains(e, "run.yaml: filter.imu_grade: unknown grade 'superb' (expected one of consumer, tactical, "
                           "navigation, perfect)\n"))
       << e;

@@ -659,7 +659,7 @@ TEST(ScenarioFileTest, RatesMustDivideTheImuRate) {
                           "(got 400 / 7 = 57.142857142857146)"))
       << e;
   EXPECT_TRUE(contains(e, "x.yaml: scalar_mag.rate_Hz: must not exceed trajectory.rate_Hz (got 800 > 400)")) << e;
-  EXPECT_TRUE(contains(e, "x.yaml: position_fix.rate_Hz: must be > 0 (got 0)")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: position_fix.rate_Hz: must be in [0.001, 10000] (got 0)")) << e;
   // 400 / 3 Hz: exactly 3 IMU samples apart, within 1e-9.
   EXPECT_EQ(errorOf(std::string(kOneWaypoint) + "truth_rate_Hz: 133.33333333333334\n"), "");
 }
@@ -715,6 +715,23 @@ position_fix:
   EXPECT_TRUE(contains(f, "x.yaml: terrain.forest_fraction: must be in [0, 1] (got 1.5)\n")) << f;
   EXPECT_TRUE(contains(f, "x.yaml: position_fix.enabled: 'perhaps' is not true or false")) << f;
   EXPECT_EQ(lineCount(f), 11u) << f;
+}
+
+// GIVEN an IMU error, a sensor rate and a latency that are numbers but not
+// ones a run can use (1e300 deg/h squares to infinity; 1e-300 Hz is a period
+// of 1e300 s, 1e300 s a latency, neither a time in int64 nanoseconds) THEN
+// each is refused with its key and its range.
+TEST(ScenarioFileTest, ImuErrorsRatesAndLatenciesAreBounded) {
+  const std::string e = errorOf(std::string(kOneWaypoint) +
+                                "imu:\n  gyro_bias_turn_on_deg_per_hr: 1e300\n  accel_misalignment_mrad: 1000\n"
+                                "baro:\n  rate_Hz: 1e-300\nposition_fix:\n  latency_s: 1e300\n"
+                                "camera:\n  latency_s: 61\ntruth_rate_Hz: 1e300\n");
+  EXPECT_TRUE(contains(e, "x.yaml: imu.gyro_bias_turn_on_deg_per_hr: must be in [0, 1e+05] (got 1e+300)")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: imu.accel_misalignment_mrad: must be in [0, 100] (got 1000)")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: baro.rate_Hz: must be in [0.001, 10000] (got 1e-300)")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: position_fix.latency_s: must be in [0, 60] (got 1e+300)")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: camera.latency_s: must be in [0, 60] (got 61)")) << e;
+  EXPECT_TRUE(contains(e, "x.yaml: truth_rate_Hz: must be in [0.001, 10000] (got 1e+300)")) << e;
 }
 
 TEST(ScenarioFileTest, CameraSection) {

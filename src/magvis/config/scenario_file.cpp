@@ -20,6 +20,10 @@ constexpr Range kLatitude{-85.0, 85.0, false, false};
 constexpr Range kLongitude{-180.0, 180.0, false, false};
 constexpr Range kBank{0.0, 60.0, true, false};
 constexpr Range kFlightPath{0.0, 30.0, true, false};
+// Sensor rates and latencies become int64-nanosecond times (a period of
+// 1 / 1e-300 Hz is not one); 10 kHz bounds the engine's history too.
+constexpr Range kRate{1e-3, 1e4, false, false};
+constexpr Range kLatency{0.0, 60.0, false, false};
 
 // ---------------------------------------------------------- plan items ---
 
@@ -67,7 +71,7 @@ const Fields<sim::Scenario>& scenarioFields() {
       {"seed", &S::seed},
       {"year", &S::year},
       {"duration_s", &S::duration_s, kNonNegative},
-      {"truth_rate_Hz", &S::truth_rate_Hz, kPositive},
+      {"truth_rate_Hz", &S::truth_rate_Hz, kRate},
   };
   return f;
 }
@@ -75,7 +79,7 @@ const Fields<sim::Scenario>& scenarioFields() {
 const Fields<sim::TrajectoryOptions>& trajectoryFields() {
   using S = sim::TrajectoryOptions;
   static const Fields<S> f{
-      {"rate_Hz", &S::rate_Hz, kPositive},
+      {"rate_Hz", &S::rate_Hz, kRate},
       {"start_lat_deg", &S::start_lat_deg, kLatitude},
       {"start_lon_deg", &S::start_lon_deg, kLongitude},
       {"start_alt_m", &S::start_alt_m},
@@ -153,7 +157,7 @@ const Fields<mag::SyntheticMapOptions>& syntheticFields() {
 const Fields<sim::ScalarMagOptions>& scalarMagFields() {
   using S = sim::ScalarMagOptions;
   static const Fields<S> f{
-      {"rate_Hz", &S::rate_Hz, kPositive},
+      {"rate_Hz", &S::rate_Hz, kRate},
       {"noise_nT", &S::noise_nT, kNonNegative},
       {"temporal_fogm_sigma_nT", &S::temporal_fogm_sigma_nT, kNonNegative},
       {"temporal_fogm_tau_s", &S::temporal_fogm_tau_s, kPositive},
@@ -176,7 +180,7 @@ const Fields<sim::FluxgateOptions>& fluxgateFields() {
 const Fields<sim::BaroOptions>& baroFields() {
   using S = sim::BaroOptions;
   static const Fields<S> f{
-      {"rate_Hz", &S::rate_Hz, kPositive},
+      {"rate_Hz", &S::rate_Hz, kRate},
       {"noise_m", &S::noise_m, kNonNegative},
       {"fogm_sigma_m", &S::fogm_sigma_m, kNonNegative},
       {"fogm_tau_s", &S::fogm_tau_s, kPositive},
@@ -202,10 +206,10 @@ const Fields<sim::PositionFixOptions>& positionFixFields() {
   using S = sim::PositionFixOptions;
   static const Fields<S> f{
       {"enabled", &S::enabled},
-      {"rate_Hz", &S::rate_Hz, kPositive},
+      {"rate_Hz", &S::rate_Hz, kRate},
       {"sigma_m", &S::sigma_m, kNonNegative},
       {"sigma_vertical_m", &S::sigma_vertical_m, kNonNegative},
-      {"latency_s", &S::latency_s, kNonNegative},
+      {"latency_s", &S::latency_s, kLatency},
       {"outage_over_water", &S::outage_over_water},
       {"outage_over_forest", &S::outage_over_forest},
       {"outage_under_cloud", &S::outage_under_cloud},
@@ -220,7 +224,7 @@ const Fields<sim::CameraOptions>& cameraFields() {
   using S = sim::CameraOptions;
   static const Fields<S> f{
       {"enabled", &S::enabled},
-      {"rate_Hz", &S::rate_Hz, kPositive},
+      {"rate_Hz", &S::rate_Hz, kRate},
       {"width", &S::width, kPositiveInt},
       {"height", &S::height, kPositiveInt},
       {"hfov_deg", &S::hfov_deg, kFieldOfView},
@@ -233,7 +237,7 @@ const Fields<sim::CameraOptions>& cameraFields() {
       {"noise_dn", &S::noise_dn, kNonNegative},
       {"blur_px", &S::blur_px, kNonNegative},
       {"gain_sigma", &S::gain_sigma, kNonNegative},
-      {"latency_s", &S::latency_s, kNonNegative},
+      {"latency_s", &S::latency_s, kLatency},
       {"reference_gsd_m", &S::reference_gsd_m, kPositive},
       {"tile_px", &S::tile_px, Range{16.0, 8192.0, false, false}},
       {"terrain_h_m", &S::terrain_h_m},

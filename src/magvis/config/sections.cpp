@@ -3,26 +3,33 @@
 #include <type_traits>
 #include <vector>
 
+#include "magvis/core/constants.hpp"
+
 namespace magvis::config {
 
 // history_entries is a std::size_t; the schema reads std::uint64_t members.
 static_assert(std::is_same_v<std::size_t, std::uint64_t>, "EngineOptions::history_entries needs a uint64 field");
 
+// Upper bounds: far beyond any IMU (a consumer MEMS part is 0.3 deg/sqrt(h),
+// 36 deg/h, 10 mg), low enough that the filter's squares stay finite (1e300
+// squares to infinity and the covariance to NaN).
+constexpr Range kTau_s{0.0, 1e9, true, false};  // (0, 1e9] s: beyond it a Gauss-Markov process is a constant
+
 const Fields<ins::ImuErrorModel>& imuErrorFields() {
   using S = ins::ImuErrorModel;
   static const Fields<S> f{
-      {"gyro_arw_deg_per_rt_hr", &S::gyro_arw_deg_per_rt_hr, kNonNegative},
-      {"accel_vrw_ft_per_s_per_rt_hr", &S::accel_vrw_ft_per_s_per_rt_hr, kNonNegative},
-      {"accel_bias_turn_on_ug", &S::accel_bias_turn_on_ug, kNonNegative},
-      {"accel_bias_fogm_sigma_ug", &S::accel_bias_fogm_sigma_ug, kNonNegative},
-      {"accel_bias_tau_s", &S::accel_bias_tau_s, kPositive},
-      {"gyro_bias_turn_on_deg_per_hr", &S::gyro_bias_turn_on_deg_per_hr, kNonNegative},
-      {"gyro_bias_fogm_sigma_deg_per_hr", &S::gyro_bias_fogm_sigma_deg_per_hr, kNonNegative},
-      {"gyro_bias_tau_s", &S::gyro_bias_tau_s, kPositive},
-      {"accel_scale_factor_ppm", &S::accel_scale_factor_ppm, kNonNegative},
-      {"gyro_scale_factor_ppm", &S::gyro_scale_factor_ppm, kNonNegative},
-      {"accel_misalignment_mrad", &S::accel_misalignment_mrad, kNonNegative},
-      {"gyro_misalignment_mrad", &S::gyro_misalignment_mrad, kNonNegative},
+      {"gyro_arw_deg_per_rt_hr", &S::gyro_arw_deg_per_rt_hr, closed(0.0, 100.0)},
+      {"accel_vrw_ft_per_s_per_rt_hr", &S::accel_vrw_ft_per_s_per_rt_hr, closed(0.0, 100.0)},
+      {"accel_bias_turn_on_ug", &S::accel_bias_turn_on_ug, closed(0.0, 1e6)},
+      {"accel_bias_fogm_sigma_ug", &S::accel_bias_fogm_sigma_ug, closed(0.0, 1e6)},
+      {"accel_bias_tau_s", &S::accel_bias_tau_s, kTau_s},
+      {"gyro_bias_turn_on_deg_per_hr", &S::gyro_bias_turn_on_deg_per_hr, closed(0.0, 1e5)},
+      {"gyro_bias_fogm_sigma_deg_per_hr", &S::gyro_bias_fogm_sigma_deg_per_hr, closed(0.0, 1e5)},
+      {"gyro_bias_tau_s", &S::gyro_bias_tau_s, kTau_s},
+      {"accel_scale_factor_ppm", &S::accel_scale_factor_ppm, closed(0.0, 1e5)},
+      {"gyro_scale_factor_ppm", &S::gyro_scale_factor_ppm, closed(0.0, 1e5)},
+      {"accel_misalignment_mrad", &S::accel_misalignment_mrad, closed(0.0, 100.0)},
+      {"gyro_misalignment_mrad", &S::gyro_misalignment_mrad, closed(0.0, 100.0)},
   };
   return f;
 }
@@ -33,23 +40,26 @@ const Fields<mag::MainFieldOptions>& mainFieldFields() {
   return f;
 }
 
+// (0, hi]: a sigma or a noise; hi keeps its square and the covariance finite.
+constexpr Range upTo(double hi) { return Range{0.0, hi, true, false}; }
+
 const Fields<engine::NavigatorOptions>& filterFields() {
   using S = engine::NavigatorOptions;
   using engine::CovariancePropagation;
   static const Fields<S> f{
-      {"init_pos_sigma_m", &S::init_pos_sigma_m, kPositive},
-      {"init_vel_sigma_m_s", &S::init_vel_sigma_m_s, kPositive},
-      {"init_tilt_sigma_rad", &S::init_tilt_sigma_rad, kPositive},
-      {"init_heading_sigma_rad", &S::init_heading_sigma_rad, kPositive},
-      {"mag_bias_sigma_nT", &S::mag_bias_sigma_nT, kPositive},
-      {"mag_bias_tau_s", &S::mag_bias_tau_s, kPositive},
-      {"mag_noise_nT", &S::mag_noise_nT, kPositive},
-      {"baro_bias_sigma_m", &S::baro_bias_sigma_m, kPositive},
-      {"baro_bias_tau_s", &S::baro_bias_tau_s, kPositive},
-      {"baro_noise_m", &S::baro_noise_m, kPositive},
+      {"init_pos_sigma_m", &S::init_pos_sigma_m, upTo(1e6)},
+      {"init_vel_sigma_m_s", &S::init_vel_sigma_m_s, upTo(1e3)},
+      {"init_tilt_sigma_rad", &S::init_tilt_sigma_rad, upTo(constants::kPi)},
+      {"init_heading_sigma_rad", &S::init_heading_sigma_rad, upTo(constants::kPi)},
+      {"mag_bias_sigma_nT", &S::mag_bias_sigma_nT, upTo(1e5)},
+      {"mag_bias_tau_s", &S::mag_bias_tau_s, kTau_s},
+      {"mag_noise_nT", &S::mag_noise_nT, upTo(1e5)},
+      {"baro_bias_sigma_m", &S::baro_bias_sigma_m, upTo(1e4)},
+      {"baro_bias_tau_s", &S::baro_bias_tau_s, kTau_s},
+      {"baro_noise_m", &S::baro_noise_m, upTo(1e4)},
       {"gate_probability", &S::gate_probability, Range{0.0, 1.0, false, true}},
-      {"gap_accel_sigma_m_s2", &S::gap_accel_sigma_m_s2, kNonNegative},
-      {"gap_rate_sigma_rad_s", &S::gap_rate_sigma_rad_s, kNonNegative},
+      {"gap_accel_sigma_m_s2", &S::gap_accel_sigma_m_s2, closed(0.0, 1e3)},
+      {"gap_rate_sigma_rad_s", &S::gap_rate_sigma_rad_s, closed(0.0, 10.0)},
       choice<S, CovariancePropagation>(
           "covariance_propagation", &S::propagation,
           {{CovariancePropagation::kAccumulated, "accumulated"}, {CovariancePropagation::kEveryImu, "every_imu"}}),
