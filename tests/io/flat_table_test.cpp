@@ -144,5 +144,26 @@ TEST_F(FlatTableTest, CsvRefusalsNameTheLineAndTheColumn) {
   EXPECT_TRUE(contains(missing.error().message, path("none.csv") + ": cannot be opened")) << missing.error().message;
 }
 
+// GIVEN a CSV written by a tool that starts it with a UTF-8 byte order mark
+// (EF BB BF, as spreadsheet exports do) THEN the mark is not part of the
+// first column's name: the file reads as the same file without it.
+TEST_F(FlatTableTest, CsvWithAUtf8ByteOrderMarkReadsAsWithout) {
+  std::ofstream(path("bom.csv"), std::ios::binary) << "\xEF\xBB\xBFtt,lat\n0,39.1\n0.1,39.2\n";
+  auto t = FlatTable::open(path("bom.csv"));
+  ASSERT_TRUE(t) << t.error().message;
+  EXPECT_TRUE(t->has("tt"));
+  EXPECT_EQ(t->names(), (std::vector<std::string>{"lat", "tt"}));
+  auto r = readFlatColumns(path("bom.csv"), {"lat"});
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_EQ(r->tt.size(), 2);
+  EXPECT_EQ(r->tt[1], 0.1);
+  EXPECT_EQ((*r)["lat"][1], 39.2);
+  // Only at the start of the file: elsewhere the bytes are what they are.
+  std::ofstream(path("mid.csv"), std::ios::binary) << "tt,\xEF\xBB\xBFlat\n0,39.1\n";
+  auto m = FlatTable::open(path("mid.csv"));
+  ASSERT_TRUE(m) << m.error().message;
+  EXPECT_FALSE(m->has("lat"));
+}
+
 }  // namespace
 }  // namespace magvis::io

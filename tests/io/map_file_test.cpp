@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <unistd.h>
 
 #include "magvis/core/constants.hpp"
@@ -133,6 +134,23 @@ TEST_F(MapFileTest, CsvRoundTripAndErrors) {
   r = readMapCsv(folder);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("alt.csv: line 1, column 2: 'abc' is not a number"), std::string::npos);
+}
+
+// GIVEN a CSV map folder whose files start with a UTF-8 byte order mark (as
+// spreadsheet exports write them) THEN it reads as the same map without it.
+TEST_F(MapFileTest, CsvFilesWithAUtf8ByteOrderMarkRead) {
+  const mag::Map m = sample(3, 4, false);
+  const fs::path folder = dir_ / "bommap";
+  ASSERT_TRUE(writeMapCsv(folder.string(), m).ok());
+  for (const char* name : {"xx.csv", "yy.csv", "alt.csv", "map.csv"}) {
+    std::ifstream in(folder / name, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    in.close();
+    std::ofstream(folder / name, std::ios::binary) << "\xEF\xBB\xBF" << text;
+  }
+  auto r = readMapCsv(folder.string());
+  ASSERT_TRUE(r) << r.error().message;
+  expectSame(m, *r);
 }
 
 }  // namespace magvis::io

@@ -60,6 +60,8 @@ Result<std::map<std::string, VecX>> readCsv(const std::string& path) {
   std::vector<std::string> names;
   while (names.empty() && std::getline(f, line)) {
     ++line_no;
+    // A UTF-8 byte order mark (spreadsheet exports) starts the file, not the first name.
+    if (line_no == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (trim(line).empty()) continue;
     names = split(line);

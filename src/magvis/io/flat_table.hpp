@@ -3,7 +3,8 @@
 // signal, all of one length), whatever file holds them, told apart by their
 // content, not their name:
 //   HDF5 (also MATLAB v7.3 .mat files, which are HDF5): root 1-D datasets;
-//   CSV: a header row of column names, then one row per sample, comma
+//   CSV: a header row of column names (after a UTF-8 byte order mark, if
+//     the file starts with one), then one row per sample, comma
 //     separated; an empty field or NaN (any case) is NaN, anything else that
 //     is not a whole number is an error naming the file, the line and the
 //     column (numbers written with 17 significant digits read back exactly);

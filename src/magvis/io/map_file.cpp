@@ -163,6 +163,7 @@ Result<std::vector<std::vector<double>>> readCsv(const std::string& path) {
   int lineno = 0;
   while (std::getline(in, line)) {
     ++lineno;
+    if (lineno == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // a UTF-8 byte order mark
     if (line.empty() || line == "\r") continue;
     std::vector<double> row;
     std::stringstream ss(line);
