@@ -6,7 +6,6 @@
 #include <string>
 
 #include "cli_util.hpp"
-#include "magvis/io/flat_ins.hpp"
 #include "magvis/session/compensation_tools.hpp"
 #include "magvis/session/run_flat.hpp"
 #include "magvis/session/run_flight.hpp"
@@ -59,7 +58,9 @@ void runFlat(const RunArgs& a) {
 void run(const RunArgs& a) {
   if (a.mode != "auto" && a.mode != "closed" && a.mode != "open" && a.mode != "magnav")
     fail("--mode " + a.mode + ": expected auto, closed, open or magnav");
-  if (io::isFlatInsFlight(a.flight.flight)) return runFlat(a);
+  auto kind = session::flightFileKind(a.flight.flight);
+  if (!kind) fail(kind.error().message);
+  if (*kind == session::FlightFileKind::kFlatIns) return runFlat(a);
   if (a.mode == "open" || a.mode == "magnav")
     fail(a.flight.flight + ": --mode " + a.mode +
          " runs on flat files with an INS solution (ins_lat, …); this file is not one");
@@ -73,9 +74,7 @@ void run(const RunArgs& a) {
   o.progress = progressLine("run");
   o.warning = [](const std::string& w) { std::fprintf(stderr, "magvis run: warning: %s\n", w.c_str()); };
   auto r = session::runFlight(o);
-  if (!r)
-    fail(r.error().message +
-         "\n(`magvis run` reads magvis-flight files and MagNav.jl/SGL flat files with ins_* datasets)");
+  if (!r) fail(r.error().message);
   std::fputs(session::flightText(*r).c_str(), stdout);
   if (auto w = writeJson(a.out + "/summary.json", session::summaryJson(*r)); !w) fail(w.error().message);
   written(a.out, r->lanes.front().solutions);

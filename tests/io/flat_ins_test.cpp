@@ -248,4 +248,17 @@ TEST_F(FlatInsTest, ABackwardsOrTooFastTimeBaseIsRefused) {
   ASSERT_TRUE(ok.ok()) << ok.error().message;
 }
 
+// GIVEN a flat file without 'tt' THEN the error says that is what it lacks.
+TEST_F(FlatInsTest, AFileWithoutTtSaysSo) {
+  // The columns without tt (through the table writer, which adds none).
+  ASSERT_TRUE(writeFlatTable(path_, FlatFormat::kHdf5, flight(false).columns).ok());
+  auto t = readFlatInsFlight(path_);
+  ASSERT_FALSE(t.ok());
+  EXPECT_TRUE(contains(t.error().message, path_ + ": no dataset 'tt' (time [s])")) << t.error().message;
+  EXPECT_FALSE(isFlatInsFlight(path_));
+  EXPECT_EQ(whyNotAFlatInsFlight(path_), "no dataset 'tt' (time [s])");
+  ASSERT_TRUE(writeFlatColumns(path_, flight(false)).ok());
+  EXPECT_EQ(whyNotAFlatInsFlight(path_), "");
+}
+
 }  // namespace magvis::io

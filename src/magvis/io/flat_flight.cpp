@@ -32,7 +32,8 @@ Result<FlatColumns> readFlatColumns(const std::string& path, const std::vector<s
   if (!t) return t.error();
   FlatColumns out;
   out.path = path;
-  if (!t->has("tt")) return Error{path + ": no dataset 'tt' (time [s]); is this a MagNav.jl/SGL flat flight file?"};
+  if (!t->has("tt"))
+    return Error{path + ": no " + columnWord(t->format()) + " 'tt' (time [s]): not a MagNav.jl/SGL flat flight"};
   auto tt = t->column("tt");
   if (!tt) return tt.error();
   out.tt = std::move(*tt);

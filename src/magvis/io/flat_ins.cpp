@@ -107,16 +107,26 @@ const char* describe(FlatInsConvention c) {
   return "?";
 }
 
-bool isFlatInsFlight(const std::string& path) {
+std::string whyNotAFlatInsFlight(const std::string& path) {
   auto f = FlatTable::open(path);
-  return f && f->has("tt") && f->has("ins_lat");
+  if (!f) {
+    const std::string& m = f.error().message;
+    return m.compare(0, path.size() + 2, path + ": ") == 0 ? m.substr(path.size() + 2) : m;
+  }
+  const std::string what = columnWord(f->format());
+  if (!f->has("tt")) return "no " + what + " 'tt' (time [s])";
+  if (!f->has("ins_lat")) return "no " + what + " 'ins_lat' (the file has no INS solution)";
+  return "";
 }
+
+bool isFlatInsFlight(const std::string& path) { return whyNotAFlatInsFlight(path).empty(); }
 
 Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOptions& o) {
   auto file = FlatTable::open(path);
   if (!file) return file.error();
   const auto has = [&](const std::string& n) { return file->has(n); };
-  if (!has("tt")) return Error{path + ": no dataset 'tt' (time [s]); not a MagNav.jl/SGL flat flight file"};
+  if (!has("tt"))
+    return Error{path + ": no " + columnWord(file->format()) + " 'tt' (time [s]): not a MagNav.jl/SGL flat flight"};
   if (!has("ins_lat"))
     return Error{path + ": no dataset 'ins_lat': the file has no INS solution (open loop needs ins_lat, ins_lon, "
                         "ins_alt, ins_roll, ins_pitch, ins_yaw and the INS velocity)"};

@@ -82,8 +82,12 @@ std::vector<Vec3> specificForceFromVelocity(const std::vector<double>& t_s, cons
 std::vector<Vec3> velocityFromPosition(const std::vector<double>& t_s, const std::vector<double>& lat_rad,
                                        const std::vector<double>& lon_rad, const std::vector<double>& h_m);
 
-/// True when `path` is an HDF5 file with a root `tt` and `ins_lat` (a flat INS flight).
+/// True when `path` is a flat table (io/flat_table.hpp) with `tt` and
+/// `ins_lat` (a flat INS flight).
 bool isFlatInsFlight(const std::string& path);
+/// Empty when isFlatInsFlight(path); else what it lacks ("no column 'tt'
+/// (time [s])", "no dataset 'ins_lat' …") or why it cannot be read.
+std::string whyNotAFlatInsFlight(const std::string& path);
 
 Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOptions& o = {});
 

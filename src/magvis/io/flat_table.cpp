@@ -197,6 +197,15 @@ const char* toString(FlatFormat f) {
   return "?";
 }
 
+const char* columnWord(FlatFormat f) {
+  switch (f) {
+    case FlatFormat::kHdf5: return "dataset";
+    case FlatFormat::kCsv: return "column";
+    case FlatFormat::kMat5: return "variable";
+  }
+  return "column";
+}
+
 Result<FlatTable> FlatTable::open(const std::string& path) {
   const std::string h = head(path, 128);
   if (h.empty()) {
@@ -256,9 +265,7 @@ Result<VecX> FlatTable::column(const std::string& name) const {
     return VecX(Eigen::Map<const VecX>(a->data.data(), static_cast<Eigen::Index>(n)));
   }
   const auto it = cols_.find(name);
-  if (it == cols_.end())
-    return Error{path_ + ": no " + std::string(format_ == FlatFormat::kCsv ? "column" : "variable") + " '" + name +
-                 "'"};
+  if (it == cols_.end()) return Error{path_ + ": no " + std::string(columnWord(format_)) + " '" + name + "'"};
   return it->second;
 }
 

@@ -25,6 +25,8 @@ namespace magvis::io {
 
 enum class FlatFormat { kHdf5, kCsv, kMat5 };
 const char* toString(FlatFormat f);
+/// What a format calls one of its columns: "dataset", "column", "variable".
+const char* columnWord(FlatFormat f);
 
 class FlatTable {
  public:

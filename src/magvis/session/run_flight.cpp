@@ -2,11 +2,17 @@
 
 #include <sys/stat.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <sstream>
 
+#include "magvis/io/flat_ins.hpp"
+#include "magvis/io/flight_file.hpp"
 #include "magvis/io/flight_reader.hpp"
+#include "magvis/io/h5.hpp"
 #include "magvis/io/map_grid_csv.hpp"
 #include "magvis/session/flight_setup.hpp"
 #include "magvis/session/session.hpp"
@@ -47,6 +53,25 @@ Result<std::unique_ptr<VisionAid>> flightCamera(const FlightSetup& setup, const 
 }
 
 }  // namespace
+
+Result<FlightFileKind> flightFileKind(const std::string& path) {
+  const std::string flat = io::whyNotAFlatInsFlight(path);
+  if (flat.empty()) return FlightFileKind::kFlatIns;
+  std::string magvis;
+  if (auto f = io::H5File::open(path)) {
+    auto fmt = f->readStringAttribute("/", "format");
+    if (fmt && *fmt == io::kFlightFormat) return FlightFileKind::kMagvisFlight;
+    magvis = fmt ? "its root attribute 'format' is '" + *fmt + "'" : "no root attribute 'format'";
+  } else {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return Error{path + ": cannot be opened (" + std::strerror(errno) + ")"};
+    char head[8] = {};
+    in.read(head, sizeof head);
+    magvis = std::string(head, sizeof head) == std::string("\x89HDF\r\n\x1a\n", 8) ? f.error().message : "not HDF5";
+  }
+  return Error{path + ": not a flight `magvis run` reads: not a magvis-flight file (" + magvis +
+               "), and not a MagNav.jl/SGL flat flight: " + flat};
+}
 
 Result<RunResult> runFlight(const FlightRunOptions& o) {
   const auto wall0 = std::chrono::steady_clock::now();

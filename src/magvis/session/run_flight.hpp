@@ -35,6 +35,13 @@ struct FlightRunOptions {
   std::function<void(const std::string&)> warning;
 };
 
+/// What `magvis run` makes of a file: a magvis-flight file (root attribute
+/// format = magvis-flight) or a MagNav.jl/SGL flat flight with an INS
+/// solution (io::isFlatInsFlight, tried first). Neither is an error naming
+/// the file and what it lacks to be each.
+enum class FlightFileKind { kMagvisFlight, kFlatIns };
+Result<FlightFileKind> flightFileKind(const std::string& path);
+
 /// Replays the flight through the session. Errors: those of setUpFlight and
 /// of the reader, and a run in which no IMU sample was fused (every one
 /// rejected, e.g. all NaN: its figures would be the initial state's).
