@@ -118,6 +118,29 @@ TEST_F(H5Test, ErrorsNameFileAndDataset) {
   EXPECT_NE(s.error().message.find("3 elements"), std::string::npos);
 }
 
+// GIVEN a file that cannot be created or opened THEN the error says why, as
+// the operating system or HDF5 told it (not only that it failed).
+TEST_F(H5Test, CreateAndOpenErrorsSayWhy) {
+  auto c = H5File::open("/nonexistent/dir/out.h5", H5File::Mode::kTruncate);
+  ASSERT_FALSE(c);
+  EXPECT_NE(c.error().message.find("/nonexistent/dir/out.h5: cannot create HDF5 file"), std::string::npos)
+      << c.error().message;
+  EXPECT_NE(c.error().message.find("No such file or directory"), std::string::npos) << c.error().message;
+  auto o = H5File::open("/nonexistent/dir/in.h5");
+  ASSERT_FALSE(o);
+  EXPECT_NE(o.error().message.find("No such file or directory"), std::string::npos) << o.error().message;
+  {
+    std::FILE* f = std::fopen(path_.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs("tt,lat\n0,39\n", f);
+    std::fclose(f);
+  }
+  auto text = H5File::open(path_);
+  ASSERT_FALSE(text);
+  EXPECT_NE(text.error().message.find(path_ + ": cannot open HDF5 file ("), std::string::npos) << text.error().message;
+  EXPECT_EQ(text.error().message.find("No such file or directory"), std::string::npos) << text.error().message;
+}
+
 using H5RowWriterTest = H5Test;
 
 namespace {

@@ -78,6 +78,31 @@ double H5Array::at(std::initializer_list<std::size_t> idx) const {
   return data[flat];
 }
 
+namespace {
+
+// Why the last HDF5 call failed, from the innermost entry of HDF5's error
+// stack: the operating system's message when the file driver has one
+// ("No such file or directory"), else HDF5's ("file signature not found").
+std::string hdf5Reason() {
+  std::string desc;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_UPWARD,
+      [](unsigned n, const H5E_error2_t* e, void* out) -> herr_t {
+        if (n == 0 && e && e->desc) *static_cast<std::string*>(out) = e->desc;
+        return 0;
+      },
+      &desc);
+  const std::string key = "error message = '";
+  const std::size_t a = desc.find(key);
+  if (a != std::string::npos) {
+    const std::size_t b = desc.find('\'', a + key.size());
+    if (b != std::string::npos) return desc.substr(a + key.size(), b - a - key.size());
+  }
+  return desc.empty() ? "no reason given by HDF5" : desc;
+}
+
+}  // namespace
+
 Result<H5File> H5File::open(const std::string& path, Mode mode) {
   silenceHdf5();
   // Weak close degree (the default of the sec2 driver, made explicit): H5Fclose
@@ -89,7 +114,8 @@ Result<H5File> H5File::open(const std::string& path, Mode mode) {
              : mode == Mode::kReadWrite ? H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get())
                                         : H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
   if (id < 0) {
-    return Error{path + ": cannot " + (mode == Mode::kTruncate ? "create" : "open") + " HDF5 file"};
+    return Error{path + ": cannot " + (mode == Mode::kTruncate ? "create" : "open") + " HDF5 file (" + hdf5Reason() +
+                 ")"};
   }
   return H5File(path, id);
 }
