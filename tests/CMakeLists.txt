@@ -173,6 +173,14 @@ add_test(NAME app_compensate_validation
   COMMAND sh -c "$<TARGET_FILE:magvis> compensate ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/coeffs.yaml -o ${TL_CLI_DIR}/out.h5 && $<TARGET_FILE:tl_flight_fixture> check ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/out.h5 1.0")
 set_tests_properties(app_compensate_validation PROPERTIES LABELS integration FIXTURES_REQUIRED "tl_flight;tl_coeffs"
   PASS_REGULAR_EXPRESSION "rejected       1 non-finite.*restarts       1 .*validation: [0-9]+ samples, 1 NaN, .*: within tolerance")
+# -o pointing at the input (on a copy of the fixture): refused, the input intact.
+add_test(NAME app_compensate_refuses_to_overwrite_its_input
+  COMMAND sh -c "cp ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/self.h5 && $<TARGET_FILE:magvis> compensate ${TL_CLI_DIR}/self.h5 ${TL_CLI_DIR}/coeffs.yaml -o ${TL_CLI_DIR}/./self.h5 2>&1; rc=$?; cmp ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/self.h5 && echo input-intact; echo exit $rc")
+set_tests_properties(app_compensate_refuses_to_overwrite_its_input PROPERTIES LABELS integration
+  FIXTURES_REQUIRED "tl_flight;tl_coeffs"
+  PASS_REGULAR_EXPRESSION "-o [^ ]*/\\./self.h5 is the flight [^ ]*/self.h5: refusing to write over an input
+input-intact
+exit 2")
 add_test(NAME app_calibrate_refuses_short_segment
   COMMAND sh -c "$<TARGET_FILE:magvis> calibrate ${TL_CLI_DIR}/flight.h5 --segment 0:15 -o ${TL_CLI_DIR}/short.yaml 2>&1; test $? -eq 2")
 set_tests_properties(app_calibrate_refuses_short_segment PROPERTIES LABELS integration FIXTURES_REQUIRED tl_flight

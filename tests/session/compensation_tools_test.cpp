@@ -143,4 +143,40 @@ TEST_F(CompensationTools, RefusesWithTheReason) {
   EXPECT_TRUE(contains(rate.error().message, "Hz differs from the 20.000000 Hz of " + at20)) << rate.error().message;
 }
 
+// GIVEN an output path that is one of the inputs (the flight itself, through
+// another name for it too, or the coefficient file) THEN the compensation and
+// the fit refuse before writing, and the input is left as it was.
+TEST_F(CompensationTools, RefusesToWriteOverItsOwnInput) {
+  CalibrationRequest q;
+  q.flight = flight_;
+  q.out = dir_ + "/coeffs.yaml";
+  q.segment = segment_;
+  auto cal = calibrateFlight(q);
+  ASSERT_TRUE(cal.ok()) << cal.error().message;
+  const auto size = fs::file_size(flight_);
+  const std::string alias = dir_ + "/./flight.h5";
+  fs::create_symlink(flight_, dir_ + "/link.h5");
+  for (const std::string& out : {flight_, alias, dir_ + "/link.h5"}) {
+    auto r = compensateFlight({flight_, q.out, out, "", ""});
+    ASSERT_FALSE(r.ok()) << out;
+    EXPECT_TRUE(
+        contains(r.error().message, "-o " + out + " is the flight " + flight_ + ": refusing to write over an input"))
+        << r.error().message;
+  }
+  auto c = compensateFlight({flight_, q.out, q.out, "", ""});
+  ASSERT_FALSE(c.ok());
+  EXPECT_TRUE(contains(c.error().message, "is the coefficient file")) << c.error().message;
+  EXPECT_EQ(fs::file_size(flight_), size);
+  auto coeffs = config::readTlCoefficients(q.out);
+  EXPECT_TRUE(coeffs.ok()) << coeffs.error().message;
+  auto flight = io::readFlatColumns(flight_, {"mag_1_uc"});
+  EXPECT_TRUE(flight.ok()) << flight.error().message;
+  // The fit's output over its flight is refused alike.
+  q.out = flight_;
+  auto over = calibrateFlight(q);
+  ASSERT_FALSE(over.ok());
+  EXPECT_TRUE(contains(over.error().message, "is the flight")) << over.error().message;
+  EXPECT_EQ(fs::file_size(flight_), size);
+}
+
 }  // namespace magvis::session

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <filesystem>
+#include <initializer_list>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -42,6 +44,17 @@ const char* bandName(mag::BandType t) {
                                          : "no filter";
 }
 
+// Refuses an output that is one of the inputs under any name (a link, ./):
+// writing it would destroy the input before it is read.
+Result<void> notAnInput(const std::string& out, std::initializer_list<std::pair<const char*, std::string>> inputs) {
+  for (const auto& [what, path] : inputs) {
+    std::error_code ec;
+    if (std::filesystem::equivalent(out, path, ec) && !ec)
+      return Error{"-o " + out + " is the " + what + " " + path + ": refusing to write over an input"};
+  }
+  return {};
+}
+
 }  // namespace
 
 Result<std::pair<double, double>> parseSegment(const std::string& s) {
@@ -62,6 +75,7 @@ Result<std::pair<double, double>> parseSegment(const std::string& s) {
 // ---- calibrate ------------------------------------------------------------------
 
 Result<CalibrationReport> calibrateFlight(const CalibrationRequest& a) {
+  if (auto r = notAnInput(a.out, {{"flight", a.flight}}); !r) return r.error();
   auto segment = parseSegment(a.segment);
   if (!segment) return segment.error();
   const auto [t0, t1] = *segment;
@@ -184,6 +198,7 @@ Result<CompensatedSeries> compensateSeries(const config::TlCoefficientFile& c, d
 }
 
 Result<CompensationReport> compensateFlight(const CompensationRequest& a) {
+  if (auto r = notAnInput(a.out, {{"flight", a.flight}, {"coefficient file", a.coeffs}}); !r) return r.error();
   auto c = config::readTlCoefficients(a.coeffs);
   if (!c) return c.error();
   CompensationReport r;

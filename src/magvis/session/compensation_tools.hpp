@@ -43,7 +43,8 @@ struct CalibrationReport {
 };
 
 /// Fits the coefficients on the segment and writes the coefficient file. The
-/// segment must be continuous (no time gap longer than 1.5 periods).
+/// segment must be continuous (no time gap longer than 1.5 periods); an
+/// output that is the flight itself (under any name) is refused.
 Result<CalibrationReport> calibrateFlight(const CalibrationRequest& r);
 /// The fit statistics, a line each (not the warnings, not the file written).
 std::string text(const CalibrationReport& r);
@@ -76,7 +77,9 @@ struct CompensationReport {
 };
 
 /// Compensates the flight and writes OUT.h5: tt, the raw scalar, <base>_c and
-/// <base>_tl with their provenance. The data rate must be the coefficients'.
+/// <base>_tl with their provenance. The data rate must be the coefficients';
+/// an output that is the flight or the coefficient file (under any name,
+/// std::filesystem::equivalent) is refused before anything is written.
 Result<CompensationReport> compensateFlight(const CompensationRequest& r);
 std::string text(const CompensationReport& r);
 
