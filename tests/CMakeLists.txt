@@ -256,6 +256,12 @@ string(REPLACE "ROW" "52" TT_ROW50 "${TT_ROW}")
 string(REPLACE "VALUE" "1e30" TT_HUGE "${TT_ROW50}")
 hostile_flat(app_run_flat_refuses_a_time_of_1e30_s "${TT_HUGE}"
   "'tt' row 50: 1e\\+30 is not a time \\(finite seconds within ±1e\\+09 s\\).*exit 2")
+# Run options that become times must be times (1e30 s was rounded to INT64_MIN).
+add_test(NAME app_run_refuses_an_option_time_of_1e30_s
+  COMMAND sh -c "$<TARGET_FILE:magvis> run ${HOSTILE_DIR}/flat_map.h5 --fixes-until 1e30 -o ${HOSTILE_DIR}/option_out 2>&1; echo exit $?")
+set_tests_properties(app_run_refuses_an_option_time_of_1e30_s PROPERTIES LABELS integration FIXTURES_REQUIRED hostile_flat
+  PASS_REGULAR_EXPRESSION "--fixes-until 1e\\+30: expected a time in seconds within ±1e9 s
+exit 2")
 hostile_flat(app_run_flat_names_the_missing_tt "cut -d, -f2- ${HOSTILE_FLAT} > $F"
   "app_run_flat_names_the_missing_tt.csv: not a flight `magvis run` reads: not a magvis-flight file \\(not HDF5\\), and not a MagNav.jl/SGL flat flight: no column 'tt' \\(time \\[s\\]\\).*exit 2")
 hostile_flat(app_run_flat_reads_a_csv_with_a_utf8_bom "(printf '\\357\\273\\277'; cat ${HOSTILE_FLAT}) > $F"

@@ -115,7 +115,7 @@ void addDemo(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "Override the scenario's seed")->check(CLI::NonNegativeNumber);
   cmd->add_option("--duration", a->duration_s, "Stop after this many seconds [s]")->check(CLI::NonNegativeNumber);
   cmd->add_option("--imu-rate", a->imu_rate_Hz, "IMU rate of the simulation [Hz] (a multiple of 10)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(10.0, 10000.0))
       ->capture_default_str();
   cmd->add_option("--runs", a->runs, "Monte Carlo: fly the scenario with N seeds (seed, seed+1, ...)")
       ->check(CLI::PositiveNumber)

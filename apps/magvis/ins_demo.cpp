@@ -56,7 +56,7 @@ void addInsDemo(CLI::App& app) {
       ->check(CLI::Range(-80.0, 80.0))
       ->capture_default_str();
   cmd->add_option("--report-every", args->report_s, "Stationary-run report interval [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
   cmd->callback([args, grades] {
     sim::FreeInertialOptions o;

@@ -4,6 +4,8 @@
 
 #include <limits>
 
+#include "magvis/core/assert.hpp"
+
 namespace magvis {
 
 TEST(Time, ArithmeticIsExactInNanoseconds) {
@@ -32,11 +34,13 @@ TEST(Time, HundredHertzAccumulatesWithoutDrift) {
 }
 
 // A double that is not a time in int64 nanoseconds (NaN, ±inf, beyond
-// ±9.2e9 s) has no Time: tryFromSeconds says so (llround would give INT64_MIN).
+// ±9.2e9 s) has no Time: tryFromSeconds says so, and fromSeconds, whose
+// callers check first, throws instead of rounding it to INT64_MIN.
 TEST(Time, SecondsThatAreNotATimeHaveNone) {
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   for (double s : {nan, inf, -inf, 1e30, -1e30, 9.3e9, -9.3e9}) {
     EXPECT_FALSE(Time::tryFromSeconds(s).has_value()) << s;
+    EXPECT_THROW(Time::fromSeconds(s), AssertionError) << s;
   }
   ASSERT_TRUE(Time::tryFromSeconds(Time::kMaxSeconds).has_value());
   EXPECT_EQ(Time::tryFromSeconds(Time::kMaxSeconds)->nanoseconds(), 9'200'000'000'000'000'000);

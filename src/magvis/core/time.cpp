@@ -1,5 +1,7 @@
 #include "magvis/core/time.hpp"
 
+#include "magvis/core/assert.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -11,7 +13,11 @@ std::optional<Time> Time::tryFromSeconds(double s) {
   return Time(static_cast<std::int64_t>(std::llround(s * 1e9)));
 }
 
-Time Time::fromSeconds(double s) { return Time(static_cast<std::int64_t>(std::llround(s * 1e9))); }
+Time Time::fromSeconds(double s) {
+  const std::optional<Time> t = tryFromSeconds(s);
+  MAGVIS_ASSERT(t.has_value(), "Time::fromSeconds(" + std::to_string(s) + "): not a time within ±9.2e9 s");
+  return *t;
+}
 
 std::string Time::toString() const {
   char buf[48];

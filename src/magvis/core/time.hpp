@@ -14,8 +14,9 @@ class Time {
   static constexpr Time fromNanoseconds(std::int64_t ns) { return Time(ns); }
   /// The largest |s| [s] that is a Time (int64 nanoseconds reach ±9.22e9 s).
   static constexpr double kMaxSeconds = 9.2e9;
-  /// Nearest nanosecond to `s` seconds (round half away from zero); `s` must
-  /// be finite and within ±kMaxSeconds (check data with tryFromSeconds first).
+  /// Nearest nanosecond to `s` seconds (round half away from zero). `s` must
+  /// be finite and within ±kMaxSeconds (check data with tryFromSeconds
+  /// first): anything else throws AssertionError, never rounds to INT64_MIN.
   static Time fromSeconds(double s);
   /// As fromSeconds; none when `s` is not finite or beyond ±kMaxSeconds.
   static std::optional<Time> tryFromSeconds(double s);

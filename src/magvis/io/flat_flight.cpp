@@ -74,7 +74,8 @@ Result<TimeBase> timeBase(const VecX& tt, const std::string& where) {
   if (n < 2) return Error{where + ": 'tt' has " + std::to_string(n) + " samples; a time base needs at least 2"};
   std::vector<double> steps(static_cast<std::size_t>(n - 1));
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (!std::isfinite(tt[i])) return Error{where + ": tt[" + std::to_string(i) + "] is " + g(tt[i])};
+    if (!(std::abs(tt[i]) <= 1e9))
+      return Error{where + ": tt[" + std::to_string(i) + "] is " + g(tt[i]) + ", not a time (finite, within ±1e9 s)"};
     if (i > 0) {
       const double d = tt[i] - tt[i - 1];
       if (!(d > 0.0))

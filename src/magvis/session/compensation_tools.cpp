@@ -167,6 +167,11 @@ Result<CompensatedSeries> compensateSeries(const config::TlCoefficientFile& c, d
   const Eigen::Index n = s.size();
   if (tt.size() != n || x.size() != n || y.size() != n || z.size() != n)
     return Error{"compensateSeries: the time, fluxgate and scalar series differ in length"};
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!Time::tryFromSeconds(tt[i]))
+      return Error{"compensateSeries: tt[" + std::to_string(i) + "] = " + std::to_string(tt[i]) + " is not a time"};
+  if (!Time::tryFromSeconds(period_s) || !(period_s > 0.0))
+    return Error{"compensateSeries: period " + std::to_string(period_s) + " s is not a positive time"};
   auto comp = mag::TlCompensator::create(c.model, c.fit.coef, Time::fromSeconds(period_s), c.use_scalar_as_bt);
   if (!comp) return comp.error();
   const double nan = std::numeric_limits<double>::quiet_NaN();

@@ -15,6 +15,8 @@ namespace magvis::session {
 
 namespace {
 
+constexpr double kMaxRate_Hz = 1e4;  // the highest sensor rate taken (the scenario's bound)
+
 std::string g(double v, const char* fmt = "%.10g") {
   char b[40];
   std::snprintf(b, sizeof b, fmt, v);
@@ -51,7 +53,10 @@ Result<void> checkInitialState(const TruthSample& t, const std::string& where) {
 // checked against the magnetometer's rate and by building an engine once, so
 // that makeEngine() cannot fail on them later.
 Result<void> compensation(FlightSetup& s, const std::string& tl, double mag_rate_Hz, const char* rate_is) {
-  s.mag_period = Time::fromSeconds(1.0 / mag_rate_Hz);
+  const auto period = Time::tryFromSeconds(1.0 / mag_rate_Hz);
+  if (!period || !(mag_rate_Hz > 0.0))
+    return Error{std::string(rate_is) + " " + std::to_string(mag_rate_Hz) + " Hz: not a magnetometer rate"};
+  s.mag_period = *period;
   if (!tl.empty()) {
     auto coef = config::readTlCoefficients(tl);
     if (!coef) return coef.error();
@@ -109,9 +114,10 @@ Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
     if (auto r = config::readFilterConfig(a.config, o.navigator); !r) return r.error();
   o.navigator.year = s.scenario.year;
   const double imu_rate_Hz = a.imu_rate_Hz > 0.0 ? a.imu_rate_Hz : s.scenario.trajectory.rate_Hz;
-  if (!(imu_rate_Hz > 0.0))
-    return Error{a.flight + ": the scenario's trajectory.rate_Hz is " + std::to_string(imu_rate_Hz) +
-                 ": the nominal IMU rate is needed (gaps and the history are judged against it)"};
+  if (!(imu_rate_Hz > 0.0 && imu_rate_Hz <= kMaxRate_Hz))
+    return Error{a.flight + ": the IMU rate " + std::to_string(imu_rate_Hz) +
+                 " Hz (the scenario's trajectory.rate_Hz or --imu-rate) is not in (0, 10000] Hz: the nominal IMU rate "
+                 "is needed (gaps and the history are judged against it)"};
   o.imu_period_s = 1.0 / imu_rate_Hz;
   const TruthSample& t0 = *f.first_truth;
   s.start.t = t0.t;
@@ -134,8 +140,10 @@ Result<FlightSetup> setUpLive(const LiveSetupArgs& a) {
                  std::to_string(a.start[2]) + ": latitude within ±90°, longitude within ±360°, a finite height"};
   if (!a.velocity.empty() && a.velocity.size() != 3) return Error{"--velocity: expected VN,VE,VD [m/s]"};
   if (!a.attitude.empty() && a.attitude.size() != 3) return Error{"--attitude: expected ROLL,PITCH,YAW [deg]"};
-  if (!(a.imu_rate_Hz > 0.0)) return Error{"--imu-rate " + std::to_string(a.imu_rate_Hz) + ": expected > 0 Hz"};
-  if (!(a.mag_rate_Hz > 0.0)) return Error{"--mag-rate " + std::to_string(a.mag_rate_Hz) + ": expected > 0 Hz"};
+  if (!(a.imu_rate_Hz > 0.0 && a.imu_rate_Hz <= kMaxRate_Hz))
+    return Error{"--imu-rate " + std::to_string(a.imu_rate_Hz) + ": expected in (0, 10000] Hz"};
+  if (!(a.mag_rate_Hz >= 1e-3 && a.mag_rate_Hz <= kMaxRate_Hz))
+    return Error{"--mag-rate " + std::to_string(a.mag_rate_Hz) + ": expected in [0.001, 10000] Hz"};
   auto m = io::readMap(a.map);
   if (!m) {
     // A magvis-flight file's own map (/map) will do as well.

@@ -23,6 +23,7 @@ using Clock = std::chrono::steady_clock;
 Result<ReplayResult> replay(io::FlightReader& f, const ReplayOptions& o) {
   const io::FlightHeader& h = f.header();
   if (!h.first_imu) return Error{o.flight + ": no IMU samples"};
+  if (!(o.duration_s <= 1e9)) return Error{"--duration " + std::to_string(o.duration_s) + ": expected at most 1e9 s"};
   const Time t0 = h.first_imu->t - h.first_imu->dt;
   const Time end = o.duration_s > 0.0 ? t0 + Time::fromSeconds(o.duration_s) : Time::fromNanoseconds(INT64_MAX);
 

@@ -75,6 +75,15 @@ Result<FlightFileKind> flightFileKind(const std::string& path) {
 
 Result<RunResult> runFlight(const FlightRunOptions& o) {
   const auto wall0 = std::chrono::steady_clock::now();
+  // The options that become times must be times (1e30 s is not one).
+  const auto notATime = [](const char* option, double s) {
+    return Error{std::string(option) + " " + seconds(s) + ": expected a time in seconds within ±1e9 s"};
+  };
+  if (!(std::abs(o.fixes_until_s) <= 1e9)) return notATime("--fixes-until", o.fixes_until_s);
+  if (!(std::abs(o.mag_from_s) <= 1e9)) return notATime("--mag-from", o.mag_from_s);
+  if (o.calibrate_s && !(std::abs(o.calibrate_s->first) <= 1e9 && std::abs(o.calibrate_s->second) <= 1e9))
+    return Error{"--calibrate " + seconds(o.calibrate_s->first) + ":" + seconds(o.calibrate_s->second) +
+                 ": expected times in seconds within ±1e9 s"};
   auto setup = setUpFlight({o.flight, o.map, o.config, o.tl});
   if (!setup) return setup.error();
   if (!setup->field_warning.empty() && o.warning) o.warning(setup->field_warning);

@@ -40,8 +40,9 @@ Result<std::unique_ptr<FrameFolder>> FrameFolder::open(const std::string& dir) {
     const std::string ts = line.substr(0, comma);
     char* end = nullptr;
     const double t = std::strtod(ts.c_str(), &end);
-    if (end == ts.c_str() || *end != '\0' || !std::isfinite(t))
-      return Error{list + ": line " + std::to_string(n) + ", column t_s: '" + ts + "' is not a time in seconds"};
+    if (end == ts.c_str() || *end != '\0' || !(std::abs(t) <= 1e9))
+      return Error{list + ": line " + std::to_string(n) + ", column t_s: '" + ts +
+                   "' is not a time in seconds (finite, within ±1e9 s)"};
     const Time tt = Time::fromSeconds(t);
     if (!f->times_.empty() && !(f->times_.back() < tt))
       return Error{list + ": line " + std::to_string(n) + ", column t_s: " + ts + " s is not after the previous frame"};
@@ -79,7 +80,8 @@ Result<std::unique_ptr<VisionAid>> VisionAid::create(std::shared_ptr<const Frame
                                                      const vision::Camera& camera,
                                                      std::shared_ptr<const vision::LandmarkStore> landmarks,
                                                      const VisionAidOptions& o) {
-  if (!(o.latency_s >= 0.0)) return Error{"vision latency " + std::to_string(o.latency_s) + " s: expected >= 0"};
+  if (!(o.latency_s >= 0.0 && o.latency_s <= 60.0))
+    return Error{"vision latency " + std::to_string(o.latency_s) + " s: expected in [0, 60] s"};
   std::unique_ptr<VisionAid> v(new VisionAid());
   v->o_ = o;
   v->frames_ = std::move(frames);

@@ -149,6 +149,8 @@ std::string text(const LandmarkDbInfo& i) {
 // ---- locate -------------------------------------------------------------------
 
 Result<LocateReport> locateFrame(const LocateRequest& a) {
+  if (!(std::abs(a.exposure_s) <= 1e9))
+    return Error{"--exposure " + std::to_string(a.exposure_s) + ": expected a time in seconds within ±1e9 s"};
   auto img = vision::readImageFile(a.frame);
   if (!img) return img.error();
   auto db = vision::readLandmarks(a.db);
