@@ -173,6 +173,14 @@ add_test(NAME app_compensate_validation
   COMMAND sh -c "$<TARGET_FILE:magvis> compensate ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/coeffs.yaml -o ${TL_CLI_DIR}/out.h5 && $<TARGET_FILE:tl_flight_fixture> check ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/out.h5 1.0")
 set_tests_properties(app_compensate_validation PROPERTIES LABELS integration FIXTURES_REQUIRED "tl_flight;tl_coeffs"
   PASS_REGULAR_EXPRESSION "rejected       1 non-finite.*restarts       1 .*validation: [0-9]+ samples, 1 NaN, .*: within tolerance")
+# -o pointing at the input (on a copy of the fixture): refused, the input intact.
+add_test(NAME app_compensate_refuses_to_overwrite_its_input
+  COMMAND sh -c "cp ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/self.h5 && $<TARGET_FILE:magvis> compensate ${TL_CLI_DIR}/self.h5 ${TL_CLI_DIR}/coeffs.yaml -o ${TL_CLI_DIR}/./self.h5 2>&1; rc=$?; cmp ${TL_CLI_DIR}/flight.h5 ${TL_CLI_DIR}/self.h5 && echo input-intact; echo exit $rc")
+set_tests_properties(app_compensate_refuses_to_overwrite_its_input PROPERTIES LABELS integration
+  FIXTURES_REQUIRED "tl_flight;tl_coeffs"
+  PASS_REGULAR_EXPRESSION "-o [^ ]*/\\./self.h5 is the flight [^ ]*/self.h5: refusing to write over an input
+input-intact
+exit 2")
 add_test(NAME app_calibrate_refuses_short_segment
   COMMAND sh -c "$<TARGET_FILE:magvis> calibrate ${TL_CLI_DIR}/flight.h5 --segment 0:15 -o ${TL_CLI_DIR}/short.yaml 2>&1; test $? -eq 2")
 set_tests_properties(app_calibrate_refuses_short_segment PROPERTIES LABELS integration FIXTURES_REQUIRED tl_flight
@@ -181,6 +189,84 @@ add_test(NAME app_calibrate_refuses_missing_dataset
   COMMAND sh -c "$<TARGET_FILE:magvis> calibrate ${TL_CLI_DIR}/flight.h5 --segment 0:300 --scalar mag_3_uc -o ${TL_CLI_DIR}/x.yaml 2>&1; test $? -eq 2")
 set_tests_properties(app_calibrate_refuses_missing_dataset PROPERTIES LABELS integration FIXTURES_REQUIRED tl_flight
   PASS_REGULAR_EXPRESSION "flight.h5: no dataset 'mag_3_uc'")
+
+# Hostile input to `magvis run`: short flights of the default scenario with one
+# stream tampered (tools/hostile_flight_fixture.cpp), and flat files edited
+# with sed/awk; each must end in a clear error naming the file, the field, the
+# row and the values, or be counted and reported while the run goes on.
+add_executable(hostile_flight_fixture tools/hostile_flight_fixture.cpp)
+target_link_libraries(hostile_flight_fixture PRIVATE magvis::session magvis::config magvis_warnings)
+set(HOSTILE_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_hostile)
+file(MAKE_DIRECTORY ${HOSTILE_DIR})
+set(HOSTILE_FIXTURE "$<TARGET_FILE:hostile_flight_fixture> ${PROJECT_SOURCE_DIR}/scenarios/default.yaml")
+
+# magvis-flight files (20 s, 8000 IMU rows at 400 Hz): a duplicated IMU row is
+# usable data, counted as a rejected duplicate while the run goes on (every
+# row duplicated: each copy counted); IMU rows in reverse order, an IMU row
+# whose interval overlaps the one before (10 ns after it), a run that fused
+# no IMU sample, and an initial state (the first truth row) that is not one
+# are refused naming the file, the dataset, the row and the values.
+function(hostile_run name mode)
+  add_test(NAME ${name}
+    COMMAND sh -c "F=${HOSTILE_DIR}/${mode}.h5; ${HOSTILE_FIXTURE} ${mode} $F >/dev/null || exit 1; $<TARGET_FILE:magvis> run $F -o ${HOSTILE_DIR}/${mode}_out 2>&1; rc=$?; rm -f $F; echo exit $rc")
+  set_tests_properties(${name} PROPERTIES LABELS integration PASS_REGULAR_EXPRESSION "${ARGN}")
+endfunction()
+hostile_run(app_run_counts_a_duplicated_first_imu_row dup_first_imu
+  "imu +fused 8000, duplicate 1\n.*exit 0")
+hostile_run(app_run_counts_every_imu_row_duplicated dup_all_imu
+  "imu +fused 8000, duplicate 8000\n.*exit 0")
+hostile_run(app_run_refuses_imu_rows_in_reverse_order reversed_imu
+  "reversed_imu.h5: dataset '/imu': t_s runs backwards, from 20 s in row 0 to 0.0025 s in row 7999[^\n]*\n.*exit 2")
+hostile_run(app_run_refuses_an_imu_row_overlapping_the_one_before ns_first_step
+  "ns_first_step.h5: dataset '/imu' row 1: t_s = 0.00250001 s is 1e-08 s after row 0 \\(t_s = 0.0025 s\\) but dt_s = 0.0025 s[^\n]*overlap.*exit 2")
+hostile_run(app_run_refuses_a_run_that_fused_no_imu_sample nan_imu
+  "nan_imu.h5: no IMU sample was fused \\(8000 rejected: non_finite 8000\\)[^\n]*not a result.*exit 2")
+hostile_run(app_run_refuses_a_nan_initial_state nan_first_truth
+  "nan_first_truth.h5: dataset '/truth' row 0 \\(the initial state\\): lat_rad = nan.*exit 2")
+hostile_run(app_run_refuses_an_initial_latitude_of_114_deg lat114_truth
+  "lat114_truth.h5: dataset '/truth' row 0 \\(the initial state\\): lat_rad = 1.9896[0-9]* \\(114 deg\\) is not a latitude.*exit 2")
+hostile_run(app_run_refuses_a_zero_initial_quaternion zero_quat_truth
+  "zero_quat_truth.h5: dataset '/truth' row 0 \\(the initial state\\): the attitude quaternion \\(qw qx qy qz\\) = \\(0 0 0 0\\) has norm 0[^\n]*unit.*exit 2")
+
+# MagNav.jl flat flights (CSV, 201 rows at 10 Hz) edited with sed and awk.
+set(HOSTILE_FLAT ${HOSTILE_DIR}/flat.csv)
+add_test(NAME app_hostile_flat_fixture
+  COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${PROJECT_SOURCE_DIR}/scenarios/default.yaml -q --duration 20 -o ${HOSTILE_DIR}/flat_map.h5 --magnav ${HOSTILE_FLAT}")
+set_tests_properties(app_hostile_flat_fixture PROPERTIES LABELS integration FIXTURES_SETUP hostile_flat)
+function(hostile_flat name edit)
+  add_test(NAME ${name}
+    COMMAND sh -c "F=${HOSTILE_DIR}/${name}.csv; ${edit} || exit 1; $<TARGET_FILE:magvis> run $F --map ${HOSTILE_DIR}/flat_map.h5 -o ${HOSTILE_DIR}/${name}_out 2>&1; rc=$?; rm -f $F; echo exit $rc")
+  set_tests_properties(${name} PROPERTIES LABELS integration FIXTURES_REQUIRED hostile_flat
+    PASS_REGULAR_EXPRESSION "${ARGN}")
+endfunction()
+set(TT_ROW "awk -F, -v v=VALUE 'BEGIN{OFS=\",\"} NR==ROW{$1=v} {print}' ${HOSTILE_FLAT} > $F")
+string(REPLACE "ROW" "2" TT_ROW0 "${TT_ROW}")
+hostile_flat(app_run_flat_counts_a_duplicated_first_row "(head -2 ${HOSTILE_FLAT}; tail -n +2 ${HOSTILE_FLAT}) > $F"
+  "ins_solution  fused 201, duplicate 1\n.*exit 0")
+hostile_flat(app_run_flat_counts_every_row_duplicated "(head -1 ${HOSTILE_FLAT}; tail -n +2 ${HOSTILE_FLAT} | awk '{print; print}') > $F"
+  "ins_solution  fused 201, duplicate 201\n.*exit 0")
+hostile_flat(app_run_flat_refuses_rows_in_reverse_order "(head -1 ${HOSTILE_FLAT}; tail -n +2 ${HOSTILE_FLAT} | tac) > $F"
+  "app_run_flat_refuses_rows_in_reverse_order.csv: 'tt' runs backwards, from 20 s in row 0 to 0 s in row 200.*exit 2")
+hostile_flat(app_run_flat_refuses_a_10_ns_time_step "(head -2 ${HOSTILE_FLAT}; sed -n 3p ${HOSTILE_FLAT} | awk -F, 'BEGIN{OFS=\",\"} {$1=1e-08; print}') > $F"
+  "'tt': the INS period \\(the median time step\\) is 1e-08 s, a rate of 1e\\+08 Hz[^\n]*10000 Hz.*exit 2")
+string(REPLACE "VALUE" "NaN" TT_NAN "${TT_ROW0}")
+hostile_flat(app_run_flat_refuses_a_nan_first_time "${TT_NAN}"
+  "app_run_flat_refuses_a_nan_first_time.csv: 'tt' row 0: nan is not a time \\(finite seconds within ±1e\\+09 s\\).*exit 2")
+string(REPLACE "ROW" "52" TT_ROW50 "${TT_ROW}")
+string(REPLACE "VALUE" "1e30" TT_HUGE "${TT_ROW50}")
+hostile_flat(app_run_flat_refuses_a_time_of_1e30_s "${TT_HUGE}"
+  "'tt' row 50: 1e\\+30 is not a time \\(finite seconds within ±1e\\+09 s\\).*exit 2")
+# Run options that become times must be times (1e30 s was rounded to INT64_MIN).
+add_test(NAME app_run_refuses_an_option_time_of_1e30_s
+  COMMAND sh -c "$<TARGET_FILE:magvis> run ${HOSTILE_DIR}/flat_map.h5 --fixes-until 1e30 -o ${HOSTILE_DIR}/option_out 2>&1; echo exit $?")
+set_tests_properties(app_run_refuses_an_option_time_of_1e30_s PROPERTIES LABELS integration FIXTURES_REQUIRED hostile_flat
+  PASS_REGULAR_EXPRESSION "--fixes-until 1e\\+30: expected a time in seconds within ±1e9 s
+exit 2")
+hostile_flat(app_run_flat_names_the_missing_tt "cut -d, -f2- ${HOSTILE_FLAT} > $F"
+  "app_run_flat_names_the_missing_tt.csv: not a flight `magvis run` reads: not a magvis-flight file \\(not HDF5\\), and not a MagNav.jl/SGL flat flight: no column 'tt' \\(time \\[s\\]\\).*exit 2")
+hostile_flat(app_run_flat_reads_a_csv_with_a_utf8_bom "(printf '\\357\\273\\277'; cat ${HOSTILE_FLAT}) > $F"
+  "ins_solution  fused 201\n.*exit 0")
+
 
 # `magvis simulate`: bit-identical output for the same seed; the MagNav.jl
 # export of the default scenario's calibration box calibrates; malformed

@@ -20,6 +20,12 @@
 // equation, f = dv/dt + (2ω_ie + ω_en) × v − g (MagNav.jl differences the
 // velocity likewise, with gravity alone).
 //
+// Times: every `tt` must be a time (finite, within ±1e9 s; else an error
+// naming the row and the value). A row out of order or a duplicated time is
+// passed on as it is, for the engine to count (time reversal, duplicate); a
+// record that runs backwards (its last time before its first) or whose
+// median step is below 0.1 ms (an INS rate above 10 kHz) is refused.
+//
 // The truth, when present (`lat`, `lon` [deg], `alt` [m]; optionally `vn`,
 // `ve`, `vd` [m/s] and `roll`, `pitch`, `yaw` [deg]), is returned for
 // evaluation only; with the attitude but without `vn`, `ve`, `vd` (MagNav.jl's
@@ -76,8 +82,12 @@ std::vector<Vec3> specificForceFromVelocity(const std::vector<double>& t_s, cons
 std::vector<Vec3> velocityFromPosition(const std::vector<double>& t_s, const std::vector<double>& lat_rad,
                                        const std::vector<double>& lon_rad, const std::vector<double>& h_m);
 
-/// True when `path` is an HDF5 file with a root `tt` and `ins_lat` (a flat INS flight).
+/// True when `path` is a flat table (io/flat_table.hpp) with `tt` and
+/// `ins_lat` (a flat INS flight).
 bool isFlatInsFlight(const std::string& path);
+/// Empty when isFlatInsFlight(path); else what it lacks ("no column 'tt'
+/// (time [s])", "no dataset 'ins_lat' …") or why it cannot be read.
+std::string whyNotAFlatInsFlight(const std::string& path);
 
 Result<FlatInsFlight> readFlatInsFlight(const std::string& path, const FlatInsOptions& o = {});
 

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <filesystem>
+#include <initializer_list>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -42,6 +44,17 @@ const char* bandName(mag::BandType t) {
                                          : "no filter";
 }
 
+// Refuses an output that is one of the inputs under any name (a link, ./):
+// writing it would destroy the input before it is read.
+Result<void> notAnInput(const std::string& out, std::initializer_list<std::pair<const char*, std::string>> inputs) {
+  for (const auto& [what, path] : inputs) {
+    std::error_code ec;
+    if (std::filesystem::equivalent(out, path, ec) && !ec)
+      return Error{"-o " + out + " is the " + what + " " + path + ": refusing to write over an input"};
+  }
+  return {};
+}
+
 }  // namespace
 
 Result<std::pair<double, double>> parseSegment(const std::string& s) {
@@ -62,6 +75,7 @@ Result<std::pair<double, double>> parseSegment(const std::string& s) {
 // ---- calibrate ------------------------------------------------------------------
 
 Result<CalibrationReport> calibrateFlight(const CalibrationRequest& a) {
+  if (auto r = notAnInput(a.out, {{"flight", a.flight}}); !r) return r.error();
   auto segment = parseSegment(a.segment);
   if (!segment) return segment.error();
   const auto [t0, t1] = *segment;
@@ -153,6 +167,11 @@ Result<CompensatedSeries> compensateSeries(const config::TlCoefficientFile& c, d
   const Eigen::Index n = s.size();
   if (tt.size() != n || x.size() != n || y.size() != n || z.size() != n)
     return Error{"compensateSeries: the time, fluxgate and scalar series differ in length"};
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!Time::tryFromSeconds(tt[i]))
+      return Error{"compensateSeries: tt[" + std::to_string(i) + "] = " + std::to_string(tt[i]) + " is not a time"};
+  if (!Time::tryFromSeconds(period_s) || !(period_s > 0.0))
+    return Error{"compensateSeries: period " + std::to_string(period_s) + " s is not a positive time"};
   auto comp = mag::TlCompensator::create(c.model, c.fit.coef, Time::fromSeconds(period_s), c.use_scalar_as_bt);
   if (!comp) return comp.error();
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -184,6 +203,7 @@ Result<CompensatedSeries> compensateSeries(const config::TlCoefficientFile& c, d
 }
 
 Result<CompensationReport> compensateFlight(const CompensationRequest& a) {
+  if (auto r = notAnInput(a.out, {{"flight", a.flight}, {"coefficient file", a.coeffs}}); !r) return r.error();
   auto c = config::readTlCoefficients(a.coeffs);
   if (!c) return c.error();
   CompensationReport r;

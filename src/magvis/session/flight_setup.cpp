@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/geo/attitude.hpp"
@@ -14,11 +15,48 @@ namespace magvis::session {
 
 namespace {
 
+constexpr double kMaxRate_Hz = 1e4;  // the highest sensor rate taken (the scenario's bound)
+
+std::string g(double v, const char* fmt = "%.10g") {
+  char b[40];
+  std::snprintf(b, sizeof b, fmt, v);
+  return b;
+}
+
+// The initial state taken from the truth's first row must be one: a latitude
+// off the poles, a longitude, a height and a velocity that are finite and
+// within reach of an aircraft, a unit quaternion. Errors name the row's
+// field and value; nothing is normalized or clamped.
+Result<void> checkInitialState(const TruthSample& t, const std::string& where) {
+  namespace c = magvis::constants;
+  const std::string at = where + " row 0 (the initial state): ";
+  if (!(std::abs(t.lat_rad) < c::kPi / 2.0))
+    return Error{at + "lat_rad = " + g(t.lat_rad, "%.17g") + " (" + g(t.lat_rad * c::kRadToDeg) +
+                 " deg) is not a latitude (within ±90 deg, the poles excluded)"};
+  if (!(std::abs(t.lon_rad) <= 2.0 * c::kPi))
+    return Error{at + "lon_rad = " + g(t.lon_rad, "%.17g") + " (" + g(t.lon_rad * c::kRadToDeg) +
+                 " deg) is not a longitude (within ±360 deg)"};
+  if (!(t.h_m >= -1e4 && t.h_m <= 1e5))
+    return Error{at + "h_m = " + g(t.h_m) + " m is not a height (-10 km .. 100 km)"};
+  if (!(t.v_eb_n.allFinite() && t.v_eb_n.norm() <= 1e4))
+    return Error{at + "the velocity (vn ve vd) = (" + g(t.v_eb_n.x()) + " " + g(t.v_eb_n.y()) + " " + g(t.v_eb_n.z()) +
+                 ") m/s is not one (finite, at most 10 km/s)"};
+  const double norm = t.q_n_b.coeffs().norm();
+  if (!(std::abs(norm - 1.0) <= 1e-6))
+    return Error{at + "the attitude quaternion (qw qx qy qz) = (" + g(t.q_n_b.w()) + " " + g(t.q_n_b.x()) + " " +
+                 g(t.q_n_b.y()) + " " + g(t.q_n_b.z()) + ") has norm " + g(norm) +
+                 ": an attitude is a unit quaternion (norm 1 within 1e-6)"};
+  return {};
+}
+
 // The magnetometer's period and the Tolles-Lawson coefficient file (if any),
 // checked against the magnetometer's rate and by building an engine once, so
 // that makeEngine() cannot fail on them later.
 Result<void> compensation(FlightSetup& s, const std::string& tl, double mag_rate_Hz, const char* rate_is) {
-  s.mag_period = Time::fromSeconds(1.0 / mag_rate_Hz);
+  const auto period = Time::tryFromSeconds(1.0 / mag_rate_Hz);
+  if (!period || !(mag_rate_Hz > 0.0))
+    return Error{std::string(rate_is) + " " + std::to_string(mag_rate_Hz) + " Hz: not a magnetometer rate"};
+  s.mag_period = *period;
   if (!tl.empty()) {
     auto coef = config::readTlCoefficients(tl);
     if (!coef) return coef.error();
@@ -45,6 +83,11 @@ Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
   s.scenario = std::move(*sc);
   if (!f.first_truth) return Error{a.flight + ": no /truth: the initial state is taken from it"};
   if (f.imu_rows < 2) return Error{a.flight + ": fewer than 2 IMU samples"};
+  if (f.last_imu->t < f.first_imu->t)
+    return Error{a.flight + ": dataset '/imu': t_s runs backwards, from " + g(f.first_imu->t.seconds()) +
+                 " s in row 0 to " + g(f.last_imu->t.seconds()) + " s in row " + std::to_string(f.imu_rows - 1) +
+                 " (the last): the IMU rows are in reverse time order"};
+  if (auto r = checkInitialState(*f.first_truth, a.flight + ": dataset '/truth'"); !r) return r.error();
 
   if (!a.map.empty()) {
     auto m = io::readMap(a.map);
@@ -71,9 +114,10 @@ Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
     if (auto r = config::readFilterConfig(a.config, o.navigator); !r) return r.error();
   o.navigator.year = s.scenario.year;
   const double imu_rate_Hz = a.imu_rate_Hz > 0.0 ? a.imu_rate_Hz : s.scenario.trajectory.rate_Hz;
-  if (!(imu_rate_Hz > 0.0))
-    return Error{a.flight + ": the scenario's trajectory.rate_Hz is " + std::to_string(imu_rate_Hz) +
-                 ": the nominal IMU rate is needed (gaps and the history are judged against it)"};
+  if (!(imu_rate_Hz > 0.0 && imu_rate_Hz <= kMaxRate_Hz))
+    return Error{a.flight + ": the IMU rate " + std::to_string(imu_rate_Hz) +
+                 " Hz (the scenario's trajectory.rate_Hz or --imu-rate) is not in (0, 10000] Hz: the nominal IMU rate "
+                 "is needed (gaps and the history are judged against it)"};
   o.imu_period_s = 1.0 / imu_rate_Hz;
   const TruthSample& t0 = *f.first_truth;
   s.start.t = t0.t;
@@ -96,8 +140,10 @@ Result<FlightSetup> setUpLive(const LiveSetupArgs& a) {
                  std::to_string(a.start[2]) + ": latitude within ±90°, longitude within ±360°, a finite height"};
   if (!a.velocity.empty() && a.velocity.size() != 3) return Error{"--velocity: expected VN,VE,VD [m/s]"};
   if (!a.attitude.empty() && a.attitude.size() != 3) return Error{"--attitude: expected ROLL,PITCH,YAW [deg]"};
-  if (!(a.imu_rate_Hz > 0.0)) return Error{"--imu-rate " + std::to_string(a.imu_rate_Hz) + ": expected > 0 Hz"};
-  if (!(a.mag_rate_Hz > 0.0)) return Error{"--mag-rate " + std::to_string(a.mag_rate_Hz) + ": expected > 0 Hz"};
+  if (!(a.imu_rate_Hz > 0.0 && a.imu_rate_Hz <= kMaxRate_Hz))
+    return Error{"--imu-rate " + std::to_string(a.imu_rate_Hz) + ": expected in (0, 10000] Hz"};
+  if (!(a.mag_rate_Hz >= 1e-3 && a.mag_rate_Hz <= kMaxRate_Hz))
+    return Error{"--mag-rate " + std::to_string(a.mag_rate_Hz) + ": expected in [0.001, 10000] Hz"};
   auto m = io::readMap(a.map);
   if (!m) {
     // A magvis-flight file's own map (/map) will do as well.

@@ -2,11 +2,17 @@
 
 #include <sys/stat.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <sstream>
 
+#include "magvis/io/flat_ins.hpp"
+#include "magvis/io/flight_file.hpp"
 #include "magvis/io/flight_reader.hpp"
+#include "magvis/io/h5.hpp"
 #include "magvis/io/map_grid_csv.hpp"
 #include "magvis/session/flight_setup.hpp"
 #include "magvis/session/session.hpp"
@@ -48,8 +54,36 @@ Result<std::unique_ptr<VisionAid>> flightCamera(const FlightSetup& setup, const 
 
 }  // namespace
 
+Result<FlightFileKind> flightFileKind(const std::string& path) {
+  const std::string flat = io::whyNotAFlatInsFlight(path);
+  if (flat.empty()) return FlightFileKind::kFlatIns;
+  std::string magvis;
+  if (auto f = io::H5File::open(path)) {
+    auto fmt = f->readStringAttribute("/", "format");
+    if (fmt && *fmt == io::kFlightFormat) return FlightFileKind::kMagvisFlight;
+    magvis = fmt ? "its root attribute 'format' is '" + *fmt + "'" : "no root attribute 'format'";
+  } else {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return Error{path + ": cannot be opened (" + std::strerror(errno) + ")"};
+    char head[8] = {};
+    in.read(head, sizeof head);
+    magvis = std::string(head, sizeof head) == std::string("\x89HDF\r\n\x1a\n", 8) ? f.error().message : "not HDF5";
+  }
+  return Error{path + ": not a flight `magvis run` reads: not a magvis-flight file (" + magvis +
+               "), and not a MagNav.jl/SGL flat flight: " + flat};
+}
+
 Result<RunResult> runFlight(const FlightRunOptions& o) {
   const auto wall0 = std::chrono::steady_clock::now();
+  // The options that become times must be times (1e30 s is not one).
+  const auto notATime = [](const char* option, double s) {
+    return Error{std::string(option) + " " + seconds(s) + ": expected a time in seconds within ±1e9 s"};
+  };
+  if (!(std::abs(o.fixes_until_s) <= 1e9)) return notATime("--fixes-until", o.fixes_until_s);
+  if (!(std::abs(o.mag_from_s) <= 1e9)) return notATime("--mag-from", o.mag_from_s);
+  if (o.calibrate_s && !(std::abs(o.calibrate_s->first) <= 1e9 && std::abs(o.calibrate_s->second) <= 1e9))
+    return Error{"--calibrate " + seconds(o.calibrate_s->first) + ":" + seconds(o.calibrate_s->second) +
+                 ": expected times in seconds within ±1e9 s"};
   auto setup = setUpFlight({o.flight, o.map, o.config, o.tl});
   if (!setup) return setup.error();
   if (!setup->field_warning.empty() && o.warning) o.warning(setup->field_warning);
@@ -156,6 +190,12 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
     if (auto c = exposeCamera(); !c) return c.error();
   auto res = session.finish();
   if (!res) return res.error();
+  // A run that fused no IMU sample navigated nothing: its figures are the
+  // initial state's, not a result.
+  const engine::Accounting& acc = res->lanes.front().accounting;
+  if (acc.count(engine::Sensor::kImu, engine::Outcome::kFused) == 0)
+    return Error{o.flight + ": no IMU sample was fused (" + rejectedText(acc, engine::Sensor::kImu) +
+                 "): a run that fused none is not a result"};
   res->source = o.flight;
   res->from_file = true;
   res->duration_s = f.last_imu->t.seconds() - f.first_imu->t.seconds() + setup->options.imu_period_s;
