@@ -8,6 +8,7 @@ SequenceCounts& SequenceCounts::operator+=(const SequenceCounts& o) {
   duplicates += o.duplicates;
   out_of_order += o.out_of_order;
   restarts += o.restarts;
+  strays += o.strays;
   sources += o.sources;
   return *this;
 }
@@ -19,6 +20,47 @@ std::uint64_t distance(std::int64_t a, std::int64_t b) {
 }
 }  // namespace
 
+// Whether `seq` belongs to the stream's run (in order, a gap within the
+// window, a duplicate or a late message), rather than breaking it.
+bool SequenceTracker::continues(const Stream& s, std::int64_t seq) const {
+  if (seq == 0 && s.last > 0) return false;  // a restart from 0
+  if (seq >= s.last) return distance(s.last, seq) <= static_cast<std::uint64_t>(restart_window_) + 1;
+  return distance(seq, s.last) <= static_cast<std::uint64_t>(restart_window_);
+}
+
+// A message of the run.
+void SequenceTracker::take(Stream& s, std::int64_t seq) {
+  if (seq > s.last) {
+    std::uint64_t gap = distance(s.last, seq) - 1;
+    if (s.stray_slot && gap > 0) --gap;  // the stray was one of them, with a corrupt number
+    s.counts.lost += gap;
+    s.last = seq;
+  } else if (seq == s.last) {
+    ++s.counts.duplicates;
+  } else {
+    ++s.counts.out_of_order;
+  }
+  s.stray_slot = false;
+}
+
+// The pending break continued by `seq`: a new run from it.
+void SequenceTracker::confirm(Stream& s, std::int64_t seq) {
+  const std::int64_t p = *s.pending;
+  const auto max_gap = static_cast<std::uint64_t>(max_gap_);
+  if (p > s.last && distance(s.last, p) - 1 <= max_gap) {
+    s.counts.lost += distance(s.last, p) - 1;  // a long outage
+  } else {
+    ++s.counts.restarts;
+    // A sender restarted from 0: the numbers before p are its new run's lost
+    // messages (none for a negative p, none for an implausible count).
+    if (p < s.last && p > 0 && static_cast<std::uint64_t>(p) <= max_gap) s.counts.lost += static_cast<std::uint64_t>(p);
+  }
+  s.counts.lost += distance(p, seq) - 1;
+  s.last = seq;
+  s.pending.reset();
+  s.stray_slot = false;
+}
+
 void SequenceTracker::observe(MessageType type, std::int32_t source, std::int64_t seq) {
   auto [it, inserted] = streams_.try_emplace({type, source});
   Stream& s = it->second;
@@ -27,32 +69,37 @@ void SequenceTracker::observe(MessageType type, std::int32_t source, std::int64_
     s.last = seq;
     return;
   }
-  if (seq > s.last) {
-    s.counts.lost += distance(s.last, seq) - 1;
-    s.last = seq;
+  if (s.pending) {
+    const std::int64_t p = *s.pending;
+    if (seq == p) {
+      ++s.counts.duplicates;
+      return;
+    }
+    if (seq > p && distance(p, seq) <= static_cast<std::uint64_t>(restart_window_) + 1) {
+      confirm(s, seq);
+      return;
+    }
+    ++s.counts.strays;  // not continued: a stray number
+    s.pending.reset();
+    s.stray_slot = true;
+  }
+  if (continues(s, seq)) {
+    take(s, seq);
     return;
   }
-  if (seq == s.last) {
-    ++s.counts.duplicates;
-    return;
-  }
-  const bool restarted = (seq == 0 && s.last > 0) ||
-                         distance(seq, s.last) > static_cast<std::uint64_t>(restart_window_);
-  if (restarted) {
-    ++s.counts.restarts;
-    // The new run starts at 0: numbers before seq are its lost messages (a
-    // negative seq is no run of ours, nothing is counted lost for it).
-    if (seq > 0) s.counts.lost += static_cast<std::uint64_t>(seq);
-    s.last = seq;
-    return;
-  }
-  ++s.counts.out_of_order;
+  s.pending = seq;
+}
+
+SequenceCounts SequenceTracker::countsOf(const Stream& s) {
+  SequenceCounts c = s.counts;
+  if (s.pending) ++c.strays;  // not judged yet
+  return c;
 }
 
 SequenceCounts SequenceTracker::counts(MessageType type, std::int32_t source) const {
   const auto it = streams_.find({type, source});
   if (it == streams_.end()) return {};
-  SequenceCounts c = it->second.counts;
+  SequenceCounts c = countsOf(it->second);
   c.sources = 1;
   return c;
 }
@@ -61,7 +108,7 @@ SequenceCounts SequenceTracker::summary(MessageType type) const {
   SequenceCounts c;
   for (const auto& [key, stream] : streams_) {
     if (key.first != type) continue;
-    c += stream.counts;
+    c += countsOf(stream);
     ++c.sources;
   }
   return c;
@@ -70,7 +117,7 @@ SequenceCounts SequenceTracker::summary(MessageType type) const {
 SequenceCounts SequenceTracker::total() const {
   SequenceCounts c;
   for (const auto& [key, stream] : streams_) {
-    c += stream.counts;
+    c += countsOf(stream);
     ++c.sources;
   }
   return c;
