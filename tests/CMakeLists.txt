@@ -316,6 +316,7 @@ magvis_test(vision_fix_worker_test SOURCES vision/fix_worker_test.cpp DEPS magvi
 magvis_test(net_codec_test SOURCES net/codec_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_receiver_source_test SOURCES net/receiver_source_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_sequence_test SOURCES net/sequence_test.cpp DEPS magvis::net PREFIX net.)
+magvis_test(net_pacer_test SOURCES net/pacer_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_transport_test SOURCES net/transport_test.cpp DEPS magvis::net PREFIX net. LABELS integration)
 magvis_test(net_log_test SOURCES net/log_test.cpp DEPS magvis::net PREFIX net.)
 add_test(NAME net.fuzz_datagram COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh 60)

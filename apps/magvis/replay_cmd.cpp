@@ -20,6 +20,8 @@ void replay(const session::ReplayOptions& a) {
   if (a.to.empty() && a.record.empty()) fail("nothing to do: give --to URL and/or --record LOG");
   if (!(a.speed >= 0.0)) fail("--speed " + std::to_string(a.speed) + ": expected ≥ 0 (0: as fast as possible)");
   if (!(a.duration_s >= 0.0)) fail("--duration " + std::to_string(a.duration_s) + ": expected ≥ 0 s");
+  if (!(a.max_step_s > 0.0 && a.max_step_s <= 86400.0))
+    fail("--max-step " + std::to_string(a.max_step_s) + ": expected a step in (0, 86400] s");
   auto fl = io::FlightReader::open(a.flight);
   if (!fl) fail(fl.error().message + "\n(`magvis replay` streams magvis-flight files, e.g. from `magvis simulate`)");
   auto r = session::replay(**fl, a);
@@ -45,6 +47,10 @@ void addReplay(CLI::App& app) {
   cmd->add_option("--speed", a->speed, "Pace: 1 real time, 2 twice as fast, 0 as fast as possible")
       ->capture_default_str();
   cmd->add_option("--duration", a->duration_s, "Stream only the first S seconds (0: all)")->capture_default_str();
+  cmd->add_option("--max-step", a->max_step_s,
+                  "Longest step between two samples' times that is waited for [s]; a longer one (a gap, a\n"
+                  "corrupt time) is sent at once and counted")
+      ->capture_default_str();
   cmd->add_option("--source", a->source, "Source id in the message headers")->capture_default_str();
   cmd->callback([a] { replay(*a); });
 }

@@ -1,15 +1,18 @@
 // LCM log files: written, read back with our reader and with LCM's eventlog C
-// API directly (what lcm-logplayer uses), and a truncated tail.
+// API directly (what lcm-logplayer uses), and a truncated tail; served as a
+// receiver (LogReceiver), paced with a bounded wait.
 #include "magvis/net/log.hpp"
 
 #include <gtest/gtest.h>
 #include <lcm/eventlog.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <random>
 
+#include "magvis/net/transport.hpp"
 #include "net_fixture.hpp"
 
 namespace magvis::net {
@@ -139,6 +142,88 @@ TEST(LcmLog, MissingFilesAreNamed) {
   auto w = LogWriter::create("/nonexistent/dir/x.lcm");
   ASSERT_FALSE(w.ok());
   EXPECT_NE(w.error().message.find("/nonexistent/dir/x.lcm: cannot create the LCM log"), std::string::npos);
+}
+
+// Serves a whole log through a receiver: the messages handed over, and the wall time it took [s].
+std::pair<std::size_t, double> serveAll(Receiver& r) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::size_t n = 0;
+  for (int guard = 0; guard < 100000 && !r.ended(); ++guard) {
+    auto got = r.receive(Time::fromSeconds(0.01), [&](const RawMessage& m) {
+      EXPECT_EQ(m.framing, RawMessage::Framing::payload);
+      EXPECT_TRUE(decode(m).ok());
+    });
+    EXPECT_TRUE(got.ok());
+    if (got) n += *got;
+  }
+  return {n, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
+}
+
+// GIVEN a log of 100 events 2.5 ms apart with the 40th stamped a year ahead
+// WHEN it is served at speed 1 THEN every event comes within about the 0.25 s
+// the log spans (not a year), the two jumps are counted, and it ends.
+TEST(LogReceiver, AnEventStampedAYearAheadIsServedWithoutWaiting) {
+  const std::string path = tempPath("year.lcm");
+  {
+    auto log = LogWriter::create(path);
+    ASSERT_TRUE(log.ok());
+    for (int i = 0; i < 100; ++i) {
+      ImuSample imu;
+      imu.t = Time::fromSeconds(0.0025 * (i + 1));
+      imu.dt = Time::fromSeconds(0.0025);
+      const std::int64_t us = 1'700'000'000'000'000 + 2500 * i + (i == 40 ? 365LL * 86400 * 1'000'000 : 0);
+      ASSERT_TRUE(log->write(imu, i, 1, us).ok());
+    }
+    ASSERT_TRUE(log->close().ok());
+  }
+  auto r = openReceiver("file://" + path);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  auto* log = dynamic_cast<LogReceiver*>(r->get());
+  ASSERT_NE(log, nullptr);
+  const auto [n, wall] = serveAll(**r);
+  EXPECT_EQ(n, 100u);
+  EXPECT_LT(wall, 2.0);
+  EXPECT_GT(wall, 0.2);  // the rest is paced: 99 steps of 2.5 ms, less the two not waited for
+  EXPECT_TRUE(log->ended());
+  EXPECT_EQ(log->eventsServed(), 100);
+  EXPECT_EQ(log->pacer().jumps(), 2u);
+  EXPECT_NEAR(log->pacer().largestJumpS(), 365.0 * 86400.0, 1.0);
+  EXPECT_TRUE(log->tailError().empty());
+  std::filesystem::remove(path);
+}
+
+// A truncated tail ends the log with the reader's error, after the whole events.
+TEST(LogReceiver, ATruncatedTailIsReportedNotTakenForTheEnd) {
+  const std::string path = tempPath("cut.lcm");
+  writeLog(path, 14);
+  std::filesystem::resize_file(path, std::filesystem::file_size(path) - 100);
+  auto r = LogReceiver::open("file://" + path + "?speed=0");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(serveAll(**r).first, 13u);
+  EXPECT_TRUE((*r)->ended());
+  EXPECT_NE((*r)->tailError().find(path + ": truncated or corrupt after 13 events"), std::string::npos)
+      << (*r)->tailError();
+  std::filesystem::remove(path);
+}
+
+// Options are checked by name and value; the error names the URL and the option.
+TEST(LogReceiver, OptionsAreChecked) {
+  const std::string path = tempPath("opts.lcm");
+  writeLog(path, 3);
+  const std::string url = "file://" + path;
+  EXPECT_TRUE(LogReceiver::open(url + "?mode=r&speed=0&max_step=0.5").ok());
+  const auto error = [&](const std::string& query) {
+    auto r = LogReceiver::open(url + query);
+    return r ? std::string("accepted") : r.error().message;
+  };
+  EXPECT_EQ(error("?speed=fast"), "'" + url + "?speed=fast': speed=fast is not a finite number");
+  EXPECT_EQ(error("?speed=nan"), "'" + url + "?speed=nan': speed=nan is not a finite number");
+  EXPECT_EQ(error("?max_step=0"), "'" + url + "?max_step=0': max_step=0: expected a step in (0, 86400] s");
+  EXPECT_EQ(error("?mode=w"), "'" + url + "?mode=w': mode=w: a log is received in mode r");
+  EXPECT_EQ(error("?sped=2"), "'" + url + "?sped=2': unknown option 'sped' (a log takes mode=r, speed=S, max_step=S)");
+  EXPECT_EQ(error("?speed"), "'" + url + "?speed': option 'speed' is not KEY=VALUE");
+  EXPECT_NE(error("x").find("cannot open the LCM log"), std::string::npos);
+  std::filesystem::remove(path);
 }
 
 }  // namespace

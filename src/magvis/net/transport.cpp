@@ -7,8 +7,12 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <ctime>
 #include <cstring>
+#include <map>
+#include <thread>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -311,9 +315,138 @@ Result<void> LcmBus::publish(const char* channel, const std::vector<std::uint8_t
   return {};
 }
 
+// ---------------------------------------------------------------- file:// (reading)
+
+namespace {
+
+// file://PATH?k=v&k=v, as LCM splits it: the path up to the first '?'.
+struct LogUrl {
+  std::string path;
+  std::map<std::string, std::string> options;
+};
+
+Result<LogUrl> parseLogUrl(const std::string& url) {
+  const std::string scheme = "file://";
+  if (url.compare(0, scheme.size(), scheme) != 0) return Error{"'" + url + "': not a file:// URL"};
+  LogUrl u;
+  const std::size_t q = url.find('?', scheme.size());
+  u.path = url.substr(scheme.size(), q == std::string::npos ? std::string::npos : q - scheme.size());
+  if (u.path.empty()) return Error{"'" + url + "': no file name (file://PATH?speed=S)"};
+  if (q == std::string::npos) return u;
+  const std::string query = url.substr(q + 1);
+  std::size_t at = 0;
+  while (at <= query.size()) {
+    const std::size_t amp = std::min(query.find('&', at), query.size());
+    const std::string item = query.substr(at, amp - at);
+    at = amp + 1;
+    if (item.empty()) continue;
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) return Error{"'" + url + "': option '" + item + "' is not KEY=VALUE"};
+    u.options[item.substr(0, eq)] = item.substr(eq + 1);
+  }
+  return u;
+}
+
+// A finite number from an option's text, or an Error naming it.
+Result<double> optionNumber(const std::string& url, const std::string& key, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
+    return Error{"'" + url + "': " + key + "=" + text + " is not a finite number"};
+  return v;
+}
+
+bool readsLog(const std::string& url) {
+  if (url.compare(0, 7, "file://") != 0) return false;
+  auto u = parseLogUrl(url);
+  if (!u) return true;  // LogReceiver::open reports it
+  const auto m = u->options.find("mode");
+  return m == u->options.end() || m->second == "r";
+}
+
+}  // namespace
+
+Result<std::unique_ptr<LogReceiver>> LogReceiver::open(const std::string& url) {
+  auto u = parseLogUrl(url);
+  if (!u) return u.error();
+  double speed = 1.0, max_step_s = Pacer::kDefaultMaxStepS;
+  for (const auto& [key, value] : u->options) {
+    if (key == "mode") {
+      if (value != "r") return Error{"'" + url + "': mode=" + value + ": a log is received in mode r"};
+    } else if (key == "speed") {
+      auto v = optionNumber(url, key, value);
+      if (!v) return v.error();
+      speed = *v;
+    } else if (key == "max_step") {
+      auto v = optionNumber(url, key, value);
+      if (!v) return v.error();
+      if (!(*v > 0.0 && *v <= 86400.0))
+        return Error{"'" + url + "': max_step=" + value + ": expected a step in (0, 86400] s"};
+      max_step_s = *v;
+    } else {
+      return Error{"'" + url + "': unknown option '" + key + "' (a log takes mode=r, speed=S, max_step=S)"};
+    }
+  }
+  auto reader = LogReader::open(u->path);
+  if (!reader) return Error{"'" + url + "': " + reader.error().message};
+  std::unique_ptr<LogReceiver> r(new LogReceiver(
+      url, std::move(*reader), Pacer(speed, Time::fromSeconds(max_step_s), Time::fromNanoseconds(1000))));
+  r->loadNext();
+  return r;
+}
+
+void LogReceiver::loadNext() {
+  next_.reset();
+  if (ended_) return;
+  auto e = reader_.next();
+  if (!e) {
+    tail_error_ = e.error().message;
+    ended_ = true;
+    return;
+  }
+  if (!*e) {
+    ended_ = true;
+    return;
+  }
+  next_ = std::move(**e);
+  next_due_ = pacer_.due(next_->timestamp_us);
+}
+
+Result<std::size_t> LogReceiver::receive(Time timeout, const RawHandler& handler) {
+  if (!next_) return std::size_t{0};
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point limit = Clock::now() +
+                                  std::chrono::nanoseconds(std::max<std::int64_t>(0, timeout.nanoseconds()));
+  if (next_due_ > limit) {
+    std::this_thread::sleep_until(limit);
+    return std::size_t{0};
+  }
+  std::this_thread::sleep_until(next_due_);
+  // The event due now and every one due by then (without waiting).
+  std::size_t n = 0;
+  while (next_ && next_due_ <= Clock::now()) {
+    RawMessage raw;
+    raw.framing = RawMessage::Framing::payload;
+    raw.channel = next_->channel;
+    raw.data = next_->data.data();
+    raw.size = next_->data.size();
+    raw.received = Clock::now();
+    handler(raw);
+    ++n;
+    ++served_;
+    loadNext();
+  }
+  return n;
+}
+
 Result<std::unique_ptr<Receiver>> openReceiver(const std::string& url) {
   if (url.compare(0, 6, "udp://") == 0) {
     auto r = UdpReceiver::open(url);
+    if (!r) return r.error();
+    return std::unique_ptr<Receiver>(std::move(*r));
+  }
+  if (readsLog(url)) {
+    auto r = LogReceiver::open(url);
     if (!r) return r.error();
     return std::unique_ptr<Receiver>(std::move(*r));
   }

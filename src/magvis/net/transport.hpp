@@ -8,7 +8,13 @@
 //       socket is opened. Deployments use LCM URLs. The receiver binds the
 //       address (port 0: an ephemeral port, see UdpReceiver::port()); the
 //       sender sends to it.
-//   any other scheme (memq://, file://log.lcm?mode=r|w, udpm://...)
+//   file://LOG (mode=r, the default) as a receiver
+//       an LCM log read by magvis itself (LogReceiver), not by LCM's file
+//       provider, which sleeps until each event's timestamp: here the events
+//       are paced with a bounded wait (net/pacer.hpp), so one corrupt
+//       timestamp cannot stall the reader, and a truncated tail is reported,
+//       not taken for the end.
+//   any other scheme (memq://, file://log.lcm?mode=w, udpm://...)
 //       an LCM provider through lcm::LCM: the receiver subscribes to
 //       "MAGVIS_.*", the sender publishes each payload on its type's channel.
 //       memq:// is in-process: sender and receiver must be one LcmBus.
@@ -23,6 +29,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -30,6 +37,8 @@
 #include "magvis/core/result.hpp"
 #include "magvis/core/time.hpp"
 #include "magvis/net/codec.hpp"
+#include "magvis/net/log.hpp"
+#include "magvis/net/pacer.hpp"
 #include "magvis/net/sequence.hpp"
 
 namespace lcm {
@@ -83,6 +92,9 @@ class Receiver {
   /// Waits up to `timeout` for the first message, then hands it and every
   /// message already queued to `handler`. Returns how many (0 on timeout).
   virtual Result<std::size_t> receive(Time timeout, const RawHandler& handler) = 0;
+  /// A finite input (an LCM log) that has handed over everything it holds:
+  /// receive() returns 0 at once from then on. Live inputs never end.
+  virtual bool ended() const { return false; }
 };
 
 /// The sending side: numbers each type's messages 0, 1, 2, ... (header seq)
@@ -198,7 +210,48 @@ class LcmBus final : public Receiver, public Sender {
   std::size_t handled_ = 0;
 };
 
-/// udp:// → UdpReceiver, anything else → LcmBus.
+/// An LCM log (lcm-logger's format) as a receiver: file://PATH[?OPTIONS],
+/// options separated by '&':
+///   mode=r        the only mode for reading (the default)
+///   speed=S       1 real time (the default), 2 twice as fast, 0 as fast as possible
+///   max_step=S    the longest step between two events' timestamps that is
+///                 waited for [s] (default Pacer::kDefaultMaxStepS); a longer one,
+///                 either way, is served at once and counted (pacer().jumps())
+/// Messages come with the payload framing on their event's channel. At the
+/// end of the file ended() is true; if the file ends inside an event, or an
+/// event cannot be read, tailError() says where (the events before it were
+/// served). Errors of open() name the URL and the option.
+class LogReceiver final : public Receiver {
+ public:
+  static Result<std::unique_ptr<LogReceiver>> open(const std::string& url);
+
+  Result<std::size_t> receive(Time timeout, const RawHandler& handler) override;
+  bool ended() const override { return ended_; }
+
+  const std::string& url() const { return url_; }
+  const Pacer& pacer() const { return pacer_; }
+  /// Events handed over so far.
+  std::int64_t eventsServed() const { return served_; }
+  /// Bytes skipped between events looking for the sync word (corruption).
+  std::uint64_t bytesSkipped() const { return reader_.bytesSkipped(); }
+  /// Why the log ended before the end of the file (empty: it did not).
+  const std::string& tailError() const { return tail_error_; }
+
+ private:
+  LogReceiver(std::string url, LogReader reader, Pacer pacer)
+      : url_(std::move(url)), reader_(std::move(reader)), pacer_(pacer) {}
+  void loadNext();  ///< the next event and when it is due, or ended_
+  std::string url_;
+  LogReader reader_;
+  Pacer pacer_;
+  std::optional<LogEvent> next_;
+  std::chrono::steady_clock::time_point next_due_{};
+  bool ended_ = false;
+  std::string tail_error_;
+  std::int64_t served_ = 0;
+};
+
+/// udp:// → UdpReceiver, file:// (mode r) → LogReceiver, anything else → LcmBus.
 Result<std::unique_ptr<Receiver>> openReceiver(const std::string& url);
 /// udp:// → UdpSender, anything else → LcmBus (for memq:// use one LcmBus instead).
 Result<std::unique_ptr<Sender>> openSender(const std::string& url, std::int32_t source);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "magvis/net/log.hpp"
+#include "magvis/net/pacer.hpp"
 #include "magvis/net/transport.hpp"
 #include "magvis/session/summary.hpp"
 
@@ -43,13 +44,15 @@ Result<ReplayResult> replay(io::FlightReader& f, const ReplayOptions& o) {
   ReplayResult r;
   const Clock::time_point start = Clock::now();
   std::optional<Time> first, last;
-  // Sends one sample at flight time `at` (paced against the first).
+  // Paced by the steps between the samples' times, a step longer than
+  // max_step not waited for (net/pacer.hpp).
+  net::Pacer pacer(o.speed, Time::fromSeconds(o.max_step_s));
+  // Sends one sample at flight time `at`.
   const auto send = [&](Time at, const net::WireSample& sample) -> Result<void> {
     if (!first) first = at;
     last = at;
+    const Clock::time_point due = pacer.due(at.nanoseconds(), start);
     if (o.speed > 0.0) {
-      const auto due = start + std::chrono::nanoseconds(static_cast<std::int64_t>(
-                                   static_cast<double>((at - *first).nanoseconds()) / o.speed));
       std::this_thread::sleep_until(due);
       const double late_ms = std::chrono::duration<double, std::milli>(Clock::now() - due).count();
       if (late_ms > 1.0) ++r.late;
@@ -110,6 +113,10 @@ Result<ReplayResult> replay(io::FlightReader& f, const ReplayOptions& o) {
     if (auto w = log->close(); !w) return w.error();
   r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   r.span_s = first ? (*last - *first).seconds() : 0.0;
+  r.jumps = pacer.jumps();
+  r.largest_jump_s = pacer.largestJumpS();
+  r.largest_jump_from = Time::fromNanoseconds(pacer.largestJumpFrom());
+  r.largest_jump_to = Time::fromNanoseconds(pacer.largestJumpTo());
   return r;
 }
 
@@ -125,6 +132,12 @@ std::string text(const ReplayOptions& o, const ReplayResult& r) {
   if (o.speed > 0.0)
     t += format("pacing        %llu messages sent more than 1 ms late, worst %.2f ms\n",
                 static_cast<unsigned long long>(r.late), r.worst_late_ms);
+  if (r.jumps)
+    t += format("time jumps    %llu steps of more than %s s between samples%s; the largest %+.6g s, "
+                "from t = %s to t = %s\n",
+                static_cast<unsigned long long>(r.jumps), csvNumber(o.max_step_s).c_str(),
+                o.speed > 0.0 ? ", sent without waiting" : "", r.largest_jump_s, r.largest_jump_from.toString().c_str(),
+                r.largest_jump_to.toString().c_str());
   return t;
 }
 

@@ -148,7 +148,11 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
     auto n = (*receiver)->receive(Time::fromSeconds(0.01), handler);
     if (!n) {
       receive_error = n.error().message;
-      stop_reason = a.in.compare(0, 7, "file://") == 0 ? "end of log" : "receive error";
+      stop_reason = "receive error";
+      break;
+    }
+    if ((*receiver)->ended()) {
+      stop_reason = "end of log";
       break;
     }
     const Clock::time_point now = Clock::now();
