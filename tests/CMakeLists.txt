@@ -252,6 +252,15 @@ add_dependencies(app_serve_replay_test magvis)
 target_compile_definitions(app_serve_replay_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# `magvis replay` and `magvis serve` on hostile input: a sample or a log event
+# stamped a year ahead, a sequence number jumping to 2^62, unbounded options,
+# URLs with quotes; a 2 s flight, each command under `timeout` (seconds).
+magvis_test(app_serve_hostile_test SOURCES app/serve_hostile_test.cpp DEPS magvis::io magvis::net magvis_test_support
+  LABELS integration)
+add_dependencies(app_serve_hostile_test magvis)
+target_compile_definitions(app_serve_hostile_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # `magvis demo` with the camera over the hour: the vision acceptance (about a
 # minute; heavy like the other whole-flight command-line tests).
 magvis_test(app_demo_vision_test SOURCES app/demo_vision_test.cpp DEPS magvis_test_support LABELS heavy)

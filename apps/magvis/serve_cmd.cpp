@@ -1,6 +1,7 @@
 // `magvis serve --in URL --out URL --flight FLIGHT.h5`: the engine on live
 // input (session::serve), stopped by SIGINT or SIGTERM, --idle-exit, or the
-// end of an LCM log; the statistics go to --stats as JSON.
+// end of an LCM log; the statistics go to --stats as JSON. Exit status 3:
+// an LCM log was not served to its end.
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -73,6 +74,9 @@ void serve(const ServeArgs& a) {
     if (!j) fail(a.stats + ": write failed");
     std::printf("wrote %s\n", a.stats.c_str());
   }
+  std::fflush(stdout);
+  for (const std::string& w : r->warnings) std::fprintf(stderr, "magvis serve: warning: %s\n", w.c_str());
+  if (!r->complete) throw CLI::RuntimeError(3);
 }
 
 }  // namespace
@@ -91,9 +95,12 @@ void addServe(CLI::App& app) {
       "--imu-grade, ...), starting at the first IMU sample. Stops on SIGINT/SIGTERM, after --idle-exit seconds without input,\n"
       "or at the end of an LCM log; then prints and writes (--stats) the messages in and out per type, the\n"
       "messages lost (from the sequence numbers), the malformed datagrams by kind, every sample's outcome,\n"
-      "and the latency percentiles from a datagram's arrival to its solution being sent.\n"
+      "and the latency percentiles from a datagram's arrival to its solution being sent. Anomalies of the\n"
+      "input (samples too far ahead, stray sequence numbers, jumps in a log's timestamps) are warnings;\n"
+      "exit status 3 if an LCM log was not served to its end.\n"
       "URLs: udp://127.0.0.1:PORT or udp://[::1]:PORT (loopback only; port 0 picks one, see --ready), or an\n"
-      "LCM URL (memq://, file://LOG?mode=r to serve a recorded log, udpm://... on a deployment).");
+      "LCM URL (memq://, udpm://... on a deployment), or file://LOG[?speed=S&max_step=S] to serve a recorded\n"
+      "log, paced by its timestamps (a step longer than max_step, 1 s, is not waited for).");
   cmd->add_option("--in", a->serve.in, "Input URL")->required();
   cmd->add_option("--out", a->serve.out, "Solution output URL (none: solutions are not published)");
   cmd->add_option("--flight", a->flight,

@@ -46,6 +46,8 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
     receiver = net::openReceiver(a.in);
   }
   if (!receiver) return Error{receiver.error().message};
+  // An LCM log: read by magvis, paced with a bounded wait (net/pacer.hpp).
+  const auto* log = dynamic_cast<const net::LogReceiver*>(receiver->get());
   const std::string in_url = udp ? udp->url() : a.in;
   std::unique_ptr<net::Sender> sender;
   if (!a.out.empty()) {
@@ -106,6 +108,7 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
 
   if (!build_error.empty()) return Error{build_error};
   if (a.listening) a.listening(in_url);
+  if (log && log->ended() && !log->tailError().empty()) return Error{log->tailError()};
 
   const Clock::time_point start = Clock::now();
   Clock::time_point last_message = start, last_imu{};
@@ -166,6 +169,13 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
       break;
     }
   }
+  // A log not served to its end (a signal, --idle-exit shorter than a wait
+  // of the log's pacing, a receive error): the run is incomplete.
+  if (log && !log->ended()) {
+    res.complete = false;
+    res.warnings.push_back(format("stopped (%s) before the end of the log: %lld events served, the rest not read",
+                                  stop_reason.c_str(), static_cast<long long>(log->eventsServed())));
+  }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   // Messages lost (from the sequence numbers: in transport or dropped on a
   // full receive buffer) are the engine's dropped samples.
@@ -187,6 +197,30 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
     if (auto r = output->finish(); !r) return Error{r.error().message};
   std::uint64_t early = 0;
   for (std::uint64_t n : before_start) early += n;
+  std::uint64_t future = 0;
+  for (int k = 0; k < static_cast<int>(engine::Sensor::kCount); ++k)
+    future += acc.count(static_cast<engine::Sensor>(k), engine::Outcome::kFuture);
+  if (future)
+    res.warnings.push_back(format("%llu samples stamped more than %s s ahead of the IMU clock were rejected (future)",
+                                  static_cast<unsigned long long>(future),
+                                  csvNumber(setup->options.max_lead_s).c_str()));
+  const net::SequenceCounts seq_total = seq.total();
+  if (seq_total.strays || seq_total.restarts)
+    res.warnings.push_back(format("sequence numbers: %llu stray (not continued), %llu restarts (new runs); "
+                                  "neither is counted as lost messages",
+                                  static_cast<unsigned long long>(seq_total.strays),
+                                  static_cast<unsigned long long>(seq_total.restarts)));
+  if (log && log->pacer().jumps())
+    res.warnings.push_back(format("the log's timestamps jumped %llu times by more than %s s between events, "
+                                  "served without waiting; the largest %+.6g s (from %lld to %lld us)",
+                                  static_cast<unsigned long long>(log->pacer().jumps()),
+                                  csvNumber(log->pacer().maxStep().seconds()).c_str(), log->pacer().largestJumpS(),
+                                  static_cast<long long>(log->pacer().largestJumpFrom()),
+                                  static_cast<long long>(log->pacer().largestJumpTo())));
+  if (log && log->bytesSkipped())
+    res.warnings.push_back(format("%llu bytes of the log between events were skipped (corrupt)",
+                                  static_cast<unsigned long long>(log->bytesSkipped())));
+  if (log && !log->tailError().empty()) res.warnings.push_back(log->tailError());
 
   // Report.
   std::uint64_t lost = 0;
@@ -215,6 +249,7 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
                    static_cast<unsigned long long>(early));
   if (!engine) text += format("              no IMU sample came in: the engine never started\n");
   text += accountingText(acc);
+  for (const std::string& w : res.warnings) text += format("warning       %s\n", w.c_str());
 
   const auto perType = [&](auto get) {
     json o = json::object();
@@ -238,7 +273,17 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
   j["duplicates"] = perType([&](std::size_t k) { return counts(k).duplicates; });
   j["out_of_order"] = perType([&](std::size_t k) { return counts(k).out_of_order; });
   j["restarts"] = perType([&](std::size_t k) { return counts(k).restarts; });
+  j["strays"] = perType([&](std::size_t k) { return counts(k).strays; });
   j["receive_buffer_drops"] = buffer_drops;
+  if (log)
+    j["log"] = {{"events", log->eventsServed()},
+                {"ended", log->ended()},
+                {"speed", jsonNumber(log->pacer().speed())},
+                {"max_step_s", jsonNumber(log->pacer().maxStep().seconds())},
+                {"jumps", log->pacer().jumps()},
+                {"largest_jump_s", jsonNumber(log->pacer().largestJumpS())},
+                {"bytes_skipped", log->bytesSkipped()},
+                {"error", log->tailError()}};
   j["before_start"] = perType([&](std::size_t k) { return before_start[k]; });
   j["malformed"] = malformed;
   j["accounting"] = accountingJson(acc);
@@ -248,6 +293,8 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
                      {"p99", jsonNumber(latency.quantileUs(0.99))},
                      {"max", jsonNumber(latency.maxUs())},
                      {"mean", jsonNumber(latency.meanUs())}};
+  j["complete"] = res.complete;
+  j["warnings"] = res.warnings;
   res.stats_json = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
   return res;
 }

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -34,6 +35,12 @@ struct ServeOptions {
 struct ServeResult {
   std::string text;        ///< the printout
   std::string stats_json;  ///< the statistics, as --stats writes them
+  /// Anomalies of the input, each a line (also in text and stats_json):
+  /// samples rejected as future, stray or restarted sequence numbers, jumps in
+  /// a log's timestamps, a corrupt log, a log not served to its end.
+  std::vector<std::string> warnings;
+  /// False when a finite input (an LCM log) was not served to its end.
+  bool complete = true;
 };
 
 /// Runs the engine of `setup` on the input until it stops.

@@ -1,0 +1,250 @@
+// `magvis replay` and `magvis serve` on hostile input: a sample or an LCM log
+// event stamped a year ahead, a sequence number jumping to 2^62, URLs with
+// quotes and backslashes.
+// Each runs the command line under `timeout`, so a stall fails the test
+// instead of hanging it.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <nlohmann/json.hpp>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "magvis/net/codec.hpp"
+#include "magvis/net/log.hpp"
+#include "support/run_magvis.hpp"
+
+namespace magvis {
+namespace {
+
+using test::runMagvis;
+using test::slurp;
+
+constexpr std::int64_t kYearUs = 365LL * 86400 * 1'000'000;
+
+// Adds `add_s` to the time (column 0) of one row of a flight file's stream.
+void shiftRowTime(const std::string& path, const char* dataset, hsize_t row, double add_s) {
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0) << path;
+  const hid_t d = H5Dopen2(f, dataset, H5P_DEFAULT);
+  ASSERT_GE(d, 0) << dataset;
+  const hid_t space = H5Dget_space(d);
+  const hsize_t start[2] = {row, 0}, count[2] = {1, 1};
+  H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr);
+  const hsize_t one = 1;
+  const hid_t mem = H5Screate_simple(1, &one, nullptr);
+  double t = 0.0;
+  ASSERT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, &t), 0);
+  t += add_s;
+  ASSERT_GE(H5Dwrite(d, H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, &t), 0);
+  H5Sclose(mem);
+  H5Sclose(space);
+  H5Dclose(d);
+  H5Fclose(f);
+}
+
+// Copies an LCM log, `edit` changing each event (by its index) as it likes.
+template <class Edit>
+void copyLog(const std::string& from, const std::string& to, Edit edit) {
+  auto r = net::LogReader::open(from);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  auto w = net::LogWriter::create(to);
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  for (std::int64_t k = 0;; ++k) {
+    auto e = r->next();
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    if (!*e) break;
+    net::LogEvent ev = std::move(**e);
+    edit(k, ev);
+    ASSERT_TRUE(w->write(ev.channel, ev.data.data(), ev.data.size(), ev.timestamp_us).ok());
+  }
+  ASSERT_TRUE(w->close().ok());
+}
+
+nlohmann::json readJson(const std::string& path) {
+  const std::string text = slurp(path);
+  EXPECT_FALSE(text.empty()) << path;
+  return nlohmann::json::parse(text, nullptr, false);
+}
+
+double seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// A 2 s flight of the default scenario (800 IMU, 21 of each 10 Hz stream, 3
+// fixes) and its stream recorded as fast as possible in an LCM log, shared
+// by the tests.
+class ServeHostile : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = "/tmp/magvis_serve_hostile_" + std::to_string(::getpid());
+    ::mkdir(dir_.c_str(), 0755);
+    auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight() + "' --duration 2 -q");
+    ASSERT_EQ(sim.status, 0) << sim.output;
+    auto rec = runMagvis("replay '" + flight() + "' --record '" + log() + "' --speed 0");
+    ASSERT_EQ(rec.status, 0) << rec.output;
+  }
+  static void TearDownTestSuite() { std::system(("rm -rf '" + dir_ + "'").c_str()); }
+  static std::string flight() { return dir_ + "/flight.h5"; }
+  static std::string log() { return dir_ + "/sent.lcm"; }
+  static std::string dir_;
+};
+std::string ServeHostile::dir_;
+
+// GIVEN the flight with its 11th scalar magnetometer sample stamped a year
+// ahead WHEN `magvis replay --speed 1` streams it to `magvis serve`
+// THEN replay does not wait for that sample (it finishes in seconds, not a
+// year) and reports the time jumps, and serve rejects the sample as
+// `future`, says so in a warning and fuses the rest.
+TEST_F(ServeHostile, ReplayDoesNotWaitForASampleAYearAheadAndServeReportsIt) {
+  const std::string bad = dir_ + "/year_ahead.h5", ready = dir_ + "/ready1.txt", stats = dir_ + "/stats1.json";
+  ASSERT_EQ(std::system(("cp '" + flight() + "' '" + bad + "'").c_str()), 0);
+  shiftRowTime(bad, "/scalar_mag", 10, kYearUs * 1e-6);
+
+  test::Command serve;
+  std::thread server([&] {
+    serve = runMagvis("serve --in udp://127.0.0.1:0 --flight '" + bad + "' --stats '" + stats +
+                          "' --idle-exit 1 --ready '" + ready + "'",
+                      "timeout 60");
+  });
+  for (int i = 0; i < 200 && slurp(ready).empty(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::string url = slurp(ready);
+  url.erase(url.find_last_not_of('\n') + 1);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto replay = runMagvis("replay '" + bad + "' --to " + (url.empty() ? "udp://127.0.0.1:9" : url) + " --speed 1",
+                                "timeout 20");
+  const double took = seconds(t0);
+  server.join();
+  ASSERT_FALSE(url.empty()) << serve.output;
+  EXPECT_EQ(replay.status, 0) << replay.output;  // 124: killed by timeout, waiting for the year
+  EXPECT_LT(took, 15.0);
+  EXPECT_NE(replay.output.find("sent          imu 800 scalar_mag 21 vector_mag 21 baro 21 position_fix 3"),
+            std::string::npos)
+      << replay.output;
+  EXPECT_NE(replay.output.find("time jumps    2 steps of more than 1 s between samples, sent without waiting"),
+            std::string::npos)
+      << replay.output;
+
+  ASSERT_EQ(serve.status, 0) << serve.output;
+  const auto j = readJson(stats);
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["in"]["scalar_mag"], 21) << j.dump(1);
+  EXPECT_EQ(j["accounting"]["scalar_mag"]["rejected"]["future"], 1);
+  EXPECT_EQ(j["accounting"]["imu"]["fused"], 800);
+  EXPECT_NE(serve.output.find("warning: 1 samples stamped more than 10 s ahead of the IMU clock were rejected"),
+            std::string::npos)
+      << serve.output;
+}
+
+// GIVEN the recorded log with one event (of 866) stamped a year ahead
+// WHEN serve serves it at speed 1, with and without --idle-exit
+// THEN it serves every event without waiting for that one, stops at the end
+// of the log with status 0, and warns of the two jumps (to it and back).
+TEST_F(ServeHostile, ALogEventStampedAYearAheadDoesNotStallServe) {
+  const std::string bad = dir_ + "/year_ahead.lcm";
+  copyLog(log(), bad, [](std::int64_t k, net::LogEvent& e) {
+    if (k == 400) e.timestamp_us += kYearUs;
+  });
+  for (const char* idle : {"", " --idle-exit 1"}) {
+    const std::string stats = dir_ + "/stats2.json";
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto serve = runMagvis(
+        "serve --in 'file://" + bad + "' --flight '" + flight() + "' --stats '" + stats + "'" + idle, "timeout 20");
+    EXPECT_LT(seconds(t0), 15.0) << idle;
+    ASSERT_EQ(serve.status, 0) << idle << "\n" << serve.output;  // 124: stalled until killed
+    EXPECT_NE(serve.output.find("stopped (end of log)"), std::string::npos) << serve.output;
+    EXPECT_NE(serve.output.find("warning: the log's timestamps jumped 2 times by more than 1 s between events"),
+              std::string::npos)
+        << serve.output;
+    const auto j = readJson(stats);
+    ASSERT_FALSE(j.is_discarded());
+    EXPECT_EQ(j["in"]["imu"], 800) << idle;
+    EXPECT_EQ(j["log"]["events"], 866);
+    EXPECT_EQ(j["log"]["jumps"], 2);
+    EXPECT_EQ(j["complete"], true);
+  }
+}
+
+// GIVEN a log with a pause of 0.8 s between two events (within the 1 s
+// bound, so it is waited for) WHEN serve has --idle-exit 0.3
+// THEN it stops on the idle timer before the end of the log, and says so: a
+// warning and exit status 3, never a silent 0.
+TEST_F(ServeHostile, StoppingBeforeTheEndOfALogIsNotASilentSuccess) {
+  const std::string paused = dir_ + "/paused.lcm", stats = dir_ + "/stats3.json";
+  copyLog(log(), paused, [](std::int64_t k, net::LogEvent& e) {
+    if (k >= 400) e.timestamp_us += 800'000;
+  });
+  const auto serve = runMagvis(
+      "serve --in 'file://" + paused + "' --flight '" + flight() + "' --stats '" + stats + "' --idle-exit 0.3",
+      "timeout 20");
+  EXPECT_EQ(serve.status, 3) << serve.output;
+  EXPECT_NE(serve.output.find("warning: stopped (idle for 0.3 s) before the end of the log: 400 events served"),
+            std::string::npos)
+      << serve.output;
+  const auto j = readJson(stats);
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["complete"], false);
+  EXPECT_EQ(j["log"]["ended"], false);
+}
+
+// GIVEN the log with the sequence number of one IMU message (the 370th)
+// replaced by 2^62 WHEN serve serves it
+// THEN no message is counted lost and no sample dropped (not 4.6e18): the
+// number is one stray, reported as a warning.
+TEST_F(ServeHostile, ASequenceNumberJumpingTo2Pow62IsNotCountedAsLoss) {
+  const std::string bad = dir_ + "/seq_jump.lcm", stats = dir_ + "/stats4.json";
+  bool replaced = false;
+  copyLog(log(), bad, [&](std::int64_t, net::LogEvent& e) {
+    const net::DecodeResult d = net::decodePayload(e.channel, e.data.data(), e.data.size());
+    ASSERT_TRUE(d.ok());
+    if (d.value().type == net::MessageType::imu && d.value().seq == 369) {
+      e.data = net::encodePayload(d.value().sample, std::int64_t{1} << 62, d.value().source);
+      replaced = true;
+    }
+  });
+  ASSERT_TRUE(replaced);
+  const auto serve = runMagvis(
+      "serve --in 'file://" + bad + "?speed=0' --flight '" + flight() + "' --stats '" + stats + "'", "timeout 20");
+  ASSERT_EQ(serve.status, 0) << serve.output;
+  const auto j = readJson(stats);
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["in"]["imu"], 800);
+  EXPECT_EQ(j["lost"]["imu"], 0) << j["lost"].dump();
+  EXPECT_EQ(j["accounting"]["imu"]["rejected"]["dropped"], 0);
+  EXPECT_EQ(j["accounting"]["imu"]["fused"], 800);
+  EXPECT_EQ(j["strays"]["imu"], 1);
+  EXPECT_EQ(j["restarts"]["imu"], 0);
+  EXPECT_NE(serve.output.find("lost 0, malformed 0"), std::string::npos) << serve.output;
+  EXPECT_NE(serve.output.find("warning: sequence numbers: 1 stray"), std::string::npos) << serve.output;
+}
+
+// GIVEN URLs whose file names hold a double quote and a backslash
+// THEN the --stats file is valid JSON and holds them as given.
+TEST_F(ServeHostile, StatsJsonKeepsQuotesAndBackslashesInUrls) {
+  const std::string odd = dir_ + "/q\"d\\x";
+  ::mkdir(odd.c_str(), 0755);
+  const std::string in = odd + "/in\"put\\.lcm", stats = dir_ + "/stats5.json";
+  copyLog(log(), in, [](std::int64_t, net::LogEvent&) {});
+  const std::string in_url = "file://" + in + "?speed=0", out_url = "file://" + odd + "/out\"\\.lcm?mode=w";
+  const auto serve = runMagvis(
+      "serve --in '" + in_url + "' --out '" + out_url + "' --flight '" + flight() + "' --stats '" + stats + "'",
+      "timeout 20");
+  ASSERT_EQ(serve.status, 0) << serve.output;
+  const auto j = readJson(stats);
+  ASSERT_FALSE(j.is_discarded()) << slurp(stats);
+  EXPECT_EQ(j["in_url"], in_url);
+  EXPECT_EQ(j["out_url"], out_url);
+  EXPECT_EQ(j["in"]["imu"], 800);
+  EXPECT_EQ(j["out"]["solution"], 800);
+}
+
+}  // namespace
+}  // namespace magvis
