@@ -1,11 +1,15 @@
 #pragma once
 // Small helpers shared by the subcommands.
 #include <CLI/CLI.hpp>
+#include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -30,6 +34,54 @@ inline std::function<void(double)> progressLine(const std::string& command) {
     std::fprintf(stderr, "magvis %s: %d %%\n", command.c_str(), *last);
   };
 }
+
+/// While alive, prints "magvis <command>: <what>: N s" on stderr once a second
+/// (with "of about M s" when an estimate is given), so that a step taking more
+/// than a second shows it is running; "<what>: done in N s" at the end if it
+/// printed anything. Nothing for a step shorter than a second.
+class ProgressTicker {
+ public:
+  ProgressTicker(std::string command, std::string what, double estimate_s = 0.0)
+      : command_(std::move(command)), what_(std::move(what)), estimate_s_(estimate_s), start_(Clock::now()) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ProgressTicker(const ProgressTicker&) = delete;
+  ProgressTicker& operator=(const ProgressTicker&) = delete;
+  ~ProgressTicker() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+    if (ticks_ > 0)
+      std::fprintf(stderr, "magvis %s: %s: done in %.1f s\n", command_.c_str(), what_.c_str(),
+                   std::chrono::duration<double>(Clock::now() - start_).count());
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  void run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      if (cv_.wait_until(lock, start_ + std::chrono::seconds(ticks_ + 1), [this] { return done_; })) return;
+      ++ticks_;
+      if (estimate_s_ > 0.0)
+        std::fprintf(stderr, "magvis %s: %s: %d s of about %.0f s\n", command_.c_str(), what_.c_str(), ticks_,
+                     estimate_s_);
+      else
+        std::fprintf(stderr, "magvis %s: %s: %d s\n", command_.c_str(), what_.c_str(), ticks_);
+    }
+  }
+  std::string command_, what_;
+  double estimate_s_;
+  Clock::time_point start_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool done_ = false;
+  int ticks_ = 0;
+  std::thread thread_;
+};
 
 /// Writes `j` (indented by 2) to `path`.
 inline Result<void> writeJson(const std::string& path, const nlohmann::ordered_json& j) {

@@ -2,6 +2,7 @@
 // input (session::serve), stopped by SIGINT or SIGTERM, --idle-exit, or the
 // end of an LCM log; the statistics go to --stats as JSON. Exit status 3:
 // an LCM log was not served to its end.
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -9,9 +10,12 @@
 #include <string>
 
 #include "cli_util.hpp"
+#include "magvis/config/sections.hpp"
+#include "magvis/core/format.hpp"
 #include "magvis/ins/imu_errors.hpp"
 #include "magvis/net/transport.hpp"
 #include "magvis/session/flight_setup.hpp"
+#include "magvis/session/map_tools.hpp"
 #include "magvis/session/serve.hpp"
 #include "subcommands.hpp"
 
@@ -32,8 +36,29 @@ struct ServeArgs {
   session::LiveSetupArgs live;  // without --flight
 };
 
+// Without --flight: the map stack's cost from --max-alt (or the start + 3000
+// m), refused beyond the budget with the estimate (session/map_tools.hpp);
+// the estimated seconds (0: unknown).
+double liveStackEstimate(const ServeArgs& a) {
+  const double max_alt = a.live.max_alt_m;
+  if (!std::isfinite(max_alt) || max_alt < 0.0)
+    fail(format("--max-alt %g: expected a height ≥ 0 m (0: the start height + 3000 m)", max_alt));
+  if (a.live.start.size() != 3 || a.map.empty()) return 0.0;  // setUpLive says what is missing
+  if (max_alt > 0.0 && max_alt < a.live.start[2])
+    fail(format("--max-alt %g m is below the start height %g m", max_alt, a.live.start[2]));
+  auto m = session::readMapOrFlightMap(a.map);
+  if (!m) return 0.0;  // setUpLive reports it
+  const std::string what = max_alt > 0.0 ? format("--max-alt %g m", max_alt)
+                                         : format("the start height %g m + 3000 m (--max-alt 0)", a.live.start[2]);
+  auto cost = session::checkMapStackCost(*m, max_alt > 0.0 ? max_alt : a.live.start[2] + 3000.0, what);
+  if (!cost) fail(cost.error().message);
+  return cost->seconds;
+}
+
 void serve(const ServeArgs& a) {
-  if (!(a.history_s >= 0.0)) fail("--history " + std::to_string(a.history_s) + ": expected ≥ 0 s");
+  if (!(a.history_s >= config::kMinHistoryS && a.history_s <= config::kMaxHistoryS))
+    fail(format("--history %g: expected %g … %g s (the range of engine.history_s; the history is allocated up front)",
+                a.history_s, config::kMinHistoryS, config::kMaxHistoryS));
   if (!(a.imu_timeout_ms > 0.0)) fail("--imu-timeout " + std::to_string(a.imu_timeout_ms) + ": expected > 0 ms");
   const bool live_setup = a.flight.empty();
   if (!live_setup && (!a.live.start.empty() || !a.live.velocity.empty() || !a.live.attitude.empty()))
@@ -42,7 +67,11 @@ void serve(const ServeArgs& a) {
   la.map = a.map;
   la.config = a.config;
   la.tl = a.tl;
-  auto setup = live_setup ? session::setUpLive(la) : session::setUpFlight({a.flight, a.map, a.config, a.tl});
+  const double estimate_s = live_setup ? liveStackEstimate(a) : 0.0;
+  auto setup = [&] {
+    ProgressTicker progress("serve", "continuing the map to the stack's levels", estimate_s);
+    return live_setup ? session::setUpLive(la) : session::setUpFlight({a.flight, a.map, a.config, a.tl});
+  }();
   if (!setup) fail(setup.error().message);
   setup->options.history_s = a.history_s;
   setup->options.imu_timeout_s = a.imu_timeout_ms * 1e-3;
@@ -56,6 +85,14 @@ void serve(const ServeArgs& a) {
   session::ServeOptions o = a.serve;
   o.start_at_first_imu = live_setup;
   o.stop = [] { return g_stop != 0; };
+  std::unique_ptr<ProgressTicker> building;
+  o.building_engine = [&building, &a](bool done) {
+    if (done)
+      building.reset();
+    else
+      building = std::make_unique<ProgressTicker>(
+          "serve", format("allocating the engine's %g s delayed-fusion history", a.history_s));
+  };
   o.listening = [&a, &o](const std::string& url) {
     std::fprintf(stderr, "magvis serve: listening on %s%s%s\n", url.c_str(), o.out.empty() ? "" : ", solutions to ",
                  o.out.c_str());
@@ -123,7 +160,8 @@ void addServe(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--year", a->live.year, "Without --flight: decimal year for the main field")->capture_default_str();
   cmd->add_option("--max-alt", a->live.max_alt_m,
-                  "Without --flight: highest height flown, for the map's continuation [m] (0: start + 3000)")
+                  "Without --flight: highest height flown, for the map's continuation [m] (0: start + 3000);\n"
+                  "refused, with the estimate, when continuing the map that high would take too long")
       ->capture_default_str();
   cmd->add_option("--model-dir", a->live.field.dir, "Without --flight: folder of the WMM files (GeographicLib format)");
   cmd->add_flag("--allow-dipole", a->live.field.allow_dipole,
@@ -137,7 +175,7 @@ void addServe(CLI::App& app) {
   cmd->add_option("--ready", a->ready, "File to write the bound input URL into once listening");
   cmd->add_option("--idle-exit", a->serve.idle_exit_s, "Stop after this long without input [s] (0: never)")
       ->capture_default_str();
-  cmd->add_option("--history", a->history_s, "Delayed-fusion horizon [s] (0: off)")->capture_default_str();
+  cmd->add_option("--history", a->history_s, "Delayed-fusion horizon [s] (0: off; at most 60)")->capture_default_str();
   cmd->add_option("--imu-timeout", a->imu_timeout_ms, "Count an IMU timeout after this long without IMU [ms]")
       ->capture_default_str();
   cmd->add_option("--source", a->serve.source, "Source id of the published solutions")->capture_default_str();

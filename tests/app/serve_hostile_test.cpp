@@ -1,6 +1,6 @@
 // `magvis replay` and `magvis serve` on hostile input: a sample or an LCM log
-// event stamped a year ahead, a sequence number jumping to 2^62, URLs with
-// quotes and backslashes.
+// event stamped a year ahead, a sequence number jumping to 2^62, options that
+// would allocate or compute without bound, URLs with quotes and backslashes.
 // Each runs the command line under `timeout`, so a stall fails the test
 // instead of hanging it.
 #include <gtest/gtest.h>
@@ -244,6 +244,41 @@ TEST_F(ServeHostile, StatsJsonKeepsQuotesAndBackslashesInUrls) {
   EXPECT_EQ(j["out_url"], out_url);
   EXPECT_EQ(j["in"]["imu"], 800);
   EXPECT_EQ(j["out"]["solution"], 800);
+}
+
+// GIVEN --history 1e9 (it would allocate the history for 1e9 s up front)
+// THEN serve refuses it with the range, instead of aborting on bad_alloc.
+TEST_F(ServeHostile, AHistoryBeyondItsRangeIsRefused) {
+  for (const char* h : {"1e9", "61", "-1", "nan"}) {
+    const auto serve = runMagvis("serve --in 'file://" + log() + "?speed=0' --flight '" + flight() + "' --history " + h,
+                                 "timeout 20");
+    EXPECT_EQ(serve.status, 2) << h << "\n" << serve.output;
+    EXPECT_NE(serve.output.find("expected 0 … 60 s (the range of engine.history_s"), std::string::npos) << serve.output;
+  }
+}
+
+// GIVEN serve without a flight file and --max-alt 1e7 (the map stack would
+// be 99 999 levels continued on grids of 2e6 x 2e6 cells)
+// THEN it refuses at once with the estimate and the highest height within
+// the budget, instead of computing for years; a negative one is refused too.
+TEST_F(ServeHostile, AMaxAltThatWouldTakeYearsIsRefusedWithTheEstimate) {
+  const std::string live = "serve --in udp://127.0.0.1:0 --map '" + flight() +
+                           "' --start 39.02,-95.47,300 --allow-dipole --idle-exit 0.1 --max-alt ";
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto a = runMagvis(live + "1e7", "timeout 20");
+  EXPECT_LT(seconds(t0), 10.0);
+  EXPECT_EQ(a.status, 2) << a.output;  // 124: still continuing the map when killed
+  EXPECT_NE(a.output.find("--max-alt 1e+07 m: the map stack (301 x 301 cells of 100 x 100 m at 300 m"),
+            std::string::npos)
+      << a.output;
+  EXPECT_NE(a.output.find("would be 99999 levels"), std::string::npos) << a.output;
+  EXPECT_NE(a.output.find("the highest height within it is 14100 m"), std::string::npos) << a.output;
+  const auto b = runMagvis(live + "-4", "timeout 20");
+  EXPECT_EQ(b.status, 2) << b.output;
+  EXPECT_NE(b.output.find("--max-alt -4: expected a height ≥ 0 m"), std::string::npos) << b.output;
+  const auto c = runMagvis(live + "100", "timeout 20");
+  EXPECT_EQ(c.status, 2) << c.output;
+  EXPECT_NE(c.output.find("--max-alt 100 m is below the start height 300 m"), std::string::npos) << c.output;
 }
 
 }  // namespace

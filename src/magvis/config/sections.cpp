@@ -60,8 +60,10 @@ const Fields<engine::NavigatorOptions>& filterFields() {
 const Fields<engine::EngineOptions>& engineFields() {
   using S = engine::EngineOptions;
   static const Fields<S> f{
-      {"history_s", &S::history_s, closed(0.0, 60.0)},      {"history_entries", &S::history_entries, closed(0.0, 1e7)},
-      {"max_lead_s", &S::max_lead_s, closed(0.0, 86400.0)}, {"mag_timeout_s", &S::mag_timeout_s, kPositive},
+      {"history_s", &S::history_s, closed(kMinHistoryS, kMaxHistoryS)},
+      {"history_entries", &S::history_entries, closed(0.0, 1e7)},
+      {"max_lead_s", &S::max_lead_s, closed(0.0, 86400.0)},
+      {"mag_timeout_s", &S::mag_timeout_s, kPositive},
       {"imu_timeout_s", &S::imu_timeout_s, kPositive},
   };
   return f;

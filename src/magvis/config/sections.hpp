@@ -34,6 +34,10 @@ const Fields<ins::ImuErrorModel>& imuErrorFields();
 const Fields<mag::MainFieldOptions>& mainFieldFields();
 /// The navigator's options in `filter:` other than `imu_grade` and `imu`.
 const Fields<engine::NavigatorOptions>& filterFields();
+/// The range of `engine.history_s` [s], also the bound of `magvis serve --history`:
+/// the history is allocated up front, sized from it (engine/engine.hpp).
+constexpr double kMinHistoryS = 0.0;
+constexpr double kMaxHistoryS = 60.0;
 /// EngineOptions in `engine:` (history_s, history_entries, max_lead_s, mag_timeout_s, imu_timeout_s).
 const Fields<engine::EngineOptions>& engineFields();
 /// vision::FixOptions in `vision:` other than `detector`.

@@ -91,7 +91,9 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
   std::string build_error;
   const auto build = [&](Time t0) {
     if (live_setup) setup->start.t = t0;
+    if (a.building_engine) a.building_engine(false);
     auto made = setup->makeEngine();
+    if (a.building_engine) a.building_engine(true);
     if (!made) {
       build_error = made.error().message;
       return;

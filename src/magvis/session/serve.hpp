@@ -30,6 +30,9 @@ struct ServeOptions {
   bool start_at_first_imu = false;
   std::function<bool()> stop;                             ///< polled; true: stop
   std::function<void(const std::string& url)> listening;  ///< once the input is bound
+  /// Before (false) and after (true) the engine is built: its history is
+  /// allocated then, which takes a second for a 60 s horizon.
+  std::function<void(bool done)> building_engine;
 };
 
 struct ServeResult {
