@@ -206,6 +206,26 @@ TEST(LogReceiver, ATruncatedTailIsReportedNotTakenForTheEnd) {
   std::filesystem::remove(path);
 }
 
+// As fast as possible, a receive() hands over at most a batch.
+TEST(LogReceiver, AtSpeedZeroEachReceiveIsABatch) {
+  const std::string path = tempPath("batch.lcm");
+  const int n = static_cast<int>(LogReceiver::kMaxBatch) + 10;
+  writeLog(path, n);
+  auto r = LogReceiver::open("file://" + path + "?speed=0");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const auto handler = [](const RawMessage&) {};
+  auto first = (*r)->receive(Time::fromSeconds(0.01), handler);
+  ASSERT_TRUE(first.ok());
+  EXPECT_EQ(*first, LogReceiver::kMaxBatch);
+  EXPECT_FALSE((*r)->ended());
+  auto second = (*r)->receive(Time::fromSeconds(0.01), handler);
+  ASSERT_TRUE(second.ok());
+  EXPECT_EQ(*second, 10u);
+  EXPECT_TRUE((*r)->ended());
+  EXPECT_EQ((*r)->eventsServed(), n);
+  std::filesystem::remove(path);
+}
+
 // Options are checked by name and value; the error names the URL and the option.
 TEST(LogReceiver, OptionsAreChecked) {
   const std::string path = tempPath("opts.lcm");

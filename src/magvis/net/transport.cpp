@@ -422,9 +422,9 @@ Result<std::size_t> LogReceiver::receive(Time timeout, const RawHandler& handler
     return std::size_t{0};
   }
   std::this_thread::sleep_until(next_due_);
-  // The event due now and every one due by then (without waiting).
+  // The event due now and every one due by then (without waiting), up to a batch.
   std::size_t n = 0;
-  while (next_ && next_due_ <= Clock::now()) {
+  while (next_ && n < kMaxBatch && next_due_ <= Clock::now()) {
     RawMessage raw;
     raw.framing = RawMessage::Framing::payload;
     raw.channel = next_->channel;

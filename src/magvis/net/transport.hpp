@@ -223,6 +223,10 @@ class LcmBus final : public Receiver, public Sender {
 /// served). Errors of open() name the URL and the option.
 class LogReceiver final : public Receiver {
  public:
+  /// The most events one receive() hands over, so that a caller polling a
+  /// stop flag between calls is heard at speed 0 too.
+  static constexpr std::size_t kMaxBatch = 4096;
+
   static Result<std::unique_ptr<LogReceiver>> open(const std::string& url);
 
   Result<std::size_t> receive(Time timeout, const RawHandler& handler) override;
