@@ -139,7 +139,7 @@ TEST_F(ServeHostile, ReplayDoesNotWaitForASampleAYearAheadAndServeReportsIt) {
   EXPECT_EQ(j["in"]["scalar_mag"], 21) << j.dump(1);
   EXPECT_EQ(j["accounting"]["scalar_mag"]["rejected"]["future"], 1);
   EXPECT_EQ(j["accounting"]["imu"]["fused"], 800);
-  EXPECT_NE(serve.output.find("warning: 1 samples stamped more than 10 s ahead of the IMU clock were rejected"),
+  EXPECT_NE(serve.output.find("warning: 1 sample stamped more than 10 s ahead of the IMU clock rejected (future)"),
             std::string::npos)
       << serve.output;
 }

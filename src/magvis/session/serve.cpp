@@ -203,8 +203,8 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
   for (int k = 0; k < static_cast<int>(engine::Sensor::kCount); ++k)
     future += acc.count(static_cast<engine::Sensor>(k), engine::Outcome::kFuture);
   if (future)
-    res.warnings.push_back(format("%llu samples stamped more than %s s ahead of the IMU clock were rejected (future)",
-                                  static_cast<unsigned long long>(future),
+    res.warnings.push_back(format("%llu sample%s stamped more than %s s ahead of the IMU clock rejected (future)",
+                                  static_cast<unsigned long long>(future), future == 1 ? "" : "s",
                                   csvNumber(setup->options.max_lead_s).c_str()));
   const net::SequenceCounts seq_total = seq.total();
   if (seq_total.strays || seq_total.restarts)
