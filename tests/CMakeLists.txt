@@ -289,6 +289,7 @@ endif()  # MAGVIS_BUILD_APPS
 
 # session: runs wired as a library.
 magvis_test(session_vision_aid_test SOURCES session/vision_aid_test.cpp DEPS magvis::session)
+magvis_test(session_map_stack_cost_test SOURCES session/map_stack_cost_test.cpp DEPS magvis::session PREFIX session.)
 magvis_test(session_session_test SOURCES session/session_test.cpp DEPS magvis::session magvis::config LABELS integration)
 target_compile_definitions(session_session_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The Monte Carlo over two seeds as a smoke test; the 20-seed acceptance is slow.

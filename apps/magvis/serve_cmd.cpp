@@ -15,7 +15,7 @@
 #include "magvis/ins/imu_errors.hpp"
 #include "magvis/net/transport.hpp"
 #include "magvis/session/flight_setup.hpp"
-#include "magvis/session/map_tools.hpp"
+#include "magvis/session/map_stack_cost.hpp"
 #include "magvis/session/serve.hpp"
 #include "subcommands.hpp"
 
