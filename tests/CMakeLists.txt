@@ -289,7 +289,6 @@ endif()  # MAGVIS_BUILD_APPS
 
 # session: runs wired as a library.
 magvis_test(session_vision_aid_test SOURCES session/vision_aid_test.cpp DEPS magvis::session)
-magvis_test(session_map_stack_cost_test SOURCES session/map_stack_cost_test.cpp DEPS magvis::session PREFIX session.)
 magvis_test(session_session_test SOURCES session/session_test.cpp DEPS magvis::session magvis::config LABELS integration)
 target_compile_definitions(session_session_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The Monte Carlo over two seeds as a smoke test; the 20-seed acceptance is slow.
@@ -310,6 +309,8 @@ magvis_test(session_vision_geotiff_test SOURCES session/vision_geotiff_test.cpp 
   PREFIX session.)
 magvis_test(session_compensation_tools_test SOURCES session/compensation_tools_test.cpp DEPS magvis::session magvis_test_support
   PREFIX session.)
+# The map stack's cost, estimated before it is built (serve --max-alt).
+magvis_test(session_map_stack_cost_test SOURCES session/map_stack_cost_test.cpp DEPS magvis::session PREFIX session.)
 
 # vision: camera model, georeference, reference imagery, landmark tiles, fixes.
 magvis_test(vision_camera_test SOURCES vision/camera_test.cpp DEPS magvis::vision PREFIX vision.)
