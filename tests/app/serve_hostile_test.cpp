@@ -29,6 +29,9 @@ using test::runMagvis;
 using test::slurp;
 
 constexpr std::int64_t kYearUs = 365LL * 86400 * 1'000'000;
+// Event timestamps 2.5 ms apart from here (the recording's own are wall-clock
+// times of a run as fast as possible, with whatever pauses the machine made).
+constexpr std::int64_t kLogStartUs = 1'800'000'000'000'000;
 
 // Adds `add_s` to the time (column 0) of one row of a flight file's stream.
 void shiftRowTime(const std::string& path, const char* dataset, hsize_t row, double add_s) {
@@ -150,9 +153,8 @@ TEST_F(ServeHostile, ReplayDoesNotWaitForASampleAYearAheadAndServeReportsIt) {
 // of the log with status 0, and warns of the two jumps (to it and back).
 TEST_F(ServeHostile, ALogEventStampedAYearAheadDoesNotStallServe) {
   const std::string bad = dir_ + "/year_ahead.lcm";
-  copyLog(log(), bad, [](std::int64_t k, net::LogEvent& e) {
-    if (k == 400) e.timestamp_us += kYearUs;
-  });
+  copyLog(log(), bad,
+          [](std::int64_t k, net::LogEvent& e) { e.timestamp_us = kLogStartUs + 2500 * k + (k == 400 ? kYearUs : 0); });
   for (const char* idle : {"", " --idle-exit 1"}) {
     const std::string stats = dir_ + "/stats2.json";
     const auto t0 = std::chrono::steady_clock::now();
@@ -179,9 +181,8 @@ TEST_F(ServeHostile, ALogEventStampedAYearAheadDoesNotStallServe) {
 // warning and exit status 3, never a silent 0.
 TEST_F(ServeHostile, StoppingBeforeTheEndOfALogIsNotASilentSuccess) {
   const std::string paused = dir_ + "/paused.lcm", stats = dir_ + "/stats3.json";
-  copyLog(log(), paused, [](std::int64_t k, net::LogEvent& e) {
-    if (k >= 400) e.timestamp_us += 800'000;
-  });
+  copyLog(log(), paused,
+          [](std::int64_t k, net::LogEvent& e) { e.timestamp_us = kLogStartUs + 2500 * k + (k >= 400 ? 800'000 : 0); });
   const auto serve = runMagvis(
       "serve --in 'file://" + paused + "' --flight '" + flight() + "' --stats '" + stats + "' --idle-exit 0.3",
       "timeout 20");
