@@ -338,6 +338,15 @@ add_dependencies(app_serve_replay_test magvis)
 target_compile_definitions(app_serve_replay_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# `magvis replay` and `magvis serve` on hostile input: a sample or a log event
+# stamped a year ahead, a sequence number jumping to 2^62, unbounded options,
+# URLs with quotes; a 2 s flight, each command under `timeout` (seconds).
+magvis_test(app_serve_hostile_test SOURCES app/serve_hostile_test.cpp DEPS magvis::io magvis::net magvis_test_support
+  LABELS integration)
+add_dependencies(app_serve_hostile_test magvis)
+target_compile_definitions(app_serve_hostile_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # `magvis demo` with the camera over the hour: the vision acceptance (about a
 # minute; heavy like the other whole-flight command-line tests).
 magvis_test(app_demo_vision_test SOURCES app/demo_vision_test.cpp DEPS magvis_test_support LABELS heavy)
@@ -387,6 +396,8 @@ magvis_test(session_vision_geotiff_test SOURCES session/vision_geotiff_test.cpp 
   PREFIX session.)
 magvis_test(session_compensation_tools_test SOURCES session/compensation_tools_test.cpp DEPS magvis::session magvis_test_support
   PREFIX session.)
+# The map stack's cost, estimated before it is built (serve --max-alt).
+magvis_test(session_map_stack_cost_test SOURCES session/map_stack_cost_test.cpp DEPS magvis::session PREFIX session.)
 
 # vision: camera model, georeference, reference imagery, landmark tiles, fixes.
 magvis_test(vision_camera_test SOURCES vision/camera_test.cpp DEPS magvis::vision PREFIX vision.)
@@ -403,6 +414,7 @@ magvis_test(vision_fix_worker_test SOURCES vision/fix_worker_test.cpp DEPS magvi
 magvis_test(net_codec_test SOURCES net/codec_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_receiver_source_test SOURCES net/receiver_source_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_sequence_test SOURCES net/sequence_test.cpp DEPS magvis::net PREFIX net.)
+magvis_test(net_pacer_test SOURCES net/pacer_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_transport_test SOURCES net/transport_test.cpp DEPS magvis::net PREFIX net. LABELS integration)
 magvis_test(net_log_test SOURCES net/log_test.cpp DEPS magvis::net PREFIX net.)
 add_test(NAME net.fuzz_datagram COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh 60)

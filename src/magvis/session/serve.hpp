@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -29,11 +30,20 @@ struct ServeOptions {
   bool start_at_first_imu = false;
   std::function<bool()> stop;                             ///< polled; true: stop
   std::function<void(const std::string& url)> listening;  ///< once the input is bound
+  /// Before (false) and after (true) the engine is built: its history is
+  /// allocated then, which takes a second for a 60 s horizon.
+  std::function<void(bool done)> building_engine;
 };
 
 struct ServeResult {
   std::string text;        ///< the printout
   std::string stats_json;  ///< the statistics, as --stats writes them
+  /// Anomalies of the input, each a line (also in text and stats_json):
+  /// samples rejected as future, stray or restarted sequence numbers, jumps in
+  /// a log's timestamps, a corrupt log, a log not served to its end.
+  std::vector<std::string> warnings;
+  /// False when a finite input (an LCM log) was not served to its end.
+  bool complete = true;
 };
 
 /// Runs the engine of `setup` on the input until it stops.
