@@ -28,6 +28,15 @@ TEST(Metrics, DrmsCepMaxFinal) {
 
 // For a circular Gaussian with σ per axis: DRMS = √2 σ, CEP50 = 1.1774 σ,
 // CEP95 = 2.4477 σ (Rayleigh quantiles).
+// percentile: type 7 interpolation; 0 and 100 are the extremes; NaN when empty.
+TEST(Metrics, Percentile) {
+  EXPECT_EQ(percentile({4.0, 1.0, 3.0, 2.0}, 0.0), 1.0);
+  EXPECT_EQ(percentile({4.0, 1.0, 3.0, 2.0}, 100.0), 4.0);
+  EXPECT_NEAR(percentile({4.0, 1.0, 3.0, 2.0}, 50.0), 2.5, 1e-15);
+  EXPECT_NEAR(percentile({10.0, 20.0}, 95.0), 19.5, 1e-12);
+  EXPECT_TRUE(std::isnan(percentile({}, 50.0)));
+}
+
 TEST(Metrics, CircularGaussianFigures) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> n(0.0, 2.0);

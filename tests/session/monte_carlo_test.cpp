@@ -38,7 +38,51 @@ const MonteCarloLane& lane(const MonteCarloResult& m, const std::string& key) {
   return m.lanes.front();
 }
 
+// A run of one lane with these epoch NEES values (9 dof) and this many
+// epochs whose covariance was not positive definite.
+RunResult syntheticRun(std::uint64_t seed, const std::vector<double>& nees, std::size_t cov_not_pd) {
+  RunResult r;
+  r.seed = seed;
+  LaneResult l;
+  l.name = l.key = "mag_only";
+  for (double v : nees) {
+    l.nees.push_back(v);
+    l.eval.nees.add(v);
+    l.eval.errors.add(static_cast<double>(seed), 0.0);
+  }
+  l.cov_not_pd = cov_not_pd;
+  r.lanes.push_back(std::move(l));
+  return r;
+}
+
 }  // namespace
+
+// GIVEN four runs: consistent, one epoch's NEES just above 100 × χ²(9, 0.975),
+// one NaN NEES, one epoch with a covariance not positive definite
+// THEN three divergences, each counted under its cause, the threshold is
+// 100 × 19.023, and the per-run figures are those runs'.
+TEST(MonteCarloStatistics, CountsDivergencesByCause) {
+  const double threshold = 100.0 * 19.0228;
+  std::vector<RunResult> runs;
+  runs.push_back(syntheticRun(1, {9.0, 8.0, 10.0}, 0));
+  runs.push_back(syntheticRun(2, {9.0, threshold * 1.001, 10.0}, 0));
+  runs.push_back(syntheticRun(3, {9.0, std::nan(""), 10.0}, 0));
+  runs.push_back(syntheticRun(4, {9.0, 9.0, 9.0}, 1));
+  const MonteCarloResult m = monteCarloStatistics(std::move(runs));
+  EXPECT_NEAR(m.nees_divergence, threshold, 0.01);
+  const MonteCarloLane& l = lane(m, "mag_only");
+  EXPECT_EQ(l.divergences, 3u);
+  EXPECT_EQ(l.nees_over_runs, 2u);
+  EXPECT_EQ(l.cov_not_pd_runs, 1u);
+  ASSERT_EQ(l.nees_mean_per_seed.size(), 4u);
+  EXPECT_NEAR(l.nees_mean_per_seed[0], 9.0, 1e-12);
+  EXPECT_NEAR(l.nees_max_per_seed[1], threshold * 1.001, 1e-9);
+  EXPECT_NEAR(l.drms_per_seed_m[3], 4.0, 1e-12);
+  // A run just below the threshold is not a divergence.
+  std::vector<RunResult> below;
+  below.push_back(syntheticRun(5, {threshold * 0.999}, 0));
+  EXPECT_EQ(lane(monteCarloStatistics(std::move(below)), "mag_only").divergences, 0u);
+}
 
 #ifdef MAGVIS_MONTE_CARLO_SLOW
 // GIVEN the default scenario flown with 20 seeds (1 h, IMU 100 Hz)
@@ -54,6 +98,7 @@ TEST(MonteCarlo, TwentySeedsMeetTheAcceptance) {
   EXPECT_LE(lane(mc, "mag_fixes").over_water_max_err_m, 10.0);
   EXPECT_GE(m.anees, mc.anees_lo);
   EXPECT_LE(m.anees, mc.anees_hi);
+  for (const MonteCarloLane& l : mc.lanes) EXPECT_EQ(l.divergences, 0u) << l.key;
 }
 #else
 // GIVEN two seeds of the first 1500 s THEN every lane has finite figures over
@@ -79,6 +124,11 @@ TEST(MonteCarlo, SmokeTwoSeeds) {
         std::sqrt(0.5 * (l.drms_per_seed_m[0] * l.drms_per_seed_m[0] + l.drms_per_seed_m[1] * l.drms_per_seed_m[1])),
         1e-12)
         << key;
+  }
+  for (const MonteCarloLane& l : mc.lanes) {
+    EXPECT_EQ(l.divergences, 0u) << l.key;
+    ASSERT_EQ(l.nees_max_per_seed.size(), 2u) << l.key;
+    EXPECT_GE(l.nees_max_per_seed[0], l.nees_mean_per_seed[0]) << l.key;
   }
   EXPECT_LT(lane(mc, "mag_fixes").drms_m, 5.0);
   EXPECT_LE(lane(mc, "mag_fixes").over_water_max_err_m, 10.0);

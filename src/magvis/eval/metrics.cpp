@@ -19,16 +19,16 @@ double HorizontalErrors::drms() const {
                         : std::sqrt(sum2_ / static_cast<double>(norms_.size()));
 }
 
-double HorizontalErrors::cep(double percentile) const {
-  if (norms_.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> v = norms_;
-  // Linear interpolation between order statistics (type 7).
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::sort(v.begin(), v.end());
-  const double pos = percentile / 100.0 * static_cast<double>(v.size() - 1);
+  const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
   const auto i = static_cast<std::size_t>(std::floor(pos));
   const double f = pos - static_cast<double>(i);
   return i + 1 < v.size() ? v[i] * (1.0 - f) + v[i + 1] * f : v[i];
 }
+
+double HorizontalErrors::cep(double p) const { return percentile(norms_, p); }
 
 double HorizontalErrors::max() const {
   return norms_.empty() ? std::numeric_limits<double>::quiet_NaN() : *std::max_element(norms_.begin(), norms_.end());

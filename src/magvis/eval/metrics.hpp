@@ -13,6 +13,10 @@
 
 namespace magvis::eval {
 
+/// The p-th percentile (p in [0, 100]) of the values by linear interpolation
+/// between order statistics (Hyndman & Fan type 7); NaN when there are none.
+double percentile(std::vector<double> values, double p);
+
 class HorizontalErrors {
  public:
   void add(double north_m, double east_m);

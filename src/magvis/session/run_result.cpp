@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "magvis/core/chi_square.hpp"
+#include "magvis/eval/metrics.hpp"
 #include "magvis/session/summary.hpp"
 
 namespace magvis::session {
@@ -27,6 +28,20 @@ json laneJson(const LaneResult& l) {
   j["live_drms_m"] = jsonNumber(l.live.drms());
   j["over_water"] = {{"epochs", l.water_epochs}, {"max_err_m", jsonNumber(l.water_max_err_m)}};
   return j;
+}
+
+json numbers(const std::vector<double>& v) {
+  json a = json::array();
+  for (double x : v) a.push_back(jsonNumber(x));
+  return a;
+}
+
+// p5, p50, p95 and the largest of a per-seed figure.
+json percentiles(const std::vector<double>& v) {
+  return {{"p5", jsonNumber(eval::percentile(v, 5.0))},
+          {"p50", jsonNumber(eval::percentile(v, 50.0))},
+          {"p95", jsonNumber(eval::percentile(v, 95.0))},
+          {"max", jsonNumber(eval::percentile(v, 100.0))}};
 }
 
 }  // namespace
@@ -82,6 +97,7 @@ MonteCarloResult monteCarloStatistics(std::vector<RunResult> runs) {
   if (m.runs.empty()) return m;
   const auto M = static_cast<double>(m.runs.size());
   const double dof = m.runs.front().lanes.front().eval.nees.dof();
+  m.nees_divergence = 100.0 * chiSquareQuantile(dof, 0.975);
   for (std::size_t k = 0; k < m.runs.front().lanes.size(); ++k) {
     MonteCarloLane ml;
     ml.name = m.runs.front().lanes[k].name;
@@ -95,6 +111,14 @@ MonteCarloResult monteCarloStatistics(std::vector<RunResult> runs) {
       crlb2 += l.crlb_drms_m * l.crlb_drms_m;
       ml.drms_per_seed_m.push_back(l.eval.errors.drms());
       nees.push_back(&l.nees);
+      const double nees_max = l.nees.empty() ? 0.0 : *std::max_element(l.nees.begin(), l.nees.end());
+      ml.nees_mean_per_seed.push_back(l.eval.nees.mean());
+      ml.nees_max_per_seed.push_back(nees_max);
+      // NaN compares false: a NaN NEES is a divergence too.
+      const bool over = !(nees_max <= m.nees_divergence);
+      ml.nees_over_runs += over;
+      ml.cov_not_pd_runs += l.cov_not_pd > 0;
+      ml.divergences += over || l.cov_not_pd > 0;
     }
     ml.drms_m = std::sqrt(drms2 / M);
     ml.crlb_drms_m = std::sqrt(crlb2 / M);
@@ -125,8 +149,17 @@ json monteCarloJson(const MonteCarloResult& m) {
                 {"anees_fraction_inside", jsonNumber(l.fraction_inside)},
                 {"epochs", l.epochs},
                 {"over_water_max_err_m", jsonNumber(l.over_water_max_err_m)},
-                {"drms_per_seed_m", d}};
+                {"drms_per_seed_m", d},
+                {"nees_mean_per_seed", numbers(l.nees_mean_per_seed)},
+                {"nees_max_per_seed", numbers(l.nees_max_per_seed)},
+                {"drms_percentiles_m", percentiles(l.drms_per_seed_m)},
+                {"nees_mean_percentiles", percentiles(l.nees_mean_per_seed)},
+                {"nees_max_percentiles", percentiles(l.nees_max_per_seed)},
+                {"divergences", l.divergences},
+                {"runs_nees_over_threshold", l.nees_over_runs},
+                {"runs_covariance_not_positive_definite", l.cov_not_pd_runs}};
   }
+  j["nees_divergence_threshold"] = jsonNumber(m.nees_divergence);
   return j;
 }
 
@@ -141,6 +174,19 @@ std::string monteCarloText(const MonteCarloResult& m) {
                   crlb ? format("%.4g", l.drms_m / l.crlb_drms_m).c_str() : "-", l.anees, 100.0 * l.fraction_inside);
   }
   out += format("ANEES 95 %% interval for %zu runs: %.2f .. %.2f\n", m.runs.size(), m.anees_lo, m.anees_hi);
+  out += format("\n%-12s %27s %27s %27s %12s\n", "per run", "DRMS m p50 / p95 / max", "mean NEES p50 / p95 / max",
+                "max NEES p50 / p95 / max", "divergences");
+  for (const MonteCarloLane& l : m.lanes) {
+    const auto three = [](const std::vector<double>& v) {
+      return format("%.3g / %.3g / %.3g", eval::percentile(v, 50.0), eval::percentile(v, 95.0),
+                    eval::percentile(v, 100.0));
+    };
+    out += format("%-12s %27s %27s %27s %12zu\n", l.name.c_str(), three(l.drms_per_seed_m).c_str(),
+                  three(l.nees_mean_per_seed).c_str(), three(l.nees_max_per_seed).c_str(), l.divergences);
+  }
+  out += format(
+      "divergence: an epoch's NEES above %.4g (100 x chi-square 97.5 %%), or a covariance not positive definite\n",
+      m.nees_divergence);
   return out;
 }
 

@@ -25,6 +25,10 @@ struct LaneResult {
   eval::HorizontalErrors live;    ///< the real-time output (onSolution) at the same epochs
   engine::Accounting accounting;  ///< every sample the lane's engine took, by outcome
   std::vector<double> nees;       ///< the NEES of each evaluated epoch
+  /// Evaluated epochs whose covariance was not positive definite: the 9×9
+  /// position-velocity-tilt block failed its Cholesky factorisation, or a
+  /// variance of any state was negative or not finite.
+  std::size_t cov_not_pd = 0;
   double crlb_drms_m = std::numeric_limits<double>::quiet_NaN();  ///< NaN: the lane has no CRLB
   std::size_t water_epochs = 0;                                   ///< evaluated epochs over water
   double water_max_err_m = std::numeric_limits<double>::quiet_NaN();
@@ -78,10 +82,17 @@ struct MonteCarloLane {
   std::size_t epochs = 0;        ///< common to all runs
   double over_water_max_err_m = 0.0;
   std::vector<double> drms_per_seed_m;
+  std::vector<double> nees_mean_per_seed, nees_max_per_seed;  ///< each run's mean and largest epoch NEES
+  /// Runs that diverged: one epoch's NEES above MonteCarloResult::nees_divergence
+  /// (nees_over_runs), or a covariance that was not positive definite at an
+  /// evaluated epoch (cov_not_pd_runs); a run may count in both.
+  std::size_t divergences = 0, nees_over_runs = 0, cov_not_pd_runs = 0;
 };
 struct MonteCarloResult {
   std::vector<RunResult> runs;
   double anees_lo = 0.0, anees_hi = 0.0;
+  /// The divergence threshold of one epoch's NEES: 100 × χ²(dof, 0.975).
+  double nees_divergence = 0.0;
   std::vector<MonteCarloLane> lanes;
 };
 /// The statistics of runs of one scenario over seeds (same lanes in each).

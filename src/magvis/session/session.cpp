@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Cholesky>
+
 #include "magvis/core/assert.hpp"
 #include "magvis/ins/nav_error.hpp"
 
@@ -12,6 +14,14 @@ namespace magvis::session {
 
 namespace {
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+// The solution's covariance is a covariance: every state's σ finite (a
+// negative variance gives a NaN σ) and the position-velocity-tilt block
+// positive definite (its Cholesky factorisation succeeds).
+bool covariancePositive(const engine::Solution& s) {
+  if (!s.sigma.allFinite() || !s.cov_nav.allFinite()) return false;
+  return Eigen::LLT<Mat<kNavErrorStates, kNavErrorStates>>(s.cov_nav).info() == Eigen::Success;
+}
 }  // namespace
 
 // One engine with its evaluation. The evaluation and the CRLB follow the
@@ -84,6 +94,7 @@ struct Session::Lane {
     if (out) out->truth(t, s.state, sigma, crlb_sigma, session->insError(t.t));
     if (!evaluated(t.t)) return;
     result.nees.push_back(result.eval.add(t, s.state, s.cov_nav));
+    if (!covariancePositive(s)) ++result.cov_not_pd;
     if (crlb) {
       crlb_sum2 += crlb->horizontal() * crlb->horizontal();
       ++crlb_n;
