@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include <limits>
 
 namespace magvis::net {
@@ -44,8 +46,31 @@ TEST(SequenceTracker, DuplicatesAndLateMessages) {
   EXPECT_EQ(c.received, 8u);
   EXPECT_EQ(c.duplicates, 2u);    // the second 2, the second 4 (== last)
   EXPECT_EQ(c.out_of_order, 1u);  // 3 after 4
-  EXPECT_EQ(c.lost, 1u);          // counted when the gap opened, stays counted
+  EXPECT_EQ(c.lost, 0u);          // counted when the gap opened, then 3 came
   EXPECT_EQ(c.restarts, 0u);
+}
+
+// GIVEN 0..99 with 10 numbers held back and sent after later ones, 20 never
+// sent, and 5 sent twice long after THEN the 10 are out of order and not
+// lost, the 20 lost, the 5 duplicates: every message is counted once.
+TEST(SequenceTracker, ReorderedMessagesAreNotLost) {
+  SequenceTracker t;
+  std::vector<std::int64_t> order;
+  for (std::int64_t s = 0; s < 100; ++s) {
+    if (s % 10 == 3) continue;            // held back ...
+    if (s % 10 == 7 && s < 70) continue;  // ... or lost
+    if (s % 10 == 8 && s < 30) continue;  // ... or lost
+    order.push_back(s);
+    if (s % 10 == 5 && s > 3) order.push_back(s - 2);  // ... then sent 2 later
+  }
+  for (std::int64_t s : {11, 21, 31, 41, 51}) order.push_back(s);  // again, long after
+  for (std::int64_t s : order) t.observe(kImu, 1, s);
+  const SequenceCounts c = t.counts(kImu, 1);
+  EXPECT_EQ(c.received, order.size());
+  EXPECT_EQ(c.out_of_order, 10u);
+  EXPECT_EQ(c.lost, 7u + 3u);
+  EXPECT_EQ(c.duplicates, 5u);
+  EXPECT_EQ(c.received, 100u - c.lost + c.duplicates);
 }
 
 TEST(SequenceTracker, ARestartFromZeroStartsANewRun) {
@@ -70,10 +95,14 @@ TEST(SequenceTracker, ARestartWhoseFirstMessagesAreLost) {
   EXPECT_EQ(c.lost, 3u);
   EXPECT_EQ(c.out_of_order, 0u);
   EXPECT_EQ(c.received, 5007u);
-  // A jump back within the window is reordering, not a restart.
+  // A jump back within the window is no restart: 4 came already (a
+  // duplicate); 1 was lost and comes late (out of order, no longer lost).
   t.observe(kImu, 1, 9 - 5);
-  EXPECT_EQ(t.counts(kImu, 1).out_of_order, 1u);
+  EXPECT_EQ(t.counts(kImu, 1).duplicates, 1u);
   EXPECT_EQ(t.counts(kImu, 1).restarts, 1u);
+  t.observe(kImu, 1, 1);
+  EXPECT_EQ(t.counts(kImu, 1).out_of_order, 1u);
+  EXPECT_EQ(t.counts(kImu, 1).lost, 2u);
 }
 
 TEST(SequenceTracker, SourcesAndTypesAreSeparateStreamsAndSummed) {

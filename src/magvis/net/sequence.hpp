@@ -12,8 +12,10 @@
 //   last + 1 < s ≤ last + W + 1
 //                       s − last − 1 messages lost
 //   s == last           duplicate
-//   last − W ≤ s < last out of order (a late message; its slot was already
-//                       counted lost when the gap opened, and stays so)
+//   last − W ≤ s < last a late message, judged by what became of its number:
+//                       missing (counted lost when the gap opened): out of
+//                       order, and no longer lost; already received: a
+//                       duplicate; before the first message: out of order
 //   any other s         a break in the numbering: s == 0 with last > 0, s more
 //                       than W below last, or s more than W + 1 above it. A
 //                       break is judged by the next message of the stream:
@@ -42,6 +44,7 @@
 #include <map>
 #include <optional>
 #include <utility>
+#include <vector>
 
 #include "magvis/net/codec.hpp"
 
@@ -50,8 +53,8 @@ namespace magvis::net {
 struct SequenceCounts {
   std::uint64_t received = 0;      ///< every message seen, whatever its number
   std::uint64_t lost = 0;          ///< missing numbers (gaps)
-  std::uint64_t duplicates = 0;    ///< s == last
-  std::uint64_t out_of_order = 0;  ///< s < last (within the restart window)
+  std::uint64_t duplicates = 0;    ///< a number received before
+  std::uint64_t out_of_order = 0;  ///< late: s < last (within the restart window), not received before
   std::uint64_t restarts = 0;      ///< new runs: sender restarts, renumberings beyond max_gap
   std::uint64_t strays = 0;        ///< stray numbers: breaks the next message did not continue
   std::uint64_t sources = 0;       ///< distinct sources (summaries only)
@@ -83,14 +86,24 @@ class SequenceTracker {
   SequenceCounts total() const;
 
  private:
+  /// What became of a number of the window below `last`.
+  enum class Slot : std::uint8_t { kUnknown, kReceived, kMissing };
   struct Stream {
     std::int64_t last = 0;
     std::optional<std::int64_t> pending;  ///< a break not yet judged
     bool stray_slot = false;              ///< a stray just came: it fills one number of the next gap
+    /// Missing numbers whose loss was not counted: a stray held one of them.
+    std::uint64_t stray_credit = 0;
+    /// The numbers (last − W, last] by number modulo W + 1.
+    std::vector<Slot> window;
     SequenceCounts counts;
   };
   bool continues(const Stream& s, std::int64_t seq) const;
   void take(Stream& s, std::int64_t seq);
+  Slot& slot(Stream& s, std::int64_t seq) const;
+  /// The numbers after `from` and before `to` become missing (those within
+  /// the window of `to`), `to` received.
+  void advance(Stream& s, std::int64_t from, std::int64_t to) const;
   void confirm(Stream& s, std::int64_t seq);
   static SequenceCounts countsOf(const Stream& s);
   std::int64_t restart_window_;
