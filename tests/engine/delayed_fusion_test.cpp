@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -182,6 +183,40 @@ TEST(DelayedFusion, ASampleStampedAYearAheadIsRejectedAsFutureAndChangesNothing)
     for (std::size_t i = 0; i < ref.finals.size(); ++i) differ += !sameBits(ref.finals[i], r.finals[i]);
     EXPECT_EQ(differ, 0u) << history_s;
     EXPECT_NEAR(r.finals.back().t.seconds(), 120.0, 0.02);
+  }
+}
+
+// GIVEN the flight with an IMU outage of 15 s from t = 40 s (longer than
+// max_lead_s, 10 s), with delayed fusion on and off
+// THEN the first 0.1 s of IMU after it (10 samples at 100 Hz) is rejected as
+// future, then the clock follows the IMU: one clock jump, one gap bridged, the
+// solutions go on to the end of the flight, and a lone sample a year ahead
+// later on is still rejected.
+TEST(DelayedFusion, AnIMUOutageLongerThanTheLeadBoundIsFollowedOnceConfirmed) {
+  for (double history_s : {2.0, 0.0}) {
+    EngineOptions o;
+    o.history_s = history_s;
+    std::vector<Sample> a;
+    bool glitched = false;
+    for (const Sample& x : flight().samples) {
+      const double t = timeOf(x).seconds();
+      if (std::holds_alternative<ImuSample>(x) && t > 40.0 && t <= 55.0) continue;
+      a.push_back(x);
+      if (!glitched && std::holds_alternative<ImuSample>(x) && t > 90.0) {
+        Sample g = x;
+        std::get<ImuSample>(g).t = std::get<ImuSample>(g).t + Time::fromSeconds(3.15e7);
+        a.push_back(g);
+        glitched = true;
+      }
+    }
+    const Outcomes r = run(a, o);
+    EXPECT_EQ(r.acc.imu_clock_jumps, 1u) << history_s;
+    EXPECT_EQ(r.acc.count(Sensor::kImu, Outcome::kFuture), 9u + 1u) << history_s;
+    EXPECT_GE(r.acc.imu_gaps, 1u) << history_s;
+    EXPECT_NEAR(r.acc.imu_gap_s, 15.1, 0.02) << history_s;
+    ASSERT_FALSE(r.finals.empty());
+    EXPECT_NEAR(r.finals.back().t.seconds(), 120.0, 0.02) << history_s;
+    EXPECT_TRUE(std::isfinite(r.finals.back().state.lla.lat_rad) && std::isfinite(r.finals.back().state.lla.h_m));
   }
 }
 

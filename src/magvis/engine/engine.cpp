@@ -81,7 +81,8 @@ Engine::Engine(const ins::NavState& initial, const EngineOptions& o, std::shared
       checkpoints_(checkpointsFor(o), cur_),
       horizon_(Time::fromSeconds(o.history_s)),
       max_lead_(Time::fromSeconds(o.max_lead_s)),
-      imu_clock_(initial.t) {
+      imu_clock_(initial.t),
+      lead_confirm_(static_cast<std::uint32_t>(std::max(3.0, std::ceil(0.1 / o.imu_period_s)))) {
   MAGVIS_ASSERT(o.imu_period_s > 0.0, "EngineOptions::imu_period_s must be positive");
   cur_.last_mag_update = initial.t;
   cur_.use_mag = o.use_mag;
@@ -118,6 +119,7 @@ Accounting Engine::accounting() const {
   a.replays += outside_.replays;
   a.replayed += outside_.replayed;
   a.history_overflows += outside_.history_overflows;
+  a.imu_clock_jumps += outside_.imu_clock_jumps;
   return a;
 }
 
@@ -222,9 +224,22 @@ void Engine::push(const Sample& s) {
   }
   const Time t = keyOf(s).t;
   if (max_lead_ > Time{} && t > imu_clock_ + max_lead_) {
-    rejectOutside(s, Outcome::kFuture);
-    return;
+    // One sample ahead is a corrupt stamp; IMU samples that keep coming in
+    // sequence beyond the bound are the IMU after an outage: the clock
+    // follows them once enough have come.
+    if (!drives(s)) {
+      rejectOutside(s, Outcome::kFuture);
+      return;
+    }
+    lead_run_ = lead_run_ && t > lead_t_ && !(t > lead_t_ + max_lead_) ? lead_run_ + 1 : 1;
+    lead_t_ = t;
+    if (lead_run_ < lead_confirm_) {
+      rejectOutside(s, Outcome::kFuture);
+      return;
+    }
+    ++outside_.imu_clock_jumps;
   }
+  if (drives(s)) lead_run_ = 0;
   if (drives(s) && t > imu_clock_) imu_clock_ = t;
   if (!delayed()) {
     scratch_.sample = s;

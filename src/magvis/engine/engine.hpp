@@ -115,6 +115,8 @@ struct Accounting {
   std::uint64_t replays = 0;            ///< late samples fused by processing the history again
   std::uint64_t replayed = 0;           ///< samples processed again for them
   std::uint64_t history_overflows = 0;  ///< samples finalized early because the history was full
+  /// IMU clock moved beyond max_lead_s, confirmed by the IMU samples that followed (an outage)
+  std::uint64_t imu_clock_jumps = 0;
   std::uint64_t count(Sensor s, Outcome o) const {
     return counts[static_cast<std::size_t>(s)][static_cast<std::size_t>(o)];
   }
@@ -159,7 +161,10 @@ struct EngineOptions {
   /// or external INS sample taken, the initial time before the first) is
   /// rejected as `future` [s]; 0: off. One such sample must not become the
   /// engine's newest time, or every later sample would be out of the horizon.
-  /// It also bounds the IMU gaps bridged.
+  /// It also bounds the IMU gaps bridged at once: after a longer outage the
+  /// IMU samples are `future` until max(3, 0.1 s) of them have come in
+  /// sequence (each within max_lead_s of the one before); the clock then
+  /// moves to them and the gap is bridged (Accounting::imu_clock_jumps).
   double max_lead_s = 10.0;
   /// Capacity of the history in samples; 0: sized from history_s and
   /// imu_period_s (4 entries per IMU period, for the aids, plus 64).
@@ -279,9 +284,14 @@ class Engine {
   std::optional<Key> finalized_;         ///< the newest key that has left the history
   Time horizon_;
   Time max_lead_;
-  Time imu_clock_;                 ///< the newest IMU (or external INS) sample taken
-  Entry* current_ = nullptr;       ///< the entry being processed
-  std::optional<Time> last_live_;  ///< time of the last solution output live
+  Time imu_clock_;  ///< the newest IMU (or external INS) sample taken
+  /// IMU samples in sequence beyond max_lead_ (rejected as future so far):
+  /// the newest one's time and how many.
+  Time lead_t_;
+  std::uint32_t lead_run_ = 0;
+  std::uint32_t lead_confirm_ = 3;  ///< how many confirm a jump of the IMU clock
+  Entry* current_ = nullptr;        ///< the entry being processed
+  std::optional<Time> last_live_;   ///< time of the last solution output live
   bool live_ = true;
   Entry scratch_;  ///< the entry of a sample processed without history
   std::function<void(const Solution&)> on_solution_;
