@@ -41,6 +41,7 @@ magvis_test(config_run_config_test SOURCES config/run_config_test.cpp DEPS magvi
 magvis_test(config_filter_config_test SOURCES config/filter_config_test.cpp DEPS magvis::config)
 magvis_test(config_main_field_config_test SOURCES config/main_field_config_test.cpp DEPS magvis::config)
 magvis_test(config_scenario_file_test SOURCES config/scenario_file_test.cpp DEPS magvis::config)
+magvis_test(config_fault_plan_test SOURCES config/fault_plan_test.cpp DEPS magvis::config)
 magvis_test(config_tl_coefficients_test SOURCES config/tl_coefficients_test.cpp DEPS magvis::config)
 magvis_test(ins_strapdown_test SOURCES ins/strapdown_test.cpp
   DEPS magvis::ins magvis::sim LABELS integration)
@@ -338,6 +339,20 @@ add_dependencies(app_serve_replay_test magvis)
 target_compile_definitions(app_serve_replay_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The soak: serve under injected faults over loopback, one 300 s fault cycle
+# at 20x real time; the hour at 10x is `slow` (scripts/soak.sh runs either).
+foreach(variant soak soak_hour)
+  set(soak_label heavy)
+  if(variant STREQUAL soak_hour)
+    set(soak_label slow)
+  endif()
+  magvis_test(app_${variant}_test SOURCES app/soak_test.cpp DEPS magvis::net magvis_test_support
+    LABELS ${soak_label} RUN_SERIAL)
+  add_dependencies(app_${variant}_test magvis)
+  target_compile_definitions(app_${variant}_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+    MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}" $<$<STREQUAL:${variant},soak_hour>:MAGVIS_SOAK_HOUR>)
+endforeach()
+
 # `magvis replay` and `magvis serve` on hostile input: a sample or a log event
 # stamped a year ahead, a sequence number jumping to 2^62, unbounded options,
 # URLs with quotes; a 2 s flight, each command under `timeout` (seconds).
@@ -415,6 +430,7 @@ magvis_test(net_codec_test SOURCES net/codec_test.cpp DEPS magvis::net PREFIX ne
 magvis_test(net_receiver_source_test SOURCES net/receiver_source_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_sequence_test SOURCES net/sequence_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_pacer_test SOURCES net/pacer_test.cpp DEPS magvis::net PREFIX net.)
+magvis_test(net_fault_injector_test SOURCES net/fault_injector_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_transport_test SOURCES net/transport_test.cpp DEPS magvis::net PREFIX net. LABELS integration)
 magvis_test(net_log_test SOURCES net/log_test.cpp DEPS magvis::net PREFIX net.)
 add_test(NAME net.fuzz_datagram COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh 60)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -172,6 +173,16 @@ void addServe(CLI::App& app) {
   cmd->add_option("-o,--output", a->serve.output,
                   "Folder for the final solutions (solution.h5, solution.csv, innovations.csv), as `magvis run`");
   cmd->add_option("--stats", a->stats, "Statistics file (JSON) written when serve stops");
+  cmd->add_option(
+         "--latency-window", a->serve.latency_window_s,
+         "Also give the latency percentiles per window of S seconds of flight time (at least 1; 0: overall only)")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            const double s = std::strtod(v.c_str(), nullptr);
+            return s == 0.0 || (s >= 1.0 && s <= 86400.0) ? ""
+                                                          : "--latency-window " + v + ": expected 0 or [1, 86400] s";
+          },
+          "S"));
   cmd->add_option("--ready", a->ready, "File to write the bound input URL into once listening");
   cmd->add_option("--idle-exit", a->serve.idle_exit_s, "Stop after this long without input [s] (0: never)")
       ->capture_default_str();

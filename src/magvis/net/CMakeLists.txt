@@ -15,7 +15,8 @@ add_custom_command(
   COMMENT "lcm-gen: magvis_lcm message types"
   VERBATIM)
 
-magvis_module(net SOURCES codec.cpp sequence.cpp transport.cpp log.cpp latency.cpp pacer.cpp receiver_source.cpp ${lcm_headers}
+magvis_module(net SOURCES codec.cpp sequence.cpp transport.cpp log.cpp latency.cpp pacer.cpp receiver_source.cpp fault_injector.cpp
+  ${lcm_headers}
   DEPS magvis::sample
   EXTERNAL PkgConfig::LCM)
 # SYSTEM: the generated code is LCM's, not held to our warning flags.

@@ -17,6 +17,12 @@ void LatencyHistogram::add(std::int64_t ns) {
   max_ns_ = std::max(max_ns_, ns);
 }
 
+void LatencyHistogram::clear() {
+  std::fill(bins_.begin(), bins_.end(), 0u);
+  overflow_ = count_ = 0;
+  max_ns_ = sum_ns_ = 0;
+}
+
 double LatencyHistogram::quantileUs(double q) const {
   if (count_ == 0) return 0.0;
   // The smallest bin whose cumulative count reaches ceil(q·n).

@@ -22,6 +22,8 @@ class LatencyHistogram {
   double quantileUs(double q) const;
   double maxUs() const { return static_cast<double>(max_ns_) * 1e-3; }
   double meanUs() const { return count_ ? static_cast<double>(sum_ns_) * 1e-3 / static_cast<double>(count_) : 0.0; }
+  /// Empties it (its bins stay allocated).
+  void clear();
 
  private:
   std::vector<std::uint32_t> bins_;

@@ -11,10 +11,12 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "magvis/core/result.hpp"
 #include "magvis/io/flight_reader.hpp"
 #include "magvis/net/codec.hpp"
+#include "magvis/net/fault_injector.hpp"
 #include "magvis/net/pacer.hpp"
 
 namespace magvis::session {
@@ -29,6 +31,8 @@ struct ReplayOptions {
   /// longer one (either way) is sent at once and counted as a jump.
   double max_step_s = net::Pacer::kDefaultMaxStepS;
   int source = 1;  ///< source id in the message headers
+  /// Faults injected into the stream (net/fault_injector.hpp); none by default.
+  net::FaultPlan faults;
 };
 
 struct ReplayResult {
@@ -40,11 +44,17 @@ struct ReplayResult {
   std::uint64_t jumps = 0;      ///< steps longer than max_step_s, not waited for
   double largest_jump_s = 0.0;  ///< the largest of them (signed)
   Time largest_jump_from, largest_jump_to;
+  /// Injected faults: messages hit per kind and message type, and per fault of the plan.
+  std::array<std::array<std::uint64_t, net::kMessageTypeCount>, net::kFaultKindCount> fault_hits{};
+  std::vector<std::uint64_t> hits_per_fault;
 };
 
 /// Streams the flight; errors: no IMU samples, a destination or log that cannot be opened or written.
 Result<ReplayResult> replay(io::FlightReader& f, const ReplayOptions& o);
 /// The printout (three lines; two when not paced; one more with time jumps).
 std::string text(const ReplayOptions& o, const ReplayResult& r);
+/// The figures as JSON (`replay --stats`): sent per type, the pacing, the
+/// injected faults per kind and type and per fault.
+std::string statsJson(const ReplayOptions& o, const ReplayResult& r);
 
 }  // namespace magvis::session

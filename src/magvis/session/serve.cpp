@@ -10,6 +10,7 @@
 #include <optional>
 #include <sstream>
 #include <tuple>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -69,6 +70,28 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
   std::uint64_t sent = 0, send_errors = 0, imu_timeouts = 0, mag_timeout_solutions = 0;
   std::string last_send_error;
   net::LatencyHistogram latency;
+  // Per window of flight time: the window's own histogram, summarised into
+  // `windows` when the solutions pass into the next one (a step back in time
+  // stays in the current window).
+  struct LatencyWindow {
+    std::int64_t index = 0;
+    std::uint64_t count = 0;
+    double p50_us = 0.0, p99_us = 0.0, max_us = 0.0;
+  };
+  std::vector<LatencyWindow> windows;
+  net::LatencyHistogram window_latency;
+  std::int64_t window_index = 0;
+  const auto closeWindow = [&] {
+    if (!window_latency.count()) return;
+    windows.push_back({window_index, window_latency.count(), window_latency.quantileUs(0.5),
+                       window_latency.quantileUs(0.99), window_latency.maxUs()});
+    window_latency.clear();
+  };
+  // The output's continuity: the longest pause between two solutions sent,
+  // in wall time and in the solutions' flight time.
+  std::optional<Time> first_solution_t, last_solution_t;
+  Clock::time_point last_solution_wall{};
+  double largest_gap_wall_s = 0.0, largest_gap_flight_s = 0.0;
   net::DecodeCounter decoder;
   Clock::time_point receipt{};  // of the message being processed
   // The engine: built now from a flight file, or (without one) at the first
@@ -86,7 +109,27 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
         ++sent;
       }
     }
-    latency.add(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - receipt).count());
+    const Clock::time_point now = Clock::now();
+    const std::int64_t ns = std::chrono::duration_cast<std::chrono::nanoseconds>(now - receipt).count();
+    latency.add(ns);
+    if (last_solution_t) {
+      largest_gap_wall_s = std::max(largest_gap_wall_s,
+                                    std::chrono::duration<double>(now - last_solution_wall).count());
+      largest_gap_flight_s = std::max(largest_gap_flight_s, (s.t - *last_solution_t).seconds());
+    } else {
+      first_solution_t = s.t;
+    }
+    last_solution_t = s.t;
+    last_solution_wall = now;
+    if (a.latency_window_s > 0.0) {
+      const double w = std::floor((s.t - *first_solution_t).seconds() / a.latency_window_s);
+      const auto index = static_cast<std::int64_t>(std::clamp(w, -1e15, 1e15));
+      if (index > window_index) {
+        closeWindow();
+        window_index = index;
+      }
+      window_latency.add(ns);
+    }
   };
   std::string build_error;
   const auto build = [&](Time t0) {
@@ -270,7 +313,12 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
   j["stop"] = stop_reason;
   j["wall_s"] = jsonNumber(wall);
   j["in"] = perType([&](std::size_t k) { return in[k]; });
-  j["out"] = {{"solution", sent}, {"send_errors", send_errors}};
+  j["out"] = {{"solution", sent},
+              {"send_errors", send_errors},
+              {"first_t_s", first_solution_t ? jsonNumber(first_solution_t->seconds()) : json(nullptr)},
+              {"last_t_s", last_solution_t ? jsonNumber(last_solution_t->seconds()) : json(nullptr)},
+              {"largest_gap_wall_s", jsonNumber(largest_gap_wall_s)},
+              {"largest_gap_flight_s", jsonNumber(largest_gap_flight_s)}};
   j["lost"] = perType([&](std::size_t k) { return counts(k).lost; });
   j["duplicates"] = perType([&](std::size_t k) { return counts(k).duplicates; });
   j["out_of_order"] = perType([&](std::size_t k) { return counts(k).out_of_order; });
@@ -295,6 +343,18 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
                      {"p99", jsonNumber(latency.quantileUs(0.99))},
                      {"max", jsonNumber(latency.maxUs())},
                      {"mean", jsonNumber(latency.meanUs())}};
+  if (a.latency_window_s > 0.0) {
+    closeWindow();
+    json wj = json::array();
+    for (const LatencyWindow& w : windows)
+      wj.push_back({{"from_s", jsonNumber(static_cast<double>(w.index) * a.latency_window_s)},
+                    {"to_s", jsonNumber(static_cast<double>(w.index + 1) * a.latency_window_s)},
+                    {"count", w.count},
+                    {"p50", jsonNumber(w.p50_us)},
+                    {"p99", jsonNumber(w.p99_us)},
+                    {"max", jsonNumber(w.max_us)}});
+    j["latency_windows_us"] = wj;
+  }
   j["complete"] = res.complete;
   j["warnings"] = res.warnings;
   res.stats_json = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";

@@ -26,6 +26,9 @@ struct ServeOptions {
   double idle_exit_s = 0.0;  ///< stop after this long without input [s] (0: never)
   int source = 1;            ///< source id of the published solutions
   int receive_buffer = 0;    ///< udp://: the kernel receive buffer [bytes] (0: the default)
+  /// The latency percentiles also per window of this many seconds of flight
+  /// time from the first solution (0: overall only).
+  double latency_window_s = 0.0;
   /// Without a flight file the initial state's time is the first IMU sample's start.
   bool start_at_first_imu = false;
   std::function<bool()> stop;                             ///< polled; true: stop

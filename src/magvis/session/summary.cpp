@@ -32,6 +32,7 @@ nlohmann::ordered_json accountingJson(const engine::Accounting& a) {
     j[engine::toString(sensor)] = {{"fused", a.count(sensor, Outcome::kFused)}, {"rejected", rejected}};
   }
   j["imu_gaps"] = {{"count", a.imu_gaps}, {"seconds", jsonNumber(a.imu_gap_s)}};
+  j["imu_clock_jumps"] = a.imu_clock_jumps;
   j["delayed"] = {{"replays", a.replays}, {"replayed", a.replayed}, {"history_overflows", a.history_overflows}};
   return j;
 }
@@ -69,6 +70,9 @@ std::string accountingText(const engine::Accounting& acc) {
   if (acc.imu_gaps)
     out += format("%-13s %llu, %.3f s bridged on held rates\n", "imu gaps",
                   static_cast<unsigned long long>(acc.imu_gaps), acc.imu_gap_s);
+  if (acc.imu_clock_jumps)
+    out += format("%-13s %llu: the IMU came back beyond the lead bound, confirmed by the samples after\n",
+                  "clock jumps", static_cast<unsigned long long>(acc.imu_clock_jumps));
   return out;
 }
 
