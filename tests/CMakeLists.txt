@@ -8,6 +8,7 @@ target_include_directories(magvis_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_
 
 magvis_test(core_time_test SOURCES core/time_test.cpp DEPS magvis::core)
 magvis_test(core_result_test SOURCES core/result_test.cpp DEPS magvis::core)
+magvis_test(core_partial_file_test SOURCES core/partial_file_test.cpp DEPS magvis::core)
 magvis_test(sample_sample_test SOURCES sample/sample_test.cpp DEPS magvis::sample)
 magvis_test(core_ring_buffer_test SOURCES core/ring_buffer_test.cpp DEPS magvis::core)
 magvis_test(geo_wgs84_test SOURCES geo/wgs84_test.cpp DEPS magvis::geo)

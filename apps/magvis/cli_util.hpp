@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "magvis/core/partial_file.hpp"
 #include "magvis/core/result.hpp"
 
 namespace magvis::app {
@@ -83,13 +84,9 @@ class ProgressTicker {
   std::thread thread_;
 };
 
-/// Writes `j` (indented by 2) to `path`.
+/// Writes `j` (indented by 2) to `path`, through `<path>.partial` and a rename.
 inline Result<void> writeJson(const std::string& path, const nlohmann::ordered_json& j) {
-  std::ofstream f(path);
-  f << j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) << '\n';
-  f.flush();
-  if (!f) return Error{path + ": write failed"};
-  return {};
+  return writeFileAtomically(path, j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
 }
 
 }  // namespace magvis::app

@@ -178,6 +178,23 @@ TEST_F(SolutionWriterTest, NoCsvWhenEveryIsZero) {
   EXPECT_EQ(a->data[2 * 23 + 3], row(2).h_m);
 }
 
+// GIVEN a writer with rows WHEN it is destroyed without finish() (a failed
+// or abandoned run) THEN there is neither solution file, under its name or
+// its partial one; before finish() only the partial names exist.
+TEST_F(SolutionWriterTest, NoFileUnderItsNameBeforeFinish) {
+  {
+    auto w = SolutionWriter::create(path("cut.h5"), path("cut.csv"), 1);
+    ASSERT_TRUE(w) << w.error().message;
+    for (int i = 0; i < 10; ++i) ASSERT_TRUE(put(**w, row(i)));
+    EXPECT_TRUE(fs::exists(path("cut.h5.partial")));
+    EXPECT_TRUE(fs::exists(path("cut.csv.partial")));
+    EXPECT_FALSE(fs::exists(path("cut.h5")));
+    EXPECT_FALSE(fs::exists(path("cut.csv")));
+  }
+  for (const char* n : {"cut.h5", "cut.csv", "cut.h5.partial", "cut.csv.partial"})
+    EXPECT_FALSE(fs::exists(path(n))) << n;
+}
+
 TEST_F(SolutionWriterTest, RefusesUnwritablePathsNamingThem) {
   const std::string h5 = path("missing_dir/sol.h5");
   auto a = SolutionWriter::create(h5, "", 0);

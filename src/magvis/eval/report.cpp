@@ -23,6 +23,8 @@
 #include <string_view>
 #include <system_error>
 
+#include "magvis/core/partial_file.hpp"
+
 namespace magvis::eval {
 
 namespace {
@@ -247,8 +249,8 @@ struct Track {
 };
 
 Result<void> writeKml(const std::string& path, const std::string& folder, const std::vector<Track>& tracks) {
-  std::ofstream k(path);
-  if (!k) return Error{path + ": cannot open for writing"};
+  PartialOfstream k;  // renamed when complete (core/partial_file.hpp)
+  if (auto r = k.open(path); !r) return r;
   k << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
        "<kml xmlns=\"http://www.opengis.net/kml/2.2\">\n"
        "<Document>\n"
@@ -270,9 +272,7 @@ Result<void> writeKml(const std::string& path, const std::string& folder, const 
     k << "      </coordinates>\n    </LineString>\n  </Placemark>\n";
   }
   k << "</Document>\n</kml>\n";
-  k.flush();
-  if (!k) return Error{path + ": write failed"};
-  return {};
+  return k.commit();
 }
 
 // ---------------------------------------------------------------- gnuplot
@@ -657,13 +657,7 @@ Result<ReportFiles> writeReport(const std::string& out_dir, const ReportOptions&
   }
   gp << "set output\n";
 
-  {
-    std::ofstream g(in("report.gp"));
-    if (!g) return Error{in("report.gp") + ": cannot open for writing"};
-    g << gp.str();
-    g.flush();
-    if (!g) return Error{in("report.gp") + ": write failed"};
-  }
+  if (auto r = writeFileAtomically(in("report.gp"), gp.str()); !r) return r.error();
   files.written.push_back(in("report.gp"));
 
   if (!o.plots) {

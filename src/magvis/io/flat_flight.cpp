@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "magvis/core/partial_file.hpp"
 #include "magvis/io/flat_table.hpp"
 
 namespace magvis::io {
@@ -61,12 +62,19 @@ FlatFormat flatFormatFor(const std::string& path) {
   return FlatFormat::kHdf5;
 }
 
-Result<void> writeFlatColumns(const std::string& path, const FlatColumns& fl) {
+Result<void> writeFlatColumns(const std::string& path, const FlatColumns& fl, bool complete) {
   std::vector<std::pair<std::string, VecX>> cols;
   cols.reserve(fl.columns.size() + 1);
   cols.emplace_back("tt", fl.tt);
   for (const auto& c : fl.columns) cols.push_back(c);
-  return writeFlatTable(path, flatFormatFor(path), cols);
+  // The format from the final name; written under the partial one.
+  PartialFile out(path);
+  if (auto r = writeFlatTable(out.partialPath(), flatFormatFor(path), cols); !r) return r;
+  if (!complete) {
+    out.keep();
+    return {};
+  }
+  return out.commit();
 }
 
 Result<TimeBase> timeBase(const VecX& tt, const std::string& where) {

@@ -28,8 +28,11 @@ struct FlatColumns {
 Result<FlatColumns> readFlatColumns(const std::string& path, const std::vector<std::string>& names);
 
 /// Writes `tt` and the columns (truncating the file) in the format of the
-/// path's extension (flatFormatFor): .csv, .mat (v5), else HDF5 root 1-D datasets.
-Result<void> writeFlatColumns(const std::string& path, const FlatColumns& f);
+/// path's extension (flatFormatFor): .csv, .mat (v5), else HDF5 root 1-D datasets;
+/// through `<path>.partial` and a rename (core/partial_file.hpp); with
+/// `complete` false the file is left as `<path>.partial` (an interrupted
+/// writer's data).
+Result<void> writeFlatColumns(const std::string& path, const FlatColumns& f, bool complete = true);
 /// The format a path's extension asks for: .csv CSV, .mat MATLAB v5, else HDF5.
 FlatFormat flatFormatFor(const std::string& path);
 

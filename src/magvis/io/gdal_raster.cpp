@@ -8,6 +8,8 @@
 #include <mutex>
 #include <strings.h>
 
+#include "magvis/core/partial_file.hpp"
+
 namespace magvis::io {
 
 namespace {
@@ -289,16 +291,14 @@ Result<void> writeRaster(const std::string& path, const std::string& driver, int
   if (!drv) return Error{path + ": GDAL has no " + driver + " driver"};
   const int nb = static_cast<int>(bands.size());
   if (driver == "GTiff") {
-    const std::string partial = path + ".partial";
+    PartialFile partial(path);  // removed unless committed
     const char* opts[] = {"COMPRESS=DEFLATE", "PREDICTOR=3", "TILED=YES", "BIGTIFF=IF_SAFER", nullptr};
-    GDALDatasetUniquePtr ds(drv->Create(partial.c_str(), width, height, nb, GDT_Float64, const_cast<char**>(opts)));
+    GDALDatasetUniquePtr ds(
+        drv->Create(partial.partialPath().c_str(), width, height, nb, GDT_Float64, const_cast<char**>(opts)));
     if (!ds) return Error{path + ": cannot be created (" + QuietGdal::last() + ")"};
     if (auto r = fillDataset(*ds, path, width, height, geotransform, **srs, bands, metadata); !r) return r;
     if (auto r = closeDataset(ds, path); !r) return r;
-    std::error_code ec;
-    std::filesystem::rename(partial, path, ec);
-    if (ec) return Error{path + ": cannot rename " + partial + " to it: " + ec.message()};
-    return {};
+    return partial.commit();
   }
   // Other drivers through an in-memory copy (not all of them can Create).
   GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
@@ -336,8 +336,9 @@ Result<void> writeImage(const std::string& path, int width, int height, const st
   if (nb >= 3) opts.push_back("PHOTOMETRIC=RGB");
   if (nb == 2 || nb == 4) opts.push_back("ALPHA=YES");
   opts.push_back(nullptr);
-  const std::string partial = path + ".partial";
-  GDALDatasetUniquePtr ds(drv->Create(partial.c_str(), width, height, nb, type, const_cast<char**>(opts.data())));
+  PartialFile partial(path);  // removed unless committed
+  GDALDatasetUniquePtr ds(
+      drv->Create(partial.partialPath().c_str(), width, height, nb, type, const_cast<char**>(opts.data())));
   if (!ds) return Error{path + ": cannot be created (" + QuietGdal::last() + ")"};
   if (geotransform) {
     double gt[6];
@@ -353,10 +354,7 @@ Result<void> writeImage(const std::string& path, int width, int height, const st
       return Error{path + ": band " + std::to_string(b + 1) + " cannot be written (" + QuietGdal::last() + ")"};
   }
   if (auto r = closeDataset(ds, path); !r) return r;
-  std::error_code ec;
-  std::filesystem::rename(partial, path, ec);
-  if (ec) return Error{path + ": cannot rename " + partial + " to it: " + ec.message()};
-  return {};
+  return partial.commit();
 }
 
 }  // namespace

@@ -2,19 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-
 #include "magvis/core/constants.hpp"
+#include "magvis/core/partial_file.hpp"
 
 namespace magvis::io {
 
 Result<void> writeMapGridCsv(const std::string& path, const mag::Map& map, int max_per_axis) {
-  std::ofstream f(path);
-  if (!f) return Error{path + ": cannot open for writing"};
+  PartialOfstream f;
+  if (auto r = f.open(path); !r) return r;
   const mag::MapGrid& g = map.grid();
   const int si = std::max(1, (g.ny + max_per_axis - 1) / max_per_axis);
   const int sj = std::max(1, (g.nx + max_per_axis - 1) / max_per_axis);
-  f.precision(10);
+  f.stream().precision(10);
   f << "lat_deg,lon_deg,anomaly_nT\n";
   for (int i = 0; i < g.ny; i += si) {
     for (int j = 0; j < g.nx; j += sj) {
@@ -29,9 +28,7 @@ Result<void> writeMapGridCsv(const std::string& path, const mag::Map& map, int m
     }
     f << '\n';
   }
-  f.flush();
-  if (!f) return Error{path + ": write failed"};
-  return {};
+  return f.commit();
 }
 
 }  // namespace magvis::io

@@ -22,17 +22,18 @@ const std::vector<std::string> kColumns{"t_s",          "lat_rad",
 
 Result<std::unique_ptr<SolutionWriter>> SolutionWriter::create(const std::string& h5_path, const std::string& csv_path,
                                                                std::size_t csv_every) {
-  auto f = H5File::open(h5_path, H5File::Mode::kTruncate);
+  PartialFile partial(h5_path);
+  auto f = H5File::open(partial.partialPath(), H5File::Mode::kTruncate);
   if (!f) return f.error();
   auto w = H5RowWriter::create(*f, "/solution", kColumns.size(), kColumns);
   if (!w) return w.error();
-  std::unique_ptr<SolutionWriter> out(new SolutionWriter(std::move(*f), std::make_unique<H5RowWriter>(std::move(*w))));
-  if (auto r = out->file_.writeStringAttribute("/", "format", "magvis-solution"); !r) return r.error();
+  std::unique_ptr<SolutionWriter> out(
+      new SolutionWriter(std::move(partial), std::move(*f), std::make_unique<H5RowWriter>(std::move(*w))));
+  if (auto r = out->file_->writeStringAttribute("/", "format", "magvis-solution"); !r) return r.error();
   out->csv_every_ = csv_every;
   if (csv_every > 0) {
-    out->csv_.open(csv_path);
-    if (!out->csv_) return Error{csv_path + ": cannot open for writing"};
-    out->csv_.precision(10);
+    if (auto r = out->csv_.open(csv_path); !r) return r.error();
+    out->csv_.stream().precision(10);
     out->csv_ << "t_s,lat_deg,lon_deg,h_m,vn,ve,vd,roll_deg,pitch_deg,yaw_deg,sigma_n_m,sigma_e_m,sigma_d_m,sigma_vn,"
                  "sigma_ve,sigma_vd,sigma_roll_deg,sigma_pitch_deg,sigma_yaw_deg,mag_bias_nT,health,"
                  "mag_innovation_nT,mag_sqrt_s_nT\n";
@@ -41,6 +42,7 @@ Result<std::unique_ptr<SolutionWriter>> SolutionWriter::create(const std::string
 }
 
 Result<void> SolutionWriter::write(const Solution& s, double mag_innovation_nT, double mag_sqrt_s_nT) {
+  if (!h5_) return Error{h5_file_.path() + ": written after finish()"};
   const Vec3 e = geo::dcmToEuler(s.state.C_n_b());
   const double row[] = {s.t.seconds(),
                         s.state.lla.lat_rad,
@@ -80,11 +82,12 @@ Result<void> SolutionWriter::write(const Solution& s, double mag_innovation_nT, 
 }
 
 Result<void> SolutionWriter::finish() {
+  if (!h5_) return Error{h5_file_.path() + ": finished twice"};
   if (auto r = h5_->flush(); !r) return r;
-  if (csv_every_ > 0) {
-    csv_.flush();
-    if (!csv_) return Error{"solution CSV: write failed"};
-  }
+  h5_.reset();  // closes the dataset, and with it the file
+  file_.reset();
+  if (auto r = h5_file_.commit(); !r) return r;
+  if (csv_every_ > 0) return csv_.commit();
   return {};
 }
 

@@ -9,12 +9,17 @@
 // innovation and √S of the last scalar magnetometer update that reached the
 // filter, NaN before the first.)
 // CSV: the same columns with angles in degrees.
+// Both are written under `<name>.partial` and renamed by finish()
+// (core/partial_file.hpp): a writer destroyed before it, or a process killed,
+// leaves no file under the final names.
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "magvis/core/eigen.hpp"
+#include "magvis/core/partial_file.hpp"
 #include "magvis/core/result.hpp"
 #include "magvis/core/time.hpp"
 #include "magvis/io/h5.hpp"
@@ -32,14 +37,18 @@ class SolutionWriter {
   /// √S beside it (NaN before the first update).
   Result<void> write(const Solution& s, double mag_innovation_nT = std::numeric_limits<double>::quiet_NaN(),
                      double mag_sqrt_s_nT = std::numeric_limits<double>::quiet_NaN());
+  /// Flushes and closes both files and renames them to their names; no
+  /// write after it.
   Result<void> finish();
   std::size_t rows() const { return rows_; }
 
  private:
-  SolutionWriter(H5File f, std::unique_ptr<H5RowWriter> w) : file_(std::move(f)), h5_(std::move(w)) {}
-  H5File file_;
+  SolutionWriter(PartialFile p, H5File f, std::unique_ptr<H5RowWriter> w)
+      : h5_file_(std::move(p)), file_(std::move(f)), h5_(std::move(w)) {}
+  PartialFile h5_file_;
+  std::optional<H5File> file_;
   std::unique_ptr<H5RowWriter> h5_;
-  std::ofstream csv_;
+  PartialOfstream csv_;
   std::size_t csv_every_ = 0, rows_ = 0;
 };
 
