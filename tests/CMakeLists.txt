@@ -423,3 +423,11 @@ set_tests_properties(net.fuzz_datagram PROPERTIES LABELS slow TIMEOUT 1800)
 if(MAGVIS_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# `magvis run`, `demo`, `simulate`, `convert` stopped by SIGINT/SIGTERM: exit
+# status 3, whole files marked incomplete, no stale summary.json.
+magvis_test(app_interrupt_test SOURCES app/interrupt_test.cpp DEPS magvis::io magvis_test_support
+  LABELS integration)
+add_dependencies(app_interrupt_test magvis)
+target_compile_definitions(app_interrupt_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

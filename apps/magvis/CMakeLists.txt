@@ -7,7 +7,7 @@ configure_file(default_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_scena
 # The command line: wiring over the session library and the modules below it.
 add_executable(magvis main.cpp ins_demo.cpp map_cmd.cpp field_cmd.cpp calibrate_cmd.cpp
   compensate_cmd.cpp simulate_cmd.cpp demo_cmd.cpp run_cmd.cpp report_cmd.cpp vision_cmd.cpp
-  serve_cmd.cpp replay_cmd.cpp convert_cmd.cpp
+  serve_cmd.cpp replay_cmd.cpp convert_cmd.cpp stop_signals.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp)
 target_include_directories(magvis PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(magvis PRIVATE magvis::session magvis::ins magvis::sim magvis::mag magvis::io magvis::config

@@ -7,7 +7,9 @@
 #include <string>
 
 #include "cli_util.hpp"
+#include "magvis/core/format.hpp"
 #include "magvis/io/xyz_convert.hpp"
+#include "stop_signals.hpp"
 #include "subcommands.hpp"
 
 namespace magvis::app {
@@ -24,7 +26,9 @@ void addConvert(CLI::App& app) {
       "layout in HDF5, streaming (constant memory). Comment lines start with /, the last one before the data\n"
       "names the columns, * is a dummy (NaN). SGL's column names become MagNav.jl's field names (TIME -> tt,\n"
       "COMPMAG1 -> mag_1_c, FLUXB_X -> flux_b_x, ...; docs/file-formats.md), others their own lower-case names.\n"
-      "A bad line stops the conversion with its number; the output appears only when complete.");
+      "A bad line stops the conversion with its number; the output appears only when complete (written as\n"
+      "OUT.partial, then renamed). SIGINT/SIGTERM stop it: the rows so far stay in OUT.partial (valid HDF5,\n"
+      "root attribute complete = 0), an earlier OUT is left as it was, exit status 3.");
   cmd->add_option("XYZ", a->in, "Input XYZ file")->required();
   cmd->add_option("-o,--out", a->out, "Output HDF5 file")->required();
   cmd->add_option("--lines", a->lines, "Only these lines, comma separated (e.g. 1003.02,1003.04)");
@@ -38,8 +42,15 @@ void addConvert(CLI::App& app) {
       s = c + 1;
     }
     const auto t0 = std::chrono::steady_clock::now();
+    StopSignals signals;
+    o.stop = StopSignals::predicate();
     auto r = io::convertXyz(a->in, a->out, o);
     if (!r) fail("convert", r.error().message);
+    if (!r->complete)
+      interrupted("convert",
+                  format("stopped after %llu rows; wrote them to %s (valid HDF5, root attributes complete = 0 "
+                         "and interrupted); %s not replaced",
+                         static_cast<unsigned long long>(r->rows), r->written.c_str(), a->out.c_str()));
     if (a->quiet) return;
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("wrote %s: %llu rows, %zu columns, lines", a->out.c_str(), static_cast<unsigned long long>(r->rows),

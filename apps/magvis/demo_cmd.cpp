@@ -9,10 +9,12 @@
 #include <vector>
 
 #include "cli_util.hpp"
+#include "magvis/core/format.hpp"
 #include "magvis/config/scenario_file.hpp"
 #include "magvis/eval/report.hpp"
 #include "magvis/session/run_scenario.hpp"
 #include "magvis/session/summary.hpp"
+#include "stop_signals.hpp"
 #include "subcommands.hpp"
 
 namespace magvis::app {
@@ -56,8 +58,12 @@ void run(const DemoArgs& a) {
   o.vision_latency_s = a.latency_s;
   o.warning = [](const std::string& w) { std::fprintf(stderr, "magvis demo: warning: %s\n", w.c_str()); };
   if (a.runs == 1) o.progress = progressLine("demo");
+  StopSignals signals;
+  o.stop = StopSignals::predicate();
   bool first = true;
-  auto mc = session::monteCarlo(s, o, a.runs, [&](const session::RunResult& r) {
+  auto mc = session::monteCarlo(s, o, a.runs, [&](const session::RunResult& run) {
+    session::RunResult r = run;
+    if (!r.complete) r.interrupted = StopSignals::name();
     if (first) {
       std::fputs(session::scenarioText(r).c_str(), stdout);
       if (auto w = writeJson(a.out + "/summary.json", session::summaryJson(r)); !w) fail(w.error().message);
@@ -71,9 +77,23 @@ void run(const DemoArgs& a) {
     std::fflush(stdout);
   });
   if (!mc) fail(mc.error().message);
+  if (!mc->complete) mc->interrupted = StopSignals::name();
   if (a.runs > 1) {
     std::printf("\n%s", session::monteCarloText(*mc).c_str());
     if (auto w = writeJson(a.out + "/montecarlo.json", session::monteCarloJson(*mc)); !w) fail(w.error().message);
+  }
+  if (!mc->complete) {
+    const session::RunResult& r0 = mc->runs.front();
+    std::string where = format("stopped after %.1f s of flight", r0.duration_s);
+    if (a.runs > 1) {
+      const std::size_t finished = r0.complete ? mc->runs.size() : 0;
+      where = format("stopped in run %zu of %d; montecarlo.json (\"complete\": false) holds the %zu finished",
+                     finished + 1, a.runs, finished);
+    }
+    interrupted("demo",
+                format("%s; %s/ and %s/mag_only/ hold what the first run computed (summary.json with "
+                       "\"complete\": %s); no plots drawn (`magvis report %s` draws them)",
+                       where.c_str(), a.out.c_str(), a.out.c_str(), r0.complete ? "true" : "false", a.out.c_str()));
   }
   if (!a.no_report) {
     for (const std::string& dir : {a.out, a.out + "/mag_only"}) {
@@ -97,19 +117,23 @@ void run(const DemoArgs& a) {
 void addDemo(CLI::App& app) {
   auto a = std::make_shared<DemoArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "demo", "Simulate the embedded default scenario (an hour: climb, Tolles-Lawson calibration box at 3 km, then\n"
-              "GNSS-denied survey lines at 300 m over fields, towns, forest and a lake) and navigate it three ways:\n"
-              "magnetometer + vision (every 1 Hz camera frame rendered and run through the vision pipeline against\n"
-              "landmarks of the reference imagery, its fix entering the filter --latency seconds after the exposure\n"
-              "through the delayed-measurement path), magnetometer only, INS only, with the Cramer-Rao bound of each\n"
-              "aiding beside the filter. Prints the accuracy table (the final in-order solutions, and the real-time\n"
-              "output as `live`) and the vision figures and writes OUT/summary.json (with a `vision` object: frames,\n"
-              "fixes accepted and rejected by reason, fix errors, processing times), the mag + vision lane's solution\n"
-              "(solution.h5/.csv at 10 Hz), errors against the truth with the filter's and the CRLB's 1-sigma\n"
-              "(errors.csv), magnetometer innovations (innovations.csv), one row per camera frame (vision.csv),\n"
-              "truth.csv and map.csv into OUT/, the same for the mag-only lane into OUT/mag_only/, and the plots of\n"
-              "`magvis report` for both. --runs N repeats the flight over N seeds and adds the Monte Carlo figures\n"
-              "(mean DRMS, average NEES over the runs against its chi-square bounds) in OUT/montecarlo.json.");
+      "demo",
+      "Simulate the embedded default scenario (an hour: climb, Tolles-Lawson calibration box at 3 km, then\n"
+      "GNSS-denied survey lines at 300 m over fields, towns, forest and a lake) and navigate it three ways:\n"
+      "magnetometer + vision (every 1 Hz camera frame rendered and run through the vision pipeline against\n"
+      "landmarks of the reference imagery, its fix entering the filter --latency seconds after the exposure\n"
+      "through the delayed-measurement path), magnetometer only, INS only, with the Cramer-Rao bound of each\n"
+      "aiding beside the filter. Prints the accuracy table (the final in-order solutions, and the real-time\n"
+      "output as `live`) and the vision figures and writes OUT/summary.json (with a `vision` object: frames,\n"
+      "fixes accepted and rejected by reason, fix errors, processing times), the mag + vision lane's solution\n"
+      "(solution.h5/.csv at 10 Hz), errors against the truth with the filter's and the CRLB's 1-sigma\n"
+      "(errors.csv), magnetometer innovations (innovations.csv), one row per camera frame (vision.csv),\n"
+      "truth.csv and map.csv into OUT/, the same for the mag-only lane into OUT/mag_only/, and the plots of\n"
+      "`magvis report` for both. --runs N repeats the flight over N seeds and adds the Monte Carlo figures\n"
+      "(mean DRMS, average NEES over the runs against its chi-square bounds) in OUT/montecarlo.json.\n"
+      "The files of an earlier run in OUT are removed first; summary.json, written last, marks a finished run.\n"
+      "SIGINT/SIGTERM stop the flight: the files hold what was computed, summary.json (and montecarlo.json)\n"
+      "say \"complete\": false, no plots, exit status 3 (a second signal ends it at once).");
   cmd->add_option("-o,--output", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--scenario", a->scenario, "Another scenario file instead of the embedded default");
   cmd->add_option("--seed", a->seed, "Override the scenario's seed")->check(CLI::NonNegativeNumber);

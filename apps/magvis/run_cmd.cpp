@@ -6,9 +6,11 @@
 #include <string>
 
 #include "cli_util.hpp"
+#include "magvis/core/format.hpp"
 #include "magvis/session/compensation_tools.hpp"
 #include "magvis/session/run_flat.hpp"
 #include "magvis/session/run_flight.hpp"
+#include "stop_signals.hpp"
 #include "subcommands.hpp"
 
 namespace magvis::app {
@@ -24,10 +26,20 @@ struct RunArgs {
   session::FlatRunOptions flat;  // the options only flat files use
 };
 
-void written(const std::string& out, std::size_t solutions) {
+// summary.json last (the mark of a finished run), then what was written; a
+// run stopped by a signal says so and exits with kExitIncomplete.
+void written(const std::string& out, session::RunResult& r, const std::string& text) {
+  if (!r.complete) r.interrupted = StopSignals::name();
+  std::fputs(text.c_str(), stdout);
+  if (auto w = writeJson(out + "/summary.json", session::summaryJson(r)); !w) fail(w.error().message);
+  const std::size_t solutions = r.lanes.front().solutions;
   std::printf("wrote %s/summary.json, %s/solution.h5 (%zu solutions), solution.csv, errors.csv, innovations.csv,\n"
               "truth.csv and map.csv; plot them with `magvis report %s`\n",
               out.c_str(), out.c_str(), solutions, out.c_str());
+  if (!r.complete)
+    interrupted("run", format("stopped after %.1f s of the flight; %s/ holds what was computed (solution.h5 with %zu "
+                              "solutions, the CSV files, summary.json with \"complete\": false)",
+                              r.duration_s, out.c_str(), solutions));
 }
 
 void runFlat(const RunArgs& a) {
@@ -48,11 +60,11 @@ void runFlat(const RunArgs& a) {
   o.no_mag = g.no_mag;
   o.no_baro = g.no_baro;
   o.progress = progressLine("run");
+  StopSignals signals;
+  o.stop = StopSignals::predicate();
   auto r = session::runFlatFlight(o);
   if (!r) fail(r.error().message);
-  std::fputs(session::flatText(*r).c_str(), stdout);
-  if (auto w = writeJson(a.out + "/summary.json", session::summaryJson(*r)); !w) fail(w.error().message);
-  written(a.out, r->lanes.front().solutions);
+  written(a.out, *r, session::flatText(*r));
 }
 
 void run(const RunArgs& a) {
@@ -73,11 +85,11 @@ void run(const RunArgs& a) {
   }
   o.progress = progressLine("run");
   o.warning = [](const std::string& w) { std::fprintf(stderr, "magvis run: warning: %s\n", w.c_str()); };
+  StopSignals signals;
+  o.stop = StopSignals::predicate();
   auto r = session::runFlight(o);
   if (!r) fail(r.error().message);
-  std::fputs(session::flightText(*r).c_str(), stdout);
-  if (auto w = writeJson(a.out + "/summary.json", session::summaryJson(*r)); !w) fail(w.error().message);
-  written(a.out, r->lanes.front().solutions);
+  written(a.out, *r, session::flightText(*r));
 }
 
 }  // namespace
@@ -97,7 +109,10 @@ void addRun(CLI::App& app) {
       "With the truth in the file, prints and writes the accuracy (OUT/summary.json) and the errors against it\n"
       "(OUT/errors.csv); writes the solution at every sample (OUT/solution.h5) and at 10 Hz (OUT/solution.csv),\n"
       "the magnetometer innovations (OUT/innovations.csv), the map (OUT/map.csv); `magvis report OUT` plots\n"
-      "them. Every input sample is counted as fused or rejected by reason.");
+      "them. Every input sample is counted as fused or rejected by reason.\n"
+      "The files of an earlier run in OUT are removed first; each file appears under its name when complete, and\n"
+      "summary.json, written last, marks a finished run. SIGINT/SIGTERM stop the replay: the files hold what was\n"
+      "computed, summary.json says \"complete\": false, exit status 3 (a second signal ends it at once).");
   cmd->add_option("FLIGHT", a->flight.flight, "Flight file (.h5): magvis-flight, or MagNav.jl/SGL flat with ins_*")
       ->required();
   cmd->add_option("--mode", a->mode,

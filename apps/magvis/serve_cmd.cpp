@@ -3,7 +3,6 @@
 // end of an LCM log; the statistics go to --stats as JSON. Exit status 3:
 // an LCM log was not served to its end.
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -17,6 +16,7 @@
 #include "magvis/session/flight_setup.hpp"
 #include "magvis/session/map_stack_cost.hpp"
 #include "magvis/session/serve.hpp"
+#include "stop_signals.hpp"
 #include "subcommands.hpp"
 
 namespace magvis::app {
@@ -24,9 +24,6 @@ namespace magvis::app {
 namespace {
 
 [[noreturn]] void fail(const std::string& msg) { app::fail("serve", msg); }
-
-volatile std::sig_atomic_t g_stop = 0;
-extern "C" void onSignal(int) { g_stop = 1; }
 
 struct ServeArgs {
   std::string flight, map, tl, config, stats, ready;
@@ -77,14 +74,10 @@ void serve(const ServeArgs& a) {
   setup->options.imu_timeout_s = a.imu_timeout_ms * 1e-3;
   if (!setup->field_warning.empty()) std::fprintf(stderr, "magvis serve: warning: %s\n", setup->field_warning.c_str());
 
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;  // no SA_RESTART: poll returns on a signal
-  sigemptyset(&sa.sa_mask);
-  ::sigaction(SIGINT, &sa, nullptr);
-  ::sigaction(SIGTERM, &sa, nullptr);
+  StopSignals signals(false);  // no SA_RESTART: poll returns on a signal
   session::ServeOptions o = a.serve;
   o.start_at_first_imu = live_setup;
-  o.stop = [] { return g_stop != 0; };
+  o.stop = StopSignals::predicate();
   std::unique_ptr<ProgressTicker> building;
   o.building_engine = [&building, &a](bool done) {
     if (done)
@@ -113,7 +106,7 @@ void serve(const ServeArgs& a) {
   }
   std::fflush(stdout);
   for (const std::string& w : r->warnings) std::fprintf(stderr, "magvis serve: warning: %s\n", w.c_str());
-  if (!r->complete) throw CLI::RuntimeError(3);
+  if (!r->complete) throw CLI::RuntimeError(kExitIncomplete);
 }
 
 }  // namespace

@@ -7,8 +7,10 @@
 #include <string>
 
 #include "cli_util.hpp"
+#include "magvis/core/format.hpp"
 #include "magvis/config/scenario_file.hpp"
 #include "magvis/session/simulate_tools.hpp"
+#include "stop_signals.hpp"
 #include "subcommands.hpp"
 
 namespace magvis::app {
@@ -57,9 +59,21 @@ void run(const SimArgs& a) {
   if (!setup->field_warning.empty())
     std::fprintf(stderr, "magvis simulate: warning: %s\n", setup->field_warning.c_str());
   Progress progress(a.quiet);
-  auto r = session::simulateToFiles(*setup, {a.out, a.magnav}, [&](double f) { progress(f); });
+  StopSignals signals;
+  auto r = session::simulateToFiles(
+      *setup, {a.out, a.magnav}, [&](double f) { progress(f); }, StopSignals::predicate(), &StopSignals::name);
   if (!r) fail(r.error().message);
   std::fputs(session::text(*r).c_str(), stdout);
+  if (!r->complete) {
+    std::string files = r->written.flight;
+    if (!r->written.magnav.empty()) files += " and " + r->written.magnav;
+    interrupted(
+        "simulate",
+        format(
+            "stopped after %.1f s of flight; wrote the flight so far to %s (valid files, the "
+            "flight file with the root attribute complete = 0); %s is not written (an earlier one is left as it was)",
+            r->summary.duration_s, files.c_str(), a.out.c_str()));
+  }
 }
 
 }  // namespace
@@ -71,7 +85,10 @@ void addSimulate(CLI::App& app) {
       "Simulate a flight from a scenario: truth at the IMU rate, IMU, scalar and vector magnetometers,\n"
       "barometer and position fixes, each with its own seeded random stream. Writes one HDF5 flight file\n"
       "(every stream with its timestamps, the truth, the map, the effective scenario; docs/file-formats.md).\n"
-      "The same scenario and seed give a bit-identical file. scenarios/default.yaml is the embedded default.");
+      "The same scenario and seed give a bit-identical file. scenarios/default.yaml is the embedded default.\n"
+      "Files are written as FILE.partial and renamed when complete. SIGINT/SIGTERM stop the flight: the\n"
+      "files so far stay FILE.partial (valid HDF5, root attribute complete = 0), an earlier FILE is left as it\n"
+      "was, exit status 3 (a second signal ends it at once).");
   cmd->add_option("SCENARIO", a->scenario, "Scenario file (.yaml)")->required();
   cmd->add_option("-o,--output", a->out, "Flight file to write (.h5)")->required();
   cmd->add_option("--magnav", a->magnav, "Also write the MagNav.jl flat layout (one row per magnetometer sample)");

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "magvis/io/flat_table.hpp"
+#include "magvis/io/h5.hpp"
 
 namespace magvis::io {
 namespace {
@@ -132,7 +133,7 @@ std::vector<std::vector<double>> writeXyz(const std::string& p) {
 
 TEST_F(XyzTest, EveryMappedColumnConvertsWithTheSameNumbers) {
   const auto rows = writeXyz(path("flight.xyz"));
-  auto s = convertXyz(path("flight.xyz"), path("flight.h5"), XyzOptions{{}, 16});  // chunks of 16 rows
+  auto s = convertXyz(path("flight.xyz"), path("flight.h5"), XyzOptions{{}, 16, {}});  // chunks of 16 rows
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_EQ(s->rows, 120u);
   EXPECT_EQ(s->lines, (std::vector<std::string>{"1003.01", "1003.02", "1003.04"}));
@@ -162,7 +163,7 @@ TEST_F(XyzTest, EveryMappedColumnConvertsWithTheSameNumbers) {
 
 TEST_F(XyzTest, LinesAreSelectedAndLineHeadersStandInForALineColumn) {
   writeXyz(path("flight.xyz"));
-  auto s = convertXyz(path("flight.xyz"), path("sel.h5"), XyzOptions{{"1003.02", "1003.040"}, 65536});
+  auto s = convertXyz(path("flight.xyz"), path("sel.h5"), XyzOptions{{"1003.02", "1003.040"}, 65536, {}});
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_EQ(s->rows, 80u);
   EXPECT_EQ(s->rows_skipped, 40u);
@@ -180,6 +181,40 @@ TEST_F(XyzTest, LinesAreSelectedAndLineHeadersStandInForALineColumn) {
   ASSERT_TRUE(line) << line.error().message;
   EXPECT_EQ(*line, (VecX(3) << 10.0, 10.0, 90.5).finished());
   EXPECT_TRUE(std::isnan((*t->column("mag"))[1]));
+}
+
+// GIVEN 10 000 data lines and an earlier output WHEN the stop predicate turns
+// true at its first question (input line 4096) THEN the conversion returns
+// incomplete, the earlier output is untouched, and OUT.partial is a valid
+// file with the 4093 rows before that line and complete = 0.
+TEST_F(XyzTest, AStopLeavesTheRowsSoFarInAValidPartialFile) {
+  {
+    std::ofstream f(path("long.xyz"));
+    f << "/ TIME MAG\nLine 10\n";
+    for (int i = 0; i < 10000; ++i) f << i << ' ' << 50000 + i << '\n';
+  }
+  { std::ofstream(path("long.h5")) << "earlier\n"; }
+  XyzOptions o;
+  int asked = 0;
+  o.stop = [&asked] { return ++asked >= 1; };
+  auto r = convertXyz(path("long.xyz"), path("long.h5"), o);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_FALSE(r->complete);
+  EXPECT_EQ(r->written, path("long.h5.partial"));
+  EXPECT_EQ(r->rows, 4093u);  // lines 3 .. 4095
+  std::ifstream earlier(path("long.h5"));
+  std::string text;
+  std::getline(earlier, text);
+  EXPECT_EQ(text, "earlier");
+  auto h = H5File::open(path("long.h5.partial"));
+  ASSERT_TRUE(h) << h.error().message;
+  auto c = h->readScalarAttribute("/", "complete");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(*c, 0.0);
+  auto tt = h->read("/tt");
+  ASSERT_TRUE(tt) << tt.error().message;
+  ASSERT_EQ(tt->dims, (std::vector<std::size_t>{4093}));
+  EXPECT_EQ(tt->data.back(), 4092.0);
 }
 
 TEST_F(XyzTest, BadLinesStopItWithTheirNumberAndLeaveNoOutput) {

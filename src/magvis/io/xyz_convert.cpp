@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 
+#include "magvis/core/partial_file.hpp"
 #include "magvis/io/h5.hpp"
 
 namespace magvis::io {
@@ -197,8 +198,7 @@ Result<XyzSummary> convertXyz(const std::string& in, const std::string& out, con
     if (!v) return Error{"--lines: '" + l + "' is not a line number"};
     wanted.push_back(*v);
   }
-  const std::string partial = out + ".partial";
-  std::remove(partial.c_str());
+  PartialFile partial(out);  // removed on failure
   XyzSummary sum;
   std::optional<H5File> h5;
   std::vector<H5RowWriter> writers;
@@ -213,7 +213,6 @@ Result<XyzSummary> convertXyz(const std::string& in, const std::string& out, con
   const auto fail = [&](std::string msg) -> Result<XyzSummary> {
     writers.clear();
     h5.reset();
-    std::remove(partial.c_str());
     return Error{std::move(msg)};
   };
   const auto where = [&](std::uint64_t n) { return in + ": line " + std::to_string(n); };
@@ -222,8 +221,13 @@ Result<XyzSummary> convertXyz(const std::string& in, const std::string& out, con
   const char* b = nullptr;
   const char* e = nullptr;
   std::uint64_t n = 0;
+  bool stopped = false;
   while (reader.next(b, e)) {
     ++n;
+    if (o.stop && n % 4096 == 0 && o.stop()) {
+      stopped = true;
+      break;
+    }
     while (b < e && space(*b)) ++b;
     while (e > b && space(e[-1])) --e;
     if (b == e) continue;
@@ -248,7 +252,7 @@ Result<XyzSummary> convertXyz(const std::string& in, const std::string& out, con
       tokens(last_comment.data(), last_comment.data() + last_comment.size(), tok);
       if (tok.empty())
         return fail(where(n) + ": data before any column names (the last comment line before the data names them)");
-      auto file = H5File::open(partial, H5File::Mode::kTruncate);
+      auto file = H5File::open(partial.partialPath(), H5File::Mode::kTruncate);
       if (!file) return fail(file.error().message);
       h5.emplace(std::move(*file));
       std::vector<std::string> names;
@@ -305,15 +309,29 @@ Result<XyzSummary> convertXyz(const std::string& in, const std::string& out, con
       if (auto r = writers[k].append(&row[k]); !r) return fail(r.error().message);
     ++sum.rows;
   }
-  if (reader.failed()) return fail(in + ": read failed after " + std::to_string(reader.bytes()) + " bytes");
+  if (!stopped && reader.failed()) return fail(in + ": read failed after " + std::to_string(reader.bytes()) + " bytes");
+  if (!stopped && o.stop && o.stop()) stopped = true;
+  if (!h5 && stopped) return fail(in + ": stopped before the first data line: nothing written");
   if (!h5) return fail(in + ": no data lines");
   for (H5RowWriter& w : writers)
     if (auto r = w.flush(); !r) return fail(r.error().message);
   if (auto r = h5->writeStringAttribute("/", "source", in); !r) return fail(r.error().message);
+  if (stopped) {
+    if (auto r = h5->writeScalarAttribute("/", "complete", 0.0); !r) return fail(r.error().message);
+    if (auto r = h5->writeStringAttribute("/", "interrupted", "stopped after input line " + std::to_string(n)); !r)
+      return fail(r.error().message);
+  }
   writers.clear();
   h5.reset();
-  if (std::rename(partial.c_str(), out.c_str()) != 0) return fail(out + ": cannot be written (rename from .partial)");
   sum.bytes = reader.bytes();
+  if (stopped) {
+    partial.keep();
+    sum.complete = false;
+    sum.written = partial.partialPath();
+    return sum;
+  }
+  if (auto r = partial.commit(); !r) return fail(r.error().message);
+  sum.written = out;
   return sum;
 }
 

@@ -16,9 +16,14 @@
 // Bad lines (a value that is not a number, another count of values than the
 // header's, a line that is neither a comment, a line header nor data) stop the
 // conversion with the line number and nothing is repaired. The output is
-// written under a temporary name (OUT.partial) and renamed at the end, so an
-// interrupted or failed conversion never leaves a file that looks complete.
+// written under a temporary name (OUT.partial, core/partial_file.hpp) and
+// renamed at the end, so an interrupted or failed conversion never leaves a
+// file that looks complete: a failure removes it; a stop (XyzOptions::stop)
+// closes it as a valid file with the rows converted so far and the root
+// attributes complete = 0 and interrupted (the last input line read), and
+// leaves it under OUT.partial.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -30,6 +35,9 @@ namespace magvis::io {
 struct XyzOptions {
   std::vector<std::string> lines;  ///< only these lines (as written, e.g. "1003.02"); empty: all
   std::size_t chunk_rows = 65536;  ///< rows per HDF5 chunk (and per write)
+  /// Asked every 4096 input lines and at the end: true stops the conversion
+  /// (empty: never).
+  std::function<bool()> stop;
 };
 
 struct XyzSummary {
@@ -39,6 +47,8 @@ struct XyzSummary {
   std::uint64_t bytes = 0;                                   ///< input size read
   std::vector<std::pair<std::string, std::string>> columns;  ///< (XYZ name, output name), in order
   std::vector<std::string> lines;                            ///< the lines written, in order of appearance
+  bool complete = true;  ///< false: stopped, the rows so far in `written` (OUT.partial)
+  std::string written;   ///< the file written: OUT, or OUT.partial when stopped
 };
 
 /// MagNav.jl's field name for an SGL XYZ column (`TIME` → `tt`,

@@ -41,10 +41,11 @@ Result<void> writeTerrain(H5File& f, const sim::TerrainMap& t) {
 
 Result<std::unique_ptr<FlightFileWriter>> FlightFileWriter::create(const std::string& path, const sim::Scenario& s,
                                                                    const sim::SimulationWorld& w, const mag::Map& map) {
-  auto f = H5File::open(path, H5File::Mode::kTruncate);
+  PartialFile partial(path);
+  auto f = H5File::open(partial.partialPath(), H5File::Mode::kTruncate);
   if (!f) return f.error();
-  std::unique_ptr<FlightFileWriter> out(new FlightFileWriter(std::move(*f)));
-  H5File& h = out->file_;
+  std::unique_ptr<FlightFileWriter> out(new FlightFileWriter(std::move(partial), std::move(*f)));
+  H5File& h = *out->file_;
   if (auto r = h.writeStringAttribute("/", "format", io::kFlightFormat); !r) return r.error();
   if (auto r = h.writeScalarAttribute("/", "version", io::kFlightVersion); !r) return r.error();
   if (auto r = h.writeString("/scenario", config::scenarioToYaml(s)); !r) return r.error();
@@ -92,15 +93,30 @@ Result<std::unique_ptr<FlightFileWriter>> FlightFileWriter::create(const std::st
 }
 
 void FlightFileWriter::put(H5RowWriter& w, std::initializer_list<double> row) {
-  if (!status_) return;
+  if (!status_ || !file_) return;
   if (auto r = w.append(row.begin()); !r) status_ = r;
 }
 
-Result<void> FlightFileWriter::finish() {
+Result<void> FlightFileWriter::finish(const std::string& interrupted) {
+  if (!file_) return Error{partial_.path() + ": finished twice"};
   for (auto* w : {&imu_, &truth_, &scalar_, &vector_, &baro_, &fix_, &fix_has_height_, &outage_})
     if (*w && status_)
       if (auto r = (*w)->flush(); !r) status_ = r;
-  return status_;
+  if (status_ && !interrupted.empty()) {
+    if (auto r = file_->writeScalarAttribute("/", "complete", 0.0); !r) status_ = r;
+    if (auto r = file_->writeStringAttribute("/", "interrupted", interrupted); !r && status_) status_ = r;
+  }
+  for (auto* w : {&imu_, &truth_, &scalar_, &vector_, &baro_, &fix_, &fix_has_height_, &outage_}) w->reset();
+  file_.reset();  // the last object of the file: closes it
+  if (!status_) return status_;
+  if (!interrupted.empty()) {
+    partial_.keep();
+    written_ = partial_.partialPath();
+    return {};
+  }
+  if (auto r = partial_.commit(); !r) return r;
+  written_ = partial_.path();
+  return {};
 }
 
 void FlightFileWriter::imu(const ImuSample& m) {
@@ -167,7 +183,7 @@ Result<std::unique_ptr<MagnavExportWriter>> MagnavExportWriter::create(const std
 
 // At 10 Hz an hour is 36 000 rows: the columns are kept and written as true
 // 1-D datasets at the end, as MagNav.jl reads them.
-Result<void> MagnavExportWriter::finish() {
+Result<void> MagnavExportWriter::finish(bool complete) {
   if (!status_) return status_;
   FlatColumns f;
   f.path = path_;
@@ -175,7 +191,7 @@ Result<void> MagnavExportWriter::finish() {
   for (std::size_t k = 1; k < cols_.size(); ++k)
     f.columns.emplace_back(magnavColumns()[k],
                            Eigen::Map<const VecX>(cols_[k].data(), static_cast<Eigen::Index>(cols_[k].size())));
-  return io::writeFlatColumns(path_, f);
+  return io::writeFlatColumns(path_, f, complete);
 }
 
 void MagnavExportWriter::truth(const TruthSample& t, const Vec3& e, const ins::NavState& i, std::size_t leg) {

@@ -3,9 +3,11 @@
 // (layout: io/flight_file.hpp, docs/file-formats.md) and the MagNav.jl/SGL
 // flat export, written as the simulation runs.
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "magvis/core/partial_file.hpp"
 #include "magvis/core/result.hpp"
 #include "magvis/io/flat_flight.hpp"
 #include "magvis/io/flight_file.hpp"
@@ -15,15 +17,21 @@
 
 namespace magvis::session {
 
-/// Writes a simulation to a magvis-flight file as it runs.
+/// Writes a simulation to a magvis-flight file as it runs, under
+/// `<path>.partial` until finish() (core/partial_file.hpp).
 class FlightFileWriter : public sim::SimulationSink {
  public:
   /// Creates the file with the scenario, the map, the terrain and the true
   /// Tolles-Lawson coefficients; the streams follow through the sink calls.
   static Result<std::unique_ptr<FlightFileWriter>> create(const std::string& path, const sim::Scenario& s,
                                                           const sim::SimulationWorld& w, const mag::Map& map);
-  /// Flushes every stream; the first write error (if any) since creation.
-  Result<void> finish();
+  /// Flushes every stream and closes the file; the first write error (if
+  /// any) since creation. `interrupted` empty: the file is renamed to its
+  /// path; else it gets the root attributes complete = 0 and interrupted =
+  /// `interrupted` and stays `<path>.partial`.
+  Result<void> finish(const std::string& interrupted = "");
+  /// The file as it is when finished: the path, or the partial one.
+  const std::string& written() const { return written_; }
 
   void imu(const ImuSample& m) override;
   void truth(const TruthSample& t, const Vec3& euler, const ins::NavState& free_ins, std::size_t leg) override;
@@ -34,9 +42,11 @@ class FlightFileWriter : public sim::SimulationSink {
   void fixOutage(Time t, sim::FixOutageReason r) override;
 
  private:
-  explicit FlightFileWriter(io::H5File f) : file_(std::move(f)) {}
+  FlightFileWriter(PartialFile p, io::H5File f) : partial_(std::move(p)), file_(std::move(f)) {}
   void put(io::H5RowWriter& w, std::initializer_list<double> row);
-  io::H5File file_;
+  PartialFile partial_;
+  std::optional<io::H5File> file_;
+  std::string written_;
   std::unique_ptr<io::H5RowWriter> imu_, truth_, scalar_, vector_, baro_, fix_, fix_has_height_, outage_;
   Result<void> status_;
 };
@@ -52,7 +62,8 @@ class FlightFileWriter : public sim::SimulationSink {
 class MagnavExportWriter : public sim::SimulationSink {
  public:
   static Result<std::unique_ptr<MagnavExportWriter>> create(const std::string& path, const sim::Scenario& s);
-  Result<void> finish();
+  /// Writes the file (io::writeFlatColumns); `complete` false: as `<path>.partial`.
+  Result<void> finish(bool complete = true);
 
   void truth(const TruthSample& t, const Vec3& euler, const ins::NavState& free_ins, std::size_t leg) override;
   void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms& terms) override;

@@ -133,6 +133,7 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
   rr.main_field = wmm ? field->description() : "none";
 
   ::mkdir(a.out.c_str(), 0755);
+  if (auto r = clearRunOutputs(a.out); !r) return r.error();
   const auto every = static_cast<std::size_t>(std::max(1.0, std::round(0.1 / f.period_s)));
   auto output = RunOutput::create(a.out, 1, every);
   if (!output) return output.error();
@@ -146,6 +147,12 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
   // tilt states follow MagNav.jl's definitions).
   res.ev = eval::RunEvaluation(full_truth && a.mode == "open" ? 9 : 2);
   const auto t0 = std::chrono::steady_clock::now();
+  std::size_t rows_done = f.ins.size();  // fewer when stopped
+  const auto stopAt = [&](std::size_t i) {
+    if (!a.stop || i % 1024 != 0 || !a.stop()) return false;
+    rows_done = i;
+    return true;
+  };
   const auto progressAt = [&](std::size_t i) {
     if (a.progress && (i % 4096 == 0 || i + 1 == f.ins.size()))
       a.progress(static_cast<double>(i + 1) / static_cast<double>(f.ins.size()));
@@ -179,6 +186,7 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
     std::optional<engine::Crlb> crlb;
     if (full_truth) crlb.emplace(o.navigator, maps);
     for (std::size_t i = 0; i < f.ins.size(); ++i) {
+      if (stopAt(i)) break;
       progressAt(i);
       const Time t = f.ins[i].t;
       e.push(f.ins[i]);
@@ -240,6 +248,7 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
     using engine::Outcome;
     using engine::Sensor;
     for (std::size_t i = first; i < f.ins.size(); ++i) {
+      if (stopAt(i)) break;
       progressAt(i);
       const InsSolutionSample& s = f.ins[i];
       if (!finite(s)) {
@@ -328,10 +337,12 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (auto r = out.finish(); !r) return r.error();
-  if (res.acc.count(engine::Sensor::kInsSolution, engine::Outcome::kFused) == 0)
+  const bool stopped = rows_done < f.ins.size();
+  if (!stopped && res.acc.count(engine::Sensor::kInsSolution, engine::Outcome::kFused) == 0)
     return Error{a.flight + ": no INS row was fused (" + rejectedText(res.acc, engine::Sensor::kInsSolution) +
                  "): a run that fused none is not a result"};
-  rr.duration_s = f.ins.back().t.seconds() - f.ins.front().t.seconds() + f.period_s;
+  rr.complete = !stopped;
+  rr.duration_s = rows_done == 0 ? 0.0 : f.ins[rows_done - 1].t.seconds() - f.ins.front().t.seconds() + f.period_s;
   rr.wall_s = wall;
   rr.imu_rate_Hz = 1.0 / f.period_s;
   LaneResult nav;

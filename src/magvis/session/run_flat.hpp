@@ -23,11 +23,15 @@ struct FlatRunOptions {
   double mag_noise_nT = -1.0;  ///< < 0: the navigator's default (open), MagNav.jl's 1 nT (magnav)
   bool no_mag = false, no_baro = false;
   std::function<void(double)> progress;  ///< fraction of the rows done
+  /// Asked every 1024 rows: true ends the run there with what was computed
+  /// (RunResult::complete false). Empty: never.
+  std::function<bool()> stop;
 };
 
 /// Navigates the flight; lanes[0] is the filter, lanes[1] the recorded INS
-/// alone (its horizontal errors only). A run in which no INS row was fused is
-/// an error.
+/// alone (its horizontal errors only). The files of an earlier run in o.out
+/// are removed first (clearRunOutputs). A run that was not stopped in which no
+/// INS row was fused is an error.
 Result<RunResult> runFlatFlight(const FlatRunOptions& o);
 /// `magvis run`'s printout of it.
 std::string flatText(const RunResult& r);

@@ -15,6 +15,7 @@
 #include "magvis/io/h5.hpp"
 #include "magvis/io/map_grid_csv.hpp"
 #include "magvis/session/flight_setup.hpp"
+#include "magvis/session/run_output.hpp"
 #include "magvis/session/session.hpp"
 #include "magvis/session/summary.hpp"
 #include "magvis/sim/camera_sim.hpp"
@@ -127,6 +128,7 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
   so.lanes = {main, ins_only};
   if (!o.out.empty()) {
     ::mkdir(o.out.c_str(), 0755);
+    if (auto r = clearRunOutputs(o.out); !r) return r.error();
     if (auto r = io::writeMapGridCsv(o.out + "/map.csv", *setup->map); !r) return r.error();
   }
 
@@ -157,7 +159,13 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
     session.camera(CameraFrameInfo{t, frame++, 1, cam_w, cam_h, 0.002}, eval::truthState(*last_truth));
     return {};
   };
+  bool stopped = false;
+  std::optional<Time> last_imu;
   for (std::size_t k = 0;; ++k) {
+    if (o.stop && k % 1024 == 0 && o.stop()) {
+      stopped = true;
+      break;
+    }
     auto item = (*reader)->next();
     if (!item) return item.error();
     if (!*item) break;
@@ -174,6 +182,7 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
     if (!sample) continue;
     if (const auto* m = std::get_if<ImuSample>(sample)) {
       if (auto s = session.imu(*m); !s) return s.error();
+      last_imu = m->t;
       if (cam_period_ns > 0 && m->t.nanoseconds() % cam_period_ns == 0) camera_at = m->t;
     } else if (const auto* b = std::get_if<BaroSample>(sample)) {
       session.baro(*b);
@@ -185,20 +194,22 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
       session.fix(*x);
     }
   }
-  if (o.progress) o.progress(1.0);
-  if (camera_at)
+  if (o.progress && !stopped) o.progress(1.0);
+  if (camera_at && !stopped)
     if (auto c = exposeCamera(); !c) return c.error();
   auto res = session.finish();
   if (!res) return res.error();
   // A run that fused no IMU sample navigated nothing: its figures are the
   // initial state's, not a result.
   const engine::Accounting& acc = res->lanes.front().accounting;
-  if (acc.count(engine::Sensor::kImu, engine::Outcome::kFused) == 0)
+  if (!stopped && acc.count(engine::Sensor::kImu, engine::Outcome::kFused) == 0)
     return Error{o.flight + ": no IMU sample was fused (" + rejectedText(acc, engine::Sensor::kImu) +
                  "): a run that fused none is not a result"};
   res->source = o.flight;
   res->from_file = true;
-  res->duration_s = f.last_imu->t.seconds() - f.first_imu->t.seconds() + setup->options.imu_period_s;
+  res->complete = !stopped;
+  const Time last = stopped ? last_imu.value_or(f.first_imu->t) : f.last_imu->t;
+  res->duration_s = last.seconds() - f.first_imu->t.seconds() + (last_imu ? setup->options.imu_period_s : 0.0);
   res->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   res->map_source = setup->map_source;
   res->main_field = setup->field->description();

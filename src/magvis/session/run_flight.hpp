@@ -33,6 +33,9 @@ struct FlightRunOptions {
   vision::FixOptions vision_options;
   std::function<void(double)> progress;  ///< fraction of the samples done
   std::function<void(const std::string&)> warning;
+  /// Asked every 1024 samples read: true ends the replay there and the run
+  /// finishes with what was computed (RunResult::complete false). Empty: never.
+  std::function<bool()> stop;
 };
 
 /// What `magvis run` makes of a file: a magvis-flight file (root attribute
@@ -42,9 +45,11 @@ struct FlightRunOptions {
 enum class FlightFileKind { kMagvisFlight, kFlatIns };
 Result<FlightFileKind> flightFileKind(const std::string& path);
 
-/// Replays the flight through the session. Errors: those of setUpFlight and
-/// of the reader, and a run in which no IMU sample was fused (every one
-/// rejected, e.g. all NaN: its figures would be the initial state's).
+/// Replays the flight through the session. With o.out, the files of an
+/// earlier run in it are removed first (clearRunOutputs). Errors: those of
+/// setUpFlight and of the reader, and a run that was not stopped in which no
+/// IMU sample was fused (every one rejected, e.g. all NaN: its figures would
+/// be the initial state's).
 Result<RunResult> runFlight(const FlightRunOptions& o);
 
 /// `magvis run`'s printout of a run.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/eval/run_evaluation.hpp"
@@ -9,6 +10,24 @@
 #include "magvis/ins/nav_error.hpp"
 
 namespace magvis::session {
+
+const std::vector<std::string>& runOutputNames() {
+  static const std::vector<std::string> names{"summary.json",    "solution.h5",     "solution.csv", "errors.csv",
+                                              "truth.csv",       "innovations.csv", "map.csv",      "vision.csv",
+                                              "montecarlo.json", "track.png",       "error_ne.png", "innovations.png",
+                                              "track.kml",       "report.gp"};
+  return names;
+}
+
+Result<void> clearRunOutputs(const std::string& dir) {
+  for (const std::string& n : runOutputNames())
+    for (const std::string& p : {dir + "/" + n, dir + "/" + n + PartialFile::kSuffix}) {
+      std::error_code ec;
+      std::filesystem::remove(p, ec);
+      if (ec) return Error{p + ": an earlier run's file cannot be removed: " + ec.message()};
+    }
+  return {};
+}
 
 Result<std::unique_ptr<RunOutput>> RunOutput::create(const std::string& dir, std::size_t h5_every,
                                                      std::size_t csv_every) {
@@ -18,10 +37,9 @@ Result<std::unique_ptr<RunOutput>> RunOutput::create(const std::string& dir, std
   auto w = io::SolutionWriter::create(dir + "/solution.h5", dir + "/solution.csv", csv_every);
   if (!w) return w.error();
   o->writer_ = std::move(*w);
-  const auto open = [&](std::ofstream& f, const char* name, const char* header) -> Result<void> {
-    f.open(dir + "/" + name);
-    if (!f) return Error{dir + "/" + name + ": cannot open for writing"};
-    f.precision(10);
+  const auto open = [&](PartialOfstream& f, const char* name, const char* header) -> Result<void> {
+    if (auto r = f.open(dir + "/" + name); !r) return r;
+    f.stream().precision(10);
     f << header << '\n';
     return {};
   };
@@ -60,10 +78,8 @@ void RunOutput::truth(const TruthSample& t, const ins::NavState& estimate, const
 Result<void> RunOutput::finish() {
   if (!status_) return status_;
   if (auto r = writer_->finish(); !r) return r;
-  for (auto* f : {&errors_, &truth_, &innovations_}) {
-    f->flush();
-    if (!*f) return Error{dir_ + ": writing the run's CSV files failed"};
-  }
+  for (auto* f : {&errors_, &truth_, &innovations_})
+    if (auto r = f->commit(); !r) return r;
   return {};
 }
 

@@ -33,6 +33,8 @@ json laneJson(const LaneResult& l) {
 
 json summaryJson(const RunResult& r) {
   json j;
+  j["complete"] = r.complete;
+  if (!r.complete) j["interrupted"] = r.interrupted.empty() ? std::string("stopped") : r.interrupted;
   j[r.from_file ? "flight" : "scenario"] = r.source;
   if (!r.from_file) j["seed"] = r.seed;
   for (const auto& [k, v] : r.labels) j[k] = v;
@@ -111,7 +113,10 @@ MonteCarloResult monteCarloStatistics(std::vector<RunResult> runs) {
 
 json monteCarloJson(const MonteCarloResult& m) {
   json j;
+  j["complete"] = m.complete;
+  if (!m.complete) j["interrupted"] = m.interrupted.empty() ? std::string("stopped") : m.interrupted;
   j["runs"] = m.runs.size();
+  j["runs_asked"] = m.runs_asked;
   json seeds = json::array();
   for (const RunResult& r : m.runs) seeds.push_back(r.seed);
   j["seeds"] = seeds;

@@ -55,13 +55,18 @@ struct RunResult {
   std::string map_source, compensation;  ///< where the map and the compensation came from
   std::string main_field;                ///< the main-field model and its folder (MainField::description)
   bool has_truth = true;                 ///< false: nothing was evaluated
-  std::vector<std::string> notes;        ///< what the run said of its input
+  /// false: the run was stopped before the end of its flight (its `stop`);
+  /// the figures and files cover what was computed until then.
+  bool complete = true;
+  std::string interrupted;         ///< why it was stopped, as summary.json says it ("SIGINT"; empty: "stopped")
+  std::vector<std::string> notes;  ///< what the run said of its input
   std::vector<std::pair<std::string, std::string>> labels;  ///< extra summary.json strings (mode, convention)
   /// The lane with this key, or null.
   const LaneResult* lane(const std::string& key) const;
 };
 
-/// summary.json: the first lane's figures at the top, the others by key.
+/// summary.json: "complete" (and "interrupted" when false), the first
+/// lane's figures at the top, the others by key.
 nlohmann::ordered_json summaryJson(const RunResult& r);
 /// The accuracy table and the figures below it, as `magvis demo` and `magvis run` print them.
 std::string summaryText(const RunResult& r);
@@ -81,6 +86,11 @@ struct MonteCarloLane {
 };
 struct MonteCarloResult {
   std::vector<RunResult> runs;
+  int runs_asked = 0;
+  /// false: stopped before the last run ended (runs holds the finished ones,
+  /// or the first run's figures so far when it was the one stopped).
+  bool complete = true;
+  std::string interrupted;  ///< as RunResult::interrupted
   double anees_lo = 0.0, anees_hi = 0.0;
   std::vector<MonteCarloLane> lanes;
 };

@@ -10,6 +10,7 @@
 #include "magvis/io/map_grid_csv.hpp"
 #include "magvis/ins/nav_error.hpp"
 #include "magvis/mag/synthetic_map.hpp"
+#include "magvis/session/run_output.hpp"
 #include "magvis/session/session.hpp"
 #include "magvis/session/summary.hpp"
 #include "magvis/sim/camera_sim.hpp"
@@ -120,6 +121,8 @@ Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& 
     top.out_dir = o.out;
     mag_only.out_dir = o.out + "/mag_only";
     ::mkdir(mag_only.out_dir.c_str(), 0755);
+    for (const std::string& dir : {top.out_dir, mag_only.out_dir})
+      if (auto r = clearRunOutputs(dir); !r) return r.error();
     for (LaneSpec* l : {&top, &mag_only}) {  // 10 Hz in both files
       l->h5_every = every;
       l->csv_every = 1;
@@ -143,13 +146,14 @@ Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& 
   auto session = Session::create(std::move(so), std::move(aid));
   if (!session) return session.error();
   ScenarioSink sink(flown, *world, **session);
-  auto sum = sim::simulate(flown, *world, sink, o.progress);
+  auto sum = sim::simulate(flown, *world, sink, o.progress, o.stop);
   if (!sum) return sum.error();
   if (!sink.status()) return sink.status().error();
-  if (!(*session)->lost())
+  if (!sum->stopped && !(*session)->lost())
     return Error{"the flight ended before the calibration box was completed: no GNSS-denied part to evaluate"};
   auto r = (*session)->finish();
   if (!r) return r.error();
+  r->complete = !sum->stopped;
   r->source = s.name;
   r->seed = s.seed;
   r->duration_s = sum->duration_s;
@@ -165,16 +169,22 @@ Result<MonteCarloResult> monteCarlo(const sim::Scenario& s, const ScenarioRunOpt
   if (runs < 1) return Error{"Monte Carlo: " + std::to_string(runs) + " runs: expected at least 1"};
   std::vector<RunResult> results;
   sim::Scenario si = s;
-  for (int i = 0; i < runs; ++i) {
+  bool complete = true;
+  for (int i = 0; i < runs && complete; ++i) {
     si.seed = s.seed + static_cast<std::uint64_t>(i);
     ScenarioRunOptions oi = o;
     if (i > 0) oi.out.clear();
     auto r = runScenario(si, oi);
     if (!r) return Error{"seed " + std::to_string(si.seed) + ": " + r.error().message};
     if (each) each(*r);
-    results.push_back(std::move(*r));
+    complete = r->complete;
+    // A run stopped part way covers another flight than the others.
+    if (complete || i == 0) results.push_back(std::move(*r));
   }
-  return monteCarloStatistics(std::move(results));
+  MonteCarloResult m = monteCarloStatistics(std::move(results));
+  m.runs_asked = runs;
+  m.complete = complete;
+  return m;
 }
 
 std::string scenarioText(const RunResult& r) {

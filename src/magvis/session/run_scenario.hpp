@@ -39,13 +39,21 @@ struct ScenarioRunOptions {
   vision::FixOptions vision;
   std::function<void(double)> progress;  ///< fraction of the flight done
   std::function<void(const std::string&)> warning;
+  /// Asked as the flight is flown (sim::simulate): true ends it there and the
+  /// run finishes with what was computed (RunResult::complete false; no more
+  /// Monte Carlo runs). Empty: never.
+  std::function<bool()> stop;
 };
 
-/// Flies and navigates the scenario once.
+/// Flies and navigates the scenario once. With o.out, the files of an
+/// earlier run in it (and in its mag_only/) are removed first
+/// (clearRunOutputs).
 Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& o);
 
 /// The scenario flown with `runs` seeds (s.seed, s.seed + 1, …), the first
-/// writing o.out; `each` is called after every run.
+/// writing o.out; `each` is called after every run. A run stopped by o.stop
+/// ends the series (MonteCarloResult::complete false); it is kept in the
+/// statistics only when it is the first.
 Result<MonteCarloResult> monteCarlo(const sim::Scenario& s, const ScenarioRunOptions& o, int runs,
                                     const std::function<void(const RunResult&)>& each = {});
 

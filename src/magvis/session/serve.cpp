@@ -58,6 +58,7 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
   std::unique_ptr<RunOutput> output;
   if (!a.output.empty()) {
     ::mkdir(a.output.c_str(), 0755);
+    if (auto r = clearRunOutputs(a.output); !r) return r.error();
     const auto every = static_cast<std::size_t>(std::max(1.0, std::round(0.1 / setup->options.imu_period_s)));
     auto o = RunOutput::create(a.output, 1, every);
     if (!o) return Error{o.error().message};

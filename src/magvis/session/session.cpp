@@ -377,6 +377,8 @@ Result<void> Session::fitCalibration() {
 Result<RunResult> Session::finish() {
   settle();
   if (vision_ && !vision_->frameError().empty()) return Error{vision_->frameError()};
+  if (vision_)
+    if (auto r = vision_->finishLog(); !r) return r.error();
   RunResult res;
   for (auto& l : lanes_) {
     l->engine->flush();

@@ -34,7 +34,8 @@ Result<SimulationSetup> setUpSimulation(const sim::Scenario& s, const std::strin
 }
 
 Result<SimulationReport> simulateToFiles(const SimulationSetup& setup, const SimulationFiles& files,
-                                         const std::function<void(double)>& progress) {
+                                         const std::function<void(double)>& progress, const std::function<bool()>& stop,
+                                         const std::function<std::string()>& interrupted) {
   const sim::Scenario& s = setup.scenario;
   const sim::SimulationWorld& world = *setup.world;
   auto writer = FlightFileWriter::create(files.flight, s, world, *setup.map);
@@ -47,13 +48,21 @@ Result<SimulationReport> simulateToFiles(const SimulationSetup& setup, const Sim
   }
   SinkPair sink(writer->get(), magnav.get());
   const auto t0 = std::chrono::steady_clock::now();
-  auto sum = sim::simulate(s, world, sink, progress);
+  auto sum = sim::simulate(s, world, sink, progress, stop);
   if (!sum) return Error{setup.name + ": " + sum.error().message};
-  if (auto w = (*writer)->finish(); !w) return w.error();
+  std::string why;
+  if (sum->stopped) {
+    why = interrupted ? interrupted() : std::string();
+    why = format("%s after %.3f s of flight", why.empty() ? "stopped" : ("stopped by " + why).c_str(), sum->duration_s);
+  }
+  if (auto w = (*writer)->finish(why); !w) return w.error();
   if (magnav)
-    if (auto w = magnav->finish(); !w) return w.error();
+    if (auto w = magnav->finish(!sum->stopped); !w) return w.error();
 
   SimulationReport r;
+  r.complete = !sum->stopped;
+  r.written.flight = (*writer)->written();
+  if (magnav) r.written.magnav = files.magnav + (sum->stopped ? PartialFile::kSuffix : "");
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.scenario_file = setup.name;
   r.scenario_name = s.name;
@@ -91,9 +100,10 @@ std::string text(const SimulationReport& r) {
     else
       t += format("item %zu       %s: %.1f .. %.1f s\n", i, type, first, last);
   }
-  const bool magnav = !r.files.magnav.empty();
-  return t +
-         format("wrote %s%s%s\n", r.files.flight.c_str(), magnav ? " and " : "", magnav ? r.files.magnav.c_str() : "");
+  const bool magnav = !r.written.magnav.empty();
+  return t + format("wrote %s%s%s%s\n", r.written.flight.c_str(), magnav ? " and " : "",
+                    magnav ? r.written.magnav.c_str() : "",
+                    r.complete ? "" : " (incomplete: stopped before the end of the flight)");
 }
 
 }  // namespace magvis::session

@@ -47,11 +47,23 @@ struct SimulationReport {
   bool dipole_fallback = false;
   std::vector<std::string> item_types;  ///< of the plan items, in order (item_spans_s's)
   SimulationFiles files;
+  /// false: stopped before the end of the flight (summary.stopped): `written`
+  /// holds `<file>.partial`, valid files of the flight so far with the root
+  /// attributes complete = 0 and interrupted (the flight file), and any
+  /// earlier file under the final name is left as it was.
+  bool complete = true;
+  SimulationFiles written;  ///< the files as written (the names in `files`, or their partial names)
 };
 
-/// Simulates the flight into the files; `progress` is called with the fraction done.
+/// Simulates the flight into the files (each under `<name>.partial` until it
+/// is complete, then renamed: core/partial_file.hpp); `progress` is called
+/// with the fraction done; `stop` (sim::simulate's) ends the flight early and
+/// leaves the files under their partial names, `interrupted` saying why in
+/// the flight file.
 Result<SimulationReport> simulateToFiles(const SimulationSetup& setup, const SimulationFiles& files,
-                                         const std::function<void(double)>& progress = {});
+                                         const std::function<void(double)>& progress = {},
+                                         const std::function<bool()>& stop = {},
+                                         const std::function<std::string()>& interrupted = {});
 /// The printout: the scenario, the flight, the sample counts, the plan items' spans, the files.
 std::string text(const SimulationReport& r);
 

@@ -112,6 +112,8 @@ class VisionAid {
   const VisionAidOptions& options() const { return o_; }
   /// The first frame source error (a frame that could not be read), if any.
   const std::string& frameError() const { return frame_error_; }
+  /// Closes vision.csv and renames it to its name (nothing without one).
+  Result<void> finishLog() { return log_.finish(); }
 
  private:
   VisionAid() = default;

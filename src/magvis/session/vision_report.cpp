@@ -26,17 +26,21 @@ double percentile(std::vector<double> v, double p) {
 }  // namespace
 
 Result<void> VisionLog::open(const std::string& path) {
-  out_.open(path);
-  if (!out_) return Error{path + ": cannot be written"};
+  if (auto r = out_.open(path); !r) return r;
   out_ << "t_s,outcome,accepted,lat_deg,lon_deg,agl_m,land_fraction,cloud_fraction,features,window_landmarks,matches,"
           "inliers,rms_px,tilt_deg,err_n_m,err_e_m,err_d_m,sigma_n_m,sigma_e_m,sigma_d_m,processing_ms\n";
-  out_.precision(10);
+  out_.stream().precision(10);
   return {};
+}
+
+Result<void> VisionLog::finish() {
+  if (!out_.isOpen()) return {};
+  return out_.commit();
 }
 
 void VisionLog::add(Time t, const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth,
                     const geo::Lla& prior) {
-  if (!out_.is_open()) return;
+  if (!out_.isOpen()) return;
   const double nan = std::nan("");
   Vec3 e(nan, nan, nan), sd(nan, nan, nan);
   if (r.accepted()) {

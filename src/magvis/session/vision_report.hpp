@@ -11,6 +11,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "magvis/core/partial_file.hpp"
 #include "magvis/core/result.hpp"
 #include "magvis/engine/navigator.hpp"
 #include "magvis/geo/wgs84.hpp"
@@ -37,12 +38,15 @@ struct FrameScene {
 /// truth (NaN when unknown or not accepted).
 class VisionLog {
  public:
+  /// Written under `<path>.partial` until finish() (core/partial_file.hpp).
   Result<void> open(const std::string& path);
   void add(Time t, const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth, const geo::Lla& prior);
-  bool isOpen() const { return out_.is_open(); }
+  bool isOpen() const { return out_.isOpen(); }
+  /// Closes the file and renames it to its path (nothing when none is open).
+  Result<void> finish();
 
  private:
-  std::ofstream out_;
+  PartialOfstream out_;
 };
 
 class VisionStats {

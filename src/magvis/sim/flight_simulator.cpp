@@ -289,12 +289,18 @@ const SimulationSummary& Simulation::summary() const { return impl_->sum; }
 double Simulation::elapsed_s() const { return impl_->synth.elapsed_s(); }
 
 Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, SimulationSink& sink,
-                                   const std::function<void(double)>& progress) {
+                                   const std::function<void(double)>& progress, const std::function<bool()>& stop) {
   auto sim = Simulation::create(s, w);
   if (!sim) return sim.error();
   const double est = s.duration_s > 0.0 ? s.duration_s : std::max(1.0, w.route.estimatedDuration_s());
   double next_progress = 0.0;
-  for (;;) {
+  for (std::uint64_t tick = 0;; ++tick) {
+    if (stop && tick % 256 == 0 && stop()) {
+      SimulationSummary sum = (*sim)->summary();
+      sum.duration_s = (*sim)->elapsed_s();
+      sum.stopped = true;
+      return sum;
+    }
     auto more = (*sim)->step(sink);
     if (!more) return more.error();
     if (!*more) break;

@@ -101,6 +101,7 @@ struct SimulationSummary {
   /// Time span [s] flown on each plan item (first and last IMU time on its
   /// legs); NaN for items not reached.
   std::vector<std::pair<double, double>> item_spans_s;
+  bool stopped = false;  ///< simulate() was stopped (its `stop`) before the flight's end; duration_s is what was flown
 };
 
 /// The simulation one IMU tick at a time (simulate() runs it to the end).
@@ -142,8 +143,10 @@ class SimulatedSource : public SampleSource {
 
 /// Runs the scenario. Fails (with time and position) if the flight leaves the
 /// anomaly map, or if a sensor rate does not divide the IMU rate. `progress` is called with the fraction done, about
-/// 100 times.
+/// 100 times. `stop` is asked every 256 IMU ticks: true ends the flight there (summary.stopped; every tick begun is
+/// emitted whole).
 Result<SimulationSummary> simulate(const Scenario& s, const SimulationWorld& w, SimulationSink& sink,
-                                   const std::function<void(double)>& progress = {});
+                                   const std::function<void(double)>& progress = {},
+                                   const std::function<bool()>& stop = {});
 
 }  // namespace magvis::sim
