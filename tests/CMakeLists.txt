@@ -8,6 +8,7 @@ target_include_directories(magvis_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_
 
 magvis_test(core_time_test SOURCES core/time_test.cpp DEPS magvis::core)
 magvis_test(core_result_test SOURCES core/result_test.cpp DEPS magvis::core)
+magvis_test(core_partial_file_test SOURCES core/partial_file_test.cpp DEPS magvis::core)
 magvis_test(sample_sample_test SOURCES sample/sample_test.cpp DEPS magvis::sample)
 magvis_test(core_ring_buffer_test SOURCES core/ring_buffer_test.cpp DEPS magvis::core)
 magvis_test(geo_wgs84_test SOURCES geo/wgs84_test.cpp DEPS magvis::geo)
@@ -438,3 +439,11 @@ set_tests_properties(net.fuzz_datagram PROPERTIES LABELS slow TIMEOUT 1800)
 if(MAGVIS_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# `magvis run`, `demo`, `simulate`, `convert` stopped by SIGINT/SIGTERM: exit
+# status 3, whole files marked incomplete, no stale summary.json.
+magvis_test(app_interrupt_test SOURCES app/interrupt_test.cpp DEPS magvis::io magvis_test_support
+  LABELS integration)
+add_dependencies(app_interrupt_test magvis)
+target_compile_definitions(app_interrupt_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
