@@ -228,6 +228,15 @@ hostile_run(app_run_refuses_an_initial_latitude_of_114_deg lat114_truth
 hostile_run(app_run_refuses_a_zero_initial_quaternion zero_quat_truth
   "zero_quat_truth.h5: dataset '/truth' row 0 \\(the initial state\\): the attitude quaternion \\(qw qx qy qz\\) = \\(0 0 0 0\\) has norm 0[^\n]*unit.*exit 2")
 
+# A western flight (-95.45 deg) on its map given in 0..360 deg longitudes: the
+# queries are taken into the map's convention, so the run's magnetometer
+# innovations are those of the same flight on its -180..180 map, to the
+# printed digit (each sample was off the map before).
+add_test(NAME app_run_navigates_a_western_flight_on_a_0_360_map
+  COMMAND sh -c "D=${HOSTILE_DIR}/lon360; rm -rf $D; mkdir -p $D; ${HOSTILE_FIXTURE} clean $D/a.h5 >/dev/null && ${HOSTILE_FIXTURE} map_0_360 $D/b.h5 || exit 1; $<TARGET_FILE:magvis> run $D/a.h5 -o $D/a >/dev/null 2>&1 && $<TARGET_FILE:magvis> run $D/b.h5 -o $D/b 2>&1; echo exit $?; cmp $D/a/innovations.csv $D/b/innovations.csv && echo same innovations; wc -l < $D/b/innovations.csv")
+set_tests_properties(app_run_navigates_a_western_flight_on_a_0_360_map PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "map longitudes 264\\.[0-9]+ \\.\\. 264\\.[0-9]+ deg.*scalar_mag +fused 0, chi2_gate 201\n.*exit 0\nsame innovations\n202\n")
+
 # MagNav.jl flat flights (CSV, 201 rows at 10 Hz) edited with sed and awk.
 set(HOSTILE_FLAT ${HOSTILE_DIR}/flat.csv)
 add_test(NAME app_hostile_flat_fixture
@@ -262,6 +271,13 @@ add_test(NAME app_run_refuses_an_option_time_of_1e30_s
 set_tests_properties(app_run_refuses_an_option_time_of_1e30_s PROPERTIES LABELS integration FIXTURES_REQUIRED hostile_flat
   PASS_REGULAR_EXPRESSION "--fixes-until 1e\\+30: expected a time in seconds within ±1e9 s
 exit 2")
+# --map FLIGHT.h5 (a magvis-flight file) is its own map for every command:
+# run of a magvis-flight file (it was refused: "dataset 'xx' not found"),
+# run of a flat file (above), serve and map info.
+add_test(NAME app_map_option_takes_a_flight_file_everywhere
+  COMMAND sh -c "F=${HOSTILE_DIR}/flat_map.h5; $<TARGET_FILE:magvis> run $F --map $F -o ${HOSTILE_DIR}/flight_as_map_out 2>&1; echo run exit $?; $<TARGET_FILE:magvis> map info $F; echo info exit $?")
+set_tests_properties(app_map_option_takes_a_flight_file_everywhere PROPERTIES LABELS integration FIXTURES_REQUIRED hostile_flat
+  PASS_REGULAR_EXPRESSION "imu +fused 8000\n.*run exit 0\n.*format +magvis-flight file \\(its own map, /map\\).*info exit 0")
 hostile_flat(app_run_flat_names_the_missing_tt "cut -d, -f2- ${HOSTILE_FLAT} > $F"
   "app_run_flat_names_the_missing_tt.csv: not a flight `magvis run` reads: not a magvis-flight file \\(not HDF5\\), and not a MagNav.jl/SGL flat flight: no column 'tt' \\(time \\[s\\]\\).*exit 2")
 hostile_flat(app_run_flat_reads_a_csv_with_a_utf8_bom "(printf '\\357\\273\\277'; cat ${HOSTILE_FLAT}) > $F"

@@ -107,7 +107,9 @@ void addRun(CLI::App& app) {
   cmd->add_option("--config", a->flight.config,
                   "Filter configuration (YAML, `filter:` section: initial sigmas, bias models, noise, gate,\n"
                   "covariance propagation, IMU grade; docs/file-formats.md)");
-  cmd->add_option("--map", a->flight.map, "Anomaly map (.h5 or CSV folder); default: the one in the flight file");
+  cmd->add_option(
+      "--map", a->flight.map,
+      "Anomaly map (a map file or folder, or a magvis-flight file: its /map); default: the one in the flight file");
   auto* tl = cmd->add_option("--tl", a->flight.tl, "Tolles-Lawson coefficient file (from `magvis calibrate`)");
   cmd->add_option("--calibrate", a->calibrate, "Fit Tolles-Lawson coefficients on this segment t0:t1 [s] first")
       ->excludes(tl);

@@ -166,7 +166,9 @@ void addServe(CLI::App& app) {
   cmd->add_option("--model-dir", a->live.field.dir, "Without --flight: folder of the WMM files (GeographicLib format)");
   cmd->add_flag("--allow-dipole", a->live.field.allow_dipole,
                 "Without --flight: the built-in dipole if the WMM files are absent (simulation only)");
-  cmd->add_option("--map", a->map, "Anomaly map (.h5 or CSV folder); default: the one in the flight file");
+  cmd->add_option(
+      "--map", a->map,
+      "Anomaly map (a map file or folder, or a magvis-flight file: its /map); default: the one in the flight file");
   cmd->add_option("--tl", a->tl, "Tolles-Lawson coefficient file (from `magvis calibrate`)");
   cmd->add_option("--config", a->config, "Filter configuration (YAML, docs/file-formats.md)");
   cmd->add_option("-o,--output", a->serve.output,

@@ -8,9 +8,13 @@
 #include <unistd.h>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/io/flight_reader.hpp"
 #include "magvis/io/h5.hpp"
 
+#include <hdf5.h>
 #include <matio.h>
+
+#include <cstring>
 
 namespace magvis::io {
 
@@ -211,6 +215,215 @@ TEST_F(MapFileTest, MatRoundTripMagnavStructAndErrors) {
   EXPECT_NE(bad.error().message.find(p + ": variable 'map' is 3 x 2, 'yy' has 2 and 'xx' 3 values (ny x nx)"),
             std::string::npos)
       << bad.error().message;
+}
+
+}  // namespace magvis::io
+
+namespace magvis::io {
+
+namespace {
+
+// An HDF5 map whose `map` (and optionally `mask`) are declared ny × nx and
+// chunked, with nothing written: a file of a few kB that says 1e10 cells.
+void writeDeclaredH5(const std::string& path, const std::string& group, hsize_t ny, hsize_t nx) {
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  if (!group.empty()) H5Gclose(H5Gcreate2(f, group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  const std::string pre = group.empty() ? "" : group + "/";
+  const hsize_t dims[2] = {ny, nx}, chunk[2] = {64, 64};
+  const hid_t space = H5Screate_simple(2, dims, nullptr);
+  const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(dcpl, 2, chunk);
+  H5Dclose(H5Dcreate2(f, (pre + "map").c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT));
+  H5Pclose(dcpl);
+  H5Sclose(space);
+  const auto axis = [&](const char* name, hsize_t n, double step) {
+    std::vector<double> v(n);
+    for (hsize_t k = 0; k < n; ++k) v[k] = 10.0 + step * static_cast<double>(k);
+    const hid_t s1 = H5Screate_simple(1, &n, nullptr);
+    const hid_t d = H5Dcreate2(f, (pre + name).c_str(), H5T_IEEE_F64LE, s1, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    H5Dclose(d);
+    H5Sclose(s1);
+  };
+  axis("xx", nx, 1e-4);
+  axis("yy", ny, 1e-4);
+  const double alt = 300.0;
+  const hid_t s0 = H5Screate(H5S_SCALAR);
+  const hid_t d = H5Dcreate2(f, (pre + "alt").c_str(), H5T_IEEE_F64LE, s0, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &alt);
+  H5Dclose(d);
+  H5Sclose(s0);
+  H5Fclose(f);
+}
+
+}  // namespace
+
+// GIVEN map files that declare 100000 x 100000 cells (1e10: 80 GB of values)
+// in every layout (MagNav.jl HDF5, a magvis-flight file's /map, a CSV folder,
+// MATLAB v5, a GDAL raster) WHEN read (as `magvis map info` does) THEN each is
+// refused from its header with the declared size and the bound, before it
+// is allocated (bad_alloc before).
+TEST_F(MapFileTest, MapsDeclaringMoreThanTheBoundAreRefusedBeforeAllocating) {
+  const std::string bound = "= 1e+10 cells (80 GB of values); at most 1e+08 cells (0.8 GB) are read";
+  const std::string h5 = (dir_ / "huge.h5").string();
+  writeDeclaredH5(h5, "", 100000, 100000);
+  auto r = readMap(h5);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(h5 + ": dataset 'map': the map declares ny x nx = 100000 x 100000 " + bound),
+            std::string::npos)
+      << r.error().message;
+  EXPECT_FALSE(mapFileInfo(h5) && readMap(h5));
+
+  const std::string flight = (dir_ / "huge_flight.h5").string();
+  writeDeclaredH5(flight, "map", 100000, 100000);
+  auto fm = readFlightMap(flight);
+  ASSERT_FALSE(fm);
+  EXPECT_NE(
+      fm.error().message.find(flight + ": dataset '/map/map': the map declares ny x nx = 100000 x 100000 " + bound),
+      std::string::npos)
+      << fm.error().message;
+
+  const fs::path csv = dir_ / "huge_csv";
+  fs::create_directories(csv);
+  {
+    std::ofstream xx(csv / "xx.csv"), yy(csv / "yy.csv");
+    for (int k = 0; k < 100000; ++k) xx << 10.0 + 1e-4 * k << "\n", yy << 10.0 + 1e-4 * k << "\n";
+    std::ofstream(csv / "alt.csv") << "300\n";
+    std::ofstream(csv / "map.csv") << "1,2\n";
+  }
+  r = readMap(csv.string());
+  ASSERT_FALSE(r);
+  EXPECT_NE(
+      r.error().message.find(csv.string() + ": yy.csv and xx.csv: the map declares ny x nx = 100000 x 100000 " + bound),
+      std::string::npos)
+      << r.error().message;
+
+  // MATLAB v5: a 3 x 2 map whose dimensions in the file say 100000 x 100000.
+  const std::string mat = (dir_ / "huge.mat").string();
+  {
+    mat_t* m = Mat_CreateVer(mat.c_str(), nullptr, MAT_FT_MAT5);
+    double map[6] = {0}, xx[2] = {0.0, 1.0}, yy[3] = {0.0, 1.0, 2.0}, alt = 0.0;
+    std::size_t dm[2] = {3, 2}, dx[2] = {2, 1}, dy[2] = {3, 1}, d1[2] = {1, 1};
+    for (auto [name, dims, data] : {std::tuple{"map", dm, map}, std::tuple{"xx", dx, xx}, std::tuple{"yy", dy, yy},
+                                    std::tuple{"alt", d1, &alt}}) {
+      matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data, 0);
+      Mat_VarWrite(m, v, MAT_COMPRESSION_NONE);
+      Mat_VarFree(v);
+    }
+    Mat_Close(m);
+    std::fstream io(mat, std::ios::in | std::ios::out | std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(io)), std::istreambuf_iterator<char>());
+    // The dimensions subelement of the first variable: tag (miINT32 = 5, 8 bytes), 3, 2.
+    const std::int32_t pattern[4] = {5, 8, 3, 2}, huge[4] = {5, 8, 100000, 100000};
+    const auto at = bytes.find(std::string(reinterpret_cast<const char*>(pattern), sizeof pattern));
+    ASSERT_NE(at, std::string::npos);
+    io.seekp(static_cast<std::streamoff>(at));
+    io.write(reinterpret_cast<const char*>(huge), sizeof huge);
+  }
+  r = readMap(mat);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(mat + ": variable 'map': the map declares ny x nx = 100000 x 100000 " + bound),
+            std::string::npos)
+      << r.error().message;
+
+  // GDAL: a VRT (a text header) of 100000 x 100000 pixels.
+  const std::string vrt = (dir_ / "huge.vrt").string();
+  std::ofstream(vrt) << "<VRTDataset rasterXSize=\"100000\" rasterYSize=\"100000\">\n"
+                        "  <SRS>EPSG:4326</SRS>\n"
+                        "  <GeoTransform>-95, 1e-5, 0, 40, 0, -1e-5</GeoTransform>\n"
+                        "  <VRTRasterBand dataType=\"Float64\" band=\"1\"/>\n"
+                        "</VRTDataset>\n";
+  r = readMap(vrt, {"", 300.0});
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(vrt + ": the raster: the map declares ny x nx = 100000 x 100000 " + bound),
+            std::string::npos)
+      << r.error().message;
+}
+
+// GIVEN a map whose latitudes run 85..100 deg, and a magvis-flight file whose
+// /map does (the flight's own map skipped every axis check before), or whose
+// /map axis is not uniform THEN both are refused naming the file and axis.
+TEST_F(MapFileTest, LatitudesOffTheGlobeAreRefusedInMapsAndFlightMaps) {
+  const auto write = [&](const std::string& path, const std::string& pre, std::vector<double> yy) {
+    auto f = H5File::open(path, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->write(pre + "map", H5Array{{yy.size(), 2}, std::vector<double>(2 * yy.size(), 1.0)}));
+    ASSERT_TRUE(f->write(pre + "xx", H5Array{{2}, {10.0, 11.0}}));
+    ASSERT_TRUE(f->write(pre + "yy", H5Array{{yy.size()}, yy}));
+    ASSERT_TRUE(f->write(pre + "alt", H5Array{{}, {300.0}}));
+  };
+  const std::string p = (dir_ / "polar.h5").string(), fl = (dir_ / "polar_flight.h5").string();
+  write(p, "", {85.0, 90.0, 95.0, 100.0});
+  auto r = readMap(p);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(p + ": field 'yy' (latitude) runs from 85 to 100 deg: latitudes are within"),
+            std::string::npos)
+      << r.error().message;
+  write(fl, "/map/", {85.0, 90.0, 95.0, 100.0});
+  r = readFlightMap(fl);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(fl + " /map: field 'yy' (latitude) runs from 85 to 100 deg"), std::string::npos)
+      << r.error().message;
+  write(fl, "/map/", {40.0, 40.1, 40.3, 40.4});
+  r = readFlightMap(fl);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(fl + " /map: 'yy' is not uniform: value 1 is 40.1"), std::string::npos)
+      << r.error().message;
+  write(fl, "/map/", {40.0, std::nan(""), 40.2, 40.3});
+  r = readFlightMap(fl);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(fl + " /map: 'yy': value 1 is nan, not a finite angle"), std::string::npos)
+      << r.error().message;
+  write(fl, "/map/", {40.0, 40.1, 40.2, 40.3});
+  EXPECT_TRUE(readFlightMap(fl)) << readFlightMap(fl).error().message;
+}
+
+// GIVEN a mask stored as 16-bit integers with a cell of 256 (which the
+// flight map's reader truncated to 0), or 2 in a CSV mask THEN the map is
+// refused naming the file, the dataset, the cell and the value.
+TEST_F(MapFileTest, MaskValuesOtherThan0And1AreRefusedNotTruncated) {
+  const auto write = [&](const std::string& path, const std::string& pre) {
+    {
+      auto f = H5File::open(path, H5File::Mode::kTruncate);
+      ASSERT_TRUE(f);
+      ASSERT_TRUE(f->write(pre + "map", H5Array{{2, 3}, {1, 2, 3, 4, 5, 6}}));
+      ASSERT_TRUE(f->write(pre + "xx", H5Array{{3}, {10.0, 10.1, 10.2}}));
+      ASSERT_TRUE(f->write(pre + "yy", H5Array{{2}, {40.0, 40.1}}));
+      ASSERT_TRUE(f->write(pre + "alt", H5Array{{}, {300.0}}));
+    }
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    const hsize_t dims[2] = {2, 3};
+    const std::uint16_t mask[6] = {1, 1, 1, 1, 256, 1};
+    const hid_t space = H5Screate_simple(2, dims, nullptr);
+    const hid_t d = H5Dcreate2(f, (pre + "mask").c_str(), H5T_STD_U16LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Dwrite(d, H5T_NATIVE_UINT16, H5S_ALL, H5S_ALL, H5P_DEFAULT, mask);
+    H5Dclose(d);
+    H5Sclose(space);
+    H5Fclose(f);
+  };
+  const std::string p = (dir_ / "mask256.h5").string(), fl = (dir_ / "mask256_flight.h5").string();
+  write(p, "");
+  auto r = readMap(p);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(p + ": dataset 'mask': the value at row 1, column 1 is 256; a mask holds 0 "
+                                       "(masked) or 1 (valid)"),
+            std::string::npos)
+      << r.error().message;
+  write(fl, "/map/");
+  r = readFlightMap(fl);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(fl + " /map: 'mask': the value at row 1, column 1 is 256"), std::string::npos)
+      << r.error().message;
+
+  const mag::Map m = sample(4, 6, true);
+  const std::string folder = (dir_ / "mask2").string();
+  ASSERT_TRUE(writeMapCsv(folder, m).ok());
+  std::ofstream(dir_ / "mask2" / "mask.csv") << "1,1,1,1,1,1\n1,2,1,1,1,1\n1,1,1,1,1,1\n1,1,1,1,1,1\n";
+  r = readMap(folder);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("mask.csv: the value at row 1, column 1 is 2;"), std::string::npos)
+      << r.error().message;
 }
 
 }  // namespace magvis::io

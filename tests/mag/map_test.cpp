@@ -208,6 +208,81 @@ TEST(Map, CreateRejectsBadGridsNamingTheField) {
   EXPECT_FALSE(Map::create(bad));
 }
 
+// GIVEN grids whose axes leave the globe (latitudes 85..100 deg, -95 below
+// -90), longitudes beyond 360 deg or spanning more than a turn, or a declared
+// size beyond kMaxMapCells THEN Map::create refuses each, naming the source,
+// the field and the range.
+TEST(Map, CreateRejectsAxesOffTheGlobeAndHugeGrids) {
+  MapGrid g = gridOf(4, 5, [](double, double) { return 1.0; });
+  MapGrid bad = g;
+  bad.lat0_rad = 85.0 * c::kDegToRad;
+  bad.dlat_rad = 5.0 * c::kDegToRad;  // 85, 90, 95, 100
+  auto r = Map::create(bad, "survey.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("survey.h5: field 'yy' (latitude) runs from 85 to 100 deg: latitudes are within "
+                                   "[-90, 90] deg"),
+            std::string::npos)
+      << r.error().message;
+  bad = g;
+  bad.lat0_rad = -95.0 * c::kDegToRad;
+  EXPECT_FALSE(Map::create(bad));
+  bad = g;
+  bad.lon0_rad = 359.0 * c::kDegToRad;
+  bad.dlon_rad = 1.0 * c::kDegToRad;  // 359 .. 363
+  r = Map::create(bad, "survey.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("survey.h5: field 'xx' (longitude) runs from 359 to 363 deg"), std::string::npos)
+      << r.error().message;
+  bad = g;
+  bad.lon0_rad = -180.0 * c::kDegToRad;
+  bad.dlon_rad = 100.0 * c::kDegToRad;  // -180 .. 220: 400 deg
+  r = Map::create(bad, "survey.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("spans 400 deg, more than 360 deg"), std::string::npos) << r.error().message;
+  bad = g;
+  bad.lon0_rad = std::nan("");
+  EXPECT_FALSE(Map::create(bad));
+  // The size is refused from the header, before the values are looked at.
+  bad = g;
+  bad.ny = 100000;
+  bad.nx = 100000;
+  bad.dlat_rad = bad.dlon_rad = 1e-7;
+  r = Map::create(bad, "big.h5");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("big.h5: the map declares ny x nx = 100000 x 100000 = 1e+10 cells (80 GB of "
+                                   "values); at most 1e+08 cells (0.8 GB) are read"),
+            std::string::npos)
+      << r.error().message;
+}
+
+// GIVEN the same field on a map in 0..360 deg longitudes and in -180..180
+// WHEN a western-hemisphere point (-93.5 deg) is queried on both, with either
+// longitude convention THEN every query is on the map and all agree; a
+// point east of the map stays off it.
+TEST(Map, QueriesAreNormalisedIntoTheMapsLongitudeConvention) {
+  const auto f = [](double i, double j) { return 3.0 * i - 2.0 * j + 0.5 * i * j; };
+  MapGrid west = gridOf(20, 30, f);
+  west.lon0_rad = -94.0 * c::kDegToRad;
+  MapGrid east = west;
+  east.lon0_rad = (360.0 - 94.0) * c::kDegToRad;
+  auto mw = Map::create(west), me = Map::create(east);
+  ASSERT_TRUE(mw && me);
+  const double lat = west.lat0_rad + 7.3 * west.dlat_rad;
+  const double lon_w = west.lon0_rad + 11.6 * west.dlon_rad, lon_e = lon_w + 2.0 * c::kPi;
+  for (const Interpolation m : {Interpolation::kBilinear, Interpolation::kBicubic}) {
+    const MapSample ref = mw->at(lat, lon_w, m);
+    ASSERT_TRUE(ref.valid);
+    for (const auto& [map, lon] : {std::pair{&*me, lon_w}, std::pair{&*me, lon_e}, std::pair{&*mw, lon_e}}) {
+      const MapSample s = map->at(lat, lon, m);
+      ASSERT_TRUE(s.valid);
+      EXPECT_NEAR(s.value_nT, ref.value_nT, 1e-9);
+      EXPECT_NEAR(s.dE_nT_per_m, ref.dE_nT_per_m, 1e-12);
+    }
+  }
+  EXPECT_FALSE(me->at(lat, lon_w + 40.0 * west.dlon_rad).valid);
+  EXPECT_FALSE(me->at(lat, std::nan("")).valid);
+}
+
 // MagNav.jl grid test vectors: bilinear value and gradient at traj sample 1,
 // predicted measurement h = map(p + δp) + S and its Jacobian, ~1e-9 rel.
 TEST(MapConformance, MagnavBilinearGrid) {

@@ -13,6 +13,11 @@
 //   nan_first_truth  the first truth row's position, velocity and attitude NaN
 //   lat114_truth     the first truth row's latitude 114 deg
 //   zero_quat_truth  the first truth row's attitude quaternion (0, 0, 0, 0)
+//   map_hole         the flight's own map (/map) with a hole: the cells within
+//                    500 m of the start masked and NaN (the simulated field
+//                    itself is whole), so the first seconds fly over no map
+//   map_0_360        the flight's own map given in 0..360 deg longitudes (the
+//                    same grid, its longitudes + 360 deg): a western flight
 #include <cstdio>
 #include <limits>
 #include <memory>
@@ -21,6 +26,7 @@
 
 #include "magvis/config/scenario_file.hpp"
 #include "magvis/core/constants.hpp"
+#include "magvis/geo/wgs84.hpp"
 #include "magvis/session/flight_writers.hpp"
 #include "magvis/session/simulate_tools.hpp"
 
@@ -100,8 +106,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string mode = argv[2], out = argv[3];
-  static const char* kModes[] = {"clean",   "dup_first_imu",   "dup_all_imu",  "reversed_imu",   "ns_first_step",
-                                 "nan_imu", "nan_first_truth", "lat114_truth", "zero_quat_truth"};
+  static const char* kModes[] = {"clean",           "dup_first_imu", "dup_all_imu",     "reversed_imu",
+                                 "ns_first_step",   "nan_imu",       "nan_first_truth", "lat114_truth",
+                                 "zero_quat_truth", "map_hole",      "map_0_360"};
   bool known = false;
   for (const char* m : kModes) known = known || mode == m;
   if (!known) return fail("unknown mode '" + mode + "'");
@@ -112,7 +119,37 @@ int main(int argc, char** argv) {
   s.camera.enabled = false;
   auto setup = session::setUpSimulation(s, argv[1]);
   if (!setup) return fail(setup.error().message);
-  auto writer = session::FlightFileWriter::create(out, s, *setup->world, *setup->map);
+  mag::Map nav_map = *setup->map;
+  if (mode == "map_hole") {
+    mag::MapGrid g = nav_map.grid();
+    const double lat = s.trajectory.start_lat_deg * constants::kDegToRad;
+    const double lon = s.trajectory.start_lon_deg * constants::kDegToRad;
+    const double rn = geo::metresPerRadianLat(lat, g.alt_m), re = geo::metresPerRadianLon(lat, g.alt_m);
+    g.mask.assign(g.values_nT.size(), 1);
+    std::size_t holes = 0;
+    for (int i = 0; i < g.ny; ++i)
+      for (int j = 0; j < g.nx; ++j) {
+        const double n = (g.lat0_rad + i * g.dlat_rad - lat) * rn, e = (g.lon0_rad + j * g.dlon_rad - lon) * re;
+        if (n * n + e * e > 500.0 * 500.0) continue;
+        const auto k = static_cast<std::size_t>(i * g.nx + j);
+        g.mask[k] = 0;
+        g.values_nT[k] = std::numeric_limits<double>::quiet_NaN();
+        ++holes;
+      }
+    auto m = mag::Map::create(std::move(g), "map_hole");
+    if (!m) return fail(m.error().message);
+    nav_map = std::move(*m);
+    std::printf("map hole: %zu cells\n", holes);
+  } else if (mode == "map_0_360") {
+    mag::MapGrid g = nav_map.grid();
+    g.lon0_rad += 2.0 * constants::kPi;
+    auto m = mag::Map::create(std::move(g), "map_0_360");
+    if (!m) return fail(m.error().message);
+    nav_map = std::move(*m);
+    std::printf("map longitudes %.6f .. %.6f deg\n", nav_map.grid().lon0_rad * constants::kRadToDeg,
+                nav_map.lonMax() * constants::kRadToDeg);
+  }
+  auto writer = session::FlightFileWriter::create(out, s, *setup->world, nav_map);
   if (!writer) return fail(writer.error().message);
   Tamper sink(**writer, mode);
   if (auto r = sim::simulate(s, *setup->world, sink); !r) return fail(r.error().message);

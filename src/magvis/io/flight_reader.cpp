@@ -9,6 +9,7 @@
 #include "magvis/core/constants.hpp"
 #include "magvis/io/flight_file.hpp"
 #include "magvis/io/h5.hpp"
+#include "magvis/io/map_file.hpp"
 
 namespace magvis::io {
 
@@ -110,30 +111,46 @@ Result<TruthSample> truthRow(const double* r, std::size_t cols, const Stream& st
   return x;
 }
 
-Result<mag::Map> flightMap(const H5File& file, const std::string& path) {
-  const H5File* f = &file;
-  auto m = f->read("/map/map");
-  auto xx = f->read("/map/xx");
-  auto yy = f->read("/map/yy");
-  auto alt = f->readScalar("/map/alt");
-  if (!m || !xx || !yy || !alt) return Error{path + ": /map is incomplete (map, xx, yy, alt)"};
-  mag::MapGrid g;
-  g.ny = static_cast<int>(yy->size());
-  g.nx = static_cast<int>(xx->size());
-  if (g.ny < 2 || g.nx < 2 || m->size() != static_cast<std::size_t>(g.ny) * static_cast<std::size_t>(g.nx))
-    return Error{path + ": /map/map does not match /map/xx and /map/yy"};
-  g.lat0_rad = yy->data[0] * constants::kDegToRad;
-  g.lon0_rad = xx->data[0] * constants::kDegToRad;
-  g.dlat_rad = (yy->data[1] - yy->data[0]) * constants::kDegToRad;
-  g.dlon_rad = (xx->data[1] - xx->data[0]) * constants::kDegToRad;
-  g.alt_m = *alt;
-  g.values_nT = m->data;
-  if (f->has("/map/mask")) {
-    auto mask = f->read("/map/mask");
-    if (!mask) return mask.error();
-    g.mask.assign(mask->data.begin(), mask->data.end());
+// The file's own map goes through the checks of every map reader
+// (io::mapFromAxes: the declared size before anything is read, finite,
+// ascending, uniform axes on the globe, a mask of 0 and 1, no NaN in valid cells).
+Result<mag::Map> flightMap(const H5File& f, const std::string& path) {
+  const std::string where = path + " /map";
+  for (const char* name : {"/map/map", "/map/xx", "/map/yy", "/map/alt"})
+    if (!f.has(name)) return Error{path + ": /map is incomplete (map, xx, yy, alt): no " + name};
+  auto dims = boundedShape(f, "/map/map", 2);
+  if (!dims) return dims.error();
+  for (const char* name : {"/map/xx", "/map/yy", "/map/mask", "/map/std"})
+    if (f.has(name))
+      if (auto s = boundedShape(f, name); !s) return s.error();
+  auto xx = f.read("/map/xx");
+  auto yy = f.read("/map/yy");
+  auto alt = f.readScalar("/map/alt");
+  if (!xx) return xx.error();
+  if (!yy) return yy.error();
+  if (!alt) return alt.error();
+  if ((*dims)[0] != yy->size() || (*dims)[1] != xx->size())
+    return Error{path + ": dataset '/map/map' has dims (" + std::to_string((*dims)[0]) + ", " +
+                 std::to_string((*dims)[1]) + ") but '/map/yy' has " + std::to_string(yy->size()) + " and '/map/xx' " +
+                 std::to_string(xx->size()) + " values (ny x nx)"};
+  auto m = f.read("/map/map");
+  if (!m) return m.error();
+  MapAxes a;
+  a.xx_deg = std::move(xx->data);
+  a.yy_deg = std::move(yy->data);
+  a.alt_m = *alt;
+  a.values_nT = std::move(m->data);
+  for (const auto& [name, out] : {std::pair<const char*, std::vector<double>*>{"/map/mask", &a.mask},
+                                  std::pair<const char*, std::vector<double>*>{"/map/std", &a.sigma_nT}}) {
+    if (!f.has(name)) continue;
+    auto v = f.read(name);
+    if (!v) return v.error();
+    if (v->dims != *dims)
+      return Error{path + ": dataset '" + name + "' is not of the shape of '/map/map' (" + std::to_string((*dims)[0]) +
+                   " x " + std::to_string((*dims)[1]) + ")"};
+    *out = std::move(v->data);
   }
-  return mag::Map::create(std::move(g), path + " /map");
+  return mapFromAxes(std::move(a), where);
 }
 
 }  // namespace

@@ -8,6 +8,8 @@
 
 #include "magvis/core/constants.hpp"
 #include "magvis/core/huge_pages.hpp"
+#include "magvis/io/flight_file.hpp"
+#include "magvis/io/flight_reader.hpp"
 #include "magvis/io/h5.hpp"
 
 #include <cctype>
@@ -22,6 +24,9 @@ namespace {
 Result<void> axisFromDegrees(const std::vector<double>& deg, const std::string& where, double* origin_rad,
                              double* step_rad) {
   if (deg.size() < 2) return Error{where + " has " + std::to_string(deg.size()) + " values, needs at least 2"};
+  for (std::size_t k = 0; k < deg.size(); ++k)
+    if (!std::isfinite(deg[k]))
+      return Error{where + ": value " + std::to_string(k) + " is " + std::to_string(deg[k]) + ", not a finite angle"};
   const double step = (deg.back() - deg.front()) / static_cast<double>(deg.size() - 1);
   if (!(step > 0.0))
     return Error{where + " is not ascending (first " + std::to_string(deg.front()) + ", last " +
@@ -93,11 +98,20 @@ Result<mag::MapGrid> readMapH5Into(const std::string& path, const MapValuesInto&
       }
     }
   }
+  // Every declared size is checked before anything of that size is read.
+  auto map_dims = boundedShape(*f, prefix + "map", 2);
+  if (!map_dims) return map_dims.error();
+  for (const char* axis : {"xx", "yy"})
+    if (auto s = boundedShape(*f, prefix + axis); !s) return s.error();
+  for (const char* grid : {"mask", "std"})
+    if (f->has(prefix + grid))
+      if (auto s = boundedShape(*f, prefix + grid); !s) return s.error();
   auto xx = f->read(prefix + "xx"), yy = f->read(prefix + "yy");
   if (!xx) return xx.error();
   if (!yy) return yy.error();
-  auto map_dims = f->shape(prefix + "map");
-  if (!map_dims) return map_dims.error();
+  if (auto r = mag::checkMapSize(yy->size(), xx->size(), path + ": datasets '" + prefix + "yy' and '" + prefix + "xx'");
+      !r)
+    return r.error();
   mag::MapGrid g;
   if (auto r = axisFromDegrees(xx->data, path + ": dataset '" + prefix + "xx'", &g.lon0_rad, &g.dlon_rad); !r)
     return r.error();
@@ -122,8 +136,9 @@ Result<mag::MapGrid> readMapH5Into(const std::string& path, const MapValuesInto&
     if (!mask) return mask.error();
     auto m = orientGrid(*f, prefix + "mask", std::move(*mask), yy->size(), xx->size(), julia_square);
     if (!m) return m.error();
-    g.mask.reserve(m->size());
-    for (double v : *m) g.mask.push_back(v != 0.0 ? 1 : 0);
+    auto bits = maskFromValues(*m, xx->size(), path + ": dataset '" + prefix + "mask'");
+    if (!bits) return bits.error();
+    g.mask = std::move(*bits);
   }
   if (f->has(prefix + "std")) {
     auto sd = f->read(prefix + "std");
@@ -137,6 +152,7 @@ Result<mag::MapGrid> readMapH5Into(const std::string& path, const MapValuesInto&
     if (info) g.info = *info;
   }
 
+  if (auto r = mag::checkMapHeader(g, path); !r) return r.error();
   auto out = into(g);
   if (!out) return out.error();
   const std::size_t n = xx->size() * yy->size();
@@ -193,12 +209,14 @@ Result<void> writeMapH5(const std::string& path, const mag::MapGrid& g, const do
 
 namespace {
 
-Result<std::vector<std::vector<double>>> readCsv(const std::string& path) {
+// At most max_values numbers (more: an error before they are held).
+Result<std::vector<std::vector<double>>> readCsv(const std::string& path, std::size_t max_values = mag::kMaxMapCells) {
   std::ifstream in(path);
   if (!in) return Error{path + ": cannot open"};
   std::vector<std::vector<double>> rows;
   std::string line;
   int lineno = 0;
+  std::size_t values = 0;
   while (std::getline(in, line)) {
     ++lineno;
     if (lineno == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // a UTF-8 byte order mark
@@ -218,6 +236,10 @@ Result<std::vector<std::vector<double>>> readCsv(const std::string& path) {
                      "' is not a number"};
       }
       row.push_back(v);
+      if (++values > max_values)
+        return Error{path + ": line " + std::to_string(lineno) + ": more than " + std::to_string(max_values) +
+                     " values, more than the map's axes declare (at most " + std::to_string(mag::kMaxMapCells) +
+                     " cells are read)"};
     }
     rows.push_back(std::move(row));
   }
@@ -250,10 +272,13 @@ Result<mag::Map> readMapCsv(const std::string& folder) {
   auto xx = readCsvVector((d / "xx.csv").string());
   auto yy = readCsvVector((d / "yy.csv").string());
   auto alt = readCsvVector((d / "alt.csv").string());
-  auto map = readCsv((d / "map.csv").string());
   if (!xx) return xx.error();
   if (!yy) return yy.error();
   if (!alt) return alt.error();
+  if (auto r = mag::checkMapSize(yy->size(), xx->size(), folder + ": yy.csv and xx.csv"); !r) return r.error();
+  // The grids hold no more than the axes declare (+1 row of slack for the message of flatten).
+  const std::size_t declared = (yy->size() + 1) * xx->size();
+  auto map = readCsv((d / "map.csv").string(), declared);
   if (!map) return map.error();
   mag::MapGrid g;
   if (auto r = axisFromDegrees(*xx, (d / "xx.csv").string(), &g.lon0_rad, &g.dlon_rad); !r) return r.error();
@@ -286,14 +311,16 @@ Result<mag::Map> readMapCsv(const std::string& folder) {
   }
   g.alt_m = (*alt)[0];
   if (std::filesystem::exists(d / "mask.csv")) {
-    auto mrows = readCsv((d / "mask.csv").string());
+    auto mrows = readCsv((d / "mask.csv").string(), declared);
     if (!mrows) return mrows.error();
     auto m = flatten(*mrows, "mask.csv");
     if (!m) return m.error();
-    for (double v : *m) g.mask.push_back(v != 0.0 ? 1 : 0);
+    auto bits = maskFromValues(*m, xx->size(), (d / "mask.csv").string());
+    if (!bits) return bits.error();
+    g.mask = std::move(*bits);
   }
   if (std::filesystem::exists(d / "std.csv")) {
-    auto srows = readCsv((d / "std.csv").string());
+    auto srows = readCsv((d / "std.csv").string(), declared);
     if (!srows) return srows.error();
     auto m = flatten(*srows, "std.csv");
     if (!m) return m.error();
@@ -325,12 +352,14 @@ Result<void> writeMapCsv(const std::string& folder, const mag::Map& map) {
 
 namespace {
 
-enum class MapSource { kCsvFolder, kMat5, kMagnavHdf5, kGdal };
+enum class MapSource { kCsvFolder, kMat5, kMagnavHdf5, kFlightFile, kGdal };
 
 // How a path is read: a folder is CSV; MATLAB v5 starts with its text header
 // (v7.3, version 0x0200, is HDF5); an HDF5 file (signature at 0 or after a
 // user block) with a `map` at its root or in one group is MagNav.jl's layout
-// (`group` names it); anything else, a netCDF-4 grid among them, goes to GDAL.
+// (`group` names it); a magvis-flight file (root attribute format) is read for
+// its own map (/map), the same for every command that takes a map; anything
+// else, a netCDF-4 grid among them, goes to GDAL.
 Result<MapSource> mapSourceOf(const std::string& path, std::string* group) {
   if (std::filesystem::is_directory(path)) return MapSource::kCsvFolder;
   char head[128] = {};
@@ -340,6 +369,7 @@ Result<MapSource> mapSourceOf(const std::string& path, std::string* group) {
   const bool v73 = static_cast<unsigned char>(head[124]) == 0x00 && static_cast<unsigned char>(head[125]) == 0x02;
   if (f.gcount() == sizeof head && std::string(head, 6) == "MATLAB" && !v73) return MapSource::kMat5;
   if (auto h = H5File::open(path)) {
+    if (auto fmt = h->readStringAttribute("/", "format"); fmt && *fmt == kFlightFormat) return MapSource::kFlightFile;
     if (h->has("map")) return MapSource::kMagnavHdf5;
     if (auto names = h->list("/"))
       for (const auto& n : *names)
@@ -360,6 +390,7 @@ Result<mag::Map> readMap(const std::string& path, const MapReadOptions& options)
     case MapSource::kCsvFolder: return readMapCsv(path);
     case MapSource::kMat5: return readMapMat(path);
     case MapSource::kMagnavHdf5: return readMapH5(path);
+    case MapSource::kFlightFile: return readFlightMap(path);
     case MapSource::kGdal: return readMapGdal(path, options);
   }
   return Error{path + ": unknown map source"};
@@ -377,6 +408,7 @@ Result<MapFileInfo> mapFileInfo(const std::string& path) {
     case MapSource::kMagnavHdf5:
       i.format = group.empty() ? "HDF5 (MagNav.jl)" : "HDF5 (MATLAB v7.3, fields in group '" + group + "')";
       break;
+    case MapSource::kFlightFile: i.format = "magvis-flight file (its own map, /map)"; break;
     case MapSource::kGdal: return rasterMapInfo(path);
   }
   return i;
@@ -437,10 +469,46 @@ Result<mag::Map> mapFromAxes(MapAxes a, const std::string& where) {
   g.ny = static_cast<int>(a.yy_deg.size());
   g.alt_m = a.alt_m;
   g.values_nT = std::move(a.values_nT);
-  for (double v : a.mask) g.mask.push_back(v != 0.0 ? 1 : 0);
+  auto bits = maskFromValues(a.mask, a.xx_deg.size(), where + ": 'mask'");
+  if (!bits) return bits.error();
+  g.mask = std::move(*bits);
   g.sigma_nT = std::move(a.sigma_nT);
   g.info = std::move(a.info);
   return mag::Map::create(std::move(g), where);
+}
+
+Result<std::vector<std::uint8_t>> maskFromValues(const std::vector<double>& values, std::size_t nx,
+                                                 const std::string& where) {
+  std::vector<std::uint8_t> m;
+  m.reserve(values.size());
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    const double v = values[k];
+    if (v != 0.0 && v != 1.0) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%.17g", v);
+      const std::size_t cols = nx > 0 ? nx : 1;
+      return Error{where + ": the value at row " + std::to_string(k / cols) + ", column " + std::to_string(k % cols) +
+                   " is " + b + "; a mask holds 0 (masked) or 1 (valid)"};
+    }
+    m.push_back(v == 1.0 ? 1 : 0);
+  }
+  return m;
+}
+
+Result<std::vector<std::size_t>> boundedShape(const H5File& f, const std::string& name, std::size_t rank) {
+  auto dims = f.shape(name);
+  if (!dims) return dims.error();
+  const std::string where = f.path() + ": dataset '" + name + "'";
+  if (rank > 0 && dims->size() != rank)
+    return Error{where + " has rank " + std::to_string(dims->size()) + ", expected " + std::to_string(rank)};
+  double cells = 1.0;
+  for (std::size_t n : *dims) cells *= static_cast<double>(n);
+  if (dims->size() == 2) {
+    if (auto r = mag::checkMapSize((*dims)[0], (*dims)[1], where); !r) return r.error();
+  } else if (cells > static_cast<double>(mag::kMaxMapCells)) {
+    return mag::checkMapSize(1, static_cast<std::uint64_t>(cells), where).error();
+  }
+  return dims;
 }
 
 }  // namespace magvis::io

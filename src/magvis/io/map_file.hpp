@@ -16,8 +16,12 @@
 // shape. A MATLAB v7.3 .mat file is HDF5: its fields are read at the root or in
 // the one group that holds `map` (a struct such as map_data).
 //
-// Axes must be ascending and uniform (to 1e-6 of a step); anything else is an
-// error naming the file and field, never silently repaired.
+// Axes must be finite, ascending and uniform (to 1e-6 of a step), latitudes
+// within [-90, 90] deg, longitudes within [-180, 360] deg (mag::Map::create); a
+// mask holds 0 and 1 only; a declared grid beyond mag::kMaxMapCells is refused
+// before it is read. Anything else is an error naming the file and field,
+// never silently repaired.
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -76,8 +80,10 @@ Result<void> writeMapRaster(const std::string& path, const std::string& driver, 
                             std::vector<std::string>* dropped = nullptr);
 
 /// Reads by path: a folder is a CSV map folder, a MATLAB v5 file (told by its
-/// header) a MAT map, an HDF5 file with a `map` dataset (at the root or in one
-/// group: MATLAB v7.3) a MagNav.jl map, anything else a raster through GDAL.
+/// header) a MAT map, a magvis-flight file (root attribute format) its own
+/// map (/map, io::readFlightMap), an HDF5 file with a `map` dataset (at the
+/// root or in one group: MATLAB v7.3) a MagNav.jl map, anything else a raster
+/// through GDAL. Every command that takes a map reads it through here.
 /// `options` apply to the GDAL path only.
 Result<mag::Map> readMap(const std::string& path, const MapReadOptions& options = {});
 
@@ -116,5 +122,18 @@ struct MapAxes {
 };
 /// The map of `a`; errors name `where` and the axis.
 Result<mag::Map> mapFromAxes(MapAxes a, const std::string& where);
+
+/// A mask's values (ny × nx row-major, nx columns) as 1 = valid, 0 = masked:
+/// anything but 0 and 1 (2, 256, -1, NaN: a wider integer type or another
+/// convention) is an error naming `where`, the cell and the value, never
+/// truncated or taken as "nonzero".
+Result<std::vector<std::uint8_t>> maskFromValues(const std::vector<double>& values, std::size_t nx,
+                                                 const std::string& where);
+/// The declared shape of dataset `name` of an HDF5 file (no data read), an
+/// error naming the file and dataset when it holds more than
+/// mag::kMaxMapCells values; `rank` the expected rank (1 for an axis, 2 for
+/// a grid, 0: any).
+class H5File;
+Result<std::vector<std::size_t>> boundedShape(const H5File& f, const std::string& name, std::size_t rank = 0);
 
 }  // namespace magvis::io

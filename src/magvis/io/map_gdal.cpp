@@ -90,6 +90,9 @@ Result<mag::Map> readMapGdal(const std::string& path, const MapReadOptions& o) {
   const int w = info.width, h = info.height;
   if (w < 2 || h < 2)
     return Error{path + ": the grid is " + std::to_string(w) + "x" + std::to_string(h) + ", needs 2x2"};
+  if (auto r = mag::checkMapSize(static_cast<std::uint64_t>(h), static_cast<std::uint64_t>(w), path + ": the raster");
+      !r)
+    return r.error();
   const auto& gt = info.geotransform;
   const bool north_up = gt[5] < 0.0;
   if (!(gt[1] > 0.0) || gt[5] == 0.0)
@@ -161,15 +164,18 @@ Result<mag::Map> readMapGdal(const std::string& path, const MapReadOptions& o) {
     return mapFromAxes(std::move(axes), path);
   }
 
-  // Resampled: the source grid as a mag::Map on scaled axes (metres × 1e-7 as
+  // Resampled: the source grid as a mag::Map on scaled axes (metres × 1e-8 as
   // "radians"), so that its interpolant and mask rule are the map's own.
   const std::string crs = info.crs_wkt.empty() ? o.crs : info.crs_wkt;
   auto tr = CrsTransform::create(crs, path);
   if (!tr) return tr.error();
-  constexpr double kScale = 1e-7;
+  // The scaled axes start at 0 (and 1e-8 "radians" a metre): a grid of any
+  // easting or northing, up to 1.5e8 m across, is within mag::Map's latitude
+  // and longitude ranges.
+  constexpr double kScale = 1e-8;
   mag::MapGrid sg;
-  sg.lat0_rad = src.y0 * kScale;
-  sg.lon0_rad = src.x0 * kScale;
+  sg.lat0_rad = 0.0;
+  sg.lon0_rad = 0.0;
   sg.dlat_rad = src.dy * kScale;
   sg.dlon_rad = src.dx * kScale;
   sg.ny = h;
@@ -211,11 +217,13 @@ Result<mag::Map> readMapGdal(const std::string& path, const MapReadOptions& o) {
   const double step_m = std::min(src.dx, src.dy);
   const double dlat_deg = step_m / geo::metresPerRadianLat(lat_c, src.alt_m) * c::kRadToDeg;
   const double dlon_deg = step_m / geo::metresPerRadianLon(lat_c, src.alt_m) * c::kRadToDeg;
-  const int nx = static_cast<int>(std::floor((lon_hi - lon_lo) / dlon_deg)) + 1;
-  const int ny = static_cast<int>(std::floor((lat_hi - lat_lo) / dlat_deg)) + 1;
+  const double fnx = std::floor((lon_hi - lon_lo) / dlon_deg) + 1.0;
+  const double fny = std::floor((lat_hi - lat_lo) / dlat_deg) + 1.0;
+  if (!(fnx >= 2.0 && fny >= 2.0 && fnx * fny <= static_cast<double>(mag::kMaxMapCells)))
+    return Error{path + format(": the resampled WGS-84 grid would be %.6g x %.6g cells; at most %.3g cells are read",
+                               fny, fnx, static_cast<double>(mag::kMaxMapCells))};
+  const int nx = static_cast<int>(fnx), ny = static_cast<int>(fny);
   const auto N = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
-  if (N > (std::size_t{1} << 31))
-    return Error{path + ": the resampled grid would have " + std::to_string(N) + " cells"};
   for (int j = 0; j < nx; ++j) axes.xx_deg.push_back(lon_lo + j * dlon_deg);
   for (int i = 0; i < ny; ++i) axes.yy_deg.push_back(lat_lo + i * dlat_deg);
   axes.values_nT.assign(N, kNaN);
@@ -231,7 +239,7 @@ Result<mag::Map> readMapGdal(const std::string& path, const MapReadOptions& o) {
     for (int j = 0; j < nx; ++j) {
       const auto q = static_cast<std::size_t>(j);
       if (!ok[q]) continue;
-      const auto s = sm->at(qy[q] * kScale, qx[q] * kScale, mag::Interpolation::kBicubic);
+      const auto s = sm->at((qy[q] - src.y0) * kScale, (qx[q] - src.x0) * kScale, mag::Interpolation::kBicubic);
       if (!s.valid) continue;
       const std::size_t k = static_cast<std::size_t>(i) * static_cast<std::size_t>(nx) + q;
       axes.values_nT[k] = s.value_nT;

@@ -2,6 +2,7 @@
 // variables map (ny × nx, rows at yy), xx, yy [deg], alt [m] and an optional
 // mask, at the root or as the fields of one struct (MagNav.jl's map_data).
 // MATLAB stores matrices column by column; the grid is handed over row-major.
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <optional>
@@ -36,6 +37,27 @@ std::optional<std::pair<std::vector<double>, std::vector<std::size_t>>> doubles(
 Result<mag::Map> readMapMat(const std::string& path) {
   MatFile mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) return Error{path + ": matio cannot open it as a MATLAB file"};
+  // Every variable's declared size (and its struct fields'), from the headers
+  // alone, before any data is read.
+  for (;;) {
+    MatVar v(Mat_VarReadNextInfo(mat.get()));
+    if (!v) break;
+    const auto check = [&](const matvar_t* x, const std::string& name) -> Result<void> {
+      std::uint64_t rows = x->rank > 0 ? x->dims[0] : 1, cols = 1;
+      for (int k = 1; k < x->rank; ++k) cols *= x->dims[k];
+      return mag::checkMapSize(rows, cols, path + ": variable '" + name + "'");
+    };
+    const std::string name = v->name ? v->name : "?";
+    if (auto r = check(v.get(), name); !r) return r.error();
+    if (v->class_type == MAT_C_STRUCT) {
+      const unsigned n = Mat_VarGetNumberOfFields(v.get());
+      char* const* names = Mat_VarGetStructFieldnames(v.get());
+      for (unsigned k = 0; k < n && names; ++k)
+        if (const matvar_t* f = Mat_VarGetStructFieldByName(v.get(), names[k], 0))
+          if (auto r = check(f, name + "." + names[k]); !r) return r.error();
+    }
+  }
+  Mat_Rewind(mat.get());
   // The fields: root variables, or those of the one struct that holds `map`.
   std::vector<MatVar> vars;
   for (;;) {

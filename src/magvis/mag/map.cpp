@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <mutex>
 
@@ -51,17 +52,57 @@ void bsplineBasis(double t, double w[4], double dw[4]) {
   dw[3] = t2 / 2.0;
 }
 
+std::string deg(double rad) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", rad * constants::kRadToDeg);
+  return b;
+}
+
 }  // namespace
 
-Result<Map> Map::create(MapGrid g, const std::string& source) {
+Result<void> checkMapSize(std::uint64_t ny, std::uint64_t nx, const std::string& where) {
+  const double cells = static_cast<double>(ny) * static_cast<double>(nx);
+  if (cells <= static_cast<double>(kMaxMapCells)) return {};
+  char b[256];
+  std::snprintf(b, sizeof b,
+                ": the map declares ny x nx = %llu x %llu = %.3g cells (%.3g GB of values); at most %.3g cells "
+                "(%.3g GB) are read",
+                static_cast<unsigned long long>(ny), static_cast<unsigned long long>(nx), cells, cells * 8e-9,
+                static_cast<double>(kMaxMapCells), static_cast<double>(kMaxMapCells) * 8e-9);
+  return Error{where + b};
+}
+
+Result<void> checkMapHeader(const MapGrid& g, const std::string& source) {
   auto fail = [&](const std::string& what) { return Error{source + ": " + what}; };
   if (g.nx < 2 || g.ny < 2) {
     return fail("map must have at least 2×2 cells, has ny=" + std::to_string(g.ny) + " nx=" + std::to_string(g.nx));
   }
-  if (!(g.dlat_rad > 0.0) || !(g.dlon_rad > 0.0)) {
+  if (auto r = checkMapSize(static_cast<std::uint64_t>(g.ny), static_cast<std::uint64_t>(g.nx), source); !r)
+    return r.error();
+  if (!(g.dlat_rad > 0.0) || !(g.dlon_rad > 0.0) || !std::isfinite(g.dlat_rad) || !std::isfinite(g.dlon_rad)) {
     return fail("grid spacing must be positive (dlat=" + std::to_string(g.dlat_rad) +
                 " rad, dlon=" + std::to_string(g.dlon_rad) + " rad)");
   }
+  // The axes' ranges: latitudes on the globe, longitudes in either convention
+  // (-180..180 or 0..360 deg) spanning at most a turn. A tolerance of 1e-9 deg
+  // takes round-off in lat0 + k·dlat.
+  constexpr double kTol = 1e-9 * constants::kDegToRad, kHalfPi = constants::kPi / 2.0;
+  const double lat_hi = g.lat0_rad + (g.ny - 1) * g.dlat_rad, lon_hi = g.lon0_rad + (g.nx - 1) * g.dlon_rad;
+  if (!(g.lat0_rad >= -kHalfPi - kTol && lat_hi <= kHalfPi + kTol))
+    return fail("field 'yy' (latitude) runs from " + deg(g.lat0_rad) + " to " + deg(lat_hi) +
+                " deg: latitudes are within [-90, 90] deg");
+  if (!(g.lon0_rad >= -constants::kPi - kTol && lon_hi <= 2.0 * constants::kPi + kTol))
+    return fail("field 'xx' (longitude) runs from " + deg(g.lon0_rad) + " to " + deg(lon_hi) +
+                " deg: longitudes are within [-180, 360] deg (-180..180 or 0..360)");
+  if (!(lon_hi - g.lon0_rad <= 2.0 * constants::kPi + kTol))
+    return fail("field 'xx' (longitude) spans " + deg(lon_hi - g.lon0_rad) + " deg, more than 360 deg");
+  if (!std::isfinite(g.alt_m)) return fail("field 'alt' is not finite");
+  return {};
+}
+
+Result<Map> Map::create(MapGrid g, const std::string& source) {
+  auto fail = [&](const std::string& what) { return Error{source + ": " + what}; };
+  if (auto r = checkMapHeader(g, source); !r) return r.error();
   const std::size_t n = static_cast<std::size_t>(g.nx) * static_cast<std::size_t>(g.ny);
   if (g.values_nT.size() != n) {
     return fail("field 'map' has " + std::to_string(g.values_nT.size()) +
@@ -232,7 +273,15 @@ MapSample Map::at(double lat, double lon, Interpolation method) const {
   // in lat0 + k·dlat) count as on the edge.
   constexpr double kEdge = 1e-9;
   double fy = (lat - g_.lat0_rad) / g_.dlat_rad;
-  double fx = (lon - g_.lon0_rad) / g_.dlon_rad;
+  // The longitude into [lon0, lon0 + 360°): the map's convention, whatever
+  // the query's (unchanged, to the bit, when it is already there).
+  constexpr double kTurn = 2.0 * constants::kPi;
+  double dl = lon - g_.lon0_rad;
+  if (!(dl >= 0.0 && dl < kTurn)) {
+    dl -= kTurn * std::floor(dl / kTurn);
+    if (dl > kTurn - kEdge * g_.dlon_rad) dl -= kTurn;  // just west of lon0: on the edge
+  }
+  double fx = dl / g_.dlon_rad;
   if (!(fy >= -kEdge && fx >= -kEdge && fy <= g_.ny - 1 + kEdge && fx <= g_.nx - 1 + kEdge)) {
     return s;  // off the map, or NaN
   }

@@ -31,6 +31,15 @@ namespace magvis::mag {
 
 enum class Interpolation { kBilinear, kBicubic };
 
+/// The largest grid a map may declare: 1e8 cells (ny·nx), 0.8 GB of values
+/// at 8 bytes a cell before σ, mask and spline coefficients (EMAG2 at 2 arc
+/// minutes has 5.8e7). Every reader checks a file's declared size against it
+/// before it allocates anything of that size.
+constexpr std::uint64_t kMaxMapCells = 100'000'000;
+/// An error naming `where`, the declared ny × nx, the cells and the memory
+/// when the grid exceeds kMaxMapCells (computed without overflow).
+Result<void> checkMapSize(std::uint64_t ny, std::uint64_t nx, const std::string& where);
+
 struct MapGrid {
   double lat0_rad = 0.0;           ///< latitude of row 0 [rad]
   double lon0_rad = 0.0;           ///< longitude of column 0 [rad]
@@ -46,6 +55,12 @@ struct MapGrid {
   std::vector<double> sigma_nT;
   std::string info;  ///< free-text metadata
 };
+
+/// The checks of Map::create on everything but the values: sizes (at least
+/// 2×2, within kMaxMapCells), positive finite spacing, latitudes within
+/// [-90, 90] deg, longitudes within [-180, 360] deg spanning at most 360 deg, a
+/// finite altitude. Errors name `source`, the field ('yy', 'xx') and the range.
+Result<void> checkMapHeader(const MapGrid& grid, const std::string& source);
 
 struct MapSample {
   double value_nT = 0.0;
@@ -72,8 +87,9 @@ struct MapSummary {
 
 class Map {
  public:
-  /// Checks the grid (positive spacing, sizes, mask size, no NaN in valid
-  /// cells). `source` names the origin (a file) in error messages. The spline
+  /// Checks the grid (positive spacing, sizes within kMaxMapCells, mask
+  /// size, no NaN in valid cells, latitudes within [-90, 90] deg, longitudes
+  /// within [-180, 360] deg spanning at most 360 deg). `source` names the origin (a file) in error messages. The spline
   /// coefficients are computed by the first bicubic query (once, thread-safe;
   /// copies of a map share them), so maps that are only read, summarized or
   /// continued never pay for them.
@@ -81,6 +97,8 @@ class Map {
 
   /// Value and gradient at (lat, lon). valid = false off the map, within the
   /// interpolation stencil of a masked cell (2×2 nodes bilinear, 4×4 bicubic).
+  /// The query longitude is taken modulo 360 deg into the map's own
+  /// convention, so a map in 0..360 deg answers a query at -93 deg (267 deg).
   MapSample at(double lat_rad, double lon_rad, Interpolation method = Interpolation::kBilinear) const;
 
   const MapGrid& grid() const { return g_; }

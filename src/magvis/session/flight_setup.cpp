@@ -144,13 +144,8 @@ Result<FlightSetup> setUpLive(const LiveSetupArgs& a) {
     return Error{"--imu-rate " + std::to_string(a.imu_rate_Hz) + ": expected in (0, 10000] Hz"};
   if (!(a.mag_rate_Hz >= 1e-3 && a.mag_rate_Hz <= kMaxRate_Hz))
     return Error{"--mag-rate " + std::to_string(a.mag_rate_Hz) + ": expected in [0.001, 10000] Hz"};
-  auto m = io::readMap(a.map);
-  if (!m) {
-    // A magvis-flight file's own map (/map) will do as well.
-    auto fm = io::readFlightMap(a.map);
-    if (!fm) return m.error();
-    m = std::move(fm);
-  }
+  auto m = io::readMap(a.map);  // a magvis-flight file's own map (/map) among them
+  if (!m) return m.error();
   s.map.emplace(std::move(*m));
   s.map_source = a.map;
   const double hi = a.max_alt_m > 0.0 ? a.max_alt_m : a.start[2] + 3000.0;

@@ -60,12 +60,6 @@ Result<MapStackCost> checkMapStackCost(const mag::Map& map, double max_alt_m, co
                       kMapStackMaxBytes / (1024.0 * 1024 * 1024), highestAltitudeWithinBudget(map))};
 }
 
-Result<mag::Map> readMapOrFlightMap(const std::string& path) {
-  auto m = io::readMap(path);
-  if (m) return m;
-  auto fm = io::readFlightMap(path);
-  if (!fm) return m.error();
-  return fm;
-}
+Result<mag::Map> readMapOrFlightMap(const std::string& path) { return io::readMap(path); }
 
 }  // namespace magvis::session

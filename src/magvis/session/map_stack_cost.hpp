@@ -44,8 +44,7 @@ std::string text(const MapStackCost& c);
 /// "--max-alt 1e+07 m") with the estimate and the highest height within it.
 Result<MapStackCost> checkMapStackCost(const mag::Map& map, double max_alt_m, const std::string& what);
 
-/// An anomaly map file (io::readMap), or else a magvis-flight file's own map
-/// (/map); the error is the map reader's.
+/// An anomaly map file, a magvis-flight file's own map (/map) among them: io::readMap.
 Result<mag::Map> readMapOrFlightMap(const std::string& path);
 
 }  // namespace magvis::session

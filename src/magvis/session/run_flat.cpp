@@ -100,10 +100,9 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
   if (!fl) return Error{fl.error().message};
   const io::FlatInsFlight& f = *fl;
 
-  // Map: a MagNav.jl map file, a CSV folder, or the /map of a magvis-flight file.
+  // Map: any map file io::readMap reads (the /map of a magvis-flight file among them).
   if (a.map.empty()) return Error{a.flight + ": a flat flight carries no map: give --map"};
-  auto h = io::H5File::open(a.map);
-  auto map = (h && h->has("/map/map")) ? io::readFlightMap(a.map) : io::readMap(a.map);
+  auto map = io::readMap(a.map);
   if (!map) return Error{map.error().message};
   double hi = map->grid().alt_m;
   for (const auto& s : f.ins)
