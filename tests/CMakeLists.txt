@@ -128,6 +128,12 @@ add_test(NAME app_map_downward_needs_alpha
 set_tests_properties(app_map_downward_needs_alpha PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "needs a Tikhonov regularization alpha > 0")
 
+# `map upward --dz 1e6`: refused with dz and the bound (the padding overflowed an int).
+add_test(NAME app_map_upward_refuses_a_dz_of_1e6_m
+  COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 2,2 -o ${MAP_CLI_DIR}/z.h5 >/dev/null && $<TARGET_FILE:magvis> map upward ${MAP_CLI_DIR}/z.h5 ${MAP_CLI_DIR}/zz.h5 --dz 1e6 2>&1; echo exit $?")
+set_tests_properties(app_map_upward_refuses_a_dz_of_1e6_m PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "z.h5: continuation: dz = 1e\\+06 m is beyond the ±100000 m continuation takes\nexit 2")
+
 # `magvis field` against the first official WMM2025 test point: the bundled
 # model found by itself (data/magnetic, beside the source tree the binary was
 # built from), the same folder given by hand, and found beside an installed
@@ -227,6 +233,14 @@ hostile_run(app_run_refuses_an_initial_latitude_of_114_deg lat114_truth
   "lat114_truth.h5: dataset '/truth' row 0 \\(the initial state\\): lat_rad = 1.9896[0-9]* \\(114 deg\\) is not a latitude.*exit 2")
 hostile_run(app_run_refuses_a_zero_initial_quaternion zero_quat_truth
   "zero_quat_truth.h5: dataset '/truth' row 0 \\(the initial state\\): the attitude quaternion \\(qw qx qy qz\\) = \\(0 0 0 0\\) has norm 0[^\n]*unit.*exit 2")
+
+# A map with a hole (the flight's own /map masked and NaN within 500 m of the
+# start): run and serve navigate on it, the magnetometer counted off the map
+# over the hole, every solution finite (a masked map was refused before).
+add_test(NAME app_run_and_serve_navigate_a_map_with_a_hole
+  COMMAND sh -c "D=${HOSTILE_DIR}/hole; rm -rf $D; mkdir -p $D; ${HOSTILE_FIXTURE} map_hole $D/f.h5 || exit 1; $<TARGET_FILE:magvis> run $D/f.h5 -o $D/out 2>&1; echo run exit $?; echo non-finite states: `cut -d, -f1-21 $D/out/solution.csv | grep -ci nan`; $<TARGET_FILE:magvis> replay $D/f.h5 --record $D/f.lcm --speed 0 >/dev/null && $<TARGET_FILE:magvis> serve --in file://$D/f.lcm --flight $D/f.h5 2>&1; echo serve exit $?")
+set_tests_properties(app_run_and_serve_navigate_a_map_with_a_hole PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "map hole: [1-9][0-9]* cells.*imu +fused 8000\nscalar_mag +fused 0, chi2_gate [0-9]+, off_map [1-9][0-9]*\n.*run exit 0\nnon-finite states: 0\n.*imu +fused 8000\nscalar_mag +fused 0, chi2_gate [0-9]+, off_map [1-9][0-9]*\n.*serve exit 0")
 
 # A western flight (-95.45 deg) on its map given in 0..360 deg longitudes: the
 # queries are taken into the map's convention, so the run's magnetometer

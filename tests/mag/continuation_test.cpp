@@ -259,6 +259,69 @@ TEST(ContinuationWorkspace, RefusesNonFiniteCellsAndBadRequests) {
   EXPECT_LE(continuationThreads(4200 * 4200), 8);
 }
 
+// GIVEN dz = 1e6 m (`magvis map upward --dz 1e6`: the padding overflowed an
+// int), or a dz within bounds whose padding makes the FFT grid too large
+// THEN both implementations refuse it naming dz, the padding and the bound.
+TEST(ContinuationWorkspace, RefusesADzOrAPaddingBeyondTheBounds) {
+  auto w = ContinuationWorkspace::create(301, 301, 100.0, 100.0, 1e6);
+  ASSERT_FALSE(w);
+  EXPECT_NE(w.error().message.find("continuation: dz = 1e+06 m is beyond the ±100000 m continuation takes"),
+            std::string::npos)
+      << w.error().message;
+  auto g = continueGrid(std::vector<double>(16, 1.0), 4, 4, 100.0, 100.0, -1e6, ContinuationOptions{true, 10, 1.0});
+  ASSERT_FALSE(g);
+  EXPECT_NE(g.error().message.find("dz = -1e+06 m is beyond"), std::string::npos) << g.error().message;
+  EXPECT_FALSE(ContinuationWorkspace::create(4, 4, 100.0, 100.0, std::nan("")));
+  w = ContinuationWorkspace::create(1000, 1000, 1.0, 1.0, 5e4);
+  ASSERT_FALSE(w);
+  EXPECT_NE(w.error().message.find("continuation: dz = 50000 m pads the 1000 x 1000 grid by 500000 x 500000 cells a "
+                                   "side to 1.001e+06 x 1.001e+06 = 1e+12 cells (8.02e+03 GB); at most 4e+08 cells"),
+            std::string::npos)
+      << w.error().message;
+  auto ok = checkedPaddedSize(301, 301, 100.0, 100.0, 5e4);
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_GE(ok->ny, 301 + 2 * 5000);
+  EXPECT_FALSE(checkedPaddedSize(301, 301, 100.0, 100.0, 1e5));  // 20301² cells
+}
+
+// GIVEN a map with a 3 x 3 hole WHEN continued with fill_masked
+// THEN the hole stays masked (NaN) in the result, every other cell is finite
+// and equals the continuation of the field the fill made (a constant here:
+// the continuation of a constant is the constant); without it, refused.
+TEST(Continuation, FillMaskedKeepsTheHolesMasked) {
+  MapGrid g;
+  g.ny = g.nx = 16;
+  g.dlat_rad = g.dlon_rad = 1e-4;
+  g.lat0_rad = 0.5;
+  g.values_nT.assign(256, 42.0);
+  g.mask.assign(256, 1);
+  for (int i = 6; i < 9; ++i)
+    for (int j = 6; j < 9; ++j) {
+      g.mask[static_cast<std::size_t>(i * 16 + j)] = 0;
+      g.values_nT[static_cast<std::size_t>(i * 16 + j)] = std::nan("");
+    }
+  auto m = Map::create(g);
+  ASSERT_TRUE(m) << m.error().message;
+  EXPECT_FALSE(continueMap(*m, 200.0));
+  ContinuationOptions o;
+  o.fill_masked = true;
+  auto up = continueMap(*m, 200.0, o);
+  ASSERT_TRUE(up) << up.error().message;
+  EXPECT_EQ(up->grid().mask, g.mask);
+  for (std::size_t k = 0; k < 256; ++k) {
+    if (g.mask[k]) {
+      EXPECT_NEAR(up->grid().values_nT[k], 42.0, 1e-9) << k;
+    } else {
+      EXPECT_TRUE(std::isnan(up->grid().values_nT[k])) << k;
+    }
+  }
+  std::vector<std::uint8_t> valid;
+  auto filled = fillHoles(g, &valid);
+  ASSERT_TRUE(filled);
+  EXPECT_EQ(valid, g.mask);
+  for (double v : *filled) EXPECT_EQ(v, 42.0);
+}
+
 // MagNav.jl map test vectors: unpadded upward continuation by dz = 100 m.
 TEST(ContinuationConformance, MagnavUnpaddedUpward) {
   MAGVIS_TEST_DATA(path, "magnavjl/map.h5");

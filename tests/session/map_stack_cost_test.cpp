@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "magvis/mag/continuation.hpp"
+#include "magvis/session/flight_setup.hpp"
 #include "magvis/mag/synthetic_map.hpp"
 
 namespace magvis::session {
@@ -61,6 +62,38 @@ TEST(MapStackCost, AnAbsurdHeightIsRefusedWithTheEstimate) {
             std::string::npos);
   EXPECT_FALSE(mapStackCost(map, 1e300).withinBudget());
   EXPECT_FALSE(mapStackCost(map, HUGE_VAL).withinBudget());
+}
+
+// GIVEN the map stack of a run (mapStackFor, used by run and serve with a
+// flight) to 1e7 m THEN it is refused with checkMapStackCost's estimate
+// instead of continuing for years; GIVEN a map at 2e18 m, where h + 100 m
+// rounds to h (the level loop never ended, filling memory) THEN it ends at
+// once with an error naming the altitude.
+TEST(MapStackFor, IsBoundedByTheCostAndEndsAtHugeAltitudes) {
+  const mag::Map map = defaultMap();
+  auto r = mapStackFor(map, 1e7);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("the highest height 1e+07 m: the map stack (301 x 301 cells of 100 x 100 m at "
+                                   "300 m"),
+            std::string::npos)
+      << r.error().message;
+  r = mapStackFor(map, 1e7, "--what 1e7");
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message.rfind("--what 1e7: the map stack", 0), 0u) << r.error().message;
+  EXPECT_FALSE(mapStackFor(map, std::nan("")).ok());
+
+  mag::MapGrid g = map.grid();
+  g.alt_m = 2e18;
+  auto high = mag::Map::create(std::move(g));
+  ASSERT_TRUE(high.ok());
+  auto h = mapStackFor(*high, 2e18);
+  ASSERT_FALSE(h.ok());
+  EXPECT_EQ(h.error().message, "the map's altitude 2e+18 m: its 100 m levels cannot be told apart in double precision");
+
+  auto ok = mapStackFor(map, 300.0);
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  ASSERT_EQ(ok->levels().size(), 2u);
+  EXPECT_EQ(ok->levels()[1].grid().alt_m, 400.0);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "magvis/filter/measurements.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace magvis::filter {
 
@@ -13,7 +14,10 @@ Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p, double
   const auto& lv = maps.levels();
   const double h = std::clamp(p.h_m, lv.front().grid().alt_m, lv.back().grid().alt_m);
   const mag::StackSample s = maps.at(p.lat_rad, p.lon_rad, h);
-  if (!s.valid) return m;
+  // Off the map, in a hole of it, or (never expected) a value that is not a number: no update.
+  if (!s.valid || !std::isfinite(s.map.value_nT) || !std::isfinite(s.map.dN_nT_per_m) ||
+      !std::isfinite(s.map.dE_nT_per_m) || !std::isfinite(s.dUp_nT_per_m))
+    return m;
   m.innovation[0] = anomaly_nT - (s.map.value_nT + mag_bias_nT);
   m.H(0, st::kPos.idx + 0) = s.map.dN_nT_per_m;
   m.H(0, st::kPos.idx + 1) = s.map.dE_nT_per_m;

@@ -3,8 +3,10 @@
 #include <fftw3.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -149,7 +151,9 @@ Result<std::vector<double>> continueGrid(const std::vector<double>& values, int 
   for (double x : values)
     if (!std::isfinite(x)) return Error{"continuation: grid has non-finite values"};
 
-  const PaddedSize padded = paddedSize(ny, nx, dx, dy, dz, o);
+  auto checked = checkedPaddedSize(ny, nx, dx, dy, dz, o);
+  if (!checked) return checked.error();
+  const PaddedSize padded = *checked;
   const int Ny = padded.ny, Nx = padded.nx;
   std::vector<double> work = o.pad ? rampExpand(values, ny, nx, Ny, Nx) : values;
 
@@ -164,6 +168,33 @@ Result<std::vector<double>> continueGrid(const std::vector<double>& values, int 
       out[static_cast<std::size_t>(i * nx + j)] = work[static_cast<std::size_t>(i) * static_cast<std::size_t>(Nx) +
                                                        static_cast<std::size_t>(j)];
   return out;
+}
+
+Result<PaddedSize> checkedPaddedSize(int ny, int nx, double dx, double dy, double dz, const ContinuationOptions& o) {
+  char b[320];
+  if (!(std::abs(dz) <= kMaxContinuationDz_m)) {
+    std::snprintf(b, sizeof b, "continuation: dz = %g m is beyond the ±%g m continuation takes", dz,
+                  kMaxContinuationDz_m);
+    return Error{b};
+  }
+  if (!(dx > 0.0) || !(dy > 0.0) || !std::isfinite(dx) || !std::isfinite(dy))
+    return Error{"continuation: grid spacing must be positive"};
+  if (!(o.pad_factor >= 0.0 && std::isfinite(o.pad_factor))) {
+    std::snprintf(b, sizeof b, "continuation: pad_factor = %g: expected finite and >= 0", o.pad_factor);
+    return Error{b};
+  }
+  if (!o.pad) return PaddedSize{ny, nx};
+  // In floating point first: the padding is pad_factor·|dz|/spacing cells a side.
+  const double py = std::ceil(o.pad_factor * std::abs(dz) / dy), px = std::ceil(o.pad_factor * std::abs(dz) / dx);
+  const double fny = ny + 2.0 * py, fnx = nx + 2.0 * px;
+  if (!(fny * fnx <= kMaxContinuationCells)) {
+    std::snprintf(b, sizeof b,
+                  "continuation: dz = %g m pads the %d x %d grid by %.6g x %.6g cells a side to %.6g x %.6g = %.3g "
+                  "cells (%.3g GB); at most %.3g cells are transformed",
+                  dz, ny, nx, py, px, fny, fnx, fny * fnx, fny * fnx * 8e-9, kMaxContinuationCells);
+    return Error{b};
+  }
+  return paddedSize(ny, nx, dx, dy, dz, o);
 }
 
 PaddedSize paddedSize(int ny, int nx, double dx, double dy, double dz, const ContinuationOptions& o) {
@@ -194,14 +225,12 @@ Result<ContinuationWorkspace> ContinuationWorkspace::create(int ny, int nx, doub
     return Error{"continuation: downward continuation (dz = " + std::to_string(dz) +
                  " m) needs a Tikhonov regularization alpha > 0"};
   }
-  if (o.pad && !(o.pad_factor >= 0.0 && o.pad_factor * std::abs(dz) / std::min(dx, dy) < 1e6)) {
-    return Error{"continuation: padding of pad_factor·|dz|/spacing = " +
-                 std::to_string(o.pad_factor * std::abs(dz) / std::min(dx, dy)) + " cells is out of range"};
-  }
+  auto checked = checkedPaddedSize(ny, nx, dx, dy, dz, o);
+  if (!checked) return checked.error();
   ContinuationWorkspace w;
   w.ny_ = ny;
   w.nx_ = nx;
-  const PaddedSize p = paddedSize(ny, nx, dx, dy, dz, o);
+  const PaddedSize p = *checked;
   w.Ny_ = p.ny;
   w.Nx_ = p.nx;
   w.dx_ = dx;
@@ -353,15 +382,77 @@ Result<void> checkContinuable(const MapGrid& g, const double* values) {
   return {};
 }
 
+Result<std::vector<double>> fillHoles(const MapGrid& g, std::vector<std::uint8_t>* valid_out) {
+  const std::size_t nx = static_cast<std::size_t>(g.nx), ny = static_cast<std::size_t>(g.ny), n = nx * ny;
+  std::vector<double> v(g.values_nT.begin(), g.values_nT.end());
+  std::vector<std::uint8_t> known(n, 0);
+  bool any = false;
+  for (std::size_t k = 0; k < n; ++k) {
+    known[k] = (g.mask.empty() || g.mask[k]) && std::isfinite(v[k]) ? 1 : 0;
+    any = any || known[k];
+  }
+  if (!any) return Error{"continuation: the map has no valid cell to fill its holes from"};
+  if (valid_out) *valid_out = known;
+  std::vector<std::uint8_t> queued(known);
+  std::vector<std::size_t> layer, next;
+  const auto neighbours = [&](std::size_t k, auto&& f) {
+    const std::size_t i = k / nx, j = k % nx;
+    if (i > 0) f(k - nx);
+    if (i + 1 < ny) f(k + nx);
+    if (j > 0) f(k - 1);
+    if (j + 1 < nx) f(k + 1);
+  };
+  for (std::size_t k = 0; k < n; ++k)
+    if (known[k])
+      neighbours(k, [&](std::size_t q) {
+        if (!queued[q]) queued[q] = 1, layer.push_back(q);
+      });
+  std::vector<double> fill;
+  while (!layer.empty()) {
+    std::sort(layer.begin(), layer.end());  // the same order whatever the queue's
+    fill.assign(layer.size(), 0.0);
+    for (std::size_t a = 0; a < layer.size(); ++a) {
+      double sum = 0.0;
+      int count = 0;
+      neighbours(layer[a], [&](std::size_t q) {
+        if (known[q]) sum += v[q], ++count;
+      });
+      fill[a] = sum / count;  // count >= 1: queued from a known neighbour
+    }
+    next.clear();
+    for (std::size_t a = 0; a < layer.size(); ++a) v[layer[a]] = fill[a], known[layer[a]] = 1;
+    for (std::size_t k : layer)
+      neighbours(k, [&](std::size_t q) {
+        if (!queued[q]) queued[q] = 1, next.push_back(q);
+      });
+    layer.swap(next);
+  }
+  return v;
+}
+
 Result<Map> continueMap(const Map& map, double dz, const ContinuationOptions& o) {
   const MapGrid& g = map.grid();
-  if (auto c = checkContinuable(g, g.values_nT.data()); !c) return c.error();
+  std::vector<double> filled;
+  std::vector<std::uint8_t> valid;
+  const double* values = g.values_nT.data();
+  if (auto c = checkContinuable(g, values); !c) {
+    if (!o.fill_masked) return c.error();
+    auto f = fillHoles(g, &valid);
+    if (!f) return f.error();
+    filled = std::move(*f);
+    values = filled.data();
+  }
   auto w = ContinuationWorkspace::create(g.ny, g.nx, map.dxMetres(), map.dyMetres(), dz, o);
   if (!w) return w.error();
-  std::copy(g.values_nT.begin(), g.values_nT.end(), w->values());
+  std::copy(values, values + w->size(), w->values());
   if (auto r = w->run(); !r) return r.error();
   MapGrid out = g;
   std::copy(w->values(), w->values() + w->size(), out.values_nT.begin());
+  if (!valid.empty()) {  // the holes again: masked, NaN, never a value made up by the fill
+    out.mask = std::move(valid);
+    for (std::size_t k = 0; k < out.mask.size(); ++k)
+      if (!out.mask[k]) out.values_nT[k] = std::numeric_limits<double>::quiet_NaN();
+  }
   out.alt_m = g.alt_m + dz;
   return Map::create(std::move(out), "continued map");
 }

@@ -18,6 +18,7 @@
 // Grids are row-major ny×nx (rows along y/north, columns along x/east),
 // spacing dx, dy in metres.
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -38,7 +39,19 @@ struct ContinuationOptions {
   /// Threads of ContinuationWorkspace (FFTW and the filter): 0 = automatic
   /// (continuationThreads), else this many. continueGrid always uses one.
   int threads = 0;
+  /// continueMap on a map with masked or NaN cells (holes): false refuses it;
+  /// true fills the holes for the FFT only (fillHoles) and masks the same
+  /// cells again in the result, so a hole stays a hole at every height. The
+  /// continued values within about pad_factor·|Δz| of a hole carry the fill's
+  /// influence (a smooth harmonic-like extension, no step at the edge).
+  bool fill_masked = false;
 };
+
+/// The grid's values with its holes (masked or NaN cells) filled, layer by
+/// layer inwards from the valid cells, each cell the mean of its already
+/// known 4-neighbours (deterministic, O(ny·nx)); `valid` gets 1 per valid
+/// cell, 0 per hole. An error if no cell is valid.
+Result<std::vector<double>> fillHoles(const MapGrid& grid, std::vector<std::uint8_t>* valid);
 
 /// The automatic thread count: 1 for FFT grids below 512² cells (threads cost
 /// more than they save there), else the hardware threads, at most 8.
@@ -64,16 +77,30 @@ Result<void> checkContinuable(const MapGrid& grid, const double* values);
 
 /// The same on a Map (by ContinuationWorkspace, options.threads threads):
 /// spacing in metres at its centre latitude; the result has alt = map alt +
-/// dz. Maps with masked or NaN cells are refused (the FFT needs every cell;
-/// fill them explicitly first).
+/// dz. Maps with masked or NaN cells are refused (the FFT needs every cell)
+/// unless options.fill_masked.
 Result<Map> continueMap(const Map& map, double dz_m, const ContinuationOptions& options = {});
+
+/// An FFT grid size [cells].
+struct PaddedSize {
+  int ny = 0, nx = 0;
+};
+
+/// The largest continuation distance taken: |Δz| ≤ 100 km (the field at
+/// 100 km above a survey is the main field's business, not a map's).
+constexpr double kMaxContinuationDz_m = 1e5;
+/// The largest padded FFT grid: 4e8 cells (a 3.2 GB buffer).
+constexpr double kMaxContinuationCells = 4e8;
+/// paddedSize after the checks every continuation makes first: dz finite and
+/// within ±kMaxContinuationDz_m, pad_factor finite and ≥ 0, spacing > 0, and
+/// the padded grid (computed in floating point, so no int can overflow) within
+/// kMaxContinuationCells. Errors name dz, the padding and the sizes.
+Result<PaddedSize> checkedPaddedSize(int ny, int nx, double dx_m, double dy_m, double dz_m,
+                                     const ContinuationOptions& options = {});
 
 /// Padded FFT size of an ny×nx grid continued by dz (what continueGrid and
 /// ContinuationWorkspace use): ny×nx unpadded, else each axis grown by
 /// ceil(pad_factor·|dz|/spacing) cells a side, rounded up to 7-smooth.
-struct PaddedSize {
-  int ny = 0, nx = 0;
-};
 PaddedSize paddedSize(int ny, int nx, double dx_m, double dy_m, double dz_m, const ContinuationOptions& options = {});
 
 /// Continuation of one ny×nx grid in a single FFT buffer of Ny rows by

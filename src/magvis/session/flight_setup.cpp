@@ -10,6 +10,7 @@
 #include "magvis/config/filter_config.hpp"
 #include "magvis/config/scenario_file.hpp"
 #include "magvis/io/map_file.hpp"
+#include "magvis/session/map_stack_cost.hpp"
 
 namespace magvis::session {
 
@@ -101,7 +102,7 @@ Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
     return Error{a.flight + ": no /map in the file: give --map"};
   }
   const double hi = std::max(s.map->grid().alt_m, f.max_truth_h_m);
-  auto stack = mapStackFor(*s.map, hi);
+  auto stack = mapStackFor(*s.map, hi, "the highest height of /truth and the map, " + g(hi, "%g") + " m");
   if (!stack) return Error{s.map_source + ": " + stack.error().message};
   s.maps = std::make_shared<const mag::MapStack>(std::move(*stack));
   auto field = mag::loadMainField(s.scenario.main_field, &s.field_warning);
@@ -174,11 +175,29 @@ Result<FlightSetup> setUpLive(const LiveSetupArgs& a) {
   return s;
 }
 
-Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m) {
+Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m, const std::string& what) {
+  const std::string height = what.empty() ? "the highest height " + g(max_alt_m, "%g") + " m" : what;
+  if (!std::isfinite(max_alt_m)) return Error{height + ": not a height"};
+  // The cost first (a height of 1e7 m is years of FFT work), then at most that
+  // many levels: the loop also ends where h + 100 m rounds to h (|h| > 1e18 m).
+  auto cost = checkMapStackCost(map, max_alt_m, height);
+  if (!cost) return cost.error();
   std::vector<double> levels;
-  for (double h = map.grid().alt_m; h < max_alt_m + 200.0; h += 100.0) levels.push_back(h);
-  if (levels.size() < 2) levels.push_back(map.grid().alt_m + 100.0);
-  return mag::MapStack::build(map, levels);
+  const double base = map.grid().alt_m;
+  const auto most = static_cast<std::size_t>(cost->levels) + 1;
+  for (double h = base; h < max_alt_m + 200.0 && levels.size() < most; h += 100.0) {
+    levels.push_back(h);
+    if (h + 100.0 == h) break;
+  }
+  if (levels.size() < 2) levels.push_back(base + 100.0);
+  if (levels.back() == levels.front())
+    return Error{"the map's altitude " + g(base, "%g") +
+                 " m: its 100 m levels cannot be told apart in double precision"};
+  // A map with holes (masked or NaN cells) is continued with the holes filled
+  // and masked again at every level: no magnetometer update there.
+  mag::ContinuationOptions o;
+  o.fill_masked = true;
+  return mag::MapStack::build(map, levels, o);
 }
 
 Result<std::unique_ptr<engine::Engine>> FlightSetup::makeEngine() const {

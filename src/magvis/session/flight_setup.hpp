@@ -52,8 +52,12 @@ struct FlightSetup {
 };
 
 /// The map stack a run navigates on: 100 m levels from the map's altitude to
-/// 200 m above `max_alt_m`.
-Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m);
+/// 200 m above `max_alt_m`. Refused first when beyond the budget of
+/// checkMapStackCost (session/map_stack_cost.hpp), `what` (default "the
+/// highest height H m") naming the height in the error. Masked or NaN cells
+/// stay masked at every level (ContinuationOptions::fill_masked): the
+/// magnetometer update is skipped there and counted off the map.
+Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m, const std::string& what = "");
 
 /// Reads and checks everything; errors name the file and what is wrong: among
 /// them IMU rows that run backwards (the last before the first) and an

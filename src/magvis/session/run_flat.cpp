@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/core/format.hpp"
 #include "magvis/engine/crlb.hpp"
 #include "magvis/engine/engine.hpp"
 #include "magvis/filter/magnav_ekf.hpp"
@@ -107,7 +108,7 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
   double hi = map->grid().alt_m;
   for (const auto& s : f.ins)
     if (std::isfinite(s.h_m)) hi = std::max(hi, s.h_m);
-  auto stack = mapStackFor(*map, hi);
+  auto stack = mapStackFor(*map, hi, format("the highest INS height and the map's, %g m", hi));
   if (!stack) return Error{a.map + ": " + stack.error().message};
   const auto maps = std::make_shared<const mag::MapStack>(std::move(*stack));
 
