@@ -8,12 +8,16 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <iterator>
 #include <filesystem>
 #include <string>
 
 #include "magvis/config/scenario_file.hpp"
 #include "magvis/core/constants.hpp"
 #include "magvis/vision/camera.hpp"
+#include "magvis/vision/reference.hpp"
 
 namespace magvis::session {
 
@@ -177,6 +181,78 @@ TEST_F(VisionTools, RefusesBadInputsWithTheirMessages) {
   EXPECT_TRUE(contains(far.error().message, "--centre/--size: the window leaves the scenario's imagery ("))
       << far.error().message;
   EXPECT_FALSE(fs::exists(rr.out));
+}
+
+namespace {
+
+// CRC-32 (ISO 3309, PNG's chunk check), bit by bit.
+std::uint32_t crc32(const std::string& bytes) {
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (unsigned char b : bytes) {
+    c ^= b;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+  }
+  return c ^ 0xFFFFFFFFu;
+}
+
+void putBigEndian(std::string& s, std::size_t at, std::uint32_t v) {
+  for (int k = 0; k < 4; ++k) s[at + static_cast<std::size_t>(k)] = static_cast<char>((v >> (24 - 8 * k)) & 0xFF);
+}
+
+}  // namespace
+
+// GIVEN a 1 x 1 frame (a cv::Exception in ORB's pyramid resize before), a PNG
+// whose header says 20000 x 20000 pixels (decoding it needs 400 MB: under a
+// memory limit, an abort), and priors at latitude 200 deg or with a NaN sigma
+// WHEN located THEN each is refused up front naming the file or option and the
+// value, before the database is read (it does not exist here).
+TEST(VisionToolsHostile, RefusesTinyAndHugeFramesAndBadPriorsUpFront) {
+  const std::string dir = (fs::temp_directory_path() / ("magvis_vt_hostile_" + std::to_string(::getpid()))).string();
+  fs::create_directories(dir);
+  LocateRequest q;
+  q.db = dir + "/no_such_db.h5";
+  q.prior_lat_deg = 39.05;
+  q.prior_lon_deg = -95.45;
+  q.prior_h_m = 400.0;
+
+  q.frame = dir + "/one.png";
+  ASSERT_TRUE(vision::writeImageFile(q.frame, vision::GrayImage(1, 1, 128)).ok());
+  auto r = locateFrame(q);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, q.frame + ": the frame is 1 x 1 pixels; the matcher needs at least 64 x 64 (ORB "
+                                         "ignores 31 pixels at each edge of each pyramid level)");
+
+  // A 64 x 64 PNG whose IHDR (width, height at bytes 16..23, CRC after) says 20000 x 20000.
+  q.frame = dir + "/huge.png";
+  ASSERT_TRUE(vision::writeImageFile(q.frame, vision::GrayImage(64, 64, 128)).ok());
+  {
+    std::ifstream in(q.frame, std::ios::binary);
+    std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_EQ(png.substr(12, 4), "IHDR");
+    putBigEndian(png, 16, 20000);
+    putBigEndian(png, 20, 20000);
+    putBigEndian(png, 29, crc32(png.substr(12, 17)));
+    std::ofstream(q.frame, std::ios::binary | std::ios::trunc) << png;
+  }
+  r = locateFrame(q);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, q.frame + ": the image is 20000 x 20000 pixels (4e+08); at most 1e+08 pixels are "
+                                         "read (tile larger imagery: docs/vision.md)");
+
+  q.frame = dir + "/one.png";
+  q.prior_lat_deg = 200.0;
+  r = locateFrame(q);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, "--prior 200,-95.45,400: expected a latitude within ±90 deg (the poles excluded), a "
+                               "longitude within ±360 deg and a height of -10 km .. 100 km");
+  q.prior_lat_deg = 90.0;
+  EXPECT_FALSE(locateFrame(q).ok());
+  q.prior_lat_deg = 39.05;
+  q.sigma_m = std::nan("");
+  r = locateFrame(q);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, "--sigma nan: expected a finite prior 1 sigma > 0 m");
+  fs::remove_all(dir);
 }
 
 TEST(VisionToolsNumbers, ParsesExactlyNFiniteNumbers) {

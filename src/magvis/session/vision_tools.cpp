@@ -151,8 +151,25 @@ std::string text(const LandmarkDbInfo& i) {
 Result<LocateReport> locateFrame(const LocateRequest& a) {
   if (!(std::abs(a.exposure_s) <= 1e9))
     return Error{"--exposure " + std::to_string(a.exposure_s) + ": expected a time in seconds within ±1e9 s"};
+  // The prior before any work: a position on the globe off the poles, a height, positive sigmas.
+  if (!(std::abs(a.prior_lat_deg) < 90.0) || !(std::abs(a.prior_lon_deg) <= 360.0) ||
+      !(a.prior_h_m >= -1e4 && a.prior_h_m <= 1e5))
+    return Error{format("--prior %g,%g,%g: expected a latitude within ±90 deg (the poles excluded), a longitude within "
+                        "±360 deg and a height of -10 km .. 100 km",
+                        a.prior_lat_deg, a.prior_lon_deg, a.prior_h_m)};
+  if (!(a.sigma_m > 0.0 && std::isfinite(a.sigma_m)))
+    return Error{format("--sigma %g: expected a finite prior 1 sigma > 0 m", a.sigma_m)};
+  if (!(a.tilt_sigma_deg >= 0.0 && a.tilt_sigma_deg <= 180.0))
+    return Error{format("--tilt-sigma %g: expected 0 .. 180 deg", a.tilt_sigma_deg)};
+  if (!a.attitude_deg.allFinite())
+    return Error{format("--attitude %g,%g,%g: expected finite angles", a.attitude_deg.x(), a.attitude_deg.y(),
+                        a.attitude_deg.z())};
   auto img = vision::readImageFile(a.frame);
   if (!img) return img.error();
+  if (img->cols < kMinFramePx || img->rows < kMinFramePx)
+    return Error{a.frame + ": the frame is " + std::to_string(img->cols) + " x " + std::to_string(img->rows) +
+                 " pixels; the matcher needs at least " + std::to_string(kMinFramePx) + " x " +
+                 std::to_string(kMinFramePx) + " (ORB ignores 31 pixels at each edge of each pyramid level)"};
   auto db = vision::readLandmarks(a.db);
   if (!db) return db.error();
   vision::Intrinsics k;

@@ -61,6 +61,10 @@ std::string text(const LandmarkDbInfo& i);
 
 // ---- locate -------------------------------------------------------------------
 
+/// The smallest frame locateFrame takes [pixels a side]: ORB's edge threshold
+/// (31 pixels) at both edges and a pixel between.
+constexpr int kMinFramePx = 64;
+
 struct LocateRequest {
   std::string frame;   ///< camera frame (PNG, JPEG, TIFF; converted to grey)
   std::string db;      ///< landmark database

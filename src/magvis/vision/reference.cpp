@@ -1,5 +1,8 @@
 #include "magvis/vision/reference.hpp"
 
+#include "magvis/core/format.hpp"
+#include "magvis/io/gdal_raster.hpp"
+
 #include <algorithm>
 #include <cstring>
 #include <fstream>
@@ -26,6 +29,16 @@ GrayImage InMemoryImagery::region(int r0, int c0, int rows, int cols) const {
 }
 
 Result<GrayImage> readImageFile(const std::string& path) {
+  // The size from the file's header (GDAL reads headers only) before the
+  // decoder allocates it: a 20000 x 20000 PNG is refused here, not by an
+  // out-of-memory abort under a memory limit.
+  if (auto ras = io::GdalRaster::open(path)) {
+    const double px = static_cast<double>(ras->info().width) * static_cast<double>(ras->info().height);
+    if (px > kMaxImagePixels)
+      return Error{path + ": the image is " + std::to_string(ras->info().width) + " x " +
+                   std::to_string(ras->info().height) + " pixels (" + format("%.3g", px) + "); at most " +
+                   format("%.3g", kMaxImagePixels) + " pixels are read (tile larger imagery: docs/vision.md)"};
+  }
   cv::Mat m;
   try {
     m = cv::imread(path, cv::IMREAD_GRAYSCALE);

@@ -62,6 +62,10 @@ class InMemoryImagery : public ReferenceImagery {
 /// Reads a PNG, JPEG or TIFF (converted to 8-bit grey) and its world file
 /// (REF.pgw / .jgw / .tfw, or .wld, beside it; `utm_zone` > 0 reads the world
 /// file in UTM metres of that zone, else in degrees). Errors name the file.
+/// The largest image readImageFile decodes: 1e8 pixels (100 MB of grey, up
+/// to 400 MB while a colour file is decoded); the size is read from the
+/// file's header first.
+constexpr double kMaxImagePixels = 1e8;
 Result<GrayImage> readImageFile(const std::string& path);
 Result<std::unique_ptr<InMemoryImagery>> readReferenceImage(const std::string& path, int utm_zone = 0,
                                                             bool utm_north = true, int tile_px = 512);
