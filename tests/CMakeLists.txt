@@ -318,6 +318,16 @@ add_test(NAME app_simulate_lists_every_scenario_error
 set_tests_properties(app_simulate_lists_every_scenario_error PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "seed.*\n.*lapz.*\n.*items\\[1\\].*\n.*superb.*\n.*baro.rate_Hz")
 
+# A rate of 1e9 Hz and a start at the pole are refused naming the key and the
+# value; a flight plan of 1e9 s is refused before anything is written, with
+# its estimated IMU samples (it wrote for ever).
+file(WRITE ${SIM_CLI_DIR}/rate.yaml "trajectory:\n  rate_Hz: 1e9\n  start_lat_deg: 90\n")
+file(WRITE ${SIM_CLI_DIR}/long.yaml "trajectory:\n  items:\n    - {type: straight, duration_s: 1e9}\n")
+add_test(NAME app_simulate_refuses_unbounded_rates_poles_and_flights
+  COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${SIM_CLI_DIR}/rate.yaml -o ${SIM_CLI_DIR}/rate.h5 2>&1; echo exit $?; rm -f ${SIM_CLI_DIR}/long.h5; $<TARGET_FILE:magvis> simulate ${SIM_CLI_DIR}/long.yaml -o ${SIM_CLI_DIR}/long.h5 2>&1; echo exit $?; test -e ${SIM_CLI_DIR}/long.h5 || echo nothing written")
+set_tests_properties(app_simulate_refuses_unbounded_rates_poles_and_flights PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "trajectory.rate_Hz[^\n]*1e\\+09.*trajectory.start_lat_deg[^\n]*90.*exit 2\n.*would fly [0-9.e+]+ s \\(the flight plan\\) at 400 Hz \\(trajectory.rate_Hz\\): [0-9.e+]+ IMU samples, about [0-9.e+]+ GB of /imu alone; at most 1e\\+08 IMU samples are simulated\nexit 2\nnothing written")
+
 # `magvis demo` on the first 900 s (GNSS is lost at ~718 s): the table, the
 # files, and metre-level accuracy with position fixes.
 add_test(NAME app_demo_short

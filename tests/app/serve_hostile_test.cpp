@@ -258,6 +258,22 @@ TEST_F(ServeHostile, AHistoryBeyondItsRangeIsRefused) {
   }
 }
 
+// GIVEN serve without a flight file and a start at the pole (the navigation
+// frame is singular there), or an IMU rate of 1e-9 Hz (a period of 30 years)
+// THEN each is refused naming the option and the value.
+TEST_F(ServeHostile, AStartAtThePoleAndAnUnboundedImuRateAreRefused) {
+  const std::string live = "serve --in udp://127.0.0.1:0 --map '" + flight() + "' --allow-dipole --idle-exit 0.1 ";
+  const auto a = runMagvis(live + "--start 90,-95.45,300", "timeout 20");
+  EXPECT_EQ(a.status, 2) << a.output;
+  EXPECT_NE(a.output.find("--start 90,-95.45,300: latitude within ±90° with the poles excluded (the navigation frame "
+                          "is singular there)"),
+            std::string::npos)
+      << a.output;
+  const auto b = runMagvis(live + "--start 39.05,-95.45,300 --imu-rate 1e-9", "timeout 20");
+  EXPECT_EQ(b.status, 2) << b.output;
+  EXPECT_NE(b.output.find("--imu-rate 1e-09: expected in [0.001, 10000] Hz"), std::string::npos) << b.output;
+}
+
 // GIVEN serve without a flight file and --max-alt 1e7 (the map stack would
 // be 99 999 levels continued on grids of 2e6 x 2e6 cells)
 // THEN it refuses at once with the estimate and the highest height within

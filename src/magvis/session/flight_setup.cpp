@@ -136,13 +136,14 @@ Result<FlightSetup> setUpLive(const LiveSetupArgs& a) {
   FlightSetup s;
   if (a.map.empty()) return Error{"without --flight, --map is needed"};
   if (a.start.size() != 3) return Error{"without --flight, --start LAT,LON,H is needed (degrees, degrees, metres)"};
-  if (!(std::abs(a.start[0]) <= 90.0) || !(std::abs(a.start[1]) <= 360.0) || !std::isfinite(a.start[2]))
-    return Error{"--start " + std::to_string(a.start[0]) + "," + std::to_string(a.start[1]) + "," +
-                 std::to_string(a.start[2]) + ": latitude within ±90°, longitude within ±360°, a finite height"};
+  if (!(std::abs(a.start[0]) < 90.0) || !(std::abs(a.start[1]) <= 360.0) || !(a.start[2] >= -1e4 && a.start[2] <= 1e5))
+    return Error{"--start " + g(a.start[0], "%g") + "," + g(a.start[1], "%g") + "," + g(a.start[2], "%g") +
+                 ": latitude within ±90° with the poles excluded (the navigation frame is singular there), longitude "
+                 "within ±360°, a height of -10 km .. 100 km"};
   if (!a.velocity.empty() && a.velocity.size() != 3) return Error{"--velocity: expected VN,VE,VD [m/s]"};
   if (!a.attitude.empty() && a.attitude.size() != 3) return Error{"--attitude: expected ROLL,PITCH,YAW [deg]"};
-  if (!(a.imu_rate_Hz > 0.0 && a.imu_rate_Hz <= kMaxRate_Hz))
-    return Error{"--imu-rate " + std::to_string(a.imu_rate_Hz) + ": expected in (0, 10000] Hz"};
+  if (!(a.imu_rate_Hz >= 1e-3 && a.imu_rate_Hz <= kMaxRate_Hz))
+    return Error{"--imu-rate " + g(a.imu_rate_Hz, "%g") + ": expected in [0.001, 10000] Hz"};
   if (!(a.mag_rate_Hz >= 1e-3 && a.mag_rate_Hz <= kMaxRate_Hz))
     return Error{"--mag-rate " + std::to_string(a.mag_rate_Hz) + ": expected in [0.001, 10000] Hz"};
   auto m = io::readMap(a.map);  // a magvis-flight file's own map (/map) among them

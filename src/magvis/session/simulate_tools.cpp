@@ -37,6 +37,7 @@ Result<SimulationReport> simulateToFiles(const SimulationSetup& setup, const Sim
                                          const std::function<void(double)>& progress) {
   const sim::Scenario& s = setup.scenario;
   const sim::SimulationWorld& world = *setup.world;
+  if (auto r = sim::checkSimulationSize(s, world); !r) return Error{setup.name + ": " + r.error().message};
   auto writer = FlightFileWriter::create(files.flight, s, world, *setup.map);
   if (!writer) return writer.error();
   std::unique_ptr<MagnavExportWriter> magnav;

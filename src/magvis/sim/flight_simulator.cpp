@@ -225,6 +225,23 @@ struct Simulation::Impl {
   }
 };
 
+Result<void> checkSimulationSize(const Scenario& s, const SimulationWorld& w) {
+  const TrajectoryOptions& to = s.trajectory;
+  // The flight's IMU samples, estimated before any is written: a plan or a
+  // duration_s of years, or a rate beyond the reader's bound, would write for ever.
+  if (!(to.rate_Hz >= 1e-3 && to.rate_Hz <= 1e4))
+    return Error{"trajectory.rate_Hz " + fmt(to.rate_Hz) + " Hz: expected 0.001 .. 10000 Hz"};
+  const double plan_s = w.route.estimatedDuration_s();
+  const double flight_s = s.duration_s > 0.0 ? std::min(s.duration_s, plan_s) : plan_s;
+  if (!(flight_s * to.rate_Hz <= kMaxSimulationImuSamples))
+    return Error{"the simulation would fly " + fmt(flight_s) + " s (" +
+                 (s.duration_s > 0.0 && s.duration_s < plan_s ? "duration_s" : "the flight plan") + ") at " +
+                 fmt(to.rate_Hz) + " Hz (trajectory.rate_Hz): " + fmt(flight_s * to.rate_Hz) + " IMU samples, about " +
+                 fmt(flight_s * to.rate_Hz * 64e-9) + " GB of /imu alone; at most " + fmt(kMaxSimulationImuSamples) +
+                 " IMU samples are simulated"};
+  return {};
+}
+
 Result<std::unique_ptr<Simulation>> Simulation::create(const Scenario& s, const SimulationWorld& w) {
   const TrajectoryOptions& to = s.trajectory;
   // The scenario reader checks this too; a scenario built in code may not have been read.
@@ -241,6 +258,7 @@ Result<std::unique_ptr<Simulation>> Simulation::create(const Scenario& s, const 
   }
   if (s.camera.enabled && !w.camera)
     return Error{"camera.enabled: the world was built without the camera (buildWorld)"};
+  if (auto r = checkSimulationSize(s, w); !r) return r.error();
   auto impl = std::make_unique<Impl>(s, w);
   impl->n_mag = divisor(to.rate_Hz, s.scalar_mag.rate_Hz);
   impl->n_baro = divisor(to.rate_Hz, s.baro.rate_Hz);

@@ -103,12 +103,23 @@ struct SimulationSummary {
   std::vector<std::pair<double, double>> item_spans_s;
 };
 
+/// The most IMU samples a simulation flies: 1e8 (a day at 1000 Hz is 8.6e7;
+/// /imu alone is 64 bytes a sample, 6.4 GB).
+constexpr double kMaxSimulationImuSamples = 1e8;
+/// The check Simulation::create makes first, for callers that open files
+/// before: an IMU rate within 0.001 .. 10000 Hz and a flight (the plan, or
+/// duration_s when shorter) of at most kMaxSimulationImuSamples, the
+/// estimate in the error.
+Result<void> checkSimulationSize(const Scenario& s, const SimulationWorld& w);
+
 /// The simulation one IMU tick at a time (simulate() runs it to the end).
 /// The scenario and the world must outlive it.
 class Simulation {
  public:
   /// Errors: a sensor rate that does not divide the IMU rate, a camera the
-  /// world was built without.
+  /// world was built without, an IMU rate outside 0.001 .. 10000 Hz, a flight
+  /// (the plan, or duration_s when shorter) of more than
+  /// kMaxSimulationImuSamples IMU samples (the estimate in the error).
   static Result<std::unique_ptr<Simulation>> create(const Scenario& s, const SimulationWorld& w);
   ~Simulation();
   /// The next tick's samples into `sink`: the first call those at the start,
