@@ -298,5 +298,38 @@ TEST_F(ServeHostile, AMaxAltThatWouldTakeYearsIsRefusedWithTheEstimate) {
   EXPECT_NE(c.output.find("--max-alt 100 m is below the start height 300 m"), std::string::npos) << c.output;
 }
 
+// GIVEN the recorded log with its first IMU sample stamped a year ahead
+// WHEN serve runs without a flight file (the engine starts at the first IMU
+// sample) THEN that sample, not confirmed by the next ones, is dropped and
+// warned of, and the engine starts at the second: the other 799 IMU samples
+// are fused (a start a year ahead would have refused every one as too old).
+TEST_F(ServeHostile, AFirstImuSampleAYearAheadDoesNotStartTheLiveEngineAYearAhead) {
+  const std::string bad = dir_ + "/first_imu_year_ahead.lcm", stats = dir_ + "/stats_first.json";
+  bool shifted = false;
+  copyLog(log(), bad, [&](std::int64_t, net::LogEvent& e) {
+    if (shifted || e.channel != net::channelName(net::MessageType::imu)) return;
+    auto d = net::decodePayload(e.channel, e.data.data(), e.data.size());
+    ASSERT_TRUE(d);
+    auto imu = std::get<ImuSample>(d.value().sample);
+    imu.t = imu.t + Time::fromSeconds(kYearUs * 1e-6);
+    e.data = net::encodePayload(imu, d.value().seq, d.value().source);
+    shifted = true;
+  });
+  ASSERT_TRUE(shifted);
+  const auto serve = runMagvis("serve --in 'file://" + bad + "' --map '" + flight() +
+                                   "' --start 39.05,-95.45,300 --allow-dipole --stats '" + stats + "'",
+                               "timeout 60");
+  ASSERT_EQ(serve.status, 0) << serve.output;
+  const auto j = readJson(stats);
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["in"]["imu"], 800);
+  EXPECT_EQ(j["imu_unconfirmed_before_start"], 1) << j.dump(1);
+  EXPECT_EQ(j["accounting"]["imu"]["fused"], 799) << j.dump(1);
+  EXPECT_NE(serve.output.find("warning: 1 IMU sample before the start not confirmed by the next 2 (each later than "
+                              "the one before by at most 10 s) and not used, the first at 31536000"),
+            std::string::npos)
+      << serve.output;
+}
+
 }  // namespace
 }  // namespace magvis

@@ -10,6 +10,7 @@
 #include <optional>
 #include <sstream>
 #include <tuple>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -76,6 +77,13 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
   // counted and not used.
   std::unique_ptr<engine::Engine> engine;
   std::array<std::uint64_t, net::kMessageTypeCount> before_start{};
+  // Live start: the messages since the first IMU sample of a run not yet confirmed.
+  std::vector<std::pair<net::MessageType, net::WireSample>> pending;
+  std::size_t pending_imus = 0;
+  Time first_pending_imu, first_pending_start, last_pending_imu;
+  std::uint64_t unconfirmed = 0;  // IMU samples dropped before the start: not confirmed by the next ones
+  std::string unconfirmed_first;  // the first such sample's time
+  const Time confirm_step = Time::fromSeconds(setup->options.max_lead_s > 0.0 ? setup->options.max_lead_s : 10.0);
   const auto onLive = [&](const engine::Solution& s) {
     if (s.health & engine::HealthFlag::kMagTimeout) ++mag_timeout_solutions;
     if (sender) {
@@ -123,30 +131,63 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
     if (!d) return;  // counted by kind
     ++in[static_cast<std::size_t>(d.value().type)];
     receipt = raw.received;
+    const auto deliver = [&](const net::WireSample& sample) {
+      std::visit(
+          [&](const auto& x) {
+            using T = std::decay_t<decltype(x)>;
+            if constexpr (std::is_same_v<T, ImuSample>) {
+              imu_seen = true;
+              in_imu_timeout = false;
+              last_imu = raw.received;
+            }
+            if constexpr (std::is_same_v<T, ImuSample> || std::is_same_v<T, ScalarMagSample> ||
+                          std::is_same_v<T, VectorMagSample> || std::is_same_v<T, BaroSample> ||
+                          std::is_same_v<T, PositionFix>)
+              engine->push(x);
+            // Camera frame metadata (no pixels on the wire) and solutions are counted only.
+          },
+          sample);
+    };
     if (!engine) {
+      const bool counted = d.value().type != net::MessageType::camera_frame &&
+                           d.value().type != net::MessageType::solution;
       if (const auto* imu = std::get_if<ImuSample>(&d.value().sample); imu && imu->dt.nanoseconds() > 0) {
-        build(imu->t - imu->dt);
+        // The start is the first IMU sample that the next start_confirmations
+        // confirm, each later than the one before by at most max_lead_s; a
+        // run broken off (a sample a year ahead, one going back) is dropped
+        // and counted, and the next sample begins a new one. The aids that
+        // came in meanwhile wait with them, in their order of arrival.
+        if (pending_imus > 0) {
+          const Time step = imu->t - last_pending_imu;
+          if (!(step > Time{} && step <= confirm_step)) {
+            unconfirmed += pending_imus;
+            if (unconfirmed_first.empty())
+              unconfirmed_first = format("%.9g s", first_pending_imu.seconds()) +
+                                  (pending_imus > 1 ? format(" (and %zu after it)", pending_imus - 1) : "");
+            for (const auto& [type, x] : pending)
+              if (!std::holds_alternative<ImuSample>(x)) ++before_start[static_cast<std::size_t>(type)];
+            pending.clear();
+            pending_imus = 0;
+          }
+        }
+        if (pending_imus == 0) first_pending_imu = imu->t, first_pending_start = imu->t - imu->dt;
+        pending.emplace_back(d.value().type, d.value().sample);
+        last_pending_imu = imu->t;
+        if (++pending_imus <= a.start_confirmations) return;
+        build(first_pending_start);
         if (!engine) return;
-      } else if (d.value().type != net::MessageType::camera_frame && d.value().type != net::MessageType::solution) {
-        ++before_start[static_cast<std::size_t>(d.value().type)];
+        for (const auto& p : pending) deliver(p.second);
+        pending.clear();
         return;
       }
+      if (pending_imus > 0 && counted) {
+        pending.emplace_back(d.value().type, d.value().sample);
+        return;
+      }
+      if (counted) ++before_start[static_cast<std::size_t>(d.value().type)];
+      return;
     }
-    std::visit(
-        [&](const auto& x) {
-          using T = std::decay_t<decltype(x)>;
-          if constexpr (std::is_same_v<T, ImuSample>) {
-            imu_seen = true;
-            in_imu_timeout = false;
-            last_imu = raw.received;
-          }
-          if constexpr (std::is_same_v<T, ImuSample> || std::is_same_v<T, ScalarMagSample> ||
-                        std::is_same_v<T, VectorMagSample> || std::is_same_v<T, BaroSample> ||
-                        std::is_same_v<T, PositionFix>)
-            engine->push(x);
-          // Camera frame metadata (no pixels on the wire) and solutions are counted only.
-        },
-        d.value().sample);
+    deliver(d.value().sample);
   };
   while (!(a.stop && a.stop())) {
     if (!build_error.empty()) return Error{build_error};
@@ -202,6 +243,12 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
   std::uint64_t future = 0;
   for (int k = 0; k < static_cast<int>(engine::Sensor::kCount); ++k)
     future += acc.count(static_cast<engine::Sensor>(k), engine::Outcome::kFuture);
+  if (unconfirmed)
+    res.warnings.push_back(format("%llu IMU sample%s before the start not confirmed by the next %zu (each later "
+                                  "than the one before by at most %s s) and not used, the first at %s",
+                                  static_cast<unsigned long long>(unconfirmed), unconfirmed == 1 ? "" : "s",
+                                  a.start_confirmations, csvNumber(confirm_step.seconds()).c_str(),
+                                  unconfirmed_first.c_str()));
   if (future)
     res.warnings.push_back(format("%llu sample%s stamped more than %s s ahead of the IMU clock rejected (future)",
                                   static_cast<unsigned long long>(future), future == 1 ? "" : "s",
@@ -287,6 +334,7 @@ Result<ServeResult> serve(FlightSetup setup_value, const ServeOptions& a) {
                 {"bytes_skipped", log->bytesSkipped()},
                 {"error", log->tailError()}};
   j["before_start"] = perType([&](std::size_t k) { return before_start[k]; });
+  j["imu_unconfirmed_before_start"] = unconfirmed;
   j["malformed"] = malformed;
   j["accounting"] = accountingJson(acc);
   j["health"] = {{"imu_timeouts", imu_timeouts}, {"mag_timeout_solutions", mag_timeout_solutions}};

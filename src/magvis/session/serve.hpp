@@ -26,8 +26,13 @@ struct ServeOptions {
   double idle_exit_s = 0.0;  ///< stop after this long without input [s] (0: never)
   int source = 1;            ///< source id of the published solutions
   int receive_buffer = 0;    ///< udp://: the kernel receive buffer [bytes] (0: the default)
-  /// Without a flight file the initial state's time is the first IMU sample's start.
+  /// Without a flight file the initial state's time is the first IMU
+  /// sample's start, once the next start_confirmations IMU samples confirm
+  /// it (each later than the one before by at most the engine's max_lead_s):
+  /// a first sample stamped a year ahead does not start the engine a year
+  /// ahead; it is dropped, counted and warned of (docs/real-time.md).
   bool start_at_first_imu = false;
+  std::size_t start_confirmations = 2;                    ///< IMU samples that must follow the first before the start
   std::function<bool()> stop;                             ///< polled; true: stop
   std::function<void(const std::string& url)> listening;  ///< once the input is bound
   /// Before (false) and after (true) the engine is built: its history is
