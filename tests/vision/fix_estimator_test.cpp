@@ -204,6 +204,19 @@ TEST_F(FixEstimatorTest, UniformFrameHasTooFewFeatures) {
   EXPECT_GT(r.window_landmarks, 0);
 }
 
+// GIVEN frames of 1 x 1 and 63 x 640 pixels (ORB's pyramid of such a frame has
+// empty levels: cv::resize threw) THEN each is declined as too few features.
+TEST_F(FixEstimatorTest, FramesBelowTheMinimumAreDeclinedNotThrown) {
+  std::mt19937 rng(7);
+  const Pose truth = randomPose(rng, *site_, kSize, 1100.0);
+  const FixEstimator est(site_->renderer->camera(), site_->store, FixOptions{});
+  for (const auto& [rows, cols] : {std::pair{1, 1}, std::pair{kMinFramePx - 1, 640}}) {
+    const FixResult r = est.estimate(GrayImage(rows, cols, 128), Time::zero(), priorAround(rng, truth, 5.0));
+    EXPECT_EQ(r.outcome, FixOutcome::kFewFeatures) << rows << " x " << cols;
+    EXPECT_EQ(r.features, 0);
+  }
+}
+
 class FixEstimatorRepeatedTexture : public ::testing::TestWithParam<int> {};
 
 TEST_P(FixEstimatorRepeatedTexture, NoConfidentWrongFixes) {

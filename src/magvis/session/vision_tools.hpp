@@ -61,9 +61,8 @@ std::string text(const LandmarkDbInfo& i);
 
 // ---- locate -------------------------------------------------------------------
 
-/// The smallest frame locateFrame takes [pixels a side]: ORB's edge threshold
-/// (31 pixels) at both edges and a pixel between.
-constexpr int kMinFramePx = 64;
+/// The smallest frame locateFrame takes [pixels a side] (the estimator's).
+constexpr int kMinFramePx = vision::kMinFramePx;
 
 struct LocateRequest {
   std::string frame;   ///< camera frame (PNG, JPEG, TIFF; converted to grey)

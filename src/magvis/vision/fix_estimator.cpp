@@ -387,7 +387,7 @@ void FixEstimator::gatherWindowDescriptors(const TileSet& tiles) const {
 FixOutcome FixEstimator::detectFeatures(const GrayImage& frame, FixResult& res) const {
   Impl& im = *impl_;
   // (4) Frame features.
-  if (frame.empty()) return FixOutcome::kFewFeatures;
+  if (frame.empty() || frame.rows < kMinFramePx || frame.cols < kMinFramePx) return FixOutcome::kFewFeatures;
   const cv::Mat img(frame.rows, frame.cols, CV_8UC1, const_cast<std::uint8_t*>(frame.px.data()));
   detail::detectAndDescribe(*im.detector, lm_->detector().kind, img, cv::Mat(), o_.detector.max_features, im.kps,
                             im.desc);

@@ -107,6 +107,12 @@ struct FixOptions {
   double max_fix_sigma_m = 10.0;    ///< reject fixes whose horizontal 1σ (largest axis) exceeds this [m]
 };
 
+/// The smallest frame the estimator works on [pixels a side]: ORB ignores 31
+/// pixels at each edge of each pyramid level (and its pyramid of a smaller
+/// frame has empty levels, which OpenCV's resize refuses). A smaller frame is
+/// declined as kFewFeatures.
+constexpr int kMinFramePx = 64;
+
 enum class FixOutcome : std::uint8_t {
   kAccepted = 0,
   kAltitudeRange,  ///< outside [min_agl, max_agl] over the terrain
