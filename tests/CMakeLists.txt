@@ -130,6 +130,12 @@ add_test(NAME app_map_downward_needs_alpha
 set_tests_properties(app_map_downward_needs_alpha PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "needs a Tikhonov regularization alpha > 0")
 
+# `map upward --dz 1e6`: refused with dz and the bound (the padding overflowed an int).
+add_test(NAME app_map_upward_refuses_a_dz_of_1e6_m
+  COMMAND sh -c "$<TARGET_FILE:magvis> map synth --extent 2,2 -o ${MAP_CLI_DIR}/z.h5 >/dev/null && $<TARGET_FILE:magvis> map upward ${MAP_CLI_DIR}/z.h5 ${MAP_CLI_DIR}/zz.h5 --dz 1e6 2>&1; echo exit $?")
+set_tests_properties(app_map_upward_refuses_a_dz_of_1e6_m PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "z.h5: continuation: dz = 1e\\+06 m is beyond the ±100000 m continuation takes\nexit 2")
+
 # `magvis field` against the first official WMM2025 test point: the bundled
 # model found by itself (data/magnetic, beside the source tree the binary was
 # built from), the same folder given by hand, and found beside an installed
@@ -230,6 +236,23 @@ hostile_run(app_run_refuses_an_initial_latitude_of_114_deg lat114_truth
 hostile_run(app_run_refuses_a_zero_initial_quaternion zero_quat_truth
   "zero_quat_truth.h5: dataset '/truth' row 0 \\(the initial state\\): the attitude quaternion \\(qw qx qy qz\\) = \\(0 0 0 0\\) has norm 0[^\n]*unit.*exit 2")
 
+# A map with a hole (the flight's own /map masked and NaN within 500 m of the
+# start): run and serve navigate on it, the magnetometer counted off the map
+# over the hole, every solution finite (a masked map was refused before).
+add_test(NAME app_run_and_serve_navigate_a_map_with_a_hole
+  COMMAND sh -c "D=${HOSTILE_DIR}/hole; rm -rf $D; mkdir -p $D; ${HOSTILE_FIXTURE} map_hole $D/f.h5 || exit 1; $<TARGET_FILE:magvis> run $D/f.h5 -o $D/out 2>&1; echo run exit $?; echo non-finite states: `cut -d, -f1-21 $D/out/solution.csv | grep -ci nan`; $<TARGET_FILE:magvis> replay $D/f.h5 --record $D/f.lcm --speed 0 >/dev/null && $<TARGET_FILE:magvis> serve --in file://$D/f.lcm --flight $D/f.h5 2>&1; echo serve exit $?")
+set_tests_properties(app_run_and_serve_navigate_a_map_with_a_hole PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "map hole: [1-9][0-9]* cells.*imu +fused 8000\nscalar_mag +fused 0, chi2_gate [0-9]+, off_map [1-9][0-9]*\n.*run exit 0\nnon-finite states: 0\n.*imu +fused 8000\nscalar_mag +fused 0, chi2_gate [0-9]+, off_map [1-9][0-9]*\n.*serve exit 0")
+
+# A western flight (-95.45 deg) on its map given in 0..360 deg longitudes: the
+# queries are taken into the map's convention, so the run's magnetometer
+# innovations are those of the same flight on its -180..180 map, to the
+# printed digit (each sample was off the map before).
+add_test(NAME app_run_navigates_a_western_flight_on_a_0_360_map
+  COMMAND sh -c "D=${HOSTILE_DIR}/lon360; rm -rf $D; mkdir -p $D; ${HOSTILE_FIXTURE} clean $D/a.h5 >/dev/null && ${HOSTILE_FIXTURE} map_0_360 $D/b.h5 || exit 1; $<TARGET_FILE:magvis> run $D/a.h5 -o $D/a >/dev/null 2>&1 && $<TARGET_FILE:magvis> run $D/b.h5 -o $D/b 2>&1; echo exit $?; cmp $D/a/innovations.csv $D/b/innovations.csv && echo same innovations; wc -l < $D/b/innovations.csv")
+set_tests_properties(app_run_navigates_a_western_flight_on_a_0_360_map PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "map longitudes 264\\.[0-9]+ \\.\\. 264\\.[0-9]+ deg.*scalar_mag +fused 0, chi2_gate 201\n.*exit 0\nsame innovations\n202\n")
+
 # MagNav.jl flat flights (CSV, 201 rows at 10 Hz) edited with sed and awk.
 set(HOSTILE_FLAT ${HOSTILE_DIR}/flat.csv)
 add_test(NAME app_hostile_flat_fixture
@@ -264,6 +287,13 @@ add_test(NAME app_run_refuses_an_option_time_of_1e30_s
 set_tests_properties(app_run_refuses_an_option_time_of_1e30_s PROPERTIES LABELS integration FIXTURES_REQUIRED hostile_flat
   PASS_REGULAR_EXPRESSION "--fixes-until 1e\\+30: expected a time in seconds within ±1e9 s
 exit 2")
+# --map FLIGHT.h5 (a magvis-flight file) is its own map for every command:
+# run of a magvis-flight file (it was refused: "dataset 'xx' not found"),
+# run of a flat file (above), serve and map info.
+add_test(NAME app_map_option_takes_a_flight_file_everywhere
+  COMMAND sh -c "F=${HOSTILE_DIR}/flat_map.h5; $<TARGET_FILE:magvis> run $F --map $F -o ${HOSTILE_DIR}/flight_as_map_out 2>&1; echo run exit $?; $<TARGET_FILE:magvis> map info $F; echo info exit $?")
+set_tests_properties(app_map_option_takes_a_flight_file_everywhere PROPERTIES LABELS integration FIXTURES_REQUIRED hostile_flat
+  PASS_REGULAR_EXPRESSION "imu +fused 8000\n.*run exit 0\n.*format +magvis-flight file \\(its own map, /map\\).*info exit 0")
 hostile_flat(app_run_flat_names_the_missing_tt "cut -d, -f2- ${HOSTILE_FLAT} > $F"
   "app_run_flat_names_the_missing_tt.csv: not a flight `magvis run` reads: not a magvis-flight file \\(not HDF5\\), and not a MagNav.jl/SGL flat flight: no column 'tt' \\(time \\[s\\]\\).*exit 2")
 hostile_flat(app_run_flat_reads_a_csv_with_a_utf8_bom "(printf '\\357\\273\\277'; cat ${HOSTILE_FLAT}) > $F"
@@ -289,6 +319,16 @@ add_test(NAME app_simulate_lists_every_scenario_error
   COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${SIM_CLI_DIR}/bad.yaml -o ${SIM_CLI_DIR}/bad.h5 2>&1; test $? -eq 2")
 set_tests_properties(app_simulate_lists_every_scenario_error PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "seed.*\n.*lapz.*\n.*items\\[1\\].*\n.*superb.*\n.*baro.rate_Hz")
+
+# A rate of 1e9 Hz and a start at the pole are refused naming the key and the
+# value; a flight plan of 1e9 s is refused before anything is written, with
+# its estimated IMU samples (it wrote for ever).
+file(WRITE ${SIM_CLI_DIR}/rate.yaml "trajectory:\n  rate_Hz: 1e9\n  start_lat_deg: 90\n")
+file(WRITE ${SIM_CLI_DIR}/long.yaml "trajectory:\n  items:\n    - {type: straight, duration_s: 1e9}\n")
+add_test(NAME app_simulate_refuses_unbounded_rates_poles_and_flights
+  COMMAND sh -c "$<TARGET_FILE:magvis> simulate ${SIM_CLI_DIR}/rate.yaml -o ${SIM_CLI_DIR}/rate.h5 2>&1; echo exit $?; rm -f ${SIM_CLI_DIR}/long.h5; $<TARGET_FILE:magvis> simulate ${SIM_CLI_DIR}/long.yaml -o ${SIM_CLI_DIR}/long.h5 2>&1; echo exit $?; test -e ${SIM_CLI_DIR}/long.h5 || echo nothing written")
+set_tests_properties(app_simulate_refuses_unbounded_rates_poles_and_flights PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "trajectory.rate_Hz[^\n]*1e\\+09.*trajectory.start_lat_deg[^\n]*90.*exit 2\n.*would fly [0-9.e+]+ s \\(the flight plan\\) at 400 Hz \\(trajectory.rate_Hz\\): [0-9.e+]+ IMU samples, about [0-9.e+]+ GB of /imu alone; at most 1e\\+08 IMU samples are simulated\nexit 2\nnothing written")
 
 # `magvis demo` on the first 900 s (GNSS is lost at ~718 s): the table, the
 # files, and metre-level accuracy with position fixes.

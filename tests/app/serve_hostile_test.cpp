@@ -258,6 +258,22 @@ TEST_F(ServeHostile, AHistoryBeyondItsRangeIsRefused) {
   }
 }
 
+// GIVEN serve without a flight file and a start at the pole (the navigation
+// frame is singular there), or an IMU rate of 1e-9 Hz (a period of 30 years)
+// THEN each is refused naming the option and the value.
+TEST_F(ServeHostile, AStartAtThePoleAndAnUnboundedImuRateAreRefused) {
+  const std::string live = "serve --in udp://127.0.0.1:0 --map '" + flight() + "' --allow-dipole --idle-exit 0.1 ";
+  const auto a = runMagvis(live + "--start 90,-95.45,300", "timeout 20");
+  EXPECT_EQ(a.status, 2) << a.output;
+  EXPECT_NE(a.output.find("--start 90,-95.45,300: latitude within ±90° with the poles excluded (the navigation frame "
+                          "is singular there)"),
+            std::string::npos)
+      << a.output;
+  const auto b = runMagvis(live + "--start 39.05,-95.45,300 --imu-rate 1e-9", "timeout 20");
+  EXPECT_EQ(b.status, 2) << b.output;
+  EXPECT_NE(b.output.find("--imu-rate 1e-09: expected in [0.001, 10000] Hz"), std::string::npos) << b.output;
+}
+
 // GIVEN serve without a flight file and --max-alt 1e7 (the map stack would
 // be 99 999 levels continued on grids of 2e6 x 2e6 cells)
 // THEN it refuses at once with the estimate and the highest height within
@@ -280,6 +296,39 @@ TEST_F(ServeHostile, AMaxAltThatWouldTakeYearsIsRefusedWithTheEstimate) {
   const auto c = runMagvis(live + "100", "timeout 20");
   EXPECT_EQ(c.status, 2) << c.output;
   EXPECT_NE(c.output.find("--max-alt 100 m is below the start height 300 m"), std::string::npos) << c.output;
+}
+
+// GIVEN the recorded log with its first IMU sample stamped a year ahead
+// WHEN serve runs without a flight file (the engine starts at the first IMU
+// sample) THEN that sample, not confirmed by the next ones, is dropped and
+// warned of, and the engine starts at the second: the other 799 IMU samples
+// are fused (a start a year ahead would have refused every one as too old).
+TEST_F(ServeHostile, AFirstImuSampleAYearAheadDoesNotStartTheLiveEngineAYearAhead) {
+  const std::string bad = dir_ + "/first_imu_year_ahead.lcm", stats = dir_ + "/stats_first.json";
+  bool shifted = false;
+  copyLog(log(), bad, [&](std::int64_t, net::LogEvent& e) {
+    if (shifted || e.channel != net::channelName(net::MessageType::imu)) return;
+    auto d = net::decodePayload(e.channel, e.data.data(), e.data.size());
+    ASSERT_TRUE(d);
+    auto imu = std::get<ImuSample>(d.value().sample);
+    imu.t = imu.t + Time::fromSeconds(kYearUs * 1e-6);
+    e.data = net::encodePayload(imu, d.value().seq, d.value().source);
+    shifted = true;
+  });
+  ASSERT_TRUE(shifted);
+  const auto serve = runMagvis("serve --in 'file://" + bad + "' --map '" + flight() +
+                                   "' --start 39.05,-95.45,300 --allow-dipole --stats '" + stats + "'",
+                               "timeout 60");
+  ASSERT_EQ(serve.status, 0) << serve.output;
+  const auto j = readJson(stats);
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["in"]["imu"], 800);
+  EXPECT_EQ(j["imu_unconfirmed_before_start"], 1) << j.dump(1);
+  EXPECT_EQ(j["accounting"]["imu"]["fused"], 799) << j.dump(1);
+  EXPECT_NE(serve.output.find("warning: 1 IMU sample before the start not confirmed by the next 2 (each later than "
+                              "the one before by at most 10 s) and not used, the first at 31536000"),
+            std::string::npos)
+      << serve.output;
 }
 
 }  // namespace

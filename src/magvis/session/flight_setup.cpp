@@ -10,6 +10,7 @@
 #include "magvis/config/filter_config.hpp"
 #include "magvis/config/scenario_file.hpp"
 #include "magvis/io/map_file.hpp"
+#include "magvis/session/map_stack_cost.hpp"
 
 namespace magvis::session {
 
@@ -101,7 +102,7 @@ Result<FlightSetup> setUpFlight(const FlightSetupArgs& a) {
     return Error{a.flight + ": no /map in the file: give --map"};
   }
   const double hi = std::max(s.map->grid().alt_m, f.max_truth_h_m);
-  auto stack = mapStackFor(*s.map, hi);
+  auto stack = mapStackFor(*s.map, hi, "the highest height of /truth and the map, " + g(hi, "%g") + " m");
   if (!stack) return Error{s.map_source + ": " + stack.error().message};
   s.maps = std::make_shared<const mag::MapStack>(std::move(*stack));
   auto field = mag::loadMainField(s.scenario.main_field, &s.field_warning);
@@ -135,22 +136,18 @@ Result<FlightSetup> setUpLive(const LiveSetupArgs& a) {
   FlightSetup s;
   if (a.map.empty()) return Error{"without --flight, --map is needed"};
   if (a.start.size() != 3) return Error{"without --flight, --start LAT,LON,H is needed (degrees, degrees, metres)"};
-  if (!(std::abs(a.start[0]) <= 90.0) || !(std::abs(a.start[1]) <= 360.0) || !std::isfinite(a.start[2]))
-    return Error{"--start " + std::to_string(a.start[0]) + "," + std::to_string(a.start[1]) + "," +
-                 std::to_string(a.start[2]) + ": latitude within ±90°, longitude within ±360°, a finite height"};
+  if (!(std::abs(a.start[0]) < 90.0) || !(std::abs(a.start[1]) <= 360.0) || !(a.start[2] >= -1e4 && a.start[2] <= 1e5))
+    return Error{"--start " + g(a.start[0], "%g") + "," + g(a.start[1], "%g") + "," + g(a.start[2], "%g") +
+                 ": latitude within ±90° with the poles excluded (the navigation frame is singular there), longitude "
+                 "within ±360°, a height of -10 km .. 100 km"};
   if (!a.velocity.empty() && a.velocity.size() != 3) return Error{"--velocity: expected VN,VE,VD [m/s]"};
   if (!a.attitude.empty() && a.attitude.size() != 3) return Error{"--attitude: expected ROLL,PITCH,YAW [deg]"};
-  if (!(a.imu_rate_Hz > 0.0 && a.imu_rate_Hz <= kMaxRate_Hz))
-    return Error{"--imu-rate " + std::to_string(a.imu_rate_Hz) + ": expected in (0, 10000] Hz"};
+  if (!(a.imu_rate_Hz >= 1e-3 && a.imu_rate_Hz <= kMaxRate_Hz))
+    return Error{"--imu-rate " + g(a.imu_rate_Hz, "%g") + ": expected in [0.001, 10000] Hz"};
   if (!(a.mag_rate_Hz >= 1e-3 && a.mag_rate_Hz <= kMaxRate_Hz))
     return Error{"--mag-rate " + std::to_string(a.mag_rate_Hz) + ": expected in [0.001, 10000] Hz"};
-  auto m = io::readMap(a.map);
-  if (!m) {
-    // A magvis-flight file's own map (/map) will do as well.
-    auto fm = io::readFlightMap(a.map);
-    if (!fm) return m.error();
-    m = std::move(fm);
-  }
+  auto m = io::readMap(a.map);  // a magvis-flight file's own map (/map) among them
+  if (!m) return m.error();
   s.map.emplace(std::move(*m));
   s.map_source = a.map;
   const double hi = a.max_alt_m > 0.0 ? a.max_alt_m : a.start[2] + 3000.0;
@@ -179,11 +176,29 @@ Result<FlightSetup> setUpLive(const LiveSetupArgs& a) {
   return s;
 }
 
-Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m) {
+Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m, const std::string& what) {
+  const std::string height = what.empty() ? "the highest height " + g(max_alt_m, "%g") + " m" : what;
+  if (!std::isfinite(max_alt_m)) return Error{height + ": not a height"};
+  // The cost first (a height of 1e7 m is years of FFT work), then at most that
+  // many levels: the loop also ends where h + 100 m rounds to h (|h| > 1e18 m).
+  auto cost = checkMapStackCost(map, max_alt_m, height);
+  if (!cost) return cost.error();
   std::vector<double> levels;
-  for (double h = map.grid().alt_m; h < max_alt_m + 200.0; h += 100.0) levels.push_back(h);
-  if (levels.size() < 2) levels.push_back(map.grid().alt_m + 100.0);
-  return mag::MapStack::build(map, levels);
+  const double base = map.grid().alt_m;
+  const auto most = static_cast<std::size_t>(cost->levels) + 1;
+  for (double h = base; h < max_alt_m + 200.0 && levels.size() < most; h += 100.0) {
+    levels.push_back(h);
+    if (h + 100.0 == h) break;
+  }
+  if (levels.size() < 2) levels.push_back(base + 100.0);
+  if (levels.back() == levels.front())
+    return Error{"the map's altitude " + g(base, "%g") +
+                 " m: its 100 m levels cannot be told apart in double precision"};
+  // A map with holes (masked or NaN cells) is continued with the holes filled
+  // and masked again at every level: no magnetometer update there.
+  mag::ContinuationOptions o;
+  o.fill_masked = true;
+  return mag::MapStack::build(map, levels, o);
 }
 
 Result<std::unique_ptr<engine::Engine>> FlightSetup::makeEngine() const {

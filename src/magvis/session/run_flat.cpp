@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "magvis/core/constants.hpp"
+#include "magvis/core/format.hpp"
 #include "magvis/engine/crlb.hpp"
 #include "magvis/engine/engine.hpp"
 #include "magvis/filter/magnav_ekf.hpp"
@@ -100,15 +101,14 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
   if (!fl) return Error{fl.error().message};
   const io::FlatInsFlight& f = *fl;
 
-  // Map: a MagNav.jl map file, a CSV folder, or the /map of a magvis-flight file.
+  // Map: any map file io::readMap reads (the /map of a magvis-flight file among them).
   if (a.map.empty()) return Error{a.flight + ": a flat flight carries no map: give --map"};
-  auto h = io::H5File::open(a.map);
-  auto map = (h && h->has("/map/map")) ? io::readFlightMap(a.map) : io::readMap(a.map);
+  auto map = io::readMap(a.map);
   if (!map) return Error{map.error().message};
   double hi = map->grid().alt_m;
   for (const auto& s : f.ins)
     if (std::isfinite(s.h_m)) hi = std::max(hi, s.h_m);
-  auto stack = mapStackFor(*map, hi);
+  auto stack = mapStackFor(*map, hi, format("the highest INS height and the map's, %g m", hi));
   if (!stack) return Error{a.map + ": " + stack.error().message};
   const auto maps = std::make_shared<const mag::MapStack>(std::move(*stack));
 

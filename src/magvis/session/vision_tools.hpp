@@ -61,6 +61,9 @@ std::string text(const LandmarkDbInfo& i);
 
 // ---- locate -------------------------------------------------------------------
 
+/// The smallest frame locateFrame takes [pixels a side] (the estimator's).
+constexpr int kMinFramePx = vision::kMinFramePx;
+
 struct LocateRequest {
   std::string frame;   ///< camera frame (PNG, JPEG, TIFF; converted to grey)
   std::string db;      ///< landmark database
