@@ -417,7 +417,7 @@ magvis_test(net_sequence_test SOURCES net/sequence_test.cpp DEPS magvis::net PRE
 magvis_test(net_pacer_test SOURCES net/pacer_test.cpp DEPS magvis::net PREFIX net.)
 magvis_test(net_transport_test SOURCES net/transport_test.cpp DEPS magvis::net PREFIX net. LABELS integration)
 magvis_test(net_log_test SOURCES net/log_test.cpp DEPS magvis::net PREFIX net.)
-add_test(NAME net.fuzz_datagram COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh 60)
+add_test(NAME net.fuzz_datagram COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh datagram 60)
 set_tests_properties(net.fuzz_datagram PROPERTIES LABELS slow TIMEOUT 1800)
 if(MAGVIS_FUZZ)
   add_subdirectory(fuzz)
