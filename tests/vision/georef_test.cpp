@@ -80,6 +80,30 @@ TEST(GeoReference, WorldFileInUtm) {
   EXPECT_FALSE(GeoReference::worldUtm({0.5, 0.0, 0.0, -0.5, 0.0, 0.0}, 61, true));
 }
 
+// Found by fuzz_world: outside the zone's range GeographicLib throws; the
+// georeference gives NaN there instead (as kCrs does outside its domain).
+TEST(GeoReference, WorldFileInUtmIsNanOutsideTheZone) {
+  auto g = GeoReference::worldUtm({1.0, 0.0, 0.0, -1.0, -95.0, 39.0}, 15, true);  // easting -95 m
+  ASSERT_TRUE(g);
+  double la = 0.0, lo = 0.0;
+  g->toLatLon(0.0, 0.0, la, lo);
+  EXPECT_TRUE(std::isnan(la));
+  EXPECT_TRUE(std::isnan(lo));
+  const Vec2 p = g->toPixel(39.0 * kDeg, 170.0 * kDeg);  // far from zone 15 (93°–99° W)
+  EXPECT_TRUE(std::isnan(p.x()));
+  EXPECT_TRUE(std::isnan(p.y()));
+  const Vec2 q = g->toPixel(100.0 * kDeg, 0.0);  // not a latitude
+  EXPECT_TRUE(std::isnan(q.x()));
+  auto r = checkImageCorners(*g, 8, 8);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("pixel (0, 0) at (-95, 39) m, outside the range of UTM zone 15 north"),
+            std::string::npos)
+      << r.error().message;
+  auto inside = GeoReference::worldUtm({0.5, 0.0, 0.0, -0.5, 300000.0, 4300000.0}, 15, true);
+  ASSERT_TRUE(inside);
+  EXPECT_TRUE(checkImageCorners(*inside, 8, 8));
+}
+
 TEST(GeoReference, WorldFileInAnyCrsThroughProj) {
   // Web Mercator (EPSG:3857), 0.3 m pixels near 39° N, slightly rotated:
   // PROJ against the spherical formulas on the WGS 84 semi-major axis.

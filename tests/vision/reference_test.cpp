@@ -76,6 +76,21 @@ TEST_F(ImageFiles, PngWithWorldFileBesideIt) {
   EXPECT_EQ((*utm)->georef().kind(), GeoKind::kWorldUtm);
 }
 
+// Found by fuzz_world: a world file in degrees read as UTM metres of zone 15
+// (easting -95 m) made GeographicLib throw out of toLatLon, which ended the
+// process; it is refused naming the world file, the pixel and the zone.
+TEST_F(ImageFiles, UtmWorldFileOutsideTheZoneIsRefused) {
+  ASSERT_TRUE(writeImageFile(path("ref.png"), ramp(8, 8)));
+  std::ofstream(path("ref.pgw")) << "1e-5\n0\n0\n-1e-5\n-95.0\n39.0\n";
+  auto r = readReferenceImage(path("ref.png"), 15, true);
+  ASSERT_FALSE(r);
+  const std::string& m = r.error().message;
+  EXPECT_NE(m.find(path("ref.pgw")), std::string::npos) << m;
+  EXPECT_NE(m.find("pixel (0, 0) at (-95, 39) m, outside the range of UTM zone 15 north"), std::string::npos) << m;
+  // The same numbers in degrees are a georeference.
+  EXPECT_TRUE(readReferenceImage(path("ref.png"), 0, true));
+}
+
 TEST_F(ImageFiles, MissingWorldFileListsTheNamesTried) {
   ASSERT_TRUE(writeImageFile(path("lonely.png"), ramp(8, 8)));
   auto r = readReferenceImage(path("lonely.png"));

@@ -96,7 +96,11 @@ void GeoReference::toLatLon(double x, double y, double& lat_rad, double& lon_rad
       const double e = wf[0] * x + wf[2] * y + wf[4];
       const double n = wf[1] * x + wf[3] * y + wf[5];
       double lat = 0.0, lon = 0.0;
-      GeographicLib::UTMUPS::Reverse(utm_zone, utm_north, e, n, lat, lon);
+      try {
+        GeographicLib::UTMUPS::Reverse(utm_zone, utm_north, e, n, lat, lon);
+      } catch (const GeographicLib::GeographicErr&) {  // outside the zone's range
+        lat = lon = std::numeric_limits<double>::quiet_NaN();
+      }
       lat_rad = lat * c::kDegToRad;
       lon_rad = lon * c::kDegToRad;
       return;
@@ -131,8 +135,12 @@ Vec2 GeoReference::toPixel(double lat_rad, double lon_rad) const {
       int zone = utm_zone;
       bool northp = utm_north;
       double gamma = 0.0, k = 0.0;
-      GeographicLib::UTMUPS::Forward(lat_rad * c::kRadToDeg, lon_rad * c::kRadToDeg, zone, northp, X, Y, gamma, k,
-                                     utm_zone);
+      try {
+        GeographicLib::UTMUPS::Forward(lat_rad * c::kRadToDeg, lon_rad * c::kRadToDeg, zone, northp, X, Y, gamma, k,
+                                       utm_zone);
+      } catch (const GeographicLib::GeographicErr&) {  // outside the zone's range, or not a latitude
+        return Vec2(std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN());
+      }
       if (northp != utm_north) Y += northp ? -10000000.0 : 10000000.0;  // keep the file's false northing
       break;
     }
@@ -175,6 +183,26 @@ double GeoReference::heightAt(double x, double y) const {
         dem_h_m[static_cast<std::size_t>(r) * static_cast<std::size_t>(dem_cols) + static_cast<std::size_t>(cc)]);
   };
   return (h(i, j) * (1 - tx) + h(i, j + 1) * tx) * (1 - ty) + (h(i + 1, j) * (1 - tx) + h(i + 1, j + 1) * tx) * ty;
+}
+
+Result<void> checkImageCorners(const GeoReference& g, int rows, int cols) {
+  if (g.kind() == GeoKind::kLocal) return {};
+  for (const auto& [x, y] :
+       {std::pair<double, double>{0.0, 0.0}, {cols - 1.0, 0.0}, {0.0, rows - 1.0}, {cols - 1.0, rows - 1.0}}) {
+    double lat = 0.0, lon = 0.0;
+    g.toLatLon(x, y, lat, lon);
+    if (std::isfinite(lat) && std::isfinite(lon)) continue;
+    const double X = g.wf[0] * x + g.wf[2] * y + g.wf[4], Y = g.wf[1] * x + g.wf[3] * y + g.wf[5];
+    std::ostringstream m;
+    m.precision(10);
+    m << "the world file puts pixel (" << x << ", " << y << ") at (" << X << ", " << Y << ")";
+    if (g.kind() == GeoKind::kWorldUtm)
+      m << " m, outside the range of UTM zone " << g.utm_zone << (g.utm_north ? " north" : " south");
+    else
+      m << ", which has no latitude and longitude";
+    return Error{m.str()};
+  }
+  return {};
 }
 
 Result<std::array<double, 6>> readWorldFile(const std::string& path) {

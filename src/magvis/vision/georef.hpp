@@ -48,9 +48,10 @@ class GeoReference {
 
   GeoKind kind() const { return kind_; }
   /// Pixel (x, y) -> latitude, longitude [rad]. kCrs: NaN where PROJ cannot
-  /// transform the point (outside the CRS's domain).
+  /// transform the point (outside the CRS's domain); kWorldUtm: NaN outside
+  /// the zone's range (GeographicLib's UTM limits).
   void toLatLon(double x, double y, double& lat_rad, double& lon_rad) const;
-  /// Latitude, longitude [rad] -> pixel (x, y); kCrs: NaN as above.
+  /// Latitude, longitude [rad] -> pixel (x, y); kCrs, kWorldUtm: NaN as above.
   Vec2 toPixel(double lat_rad, double lon_rad) const;
   /// Mean ground sample distance [m/pixel] near pixel (x, y).
   double gsdAt(double x, double y) const;
@@ -78,6 +79,11 @@ class GeoReference {
   double m_per_rad_lat_ = 0.0, m_per_rad_lon_ = 0.0;
   double inv_[4] = {0, 0, 0, 0};  ///< inverse of the 2×2 part of a world file
 };
+
+/// An error when a corner pixel of a rows × cols image has no latitude and
+/// longitude under `g` (a UTM world file whose coordinates are outside the
+/// zone's range); it names the pixel and its world coordinates.
+Result<void> checkImageCorners(const GeoReference& g, int rows, int cols);
 
 /// Reads an ESRI world file (six numbers). Errors name the file and line.
 Result<std::array<double, 6>> readWorldFile(const std::string& path);

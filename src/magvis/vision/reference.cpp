@@ -76,6 +76,7 @@ Result<std::unique_ptr<InMemoryImagery>> readReferenceImage(const std::string& p
   if (!wf) return wf.error();
   auto g = utm_zone > 0 ? GeoReference::worldUtm(*wf, utm_zone, utm_north) : GeoReference::worldLonLat(*wf);
   if (!g) return Error{found + ": " + g.error().message};
+  if (auto r = checkImageCorners(*g, img->rows, img->cols); !r) return Error{found + ": " + r.error().message};
   return std::make_unique<InMemoryImagery>(std::move(*img), std::move(*g), tile_px);
 }
 
