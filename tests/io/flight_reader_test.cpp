@@ -423,6 +423,30 @@ TEST_F(FlightReaderTest, AHandMadeMinimalFileReads) {
   EXPECT_FALSE(r->map.has_value());
 }
 
+// Found by fuzz_flight_h5: a /map/mask value was converted to uint8 as it was
+// (undefined for 1.9e214; 300 read as 44, a valid cell); a value other than
+// 0 or 1 is refused naming the file, the dataset, the value's index and value.
+TEST_F(FlightReaderTest, RefusesAMapMaskValueOtherThanZeroOrOne) {
+  const std::string p = path("mask.h5");
+  for (const double bad : {300.0, -1.0, 0.5, 1.9e214}) {
+    {
+      auto f = H5File::open(p, H5File::Mode::kTruncate);
+      ASSERT_TRUE(f) << f.error().message;
+      std::vector<double> values(12, 5.0), mask(12, 1.0);
+      mask[7] = bad;
+      ASSERT_TRUE(f->write("/map/map", H5Array{{3, 4}, values}));
+      ASSERT_TRUE(f->write("/map/xx", H5Array{{4}, {-95.0, -94.9, -94.8, -94.7}}));
+      ASSERT_TRUE(f->write("/map/yy", H5Array{{3}, {39.0, 39.1, 39.2}}));
+      ASSERT_TRUE(f->write("/map/alt", H5Array{{}, {300.0}}));
+      ASSERT_TRUE(f->write("/map/mask", H5Array{{3, 4}, mask}));
+    }
+    auto m = readFlightMap(p);
+    ASSERT_FALSE(m) << bad;
+    EXPECT_NE(m.error().message.find(p + ": dataset '/map/mask' value 7 is "), std::string::npos) << m.error().message;
+    EXPECT_NE(m.error().message.find("(1 valid, 0 masked)"), std::string::npos) << m.error().message;
+  }
+}
+
 TEST_F(FlightReaderTest, RefusesAFileThatIsNotAMagvisFlight) {
   const std::string p = path("other.h5");
   Streams s;

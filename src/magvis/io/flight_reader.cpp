@@ -131,7 +131,14 @@ Result<mag::Map> flightMap(const H5File& file, const std::string& path) {
   if (f->has("/map/mask")) {
     auto mask = f->read("/map/mask");
     if (!mask) return mask.error();
-    g.mask.assign(mask->data.begin(), mask->data.end());
+    g.mask.reserve(mask->data.size());
+    for (std::size_t k = 0; k < mask->data.size(); ++k) {
+      const double v = mask->data[k];
+      if (v != 0.0 && v != 1.0)
+        return Error{path + ": dataset '/map/mask' value " + std::to_string(k) + " is " + number(v) +
+                     " (1 valid, 0 masked)"};
+      g.mask.push_back(v == 1.0 ? 1 : 0);
+    }
   }
   return mag::Map::create(std::move(g), path + " /map");
 }
