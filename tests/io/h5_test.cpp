@@ -166,6 +166,38 @@ TEST_F(H5Test, CreateAndOpenErrorsSayWhy) {
   EXPECT_EQ(text.error().message.find("No such file or directory"), std::string::npos) << text.error().message;
 }
 
+// Found by fuzz_map_h5: a dataspace of a few bytes declared 3 x 2^32 values
+// (never written: HDF5's fill value) and read() allocated them (96 GiB,
+// std::bad_alloc). A declared size beyond what the file can hold (1100
+// values per byte of file: deflate's limit is 1032:1) is refused before
+// allocating, naming the file, the dataset and the shape; so is a row reader
+// over such a dataset.
+TEST_F(H5Test, RefusesADatasetLargerThanTheFileCanHold) {
+  {
+    hid_t f = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    const hsize_t dims[2] = {3, hsize_t{1} << 32}, chunk[2] = {1, 1024};
+    hid_t sp = H5Screate_simple(2, dims, nullptr);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 2, chunk);
+    hid_t d = H5Dcreate2(f, "xx", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Sclose(sp);
+    H5Fclose(f);
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f) << f.error().message;
+  auto a = f->read("xx");
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().message.find(path_ + ": dataset 'xx' declares 3 x 4294967296 values, more than a file of "),
+            std::string::npos)
+      << a.error().message;
+  auto r = H5RowReader::open(*f, "xx");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("declares 3 x 4294967296 values"), std::string::npos) << r.error().message;
+}
+
 using H5RowWriterTest = H5Test;
 
 namespace {

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cstring>
-#include <numeric>
 #include <utility>
 
 #include "magvis/core/assert.hpp"
@@ -40,6 +39,31 @@ void silenceHdf5() {
     return true;
   }();
   (void)done;
+}
+
+// A dataset's declared element count, checked before it is allocated: the
+// dataspace is a few bytes of the file and may declare 10^11 values that are
+// not there (or only HDF5's fill value). Stored data come from the file's
+// bytes, deflated at most 1032:1, so more than kMaxValuesPerFileByte values
+// per byte of the file is refused; the element count may not overflow.
+constexpr double kMaxValuesPerFileByte = 1100.0;
+
+Result<std::size_t> declaredCount(hid_t file, const std::vector<hsize_t>& dims, const std::string& where) {
+  double n = 1.0;
+  std::size_t count = 1;
+  for (hsize_t d : dims) {
+    n *= static_cast<double>(d);
+    count *= static_cast<std::size_t>(d);
+  }
+  hsize_t file_bytes = 0;
+  if (H5Fget_filesize(file, &file_bytes) < 0) return Error{where + ": cannot read the file's size"};
+  if (n > kMaxValuesPerFileByte * static_cast<double>(file_bytes)) {
+    std::string shape;
+    for (hsize_t d : dims) shape += (shape.empty() ? "" : " x ") + std::to_string(d);
+    return Error{where + " declares " + shape + " values, more than a file of " + std::to_string(file_bytes) +
+                 " bytes holds"};
+  }
+  return count;
 }
 
 // Objects are created without access/modification times (HDF5 stores them by
@@ -164,10 +188,11 @@ Result<H5Array> H5File::read(const std::string& dataset) const {
   if (rank < 0) return Error{where + ": cannot read its shape"};
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
   H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
+  auto count = declaredCount(static_cast<hid_t>(id_), dims, where);
+  if (!count) return count.error();
   H5Array a;
   for (hsize_t n : dims) a.dims.push_back(static_cast<std::size_t>(n));
-  a.data.resize(std::accumulate(a.dims.begin(), a.dims.end(), std::size_t{1},
-                                [](std::size_t x, std::size_t y) { return x * y; }));
+  a.data.resize(*count);
   if (a.data.empty()) return a;
   if (is_enum) {
     Handle base(H5Tget_super(t.get()), H5Tclose);
@@ -394,12 +419,11 @@ Result<H5Bytes> H5File::readBytes(const std::string& dataset) const {
   if (rank < 0) return Error{where + ": cannot read its shape"};
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
   H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
+  auto count = declaredCount(static_cast<hid_t>(id_), dims, where);
+  if (!count) return count.error();
   H5Bytes a;
-  std::size_t n = 1;
-  for (hsize_t k : dims) {
-    a.dims.push_back(static_cast<std::size_t>(k));
-    n *= static_cast<std::size_t>(k);
-  }
+  for (hsize_t k : dims) a.dims.push_back(static_cast<std::size_t>(k));
+  const std::size_t n = *count;
   a.data.resize(n);
   if (n > 0 && H5Dread(d.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0)
     return Error{where + ": read failed"};
@@ -630,6 +654,10 @@ Result<H5RowReader> H5RowReader::open(const H5File& file, const std::string& nam
   }
   hsize_t dims[2] = {0, 1};
   H5Sget_simple_extent_dims(s.get(), dims, nullptr);
+  if (auto n = declaredCount(static_cast<hid_t>(file.id_), {dims[0], dims[1]}, where); !n) {
+    H5Dclose(d);
+    return n.error();
+  }
   return H5RowReader(where, d, static_cast<std::size_t>(dims[0]), rank == 2 ? static_cast<std::size_t>(dims[1]) : 1,
                      static_cast<std::size_t>(rank));
 }
