@@ -89,6 +89,34 @@ TEST_F(FlatTableTest, TheSameColumnsInEveryFormatReadBackBitForBit) {
 
 // MagNav.jl's MATLAB companion writes struct traj (the truth, by name) and
 // struct ins_data (the INS without the ins_ prefix).
+// Found by fuzz_flight_flat: matio allocates the byte count a MATLAB data
+// element declares before reading it (4 GiB asked for by one corrupt tag in a
+// 3 KB file). The tags are checked first: an element larger than what holds
+// it is refused naming the file, its offset and its count.
+TEST_F(FlatTableTest, MatlabElementLargerThanTheFileIsRefused) {
+  const std::string p = path("flight.mat");
+  ASSERT_TRUE(writeFlatTable(p, FlatFormat::kMat5,
+                             {{"tt", VecX::LinSpaced(4, 0.0, 0.3)}, {"mag_1_c", VecX::Constant(4, 51000.0)}}));
+  ASSERT_TRUE(FlatTable::open(p));
+  {
+    // The first variable's dimensions element (tag at 152: type 5, 8 bytes)
+    // now declares 0xFFFFF708 bytes.
+    std::fstream f(p, std::ios::binary | std::ios::in | std::ios::out);
+    char tag[8];
+    f.seekg(152);
+    f.read(tag, 8);
+    ASSERT_EQ(tag[0], 5);
+    const unsigned char count[4] = {0x08, 0xF7, 0xFF, 0xFF};
+    f.seekp(156);
+    f.write(reinterpret_cast<const char*>(count), 4);
+  }
+  auto t = FlatTable::open(p);
+  ASSERT_FALSE(t);
+  EXPECT_TRUE(contains(t.error().message, p + ": MATLAB data element at offset 152 declares 4294965000 bytes, "))
+      << t.error().message;
+  EXPECT_TRUE(contains(t.error().message, " remain in the matrix holding it")) << t.error().message;
+}
+
 TEST_F(FlatTableTest, MagnavMatlabStructsReadAsColumns) {
   const std::string p = path("companion.mat");
   {

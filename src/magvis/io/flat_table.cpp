@@ -7,8 +7,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <sstream>
 
@@ -123,6 +125,7 @@ std::optional<VecX> matVector(const matvar_t* v) {
 }
 
 Result<std::map<std::string, VecX>> readMat5(const std::string& path) {
+  if (auto r = checkMat5Elements(path); !r) return r.error();
   MatFile mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) return Error{path + ": matio cannot open it as a MATLAB file"};
   std::vector<std::string> vars;
@@ -187,6 +190,52 @@ Result<void> writeMat5(const std::string& path, const std::vector<std::pair<std:
 }
 
 }  // namespace
+
+Result<void> checkMat5Elements(const std::string& path) {
+  // Level 5 MAT-file: a 128-byte header (bytes 126..127 "IM" when written
+  // little-endian, "MI" big-endian), then data elements: a tag of two 32-bit
+  // words (type, byte count) and the bytes padded to 8, or a small element
+  // (count <= 4 in the upper half of the first word, data in the second).
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot be opened"};
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<std::uint64_t>(in.tellg());
+  char header[128];
+  in.seekg(0);
+  if (size < 128 || !in.read(header, 128)) return Error{path + ": shorter than a MATLAB v5 header (128 bytes)"};
+  const bool swap = header[126] == 'M' && header[127] == 'I';
+  if (!swap && !(header[126] == 'I' && header[127] == 'M')) return {};  // not v5: matio says what it is
+  const auto word = [&](const unsigned char* b) {
+    return swap ? (std::uint32_t{b[0]} << 24 | std::uint32_t{b[1]} << 16 | std::uint32_t{b[2]} << 8 | b[3])
+                : (std::uint32_t{b[3]} << 24 | std::uint32_t{b[2]} << 16 | std::uint32_t{b[1]} << 8 | b[0]);
+  };
+  constexpr std::uint32_t kMatrix = 14, kCompressed = 15;
+  // The elements in [begin, end); a matrix's elements are walked in turn.
+  const std::function<Result<void>(std::uint64_t, std::uint64_t, int)> walk =
+      [&](std::uint64_t begin, std::uint64_t end, int depth) -> Result<void> {
+    if (depth > 32) return Error{path + ": MATLAB elements nested deeper than 32 at offset " + std::to_string(begin)};
+    for (std::uint64_t at = begin; at + 8 <= end;) {
+      unsigned char tag[8];
+      in.seekg(static_cast<std::streamoff>(at));
+      if (!in.read(reinterpret_cast<char*>(tag), 8)) return Error{path + ": cannot read offset " + std::to_string(at)};
+      const std::uint32_t w0 = word(tag), w1 = word(tag + 4);
+      if ((w0 >> 16) != 0) {  // small element
+        at += 8;
+        continue;
+      }
+      const std::uint64_t body = at + 8, n = w1;
+      if (n > end - body)
+        return Error{path + ": MATLAB data element at offset " + std::to_string(at) + " declares " + std::to_string(n) +
+                     " bytes, " + std::to_string(end - body) + " remain in " +
+                     (depth == 0 ? "the file" : "the matrix holding it")};
+      if (w0 == kMatrix)
+        if (auto r = walk(body, body + n, depth + 1); !r) return r;
+      at = body + (w0 == kCompressed ? n : (n + 7) / 8 * 8);
+    }
+    return {};
+  };
+  return walk(128, size, 0);
+}
 
 const char* toString(FlatFormat f) {
   switch (f) {

@@ -34,6 +34,7 @@ std::optional<std::pair<std::vector<double>, std::vector<std::size_t>>> doubles(
 }  // namespace
 
 Result<mag::Map> readMapMat(const std::string& path) {
+  if (auto r = checkMat5Elements(path); !r) return r.error();
   MatFile mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) return Error{path + ": matio cannot open it as a MATLAB file"};
   // The fields: root variables, or those of the one struct that holds `map`.
