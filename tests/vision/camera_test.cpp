@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <random>
@@ -140,6 +141,21 @@ TEST_F(CalibrationFile, ErrorsNameTheFileAndField) {
   ASSERT_FALSE(e3);
   EXPECT_NE(e3.error().message.find(k4), std::string::npos);
   EXPECT_NE(e3.error().message.find("distortion_coefficients[5]"), std::string::npos);
+
+  // Found by fuzz_calibration: OpenCV allocated the declared rows × cols
+  // before reading a value (2147483647 × 5 doubles: 80 GiB); the size is
+  // checked first, naming the file and the field.
+  const std::string huge = (dir_ / "huge.yaml").string();
+  std::ofstream(huge) << "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"
+                         "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                         "   data: [ 600., 0., 320., 0., 600., 240., 0., 0., 1. ]\n"
+                         "distortion_coefficients: !!opencv-matrix\n   rows: 2147483647\n   cols: 5\n   dt: d\n"
+                         "   data: [ -0.1, 0.02, 0., 0., 0. ]\n";
+  auto e5 = readCalibration(huge);
+  ASSERT_FALSE(e5);
+  EXPECT_NE(e5.error().message.find(huge + ": field 'distortion_coefficients' declares rows 2147483647, cols 5"),
+            std::string::npos)
+      << e5.error().message;
 
   auto e4 = readCalibration((dir_ / "none.yaml").string());
   ASSERT_FALSE(e4);

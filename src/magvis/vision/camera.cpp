@@ -26,6 +26,25 @@ Intrinsics pinhole(int width, int height, double hfov_deg) {
   return k;
 }
 
+namespace {
+// An opencv-matrix node's declared rows × cols, checked before OpenCV
+// allocates them (it trusts the file: "rows: 2147483647" asks for gigabytes).
+// A node that is not a map (a plain sequence) is sized by its content.
+Result<void> checkMatrixSize(const cv::FileNode& n, const std::string& path, const char* key) {
+  constexpr double kMaxValues = 64;  // a 3×3 camera matrix, at most 14 distortion terms
+  if (!n.isMap()) return {};
+  const cv::FileNode r = n["rows"], c = n["cols"];
+  const auto text = [](const cv::FileNode& v) {
+    return v.isInt() ? std::to_string(static_cast<int>(v)) : std::string(v.isString() ? "'" + v.string() + "'" : "?");
+  };
+  if (!r.isInt() || !c.isInt() || static_cast<int>(r) < 0 || static_cast<int>(c) < 0 ||
+      static_cast<double>(static_cast<int>(r)) * static_cast<int>(c) > kMaxValues)
+    return Error{path + ": field '" + key + "' declares rows " + text(r) + ", cols " + text(c) +
+                 " (whole numbers, at most 64 values)"};
+  return {};
+}
+}  // namespace
+
 Result<Intrinsics> readCalibration(const std::string& path) {
   cv::FileStorage fs;
   try {
@@ -51,9 +70,11 @@ Result<Intrinsics> readCalibration(const std::string& path) {
   try {
     auto nk = need("camera_matrix");
     if (!nk) return nk.error();
+    if (auto r = checkMatrixSize(*nk, path, "camera_matrix"); !r) return r.error();
     *nk >> K;
     auto nd = need("distortion_coefficients");
     if (!nd) return nd.error();
+    if (auto r = checkMatrixSize(*nd, path, "distortion_coefficients"); !r) return r.error();
     *nd >> D;
   } catch (const cv::Exception& e) {
     return Error{path + ": camera_matrix or distortion_coefficients is not a matrix (" + e.msg + ")"};
