@@ -235,6 +235,22 @@ TEST_F(MapGdalTest, DrapeAltitudeAndMultiBandWithoutFAreRefused) {
   EXPECT_NE(missing.error().message.find("nothing.tif"), std::string::npos);
 }
 
+// Found by fuzz_map_gdal: a projected grid whose pixels are 1e-5 m wide and
+// 1e5 m tall resamples onto 1e-5 m steps over 2e5 m; the node count was
+// converted to int beyond its range (undefined behaviour). It is counted in
+// double and refused, naming the file, the counts and the pixel size.
+TEST_F(MapGdalTest, ResampledGridBeyondTwoToThe31CellsIsRefused) {
+  const std::vector<double> f(12, 1.0);
+  const std::array<double, 6> gt{500000.0, 1e-5, 0.0, 4400000.0, 0.0, -1e5};
+  ASSERT_TRUE(writeRaster(path("thin.tif"), "GTiff", 4, 3, gt, "EPSG:32615", {{"F", &f}}));
+  auto m = readMap(path("thin.tif"), MapReadOptions{"", 300.0});
+  ASSERT_FALSE(m);
+  EXPECT_NE(m.error().message.find(path("thin.tif") + ": the resampled grid would have "), std::string::npos)
+      << m.error().message;
+  EXPECT_NE(m.error().message.find(" cells (at most 2^31; pixel size 1e-05 x 100000)"), std::string::npos)
+      << m.error().message;
+}
+
 TEST_F(MapGdalTest, UtmGridIsResampledToGeographicWithTheSourceInterpolant) {
   // A 200 m UTM zone 15N grid over the test area; values from the smooth field
   // at each node's longitude/latitude, a no-data block in it.

@@ -211,11 +211,14 @@ Result<mag::Map> readMapGdal(const std::string& path, const MapReadOptions& o) {
   const double step_m = std::min(src.dx, src.dy);
   const double dlat_deg = step_m / geo::metresPerRadianLat(lat_c, src.alt_m) * c::kRadToDeg;
   const double dlon_deg = step_m / geo::metresPerRadianLon(lat_c, src.alt_m) * c::kRadToDeg;
-  const int nx = static_cast<int>(std::floor((lon_hi - lon_lo) / dlon_deg)) + 1;
-  const int ny = static_cast<int>(std::floor((lat_hi - lat_lo) / dlat_deg)) + 1;
+  // Counted in double first: a tiny pixel size gives counts beyond int.
+  const double nx_d = std::floor((lon_hi - lon_lo) / dlon_deg) + 1.0;
+  const double ny_d = std::floor((lat_hi - lat_lo) / dlat_deg) + 1.0;
+  if (!(nx_d * ny_d <= static_cast<double>(std::size_t{1} << 31)))
+    return Error{path + ": the resampled grid would have " + format("%.6g x %.6g", nx_d, ny_d) +
+                 " cells (at most 2^31; pixel size " + format("%g x %g", src.dx, src.dy) + ")"};
+  const int nx = static_cast<int>(nx_d), ny = static_cast<int>(ny_d);
   const auto N = static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
-  if (N > (std::size_t{1} << 31))
-    return Error{path + ": the resampled grid would have " + std::to_string(N) + " cells"};
   for (int j = 0; j < nx; ++j) axes.xx_deg.push_back(lon_lo + j * dlon_deg);
   for (int i = 0; i < ny; ++i) axes.yy_deg.push_back(lat_lo + i * dlat_deg);
   axes.values_nT.assign(N, kNaN);
