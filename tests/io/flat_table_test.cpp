@@ -117,6 +117,26 @@ TEST_F(FlatTableTest, MatlabElementLargerThanTheFileIsRefused) {
   EXPECT_TRUE(contains(t.error().message, " remain in the matrix holding it")) << t.error().message;
 }
 
+// Found by fuzz_flight_flat (after the tags were checked): matio allocates
+// the product of a matrix's dimensions before reading its values (1.4 TB
+// asked for); dimensions with more values than the matrix's bytes are refused.
+TEST_F(FlatTableTest, MatlabDimensionsLargerThanTheMatrixAreRefused) {
+  const std::string p = path("flight.mat");
+  ASSERT_TRUE(writeFlatTable(p, FlatFormat::kMat5,
+                             {{"tt", VecX::LinSpaced(4, 0.0, 0.3)}, {"mag_1_c", VecX::Constant(4, 51000.0)}}));
+  {
+    // The first variable's dimensions (4, 1) at 160 become (2147483647, 1).
+    std::fstream f(p, std::ios::binary | std::ios::in | std::ios::out);
+    const unsigned char rows[4] = {0xFF, 0xFF, 0xFF, 0x7F};
+    f.seekp(160);
+    f.write(reinterpret_cast<const char*>(rows), 4);
+  }
+  auto t = FlatTable::open(p);
+  ASSERT_FALSE(t);
+  EXPECT_TRUE(contains(t.error().message, p + ": MATLAB matrix at offset 128 declares dimensions 2147483647 x 1 in "))
+      << t.error().message;
+}
+
 TEST_F(FlatTableTest, MagnavMatlabStructsReadAsColumns) {
   const std::string p = path("companion.mat");
   {

@@ -210,6 +210,32 @@ Result<void> checkMat5Elements(const std::string& path) {
                 : (std::uint32_t{b[3]} << 24 | std::uint32_t{b[2]} << 16 | std::uint32_t{b[1]} << 8 | b[0]);
   };
   constexpr std::uint32_t kMatrix = 14, kCompressed = 15;
+  // A matrix's dimensions (its second element), against its size: matio
+  // allocates the product of the dimensions before reading the values, and
+  // every value, cell or struct element but a sparse matrix's takes at least a
+  // byte of the matrix.
+  const auto matrixDims = [&](std::uint64_t at, std::uint64_t body, std::uint64_t n) -> Result<void> {
+    unsigned char head[24];
+    in.seekg(static_cast<std::streamoff>(body));
+    if (n < 24 || !in.read(reinterpret_cast<char*>(head), 24)) return {};  // matio says what is wrong
+    if (word(head) != 6 || word(head + 4) != 8 || word(head + 16) != 5) return {};
+    const std::uint32_t cls = word(head + 8) & 0xFF, dims_bytes = word(head + 20);
+    constexpr std::uint32_t kSparse = 5;
+    if (dims_bytes % 4 != 0 || dims_bytes > n - 24) return {};  // walk() refuses the count
+    std::vector<unsigned char> d(dims_bytes);
+    if (!in.read(reinterpret_cast<char*>(d.data()), static_cast<std::streamsize>(dims_bytes))) return {};
+    double values = 1.0;
+    std::string shape;
+    for (std::uint32_t k = 0; k < dims_bytes; k += 4) {
+      const auto v = static_cast<std::int32_t>(word(d.data() + k));
+      shape += (shape.empty() ? "" : " x ") + std::to_string(v);
+      values *= v;
+    }
+    if (values < 0.0 || (cls != kSparse && values > static_cast<double>(n)))
+      return Error{path + ": MATLAB matrix at offset " + std::to_string(at) + " declares dimensions " + shape + " in " +
+                   std::to_string(n) + " bytes"};
+    return {};
+  };
   // The elements in [begin, end); a matrix's elements are walked in turn.
   const std::function<Result<void>(std::uint64_t, std::uint64_t, int)> walk =
       [&](std::uint64_t begin, std::uint64_t end, int depth) -> Result<void> {
@@ -228,8 +254,10 @@ Result<void> checkMat5Elements(const std::string& path) {
         return Error{path + ": MATLAB data element at offset " + std::to_string(at) + " declares " + std::to_string(n) +
                      " bytes, " + std::to_string(end - body) + " remain in " +
                      (depth == 0 ? "the file" : "the matrix holding it")};
-      if (w0 == kMatrix)
+      if (w0 == kMatrix) {
+        if (auto r = matrixDims(at, body, n); !r) return r;
         if (auto r = walk(body, body + n, depth + 1); !r) return r;
+      }
       at = body + (w0 == kCompressed ? n : (n + 7) / 8 * 8);
     }
     return {};
