@@ -157,6 +157,16 @@ TEST_F(CalibrationFile, ErrorsNameTheFileAndField) {
             std::string::npos)
       << e5.error().message;
 
+  // Found by fuzz_calibration: a file whose root is not a map made OpenCV
+  // throw from fs["image_width"] (isMap() asserted), out of readCalibration.
+  for (const char* text : {"%YAML:1.0\n---\n42\n", "%YAML:1.0\n---\n[ 1, 2 ]\n"}) {
+    const std::string scalar = (dir_ / "scalar.yaml").string();
+    std::ofstream(scalar) << text;
+    auto e6 = readCalibration(scalar);
+    ASSERT_FALSE(e6) << text;
+    EXPECT_NE(e6.error().message.find(scalar + ": "), std::string::npos) << e6.error().message;
+  }
+
   auto e4 = readCalibration((dir_ / "none.yaml").string());
   ASSERT_FALSE(e4);
   EXPECT_NE(e4.error().message.find("none.yaml"), std::string::npos);

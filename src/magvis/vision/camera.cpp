@@ -43,9 +43,7 @@ Result<void> checkMatrixSize(const cv::FileNode& n, const std::string& path, con
                  " (whole numbers, at most 64 values)"};
   return {};
 }
-}  // namespace
-
-Result<Intrinsics> readCalibration(const std::string& path) {
+Result<Intrinsics> readOpenCvCalibration(const std::string& path) {
   cv::FileStorage fs;
   try {
     if (!fs.open(path, cv::FileStorage::READ)) return Error{path + ": cannot open the camera calibration file"};
@@ -102,6 +100,17 @@ Result<Intrinsics> readCalibration(const std::string& path) {
   if (K.at<double>(0, 1) != 0.0)
     return Error{path + ": camera_matrix has a skew term " + std::to_string(K.at<double>(0, 1)) + " (not supported)"};
   return k;
+}
+}  // namespace
+
+Result<Intrinsics> readCalibration(const std::string& path) {
+  // OpenCV throws from any node access on a file of the wrong shape (a root
+  // that is a scalar or a sequence: "isMap()" asserted by operator[]).
+  try {
+    return readOpenCvCalibration(path);
+  } catch (const cv::Exception& e) {
+    return Error{path + ": not an OpenCV calibration file (" + e.msg + ")"};
+  }
 }
 
 Result<void> writeCalibration(const std::string& path, const Intrinsics& k) {
