@@ -5,8 +5,10 @@
 #include <cstdint>
 
 #include "fuzz_flat.hpp"
+#include "fuzz_h5.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   magvis::fuzz::readFlatFlight(magvis::fuzz::writeScratch("flight.h5", data, size));
+  magvis::fuzz::checkNoOpenHdf5Objects();
   return 0;
 }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "fuzz_map.hpp"
+#include "fuzz_h5.hpp"
 #include "fuzz_support.hpp"
 #include "magvis/io/map_file.hpp"
 
@@ -26,5 +27,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return values.data();
   });
   fuzz::checkError(g);
+  magvis::fuzz::checkNoOpenHdf5Objects();
   return 0;
 }

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "fuzz_h5.hpp"
 #include "fuzz_support.hpp"
 #include "magvis/io/flat_table.hpp"
 #include "magvis/io/xyz_convert.hpp"
@@ -36,5 +37,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
   }
+  magvis::fuzz::checkNoOpenHdf5Objects();
   return 0;
 }
