@@ -167,6 +167,15 @@ TEST_F(CalibrationFile, ErrorsNameTheFileAndField) {
     EXPECT_NE(e6.error().message.find(scalar + ": "), std::string::npos) << e6.error().message;
   }
 
+  // Found by fuzz_calibration (minimised): OpenCV 4.6's YAML parser threw
+  // std::length_error (basic_string::_M_create) from FileStorage::open.
+  const std::string parser = (dir_ / "parser.yaml").string();
+  std::ofstream(parser) << "%YAML:1.0ol:3\n   dt: d\n   :1.\n-- ]\n";
+  auto e7 = readCalibration(parser);
+  ASSERT_FALSE(e7);
+  EXPECT_NE(e7.error().message.find(parser + ": not an OpenCV calibration file"), std::string::npos)
+      << e7.error().message;
+
   auto e4 = readCalibration((dir_ / "none.yaml").string());
   ASSERT_FALSE(e4);
   EXPECT_NE(e4.error().message.find("none.yaml"), std::string::npos);

@@ -49,6 +49,8 @@ Result<Intrinsics> readOpenCvCalibration(const std::string& path) {
     if (!fs.open(path, cv::FileStorage::READ)) return Error{path + ": cannot open the camera calibration file"};
   } catch (const cv::Exception& e) {
     return Error{path + ": not an OpenCV calibration file (" + e.msg + ")"};
+  } catch (const std::exception& e) {  // OpenCV 4.6's YAML parser lets std::length_error out on some input
+    return Error{path + ": not an OpenCV calibration file (OpenCV's parser failed: " + e.what() + ")"};
   }
   Intrinsics k;
   auto need = [&](const char* key) -> Result<cv::FileNode> {
