@@ -35,6 +35,7 @@ std::optional<std::pair<std::vector<double>, std::vector<std::size_t>>> doubles(
 }  // namespace
 
 Result<mag::Map> readMapMat(const std::string& path) {
+  if (auto r = checkMat5Elements(path); !r) return r.error();
   MatFile mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) return Error{path + ": matio cannot open it as a MATLAB file"};
   // Every variable's declared size (and its struct fields'), from the headers

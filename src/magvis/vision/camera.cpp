@@ -26,12 +26,31 @@ Intrinsics pinhole(int width, int height, double hfov_deg) {
   return k;
 }
 
-Result<Intrinsics> readCalibration(const std::string& path) {
+namespace {
+// An opencv-matrix node's declared rows × cols, checked before OpenCV
+// allocates them (it trusts the file: "rows: 2147483647" asks for gigabytes).
+// A node that is not a map (a plain sequence) is sized by its content.
+Result<void> checkMatrixSize(const cv::FileNode& n, const std::string& path, const char* key) {
+  constexpr double kMaxValues = 64;  // a 3×3 camera matrix, at most 14 distortion terms
+  if (!n.isMap()) return {};
+  const cv::FileNode r = n["rows"], c = n["cols"];
+  const auto text = [](const cv::FileNode& v) {
+    return v.isInt() ? std::to_string(static_cast<int>(v)) : std::string(v.isString() ? "'" + v.string() + "'" : "?");
+  };
+  if (!r.isInt() || !c.isInt() || static_cast<int>(r) < 0 || static_cast<int>(c) < 0 ||
+      static_cast<double>(static_cast<int>(r)) * static_cast<int>(c) > kMaxValues)
+    return Error{path + ": field '" + key + "' declares rows " + text(r) + ", cols " + text(c) +
+                 " (whole numbers, at most 64 values)"};
+  return {};
+}
+Result<Intrinsics> readOpenCvCalibration(const std::string& path) {
   cv::FileStorage fs;
   try {
     if (!fs.open(path, cv::FileStorage::READ)) return Error{path + ": cannot open the camera calibration file"};
   } catch (const cv::Exception& e) {
     return Error{path + ": not an OpenCV calibration file (" + e.msg + ")"};
+  } catch (const std::exception& e) {  // OpenCV 4.6's YAML parser lets std::length_error out on some input
+    return Error{path + ": not an OpenCV calibration file (OpenCV's parser failed: " + e.what() + ")"};
   }
   Intrinsics k;
   auto need = [&](const char* key) -> Result<cv::FileNode> {
@@ -51,9 +70,11 @@ Result<Intrinsics> readCalibration(const std::string& path) {
   try {
     auto nk = need("camera_matrix");
     if (!nk) return nk.error();
+    if (auto r = checkMatrixSize(*nk, path, "camera_matrix"); !r) return r.error();
     *nk >> K;
     auto nd = need("distortion_coefficients");
     if (!nd) return nd.error();
+    if (auto r = checkMatrixSize(*nd, path, "distortion_coefficients"); !r) return r.error();
     *nd >> D;
   } catch (const cv::Exception& e) {
     return Error{path + ": camera_matrix or distortion_coefficients is not a matrix (" + e.msg + ")"};
@@ -81,6 +102,17 @@ Result<Intrinsics> readCalibration(const std::string& path) {
   if (K.at<double>(0, 1) != 0.0)
     return Error{path + ": camera_matrix has a skew term " + std::to_string(K.at<double>(0, 1)) + " (not supported)"};
   return k;
+}
+}  // namespace
+
+Result<Intrinsics> readCalibration(const std::string& path) {
+  // OpenCV throws from any node access on a file of the wrong shape (a root
+  // that is a scalar or a sequence: "isMap()" asserted by operator[]).
+  try {
+    return readOpenCvCalibration(path);
+  } catch (const cv::Exception& e) {
+    return Error{path + ": not an OpenCV calibration file (" + e.msg + ")"};
+  }
 }
 
 Result<void> writeCalibration(const std::string& path, const Intrinsics& k) {
