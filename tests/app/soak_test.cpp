@@ -97,8 +97,7 @@ pid_t findProcess(const std::string& marker) {
     if (pid <= 0 || pid == ::getpid()) continue;
     std::string cmd = slurp(std::string("/proc/") + e->d_name + "/cmdline");
     std::replace(cmd.begin(), cmd.end(), '\0', ' ');
-    if (cmd.find(marker) != std::string::npos && cmd.find(" serve ") != std::string::npos &&
-        cmd.rfind("sh ", 0) != 0) {
+    if (cmd.find(marker) != std::string::npos && cmd.find(" serve ") != std::string::npos && cmd.rfind("sh ", 0) != 0) {
       found = pid;
       break;
     }
@@ -129,8 +128,8 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
   const std::string flight = dir + "/flight.h5", plan = dir + "/faults.yaml", ready = dir + "/ready.txt",
                     stats = dir + "/serve.json", replay_stats = dir + "/replay.json";
 
-  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -q -o '" + flight +
-                       "' --duration " + std::to_string(duration));
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -q -o '" + flight + "' --duration " +
+                       std::to_string(duration));
   ASSERT_EQ(sim.status, 0) << sim.output;
 
   std::vector<PlannedFault> faults;
@@ -157,9 +156,9 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
 
   test::Command serve;
   std::thread server([&] {
-    serve = runMagvis("serve --in udp://127.0.0.1:0 --out " + (*sink)->url() + " --flight '" + flight +
-                      "' --stats '" + stats + "' --latency-window " + std::to_string(kWindowS) +
-                      " --idle-exit 3 --ready '" + ready + "'");
+    serve = runMagvis("serve --in udp://127.0.0.1:0 --out " + (*sink)->url() + " --flight '" + flight + "' --stats '" +
+                      stats + "' --latency-window " + std::to_string(kWindowS) + " --idle-exit 3 --ready '" + ready +
+                      "'");
   });
   std::string url;
   for (int i = 0; i < 400 && url.empty(); ++i) {
@@ -205,9 +204,11 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
   // Every sample accounted for.
   const std::uint64_t buffer_drops = s["receive_buffer_drops"].get<std::uint64_t>();
   EXPECT_EQ(buffer_drops, 0u) << "the receive buffer overflowed: the machine could not keep up";
-  const std::pair<const char*, const char*> sensors[] = {
-      {"imu", "imu"}, {"scalar_mag", "scalar_mag"}, {"vector_mag", "vector_mag"}, {"baro", "baro"},
-      {"position_fix", "position_fix"}};
+  const std::pair<const char*, const char*> sensors[] = {{"imu", "imu"},
+                                                         {"scalar_mag", "scalar_mag"},
+                                                         {"vector_mag", "vector_mag"},
+                                                         {"baro", "baro"},
+                                                         {"position_fix", "position_fix"}};
   for (const auto& [type, sensor] : sensors) {
     const std::uint64_t sent = count(r, "sent", type), in = count(s, "in", type);
     EXPECT_EQ(in, sent) << type;
@@ -230,9 +231,10 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
     EXPECT_EQ(outcomes, in - count(s, "before_start", type) + count(s, "lost", type)) << type;
   }
   EXPECT_GE(r["faults"]["future"]["imu"].get<std::uint64_t>(), 1u);
-  EXPECT_GE(s["accounting"]["imu"]["rejected"]["future"].get<std::uint64_t>() +
-                s["accounting"]["scalar_mag"]["rejected"]["future"].get<std::uint64_t>(),
-            r["faults"]["future"]["scalar_mag"].get<std::uint64_t>() + r["faults"]["future"]["imu"].get<std::uint64_t>());
+  EXPECT_GE(
+      s["accounting"]["imu"]["rejected"]["future"].get<std::uint64_t>() +
+          s["accounting"]["scalar_mag"]["rejected"]["future"].get<std::uint64_t>(),
+      r["faults"]["future"]["scalar_mag"].get<std::uint64_t>() + r["faults"]["future"]["imu"].get<std::uint64_t>());
 
   // The output never stops: a solution for nearly every IMU sample fused,
   // every one of them received, none missing longer than the longest outage
@@ -243,7 +245,8 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
   EXPECT_GE(static_cast<double>(out), 0.99 * static_cast<double>(imu_fused));
   EXPECT_LE(s["out"]["largest_gap_flight_s"].get<double>(), 5.5);
   const double first_t = s["out"]["first_t_s"].get<double>(), last_t = s["out"]["last_t_s"].get<double>();
-  EXPECT_NEAR(last_t - first_t, duration, 1.0);
+  // (the flight may end before `duration`: the scenario's plan ends at 3598.6 s)
+  EXPECT_NEAR(last_t - first_t, r["span_s"].get<double>(), 0.5);
 
   // Memory: flat after the first minute (of wall time).
   long base = -1, peak = 0;

@@ -50,23 +50,21 @@ TEST(FaultPlanFile, ReadsEveryKind) {
 
 // Every problem is named by its key path and value.
 TEST(FaultPlanFile, RefusesWithKeyPaths) {
-  const std::string path = writeFile(
-      "format: magvis-faults\nfaults:\n"
-      "  - {kind: explode, from_s: 10, to_s: 20}\n"
-      "  - {kind: drop, from_s: 30, to_s: 25}\n"
-      "  - {kind: delay, from_s: 30, to_s: 35}\n"
-      "  - {kind: nan, from_s: 40, to_s: 41, shift_s: 2}\n"
-      "  - {kind: drop, from_s: 40, to_s: 41, sensors: [gps]}\n"
-      "  - {kind: drop, from_s: 40, to_s: 41, fraction: 2}\n"
-      "  - {kind: drop, to_s: 41}\n");
+  const std::string path = writeFile("format: magvis-faults\nfaults:\n"
+                                     "  - {kind: explode, from_s: 10, to_s: 20}\n"
+                                     "  - {kind: drop, from_s: 30, to_s: 25}\n"
+                                     "  - {kind: delay, from_s: 30, to_s: 35}\n"
+                                     "  - {kind: nan, from_s: 40, to_s: 41, shift_s: 2}\n"
+                                     "  - {kind: drop, from_s: 40, to_s: 41, sensors: [gps]}\n"
+                                     "  - {kind: drop, from_s: 40, to_s: 41, fraction: 2}\n"
+                                     "  - {kind: drop, to_s: 41}\n");
   auto p = readFaultPlan(path);
   std::remove(path.c_str());
   ASSERT_FALSE(p.ok());
   const std::string& m = p.error().message;
-  for (const char* want :
-       {"faults[0].kind: ", "explode", "faults[1].to_s: 25 is not after from_s 30",
-        "faults[2]: shift_s is required by kind delay", "faults[3].shift_s: kind nan takes no shift",
-        "faults[4].sensors: 'gps' is not a sensor", "faults[5].fraction", "faults[6]", "from_s"})
+  for (const char* want : {"faults[0].kind: ", "explode", "faults[1].to_s: 25 is not after from_s 30",
+                           "faults[2]: shift_s is required by kind delay", "faults[3].shift_s: kind nan takes no shift",
+                           "faults[4].sensors: 'gps' is not a sensor", "faults[5].fraction", "faults[6]", "from_s"})
     EXPECT_NE(m.find(want), std::string::npos) << want << "\n" << m;
 }
 

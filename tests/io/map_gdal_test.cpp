@@ -247,8 +247,7 @@ TEST_F(MapGdalTest, ResampledGridBeyondTheCellBoundIsRefused) {
   ASSERT_FALSE(m);
   EXPECT_NE(m.error().message.find(path("thin.tif") + ": the resampled WGS-84 grid would be "), std::string::npos)
       << m.error().message;
-  EXPECT_NE(m.error().message.find(" cells; at most 1e+08 cells are read"), std::string::npos)
-      << m.error().message;
+  EXPECT_NE(m.error().message.find(" cells; at most 1e+08 cells are read"), std::string::npos) << m.error().message;
 }
 
 TEST_F(MapGdalTest, UtmGridIsResampledToGeographicWithTheSourceInterpolant) {

@@ -84,8 +84,7 @@ Result<net::FaultPlan> readFaultPlan(const std::string& path) {
   } catch (const YAML::Exception& e) {
     r.problem("", std::string("cannot read the YAML: ") + e.what());
   }
-  if (r.good("format") && !format.empty() && format != kFormat)
-    r.fail("format", "'" + format + "' is not " + kFormat);
+  if (r.good("format") && !format.empty() && format != kFormat) r.fail("format", "'" + format + "' is not " + kFormat);
 
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const FaultEntry& e = entries[i];
@@ -96,8 +95,8 @@ Result<net::FaultPlan> readFaultPlan(const std::string& path) {
     f.to_s = e.to_s;
     f.fraction = e.fraction;
     f.shift_s = e.shift_s;
-    const bool shifting =
-        e.kind == net::FaultKind::future || e.kind == net::FaultKind::clock_jump || e.kind == net::FaultKind::delay;
+    const bool shifting = e.kind == net::FaultKind::future || e.kind == net::FaultKind::clock_jump ||
+                          e.kind == net::FaultKind::delay;
     if (r.good(at + ".kind") && shifting && !given[i][0])
       r.problem(at, std::string("shift_s is required by kind ") + net::toString(e.kind));
     if (r.good(at + ".kind") && !shifting && given[i][0])

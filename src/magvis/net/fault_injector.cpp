@@ -86,8 +86,8 @@ bool FaultInjector::hit(std::size_t fault, MessageType type, std::int64_t seq) c
   const double fraction = plan_.faults[fault].fraction;
   if (fraction >= 1.0) return true;
   if (fraction <= 0.0) return false;
-  const std::uint64_t h =
-      mix(plan_.seed ^ mix(fault * 131u + static_cast<std::uint64_t>(type)) ^ mix(static_cast<std::uint64_t>(seq)));
+  const std::uint64_t h = mix(plan_.seed ^ mix(fault * 131u + static_cast<std::uint64_t>(type)) ^
+                              mix(static_cast<std::uint64_t>(seq)));
   return static_cast<double>(h >> 11) * 0x1.0p-53 < fraction;
 }
 
