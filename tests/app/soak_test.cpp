@@ -3,7 +3,9 @@
 // in cycles of 300 s of flight (net/fault_injector.hpp): message drops,
 // reordering within and beyond the delayed-fusion horizon, duplicates, a NaN
 // burst, IMU outages of 0.1 to 5 s, a magnetometer and an IMU sample stamped a
-// day ahead, a clock stepped back 1 s.
+// day ahead, a clock stepped back 1 s. A flight that holds the calibration
+// box (the hour) is served with the Tolles-Lawson coefficients fitted on it
+// (`magvis calibrate`), so the magnetometer is fused.
 //
 // THEN every sample is accounted for (what replay sent is what serve took in;
 // the sequence gaps are the drops, the late ones out of order; each sensor's engine outcomes
@@ -32,6 +34,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -128,9 +131,21 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
   const std::string flight = dir + "/flight.h5", plan = dir + "/faults.yaml", ready = dir + "/ready.txt",
                     stats = dir + "/serve.json", replay_stats = dir + "/replay.json";
 
-  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -q -o '" + flight + "' --duration " +
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration " +
                        std::to_string(duration));
   ASSERT_EQ(sim.status, 0) << sim.output;
+  // A flight long enough to hold the calibration box gets its Tolles-Lawson
+  // coefficients, so that serve fuses the magnetometer; a shorter one flies
+  // on the IMU, the barometer and the fixes (the scalar samples are gated).
+  std::string tl;
+  std::smatch box;
+  if (std::regex_search(sim.output, box, std::regex("calibration_box: ([0-9.]+) \\.\\. ([0-9.]+) s")) &&
+      std::stod(box[2]) < duration) {
+    auto cal = runMagvis("calibrate '" + flight + "' --segment " + box[1].str() + ":" + box[2].str() + " -o '" + dir +
+                         "/tl.yaml'");
+    ASSERT_EQ(cal.status, 0) << cal.output;
+    tl = " --tl '" + dir + "/tl.yaml'";
+  }
 
   std::vector<PlannedFault> faults;
   for (double c = kFirstCycleS; c + kCycleS <= duration; c += kCycleS)
@@ -157,8 +172,8 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
   test::Command serve;
   std::thread server([&] {
     serve = runMagvis("serve --in udp://127.0.0.1:0 --out " + (*sink)->url() + " --flight '" + flight + "' --stats '" +
-                      stats + "' --latency-window " + std::to_string(kWindowS) + " --idle-exit 3 --ready '" + ready +
-                      "'");
+                      stats + "'" + tl + " --latency-window " + std::to_string(kWindowS) + " --idle-exit 3 --ready '" +
+                      ready + "'");
   });
   std::string url;
   for (int i = 0; i < 400 && url.empty(); ++i) {
@@ -235,6 +250,14 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
       s["accounting"]["imu"]["rejected"]["future"].get<std::uint64_t>() +
           s["accounting"]["scalar_mag"]["rejected"]["future"].get<std::uint64_t>(),
       r["faults"]["future"]["scalar_mag"].get<std::uint64_t>() + r["faults"]["future"]["imu"].get<std::uint64_t>());
+
+  if (!tl.empty()) {
+    // With the coefficients, the magnetometer is fused (not gated away).
+    const double mag_in = static_cast<double>(count(s, "in", "scalar_mag"));
+    const double mag_fused = s["accounting"]["scalar_mag"]["fused"].get<double>();
+    std::printf("scalar magnetometer: %.0f of %.0f fused (%.1f %%)\n", mag_fused, mag_in, 100.0 * mag_fused / mag_in);
+    EXPECT_GT(mag_fused, 0.5 * mag_in);
+  }
 
   // The output never stops: a solution for nearly every IMU sample fused,
   // every one of them received, none missing longer than the longest outage
