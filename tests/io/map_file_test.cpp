@@ -323,9 +323,10 @@ TEST_F(MapFileTest, MapsDeclaringMoreThanTheBoundAreRefusedBeforeAllocating) {
   }
   r = readMap(mat);
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find(mat + ": variable 'map': the map declares ny x nx = 100000 x 100000 " + bound),
-            std::string::npos)
-      << r.error().message;
+  // The MAT element check (io::checkMat5Elements) sees it first: the
+  // dimensions do not fit the matrix's bytes.
+  EXPECT_NE(r.error().message.find(mat + ": MATLAB matrix at offset "), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("declares dimensions 100000 x 100000"), std::string::npos) << r.error().message;
 
   // GDAL: a VRT (a text header) of 100000 x 100000 pixels.
   const std::string vrt = (dir_ / "huge.vrt").string();
