@@ -427,6 +427,14 @@ add_test(NAME app_vision_build_db_names_missing_world_file
 set_tests_properties(app_vision_build_db_names_missing_world_file PROPERTIES LABELS integration DEPENDS app_vision_tools
   PASS_REGULAR_EXPRESSION "noworld.png: no world file beside the image \\(tried .*noworld.pgw.*refused-ok")
 
+# `magvis run`, `demo`, `simulate`, `convert` stopped by SIGINT/SIGTERM: exit
+# status 3, whole files marked incomplete, no stale summary.json.
+magvis_test(app_interrupt_test SOURCES app/interrupt_test.cpp DEPS magvis::io magvis_test_support
+  LABELS integration)
+add_dependencies(app_interrupt_test magvis)
+target_compile_definitions(app_interrupt_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 endif()  # MAGVIS_BUILD_APPS
 
 # session: runs wired as a library.
@@ -480,10 +488,3 @@ if(MAGVIS_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# `magvis run`, `demo`, `simulate`, `convert` stopped by SIGINT/SIGTERM: exit
-# status 3, whole files marked incomplete, no stale summary.json.
-magvis_test(app_interrupt_test SOURCES app/interrupt_test.cpp DEPS magvis::io magvis_test_support
-  LABELS integration)
-add_dependencies(app_interrupt_test magvis)
-target_compile_definitions(app_interrupt_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
-  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
