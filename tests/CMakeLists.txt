@@ -435,6 +435,14 @@ add_dependencies(app_interrupt_test magvis)
 target_compile_definitions(app_interrupt_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# `magvis calibrate` measures the level over the map; `run --tl` seeds the
+# magnetometer bias with it.
+magvis_test(app_calibrate_level_test SOURCES app/calibrate_level_test.cpp DEPS magvis::config magvis_test_support
+  LABELS integration)
+add_dependencies(app_calibrate_level_test magvis)
+target_compile_definitions(app_calibrate_level_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 endif()  # MAGVIS_BUILD_APPS
 
 # session: runs wired as a library.

@@ -30,7 +30,10 @@ void addCalibrate(CLI::App& app) {
       "FLIGHT.h5 is in the MagNav.jl/SGL flat layout (tt, <flux>_x/_y/_z, <scalar>) or a magvis-flight file. The segment should be\n"
       "a calibration box (four headings with pitch, roll and yaw manoeuvres) at altitude over a quiet area.\n"
       "The fit band-passes A and the scalar (zero-phase Butterworth), trims the ends and solves the ridge\n"
-      "problem by QR; it prints the fit statistics and writes a versioned coefficient file.");
+      "problem by QR; it prints the fit statistics and writes a versioned coefficient file.\n"
+      "On a magvis-flight file with a map (its /map or --map) it also measures the level: the median over the\n"
+      "segment of the compensated scalar - main field - map at the truth positions. The band-passed fit cannot\n"
+      "see this constant; `run --tl` and `serve --tl` start the magnetometer bias from it.");
   cmd->add_option("FLIGHT", a->flight,
                   "Flight file (.h5: MagNav.jl/SGL flat layout, or magvis-flight from `magvis simulate`)")
       ->required();
@@ -63,6 +66,7 @@ void addCalibrate(CLI::App& app) {
   cmd->add_option("--bt-scale", a->bt_scale_nT, "Scale of the induced and eddy terms [nT]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--map", a->map, "Anomaly map for the level (magvis-flight files; default: the flight's /map)");
   cmd->add_option("--max-condition", a->max_condition,
                   "Warn when the condition number over the excitable terms exceeds this")
       ->check(CLI::PositiveNumber)

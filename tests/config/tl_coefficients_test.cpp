@@ -92,6 +92,20 @@ TEST_F(TlCoefficientsTest, RoundTripIsExact) {
   ASSERT_EQ(r->fit.coef.size(), 17);
   EXPECT_EQ((r->fit.coef - c.fit.coef).cwiseAbs().maxCoeff(), 0.0);  // 17 digits: bit-exact
   EXPECT_NE(text().find("- {column: \"Bz_hat*dBy\", value: "), std::string::npos);
+  EXPECT_FALSE(r->level.has_value());  // written without one: read without one
+
+  // The level over the map round-trips too.
+  TlCoefficientFile l = c;
+  l.level = TlLevel{-204.625, 4341, "flight.h5 /map"};
+  ASSERT_TRUE(writeTlCoefficients(path_, l).ok());
+  auto rl = readTlCoefficients(path_);
+  ASSERT_TRUE(rl.ok()) << rl.error().message;
+  ASSERT_TRUE(rl->level.has_value());
+  EXPECT_EQ(rl->level->offset_nT, l.level->offset_nT);
+  EXPECT_EQ(rl->level->samples, 4341u);
+  EXPECT_EQ(rl->level->map, "flight.h5 /map");
+  replace("  offset_nT: -204.625", "  offset_nT: .nan");
+  expectError(path_ + ": level.offset_nT");
 }
 
 TEST_F(TlCoefficientsTest, ErrorsNameTheKeyAndValue) {

@@ -504,6 +504,34 @@ TEST(TlCompensator, GapsAndBadSamplesRestartTheDifferenceChain) {
   EXPECT_LE(worst, 1e-9);
   EXPECT_TRUE(out[static_cast<std::size_t>(bad)].restarted);           // first sample after the NaN
   EXPECT_TRUE(out[static_cast<std::size_t>(gap_from - 1)].restarted);  // first sample after the gap
+  // Central differences are one-sided at a restart, as the batch: every output has its derivative.
+  for (const TlOutput& o : out) EXPECT_FALSE(o.derivative_missing);
+}
+
+// Backward differences have no previous sample at a start or after a gap: Ḃ
+// is taken as 0 there, so with derivative terms the output is flagged (the
+// engine does not fuse it); without them it is exact.
+TEST(TlCompensator, BackwardRestartsFlagTheMissingDerivative) {
+  const Box b = boxes();
+  const sim::CalibrationFlight& v = b.val;
+  for (const bool eddy : {true, false}) {
+    TlModel model;
+    model.derivative = TlDerivative::kBackward;
+    if (!eddy) model.terms.eddy = 0;
+    VecX coef = sim::exampleTlCoefficients();
+    if (!eddy) coef = coef.head(model.terms.columns()).eval();
+    auto comp = TlCompensator::create(model, coef, Time::fromSeconds(0.1), false);
+    ASSERT_TRUE(comp.ok()) << comp.error().message;
+    std::vector<TlOutput> out;
+    for (Eigen::Index i = 0; i < 100; ++i) {
+      const Time t = Time::fromSeconds(v.t_s[i] + (i >= 50 ? 0.5 : 0.0));  // a gap before sample 50
+      if (auto o = comp->push(t, Vec3(v.flux_x_nT[i], v.flux_y_nT[i], v.flux_z_nT[i]), v.scalar_nT[i]))
+        out.push_back(*o);
+    }
+    ASSERT_EQ(out.size(), 100u);
+    for (std::size_t i = 0; i < out.size(); ++i)
+      EXPECT_EQ(out[i].derivative_missing, eddy && (i == 0 || i == 50)) << "sample " << i << " eddy " << eddy;
+  }
 }
 
 TEST(TlCompensator, NoHeapAllocationPerSample) {

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "magvis/config/schema.hpp"
+#include "magvis/core/partial_file.hpp"
 
 namespace magvis::config {
 
@@ -49,6 +50,11 @@ struct FitSection {
   double std_before_nT = 0.0;
   double std_after_nT = 0.0;
   double improvement_ratio = 0.0;
+};
+struct LevelSection {
+  double offset_nT = 0.0;
+  std::uint64_t samples = 0;
+  std::string map;
 };
 struct CoefficientEntry {
   std::string column;
@@ -107,6 +113,12 @@ const Fields<FitSection>& fitFields() {
   return f;
 }
 
+const Fields<LevelSection>& levelFields() {
+  using S = LevelSection;
+  static const Fields<S> f{{"offset_nT", &S::offset_nT}, {"samples", &S::samples}, {"map", &S::map}};
+  return f;
+}
+
 const Fields<CoefficientEntry>& coefficientFields() {
   using S = CoefficientEntry;
   static const Fields<S> f{{"column", &S::column}, {"value", &S::value}};
@@ -145,12 +157,10 @@ Result<void> writeTlCoefficients(const std::string& path, const TlCoefficientFil
   s << "coefficients:\n";
   for (std::size_t i = 0; i < names.size(); ++i)
     s << "  - {column: " << quoted(names[i]) << ", value: " << g17(f.coef[static_cast<Eigen::Index>(i)]) << "}\n";
-  std::ofstream out(path);
-  if (!out) return Error{path + ": cannot open for writing"};
-  out << s.str();
-  out.close();
-  if (!out) return Error{path + ": write failed"};
-  return {};
+  if (c.level)
+    s << "level:\n  offset_nT: " << g17(c.level->offset_nT) << "\n  samples: " << c.level->samples
+      << "\n  map: " << quoted(c.level->map) << "\n";
+  return writeFileAtomically(path, s.str());
 }
 
 Result<TlCoefficientFile> readTlCoefficients(const std::string& path) {
@@ -165,13 +175,18 @@ Result<TlCoefficientFile> readTlCoefficients(const std::string& path) {
   ModelSection model;
   FitSection fit;
   std::vector<CoefficientEntry> coefs;
-  bool has_source = false;
+  LevelSection level;
+  bool has_source = false, has_level = false;
   try {
     std::vector<Reader::Key> keys;
     r.addFields(keys, header, headerFields(), true);
     keys.push_back({"source", [&](const YAML::Node& v, const std::string& p) {
                       has_source = true;
                       r.readSection(v, p, source, sourceFields(), true);
+                    }});
+    keys.push_back({"level", [&](const YAML::Node& v, const std::string& p) {
+                      has_level = true;
+                      r.readSection(v, p, level, levelFields(), true);
                     }});
     keys.push_back(r.section("sensors", sensors, sensorsFields(), true, true));
     keys.push_back(r.section("model", model, modelFields(), true, true));
@@ -261,6 +276,7 @@ Result<TlCoefficientFile> readTlCoefficients(const std::string& path) {
   c.fit.model = c.model;
   c.fit.coef.resize(static_cast<Eigen::Index>(names.size()));
   for (std::size_t i = 0; i < names.size(); ++i) c.fit.coef[static_cast<Eigen::Index>(i)] = coefs[i].value;
+  if (has_level) c.level = TlLevel{level.offset_nT, level.samples, level.map};
   return c;
 }
 

@@ -14,12 +14,21 @@
 //         std_after_nT: …, improvement_ratio: …}
 //   coefficients:            # in column order, 17 significant digits
 //     - {column: Bx_hat, value: …}
+//   level: {offset_nT: …, samples: …, map: …}   # optional
+//
+// The level is the constant the compensated scalar keeps over the anomaly
+// map: the median over the segment of compensated − main field − map (the
+// band-passed fit cannot see a constant). `magvis calibrate` measures it when
+// the flight has positions and a map; the engine starts its magnetometer bias
+// from it. A file without it starts the bias at 0.
 //
 // Derivatives are per sample (not per second), so the coefficients belong to
 // `model.rate_Hz`; applying them at another rate is refused by the reader's
-// users. Every key is required except `source`; unknown keys are errors. The
+// users. Every key is required except `source` and `level`; unknown keys are errors. The
 // reader is the schema engine's (schema.hpp): every problem of a file is
 // reported together, one a line, each naming the file, the key path and the value.
+#include <cstdint>
+#include <optional>
 #include <string>
 
 #include "magvis/core/eigen.hpp"
@@ -27,6 +36,13 @@
 #include "magvis/mag/tolles_lawson.hpp"
 
 namespace magvis::config {
+
+/// The compensated scalar's constant offset over the map (see the layout above).
+struct TlLevel {
+  double offset_nT = 0.0;     ///< median of compensated − main field − map [nT]
+  std::uint64_t samples = 0;  ///< segment samples on the map it is the median of
+  std::string map;            ///< the map it was measured against
+};
 
 struct TlCoefficientFile {
   int version = 1;
@@ -38,11 +54,12 @@ struct TlCoefficientFile {
   std::string scalar_sensor = "mag_1_uc";  ///< scalar magnetometer dataset
   bool use_scalar_as_bt = false;           ///< total field from the scalar (modified TL)
   mag::TlModel model;
-  double rate_Hz = 10.0;  ///< data rate the coefficients belong to [Hz]
-  double lambda = 0.0;    ///< ridge parameter used
-  mag::BandOptions band;  ///< band-pass used (fs_Hz = rate_Hz)
-  int trim = 0;           ///< samples trimmed at each end
-  mag::TlFit fit;         ///< statistics (fit.coef holds the coefficients)
+  double rate_Hz = 10.0;         ///< data rate the coefficients belong to [Hz]
+  double lambda = 0.0;           ///< ridge parameter used
+  mag::BandOptions band;         ///< band-pass used (fs_Hz = rate_Hz)
+  int trim = 0;                  ///< samples trimmed at each end
+  mag::TlFit fit;                ///< statistics (fit.coef holds the coefficients)
+  std::optional<TlLevel> level;  ///< the level over the map, when measured
 };
 
 /// Writes `c` (17 significant digits: the round trip is exact). Refuses a

@@ -28,6 +28,18 @@ struct CalibrationResult {
   std::size_t level_samples = 0;  ///< samples on the map used for it
 };
 
+/// The level of a compensated scalar over the map: the median, over the
+/// samples whose position is on the map, of compensated − main field −
+/// anomaly (the map stack read at each height, clamped to its levels). The
+/// band-passed Tolles-Lawson fit cannot see this constant. No sample on the
+/// map: offset 0, samples 0.
+struct LevelOffset {
+  double offset_nT = 0.0;
+  std::size_t samples = 0;
+};
+LevelOffset levelOffset(const VecX& compensated_nT, const std::vector<geo::Lla>& positions, const mag::MainField& field,
+                        double year, const mag::MapStack& maps);
+
 class InFlightCalibration {
  public:
   InFlightCalibration(Time t0, Time t1, const mag::TlFitOptions& o) : t0_(t0), t1_(t1), o_(o) {}

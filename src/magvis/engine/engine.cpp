@@ -105,6 +105,11 @@ void Engine::setMagBias(double b_nT) {
   cur_.nav.setMagBias(b_nT);
 }
 
+void Engine::setMagLevel(double level_nT) {
+  flush();
+  cur_.mag_bias_seed = level_nT;
+}
+
 void Engine::setAids(bool use_mag, bool use_fixes, bool use_baro) {
   flush();
   cur_.use_mag = use_mag;
@@ -486,7 +491,11 @@ void Engine::pairMag() {
   const ScalarMagSample scalar = *sc;
   sc.reset();
   ve.reset();
-  if (!out) {
+  // Without a compensated value, or with one whose derivative terms had no
+  // previous sample (backward differences at a start or after a gap: off by
+  // up to several nT, enough to collapse the bias's variance on one bad
+  // sample and gate every later one), the sample is not fused.
+  if (!out || out->derivative_missing) {
     settleAid(Sensor::kScalarMag, scalar.sensor, scalar.t, Outcome::kNotCompensated);
     return;
   }
@@ -494,6 +503,10 @@ void Engine::pairMag() {
 }
 
 void Engine::fuseMag(const ScalarMagSample& s, double compensated_nT) {
+  if (cur_.mag_bias_seed) {
+    cur_.nav.setMagBias(*cur_.mag_bias_seed);
+    cur_.mag_bias_seed.reset();
+  }
   cur_.last_mag = cur_.nav.updateScalarMag(s.t, compensated_nT);
   if (cur_.nav.lastOffMap()) {
     cur_.health |= bit(HealthFlag::kOffMap);

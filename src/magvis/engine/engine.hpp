@@ -198,6 +198,12 @@ class Engine {
   Result<void> setCompensation(const mag::TlModel& model, const VecX& coef, Time period, bool use_scalar_as_bt);
   /// Seeds the navigator's magnetic bias estimate [nT].
   void setMagBias(double b_nT);
+  /// Seeds the magnetic bias estimate with the level of the compensated
+  /// scalar over the map (a coefficient file's, config::TlLevel) when the
+  /// first scalar magnetometer sample reaches the navigator: seeded now, the
+  /// estimate would decay towards 0 with the bias's correlation time until the
+  /// magnetometer starts (`--mag-from`), and the samples then fail the gate.
+  void setMagLevel(double level_nT);
   /// Switches aids on or off (e.g. GNSS lost).
   void setAids(bool use_mag, bool use_fixes, bool use_baro);
 
@@ -229,6 +235,7 @@ class Engine {
     Time last_mag_update;
     std::uint32_t health = 0;
     bool use_mag = true, use_fixes = true, use_baro = true;
+    std::optional<double> mag_bias_seed;  ///< setMagLevel's, applied at the first scalar update
   };
   // The canonical order of samples (sample/sample.hpp).
   using Key = SampleKey;

@@ -385,6 +385,8 @@ TlOutput TlCompensator::emit(const Held& s, const Vec3& b_dot) {
   out.aircraft_nT = row_.dot(coef_);
   out.compensated_nT = s.scalar - out.aircraft_nT;
   out.restarted = s.restarted;
+  out.derivative_missing = s.restarted && model_.derivative == TlDerivative::kBackward &&
+                           (model_.terms.eddy > 0 || model_.terms.fdm);
   return out;
 }
 

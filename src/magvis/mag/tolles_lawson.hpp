@@ -159,6 +159,11 @@ struct TlOutput {
   double aircraft_nT = 0.0;     ///< A·a
   double compensated_nT = 0.0;  ///< scalar − A·a
   bool restarted = false;       ///< first sample after a start or a gap (one-sided difference)
+  /// Backward differences at a (re)start: no previous sample, so Ḃ is taken
+  /// as 0 although the model has derivative terms (eddy, fdm). The batch fit
+  /// used a forward difference there; this output can be nanotesla off and is
+  /// not fused by the engine.
+  bool derivative_missing = false;
 };
 
 /// Streaming Tolles-Lawson compensation, one sample at a time, no allocation

@@ -10,10 +10,13 @@
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <variant>
 
+#include "magvis/engine/calibration.hpp"
 #include "magvis/io/flat_flight.hpp"
 #include "magvis/io/flight_file.hpp"
 #include "magvis/io/h5.hpp"
+#include "magvis/session/flight_setup.hpp"
 #include "magvis/session/summary.hpp"
 
 namespace magvis::session {
@@ -73,6 +76,76 @@ Result<std::pair<double, double>> parseSegment(const std::string& s) {
 }
 
 // ---- calibrate ------------------------------------------------------------------
+
+namespace {
+
+// The truth positions of a magvis-flight file at times `tt` (ascending),
+// linearly interpolated between the /truth rows around each (the nearest row
+// outside the truth's span). Streams /truth a block at a time.
+Result<std::vector<geo::Lla>> truthPositionsAt(const std::string& flight, const VecX& tt) {
+  auto f = io::H5File::open(flight);
+  if (!f) return f.error();
+  auto rows = io::H5RowReader::open(*f, "/truth");
+  if (!rows) return rows.error();
+  if (rows->columns() < 4 || rows->rows() == 0)
+    return Error{flight + ": dataset '/truth' has no t_s lat_rad lon_rad h_m rows"};
+  const std::size_t cols = rows->columns(), block = 65536;
+  std::vector<geo::Lla> out;
+  out.reserve(static_cast<std::size_t>(tt.size()));
+  std::vector<double> buf;
+  double prev[4] = {0, 0, 0, 0};
+  bool have_prev = false;
+  Eigen::Index i = 0;
+  for (std::size_t first = 0; first < rows->rows() && i < tt.size(); first += block) {
+    const std::size_t count = std::min(block, rows->rows() - first);
+    if (auto r = rows->read(first, count, buf); !r) return r.error();
+    for (std::size_t k = 0; k < count && i < tt.size(); ++k) {
+      const double* row = &buf[k * cols];
+      while (i < tt.size() && tt[i] <= row[0]) {
+        if (!have_prev || row[0] <= prev[0]) {
+          out.push_back(geo::Lla{row[1], row[2], row[3]});
+        } else {
+          const double w = (tt[i] - prev[0]) / (row[0] - prev[0]);
+          out.push_back(geo::Lla{prev[1] + w * (row[1] - prev[1]), prev[2] + w * (row[2] - prev[2]),
+                                 prev[3] + w * (row[3] - prev[3])});
+        }
+        ++i;
+      }
+      std::copy(row, row + 4, prev);
+      have_prev = true;
+    }
+  }
+  while (i < tt.size()) {  // after the last truth row
+    out.push_back(geo::Lla{prev[1], prev[2], prev[3]});
+    ++i;
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<std::variant<config::TlLevel, std::string>> measureLevel(const std::string& flight, const std::string& map,
+                                                                const VecX& tt, const VecX& compensated_nT) {
+  using Out = std::variant<config::TlLevel, std::string>;
+  {
+    auto f = io::H5File::open(flight);
+    if (!f) return f.error();
+    auto fmt = f->readStringAttribute("/", "format");
+    if (!fmt || *fmt != io::kFlightFormat) {
+      if (!map.empty()) return Error{"--map " + map + ": the level is measured on magvis-flight files only"};
+      return Out{std::string("not a magvis-flight file (its positions, date and map give the level)")};
+    }
+    if (map.empty() && !f->has("/map")) return Out{std::string("no map (the flight has no /map; give --map)")};
+  }
+  auto setup = setUpFlight({flight, map, "", ""});
+  if (!setup) return setup.error();
+  auto p = truthPositionsAt(flight, tt);
+  if (!p) return p.error();
+  const engine::LevelOffset lv = engine::levelOffset(compensated_nT, *p, *setup->field, setup->scenario.year,
+                                                     *setup->maps);
+  if (lv.samples == 0) return Out{std::string("no sample of the segment is on the map ") + setup->map_source};
+  return Out{config::TlLevel{lv.offset_nT, lv.samples, setup->map_source}};
+}
 
 Result<CalibrationReport> calibrateFlight(const CalibrationRequest& a) {
   if (auto r = notAnInput(a.out, {{"flight", a.flight}}); !r) return r.error();
@@ -136,6 +209,17 @@ Result<CalibrationReport> calibrateFlight(const CalibrationRequest& a) {
   c.band = o.band;
   c.trim = o.trim;
   c.fit = std::move(*fit);
+  const VecX compensated = (*f)[a.scalar].segment(first, n) -
+                           mag::tlAircraftField((*f)[x].segment(first, n), (*f)[y].segment(first, n),
+                                                (*f)[z].segment(first, n), (*f)[a.scalar].segment(first, n), o.model,
+                                                o.use_scalar_as_bt, c.fit.coef);
+  auto level = measureLevel(a.flight, a.map, tt, compensated);
+  if (!level) return level.error();
+  if (level->index() == 0) {
+    c.level = std::get<config::TlLevel>(*level);
+  } else {
+    r.level_missing = std::get<std::string>(*level);
+  }
   if (auto w = config::writeTlCoefficients(a.out, c); !w) return w.error();
   return r;
 }
@@ -157,7 +241,11 @@ std::string text(const CalibrationReport& r) {
          format("condition      %.4g (excitable terms %.4g)\n", fit.condition_number, fit.condition_number_excited) +
          format("std before     %.4f nT (band-passed scalar)\n", fit.std_before_nT) +
          format("std after      %.4f nT (band-passed compensated scalar)\n", fit.std_after_nT) +
-         format("improvement    %.2f\n", fit.improvement_ratio);
+         format("improvement    %.2f\n", fit.improvement_ratio) +
+         (c.level ? format("level          %.3f nT (median of compensated - main field - map over %llu samples; "
+                           "map %s)\n",
+                           c.level->offset_nT, static_cast<unsigned long long>(c.level->samples), c.level->map.c_str())
+                  : format("level          not measured: %s\n", r.level_missing.c_str()));
 }
 
 // ---- compensate -----------------------------------------------------------------

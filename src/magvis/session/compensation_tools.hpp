@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <variant>
 #include <utility>
 #include <vector>
 
@@ -35,17 +36,31 @@ struct CalibrationRequest {
   double bt_scale_nT = 50000.0;
   double max_condition = mag::TlFitOptions{}.max_condition;
   std::string created_utc;  ///< time stamp of the file; empty: now
+  /// Anomaly map for the level (magvis-flight files); empty: the file's /map.
+  std::string map;
 };
 
 struct CalibrationReport {
   config::TlCoefficientFile file;  ///< as written (file.fit: the statistics and warnings)
   std::string out, total_field;
+  std::string level_missing;  ///< why file.level is not set (empty when it is)
 };
 
 /// Fits the coefficients on the segment and writes the coefficient file. The
 /// segment must be continuous (no time gap longer than 1.5 periods); an
-/// output that is the flight itself (under any name) is refused.
+/// output that is the flight itself (under any name) is refused. On a
+/// magvis-flight file with a map (its /map or `map`), the level over the map
+/// is measured too (config::TlLevel): the median over the segment of the
+/// compensated scalar − the scenario's main field − the map continued to the
+/// truth's heights, at the truth positions interpolated to the magnetometer's
+/// times.
 Result<CalibrationReport> calibrateFlight(const CalibrationRequest& r);
+/// The level over the map of a compensated scalar at times `tt` of `flight`
+/// (see calibrateFlight), or why it cannot be measured there (not a
+/// magvis-flight file, no map, no sample on the map). Errors: files that
+/// cannot be read, a --map given for a file that is not magvis-flight.
+Result<std::variant<config::TlLevel, std::string>> measureLevel(const std::string& flight, const std::string& map,
+                                                                const VecX& tt, const VecX& compensated_nT);
 /// The fit statistics, a line each (not the warnings, not the file written).
 std::string text(const CalibrationReport& r);
 

@@ -65,7 +65,12 @@ Result<void> compensation(FlightSetup& s, const std::string& tl, double mag_rate
       return Error{tl + ": coefficients for " + std::to_string(coef->rate_Hz) + " Hz, " + rate_is + " " +
                    std::to_string(mag_rate_Hz) + " Hz"};
     s.tl = std::move(*coef);
-    s.tl_source = tl;
+    // The level is the compensated scalar's constant over the map; without
+    // it the magnetometer bias starts at 0 and a level of hundreds of nT keeps
+    // every sample outside the innovation gate.
+    s.tl_source = tl + (s.tl->level ? " (level " + g(s.tl->level->offset_nT, "%.2f") + " nT over " +
+                                          std::to_string(s.tl->level->samples) + " samples)"
+                                    : std::string(" (no level: the magnetometer bias starts at 0 nT)"));
   }
   if (auto e = s.makeEngine(); !e) return Error{tl + ": " + e.error().message};
   return {};
@@ -203,8 +208,10 @@ Result<mag::MapStack> mapStackFor(const mag::Map& map, double max_alt_m, const s
 
 Result<std::unique_ptr<engine::Engine>> FlightSetup::makeEngine() const {
   auto e = std::make_unique<engine::Engine>(start, options, maps, field);
-  if (tl)
+  if (tl) {
     if (auto r = e->setCompensation(tl->model, tl->fit.coef, mag_period, tl->use_scalar_as_bt); !r) return r.error();
+    if (tl->level) e->setMagLevel(tl->level->offset_nT);
+  }
   return e;
 }
 

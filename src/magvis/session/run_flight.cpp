@@ -99,7 +99,8 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
   so.year = scenario.year;
   if (setup->tl)
     so.compensation = SessionOptions::Compensation{setup->tl->model, setup->tl->fit.coef, setup->mag_period,
-                                                   setup->tl->use_scalar_as_bt};
+                                                   setup->tl->use_scalar_as_bt,
+                                                   setup->tl->level ? setup->tl->level->offset_nT : 0.0};
   AidSchedule& a = so.schedule;
   a.use_mag = !o.no_mag;
   a.use_fixes = !o.no_fixes;

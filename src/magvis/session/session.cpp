@@ -160,11 +160,13 @@ Result<std::unique_ptr<Session>> Session::create(SessionOptions o, std::unique_p
     lane->result.name = spec.name;
     lane->result.key = spec.key;
     lane->engine = std::make_unique<engine::Engine>(so.start, so.engine, so.maps, so.field);
-    if (spec.mag && so.compensation)
+    if (spec.mag && so.compensation) {
       if (auto r = lane->engine->setCompensation(so.compensation->model, so.compensation->coef, so.compensation->period,
                                                  so.compensation->use_scalar_as_bt);
           !r)
         return r.error();
+      lane->engine->setMagLevel(so.compensation->level_nT);
+    }
     if (spec.crlb) lane->crlb.emplace(so.engine.navigator, so.maps);
     if (!spec.out_dir.empty()) {
       auto out = RunOutput::create(spec.out_dir, spec.h5_every, spec.csv_every);

@@ -98,6 +98,7 @@ struct SessionOptions {
     VecX coef;
     Time period;
     bool use_scalar_as_bt = false;
+    double level_nT = 0.0;  ///< the compensated scalar's level over the map: the magnetometer bias to start from
   };
   std::optional<Compensation> compensation;
   /// The fit options of the calibration segment (schedule.calibration or
