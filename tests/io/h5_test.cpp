@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <new>
 #include <optional>
 #include <unistd.h>
@@ -196,6 +198,109 @@ TEST_F(H5Test, RefusesADatasetLargerThanTheFileCanHold) {
   auto r = H5RowReader::open(*f, "xx");
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("declares 3 x 4294967296 values"), std::string::npos) << r.error().message;
+}
+
+// Found by fuzz_flight_h5: a global heap collection whose free-space object
+// declares 0 bytes made HDF5 1.10 loop forever reading a variable-length
+// string attribute. The collection is walked with bounds first.
+TEST_F(H5Test, RefusesACorruptGlobalHeapInsteadOfLoopingInHdf5) {
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f) << f.error().message;
+    ASSERT_TRUE(f->write("x", H5Array{{2}, {1.0, 2.0}}));
+    ASSERT_TRUE(f->writeStringAttribute("/", "format", "magvis-flight"));
+  }
+  {
+    auto f = H5File::open(path_);
+    ASSERT_TRUE(f);
+    auto v = f->readStringAttribute("/", "format");
+    ASSERT_TRUE(v) << v.error().message;
+    EXPECT_EQ(*v, "magvis-flight");
+  }
+  std::string bytes;
+  {
+    std::ifstream in(path_, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::size_t at = bytes.find("GCOL\x01");
+  ASSERT_NE(at, std::string::npos);
+  const auto u64 = [&](std::size_t p) {
+    std::uint64_t v = 0;
+    for (int k = 7; k >= 0; --k) v = (v << 8) | static_cast<unsigned char>(bytes[p + static_cast<std::size_t>(k)]);
+    return v;
+  };
+  const std::uint64_t size = u64(at + 8);
+  ASSERT_GE(size, 4096u);
+  // Walk to the free-space object (index 0) and declare it empty.
+  std::size_t p = 16, free_at = 0;
+  while (p + 16 <= size) {
+    const unsigned idx = static_cast<unsigned char>(bytes[at + p]) |
+                         (static_cast<unsigned>(static_cast<unsigned char>(bytes[at + p + 1])) << 8);
+    if (idx == 0) {
+      free_at = at + p;
+      break;
+    }
+    p += 16 + ((u64(at + p + 8) + 7) / 8) * 8;
+  }
+  ASSERT_NE(free_at, 0u);
+  for (int k = 0; k < 8; ++k) bytes[free_at + 8 + static_cast<std::size_t>(k)] = '\0';
+  std::ofstream(path_, std::ios::binary | std::ios::trunc) << bytes;
+
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f) << f.error().message;
+  auto v = f->readStringAttribute("/", "format");
+  ASSERT_FALSE(v);
+  EXPECT_NE(v.error().message.find(path_ + ": corrupt global heap collection at byte " + std::to_string(at) +
+                                   " (object 0 at byte " + std::to_string(free_at) + " declares 0 bytes"),
+            std::string::npos)
+      << v.error().message;
+  // Numbers are still read: only variable-length values live in the heap.
+  auto x = f->read("x");
+  ASSERT_TRUE(x) << x.error().message;
+  EXPECT_EQ(x->data, (std::vector<double>{1.0, 2.0}));
+  EXPECT_FALSE(checkHdf5GlobalHeaps(path_));
+}
+
+// Found by fuzz_flight_flat: a chunked dataset declaring chunks of gigabytes
+// (HDF5 allocates a whole chunk to read it), and numbers of 64 bytes. Both
+// are refused before HDF5 reads.
+TEST_F(H5Test, RefusesHugeChunksAndHugeNumbers) {
+  {
+    hid_t f = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    const hsize_t dims[1] = {10}, max[1] = {H5S_UNLIMITED}, chunk[1] = {hsize_t{1} << 26};
+    hid_t sp = H5Screate_simple(1, dims, max);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    ASSERT_GE(H5Pset_chunk(dcpl, 1, chunk), 0);
+    hid_t d = H5Dcreate2(f, "chunky", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Sclose(sp);
+    hid_t wide = H5Tcopy(H5T_STD_I32LE);
+    ASSERT_GE(H5Tset_size(wide, 64), 0);
+    hid_t sp1 = H5Screate(H5S_SCALAR);
+    hid_t d1 = H5Dcreate2(f, "wide", wide, sp1, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    ASSERT_GE(d1, 0);
+    H5Dclose(d1);
+    H5Sclose(sp1);
+    H5Tclose(wide);
+    H5Fclose(f);
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f) << f.error().message;
+  auto a = f->read("chunky");
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().message.find(path_ + ": dataset 'chunky' is stored in chunks of 67108864 values of 8 bytes"),
+            std::string::npos)
+      << a.error().message;
+  auto r = H5RowReader::open(*f, "chunky");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("chunks of 67108864 values"), std::string::npos) << r.error().message;
+  auto w = f->read("wide");
+  ASSERT_FALSE(w);
+  EXPECT_NE(w.error().message.find(path_ + ": dataset 'wide' declares numbers of 64 bytes (at most 16)"),
+            std::string::npos)
+      << w.error().message;
 }
 
 using H5RowWriterTest = H5Test;

@@ -176,6 +176,20 @@ TEST_F(CalibrationFile, ErrorsNameTheFileAndField) {
   EXPECT_NE(e7.error().message.find(parser + ": not an OpenCV calibration file"), std::string::npos)
       << e7.error().message;
 
+  // Found by fuzz_calibration: OpenCV 4.6's YAML parser looped forever on a
+  // NUL byte in a key. The bytes are checked before OpenCV sees them.
+  const std::string nul = (dir_ / "nul.yaml").string();
+  {
+    const char bytes[] = "%YAML:1.0\n---datage_width: 280\ni\x00"
+                         "age_height: 480\nca-era_matrix: !m\xad"
+                         "atrix\n   rows:4\n   \xad"
+                         "t: ";
+    std::ofstream(nul, std::ios::binary).write(bytes, sizeof bytes - 1);
+  }
+  auto e8 = readCalibration(nul);
+  ASSERT_FALSE(e8);
+  EXPECT_NE(e8.error().message.find(nul + ":3:2: control byte 0x00"), std::string::npos) << e8.error().message;
+
   auto e4 = readCalibration((dir_ / "none.yaml").string());
   ASSERT_FALSE(e4);
   EXPECT_NE(e4.error().message.find("none.yaml"), std::string::npos);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <fstream>
 #include <utility>
 
 #include "magvis/core/assert.hpp"
@@ -20,11 +21,14 @@ class Handle {
   Handle(hid_t id, herr_t (*closer)(hid_t)) : id_(id), closer_(closer) {}
   Handle(const Handle&) = delete;
   Handle& operator=(const Handle&) = delete;
+  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, -1)), closer_(o.closer_) {}
+  Handle& operator=(Handle&&) = delete;
   ~Handle() {
     if (id_ >= 0) closer_(id_);
   }
   hid_t get() const { return id_; }
   bool valid() const { return id_ >= 0; }
+  hid_t release() { return std::exchange(id_, -1); }
 
  private:
   hid_t id_;
@@ -144,13 +148,15 @@ Result<H5File> H5File::open(const std::string& path, Mode mode) {
   return H5File(path, id);
 }
 
-H5File::H5File(H5File&& o) noexcept : path_(std::move(o.path_)), id_(std::exchange(o.id_, -1)) {}
+H5File::H5File(H5File&& o) noexcept
+    : path_(std::move(o.path_)), id_(std::exchange(o.id_, -1)), heaps_checked_(o.heaps_checked_) {}
 
 H5File& H5File::operator=(H5File&& o) noexcept {
   if (this != &o) {
     if (id_ >= 0) H5Fclose(static_cast<hid_t>(id_));
     path_ = std::move(o.path_);
     id_ = std::exchange(o.id_, -1);
+    heaps_checked_ = o.heaps_checked_;
   }
   return *this;
 }
@@ -172,78 +178,115 @@ bool H5File::has(const std::string& dataset) const {
   }
 }
 
-Result<H5Array> H5File::read(const std::string& dataset) const {
-  const std::string where = path_ + ": dataset '" + dataset + "'";
-  if (!has(dataset)) return Error{where + " not found"};
-  Handle d(H5Dopen2(static_cast<hid_t>(id_), dataset.c_str(), H5P_DEFAULT), H5Dclose);
+namespace {
+
+// The largest stored numeric element HDF5 defines (a 128-bit float or
+// integer), and the largest chunk a reader accepts: HDF5 allocates a chunk
+// (and a type-conversion buffer) as large as the file declares before reading
+// it, and a few fuzzed bytes declare gigabytes. magvis writes chunks of at most
+// a few MiB; h5py and HDF5.jl aim for 1 MiB.
+constexpr std::size_t kMaxElementBytes = 16;
+constexpr double kMaxReadChunkBytes = 256.0 * 1024 * 1024;
+
+// A dataset opened for reading: its identifier, stored type and dataspace and
+// its dimensions, after the checks every reader makes before HDF5 allocates
+// on the file's word: the element size and, for a chunked dataset, the
+// chunk's size in bytes.
+struct OpenDataset {
+  Handle d, t, s;
+  std::vector<hsize_t> dims;
+};
+
+Result<OpenDataset> openDataset(hid_t file, bool exists, const std::string& dataset, const std::string& where) {
+  if (!exists) return Error{where + " not found"};
+  Handle d(H5Dopen2(file, dataset.c_str(), H5P_DEFAULT), H5Dclose);
   if (!d.valid()) return Error{where + " cannot be opened"};
   Handle t(H5Dget_type(d.get()), H5Tclose);
+  Handle s(H5Dget_space(d.get()), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(s.get());
+  if (!t.valid() || rank < 0) return Error{where + ": cannot read its type or shape"};
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
   const H5T_class_t cls = H5Tget_class(t.get());
+  const std::size_t element = H5Tget_size(t.get());
+  if ((cls == H5T_FLOAT || cls == H5T_INTEGER || cls == H5T_ENUM) && element > kMaxElementBytes)
+    return Error{where + " declares numbers of " + std::to_string(element) + " bytes (at most " +
+                 std::to_string(kMaxElementBytes) + ")"};
+  Handle dcpl(H5Dget_create_plist(d.get()), H5Pclose);
+  if (dcpl.valid() && H5Pget_layout(dcpl.get()) == H5D_CHUNKED) {
+    std::vector<hsize_t> chunk(static_cast<std::size_t>(std::max(rank, 1)), 0);
+    const int crank = H5Pget_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
+    double bytes = static_cast<double>(element);
+    for (int k = 0; k < crank && k < static_cast<int>(chunk.size()); ++k)
+      bytes *= static_cast<double>(chunk[static_cast<std::size_t>(k)]);
+    if (crank < 0 || bytes > kMaxReadChunkBytes) {
+      std::string shape;
+      for (int k = 0; k < crank && k < static_cast<int>(chunk.size()); ++k)
+        shape += (shape.empty() ? "" : " x ") + std::to_string(chunk[static_cast<std::size_t>(k)]);
+      return Error{where + " is stored in chunks of " + (shape.empty() ? std::string("?") : shape) + " values of " +
+                   std::to_string(element) + " bytes (at most 256 MiB a chunk)"};
+    }
+  }
+  return OpenDataset{std::move(d), std::move(t), std::move(s), std::move(dims)};
+}
+
+}  // namespace
+
+Result<H5Array> H5File::read(const std::string& dataset) const {
+  const std::string where = path_ + ": dataset '" + dataset + "'";
+  auto o = openDataset(static_cast<hid_t>(id_), has(dataset), dataset, where);
+  if (!o) return o.error();
+  const H5T_class_t cls = H5Tget_class(o->t.get());
   // Booleans written by Julia's HDF5.jl are an enum over int8 (FALSE = 0,
   // TRUE = 1); they are read as their integer values.
   const bool is_enum = cls == H5T_ENUM;
   if (cls != H5T_FLOAT && cls != H5T_INTEGER && !is_enum) return Error{where + " is not numeric"};
-  Handle s(H5Dget_space(d.get()), H5Sclose);
-  const int rank = H5Sget_simple_extent_ndims(s.get());
-  if (rank < 0) return Error{where + ": cannot read its shape"};
-  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
-  auto count = declaredCount(static_cast<hid_t>(id_), dims, where);
+  auto count = declaredCount(static_cast<hid_t>(id_), o->dims, where);
   if (!count) return count.error();
   H5Array a;
-  for (hsize_t n : dims) a.dims.push_back(static_cast<std::size_t>(n));
+  for (hsize_t n : o->dims) a.dims.push_back(static_cast<std::size_t>(n));
   a.data.resize(*count);
   if (a.data.empty()) return a;
   if (is_enum) {
-    Handle base(H5Tget_super(t.get()), H5Tclose);
+    Handle base(H5Tget_super(o->t.get()), H5Tclose);
     if (H5Tget_class(base.get()) != H5T_INTEGER || H5Tget_size(base.get()) > 8) {
       return Error{where + " is an enum over a non-integer type"};
     }
     // Read the raw enum values (stored as the base integer type), then widen
     // them in place; the buffer is sized for the wider type as H5Tconvert needs.
     std::vector<long long> buf(a.data.size());
-    Handle mem(H5Tcopy(t.get()), H5Tclose);
-    if (H5Dread(d.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0 ||
+    Handle mem(H5Tcopy(o->t.get()), H5Tclose);
+    if (H5Dread(o->d.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0 ||
         H5Tconvert(base.get(), H5T_NATIVE_LLONG, a.data.size(), buf.data(), nullptr, H5P_DEFAULT) < 0) {
       return Error{where + ": read failed"};
     }
     for (std::size_t k = 0; k < buf.size(); ++k) a.data[k] = static_cast<double>(buf[k]);
     return a;
   }
-  if (H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0) {
+  if (H5Dread(o->d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0) {
     return Error{where + ": read failed"};
   }
   return a;
 }
 
 Result<std::vector<std::size_t>> H5File::shape(const std::string& dataset) const {
-  const std::string where = path_ + ": dataset '" + dataset + "'";
-  if (!has(dataset)) return Error{where + " not found"};
-  Handle d(H5Dopen2(static_cast<hid_t>(id_), dataset.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!d.valid()) return Error{where + " cannot be opened"};
-  Handle s(H5Dget_space(d.get()), H5Sclose);
-  const int rank = H5Sget_simple_extent_ndims(s.get());
-  if (rank < 0) return Error{where + ": cannot read its shape"};
-  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
-  return std::vector<std::size_t>(dims.begin(), dims.end());
+  auto o = openDataset(static_cast<hid_t>(id_), has(dataset), dataset, path_ + ": dataset '" + dataset + "'");
+  if (!o) return o.error();
+  return std::vector<std::size_t>(o->dims.begin(), o->dims.end());
 }
 
 Result<void> H5File::readInto(const std::string& dataset, double* out, std::size_t count) const {
   const std::string where = path_ + ": dataset '" + dataset + "'";
-  if (!has(dataset)) return Error{where + " not found"};
-  Handle d(H5Dopen2(static_cast<hid_t>(id_), dataset.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!d.valid()) return Error{where + " cannot be opened"};
-  Handle t(H5Dget_type(d.get()), H5Tclose);
-  const H5T_class_t cls = H5Tget_class(t.get());
+  auto o = openDataset(static_cast<hid_t>(id_), has(dataset), dataset, where);
+  if (!o) return o.error();
+  const H5T_class_t cls = H5Tget_class(o->t.get());
   if (cls != H5T_FLOAT && cls != H5T_INTEGER) return Error{where + " is not numeric"};
-  Handle s(H5Dget_space(d.get()), H5Sclose);
-  const hssize_t n = H5Sget_simple_extent_npoints(s.get());
+  const hssize_t n = H5Sget_simple_extent_npoints(o->s.get());
   if (n < 0) return Error{where + ": cannot read its shape"};
   if (static_cast<std::size_t>(n) != count) {
     return Error{where + " has " + std::to_string(n) + " values, expected " + std::to_string(count)};
   }
-  if (count > 0 && H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
+  if (count > 0 && H5Dread(o->d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
     return Error{where + ": read failed"};
   }
   return {};
@@ -259,16 +302,98 @@ Result<double> H5File::readScalar(const std::string& dataset) const {
   return a->data[0];
 }
 
+// The global heap collections of an HDF5 file (where variable-length strings
+// live), walked with bounds before HDF5 reads any of them. HDF5 1.10 decodes
+// a collection by stepping from object to object by the sizes the file
+// declares: a size of 0 makes that walk loop forever, and a size past the
+// collection makes it read past its buffer (both found by fuzzing). A
+// collection ("GCOL", version 1, then its size) whose objects do not tile it
+// exactly is refused here, naming its offset. Candidates are found by their
+// signature; one declaring more bytes than the file has after it is not
+// walked (HDF5 refuses to read it), which also keeps data that happen to
+// spell "GCOL" from being mistaken for a collection.
+Result<void> checkHdf5GlobalHeaps(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot be read"};
+  in.seekg(0, std::ios::end);
+  const auto file_bytes = static_cast<std::uint64_t>(in.tellg());
+  const auto readAt = [&](std::uint64_t at, std::size_t n, unsigned char* out) {
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(at));
+    return static_cast<bool>(in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
+  };
+  // The superblock (at 0, 512, 1024, 2048, ...) gives the size of lengths.
+  std::size_t lengths = 0;
+  static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  for (std::uint64_t at = 0; at + 16 <= file_bytes && lengths == 0; at = at == 0 ? 512 : at * 2) {
+    unsigned char sb[16];
+    if (!readAt(at, sizeof sb, sb) || std::memcmp(sb, kSignature, 8) != 0) continue;
+    lengths = sb[8] <= 1 ? sb[14] : sb[10];  // superblock version 0/1 or 2/3
+    if (lengths == 0) lengths = 1;           // not HDF5's: leaves the loop, walks nothing below
+  }
+  if (lengths != 2 && lengths != 4 && lengths != 8) return {};  // HDF5 refused such a file at open
+  const auto decode = [&](const unsigned char* p) {
+    std::uint64_t v = 0;
+    for (std::size_t k = lengths; k-- > 0;) v = (v << 8) | p[k];
+    return v;
+  };
+  const std::uint64_t header = 8 + lengths, object_header = 8 + lengths;
+  std::vector<unsigned char> block(std::size_t{1} << 20);
+  std::vector<unsigned char> heap;
+  for (std::uint64_t base = 0; base < file_bytes;) {
+    const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(block.size(), file_bytes - base));
+    if (!readAt(base, n, block.data())) return Error{path + ": cannot be read"};
+    std::uint64_t next = base + (n > 4 ? n - 4 : n);  // the next block overlaps by 4 bytes
+    for (std::size_t i = 0; i + 5 <= n; ++i) {
+      if (std::memcmp(&block[i], "GCOL\x01", 5) != 0) continue;
+      const std::uint64_t at = base + i;
+      unsigned char hb[16];
+      if (at + header > file_bytes || !readAt(at, header, hb)) continue;
+      const std::uint64_t size = decode(hb + 8);
+      if (size > file_bytes - at || size < header) continue;
+      heap.resize(static_cast<std::size_t>(size));
+      if (!readAt(at, heap.size(), heap.data())) return Error{path + ": cannot be read"};
+      for (std::uint64_t p = header; p < size;) {
+        if (p + object_header > size) break;  // a tail too short for an object: free space
+        const unsigned idx = heap[p] | (static_cast<unsigned>(heap[p + 1]) << 8);
+        const std::uint64_t object = decode(&heap[p + 8]);
+        const std::uint64_t need = idx > 0 ? object_header + ((object + 7) & ~std::uint64_t{7}) : object;
+        if (need == 0 || object > size || need > size - p)
+          return Error{path + ": corrupt global heap collection at byte " + std::to_string(at) + " (object " +
+                       std::to_string(idx) + " at byte " + std::to_string(at + p) + " declares " +
+                       std::to_string(object) + " bytes in a collection of " + std::to_string(size) + ")"};
+        p += need;
+      }
+      // A valid collection is not searched again for signatures.
+      if (at + size > next) next = at + size;
+      if (at + size > base + n) break;
+      i = static_cast<std::size_t>(at + size - base) - 1;
+    }
+    if (next <= base) next = base + 1;
+    base = next;
+  }
+  return {};
+}
+
 namespace {
 
 // Reads a string from an open dataset or attribute of string type `t` and
-// dataspace `sp` through `reader` (H5Dread or H5Aread).
-template <typename ReadFn>
-Result<std::string> readStringValue(hid_t t, hid_t sp, ReadFn reader, const std::string& where) {
+// dataspace `sp` through `reader` (H5Dread or H5Aread). A variable-length
+// value is read only after `heaps_checked` has checked the file's global heap
+// collections (checkHdf5GlobalHeaps, once per file).
+constexpr hssize_t kMaxStringElements = 4096;
+constexpr std::size_t kMaxStringBytes = std::size_t{16} << 20;
+
+template <typename ReadFn, typename CheckFn>
+Result<std::string> readStringValue(hid_t t, hid_t sp, ReadFn reader, CheckFn heaps_checked, const std::string& where) {
   if (H5Tget_class(t) != H5T_STRING) return Error{where + " is not a string"};
   const hssize_t n = H5Sget_simple_extent_npoints(sp);
   if (n < 1) return Error{where + " is empty"};
+  if (n > kMaxStringElements)
+    return Error{where + " holds " + std::to_string(n) + " strings (magvis reads string scalars, at most " +
+                 std::to_string(kMaxStringElements) + ")"};
   if (H5Tis_variable_str(t) > 0) {
+    if (auto r = heaps_checked(); !r) return r.error();
     std::vector<char*> buf(static_cast<std::size_t>(n), nullptr);
     Handle mt(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mt.get(), H5T_VARIABLE);
@@ -279,6 +404,9 @@ Result<std::string> readStringValue(hid_t t, hid_t sp, ReadFn reader, const std:
     return out;
   }
   const std::size_t len = H5Tget_size(t);
+  if (static_cast<double>(len) * static_cast<double>(n) > static_cast<double>(kMaxStringBytes))
+    return Error{where + " declares " + std::to_string(n) + " strings of " + std::to_string(len) +
+                 " bytes (at most 16 MiB in all)"};
   std::vector<char> buf(len * static_cast<std::size_t>(n) + 1, '\0');
   Handle mt(H5Tcopy(t), H5Tclose);
   if (reader(mt.get(), buf.data()) < 0) return Error{where + ": read failed"};
@@ -288,16 +416,22 @@ Result<std::string> readStringValue(hid_t t, hid_t sp, ReadFn reader, const std:
 
 }  // namespace
 
+Result<void> H5File::heapsChecked() const {
+  if (!heaps_checked_) {
+    if (auto r = checkHdf5GlobalHeaps(path_); !r) return r.error();
+    heaps_checked_ = true;
+  }
+  return {};
+}
+
 Result<std::string> H5File::readString(const std::string& dataset) const {
   const std::string where = path_ + ": dataset '" + dataset + "'";
-  if (!has(dataset)) return Error{where + " not found"};
-  Handle d(H5Dopen2(static_cast<hid_t>(id_), dataset.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!d.valid()) return Error{where + " cannot be opened"};
-  Handle t(H5Dget_type(d.get()), H5Tclose);
-  Handle sp(H5Dget_space(d.get()), H5Sclose);
+  auto o = openDataset(static_cast<hid_t>(id_), has(dataset), dataset, where);
+  if (!o) return o.error();
   return readStringValue(
-      t.get(), sp.get(), [&](hid_t mt, void* buf) { return H5Dread(d.get(), mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf); },
-      where);
+      o->t.get(), o->s.get(),
+      [&](hid_t mt, void* buf) { return H5Dread(o->d.get(), mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf); },
+      [&] { return heapsChecked(); }, where);
 }
 
 namespace {
@@ -321,7 +455,8 @@ Result<std::string> H5File::readStringAttribute(const std::string& object, const
   Handle t(H5Aget_type(a.get()), H5Tclose);
   Handle sp(H5Aget_space(a.get()), H5Sclose);
   return readStringValue(
-      t.get(), sp.get(), [&](hid_t mt, void* buf) { return H5Aread(a.get(), mt, buf); }, where);
+      t.get(), sp.get(), [&](hid_t mt, void* buf) { return H5Aread(a.get(), mt, buf); }, [&] { return heapsChecked(); },
+      where);
 }
 
 Result<void> H5File::writeString(const std::string& dataset, const std::string& value) {
@@ -408,24 +543,18 @@ Result<void> H5File::writeBytes(const std::string& dataset, const H5Bytes& a) {
 
 Result<H5Bytes> H5File::readBytes(const std::string& dataset) const {
   const std::string where = path_ + ": dataset '" + dataset + "'";
-  if (!has(dataset)) return Error{where + " not found"};
-  Handle d(H5Dopen2(static_cast<hid_t>(id_), dataset.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!d.valid()) return Error{where + " cannot be opened"};
-  Handle t(H5Dget_type(d.get()), H5Tclose);
-  if (H5Tget_class(t.get()) != H5T_INTEGER || H5Tget_size(t.get()) != 1 || H5Tget_sign(t.get()) != H5T_SGN_NONE)
+  auto o = openDataset(static_cast<hid_t>(id_), has(dataset), dataset, where);
+  if (!o) return o.error();
+  if (H5Tget_class(o->t.get()) != H5T_INTEGER || H5Tget_size(o->t.get()) != 1 ||
+      H5Tget_sign(o->t.get()) != H5T_SGN_NONE)
     return Error{where + " is not an 8-bit unsigned integer dataset"};
-  Handle s(H5Dget_space(d.get()), H5Sclose);
-  const int rank = H5Sget_simple_extent_ndims(s.get());
-  if (rank < 0) return Error{where + ": cannot read its shape"};
-  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
-  auto count = declaredCount(static_cast<hid_t>(id_), dims, where);
+  auto count = declaredCount(static_cast<hid_t>(id_), o->dims, where);
   if (!count) return count.error();
   H5Bytes a;
-  for (hsize_t k : dims) a.dims.push_back(static_cast<std::size_t>(k));
+  for (hsize_t k : o->dims) a.dims.push_back(static_cast<std::size_t>(k));
   const std::size_t n = *count;
   a.data.resize(n);
-  if (n > 0 && H5Dread(d.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0)
+  if (n > 0 && H5Dread(o->d.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.data.data()) < 0)
     return Error{where + ": read failed"};
   return a;
 }
@@ -453,6 +582,8 @@ Result<double> H5File::readScalarAttribute(const std::string& object, const std:
   Handle t(H5Aget_type(a.get()), H5Tclose);
   const H5T_class_t cls = H5Tget_class(t.get());
   if (cls != H5T_FLOAT && cls != H5T_INTEGER) return Error{where + " is not numeric"};
+  if (H5Tget_size(t.get()) > kMaxElementBytes)
+    return Error{where + " declares a number of " + std::to_string(H5Tget_size(t.get())) + " bytes"};
   Handle sp(H5Aget_space(a.get()), H5Sclose);
   const hssize_t n = H5Sget_simple_extent_npoints(sp.get());
   if (n != 1) return Error{where + " has " + std::to_string(n) + " elements, expected a scalar"};
@@ -641,23 +772,15 @@ Result<void> H5RowWriter::flush() {
 Result<H5RowReader> H5RowReader::open(const H5File& file, const std::string& name) {
   const std::string where = file.path_ + ": dataset '" + name + "'";
   if (file.id_ < 0) return Error{where + ": the file is not open"};
-  if (!file.has(name)) return Error{where + " not found"};
-  const hid_t d = H5Dopen2(static_cast<hid_t>(file.id_), name.c_str(), H5P_DEFAULT);
-  if (d < 0) return Error{where + " cannot be opened"};
-  Handle t(H5Dget_type(d), H5Tclose);
-  const H5T_class_t cls = H5Tget_class(t.get());
-  Handle s(H5Dget_space(d), H5Sclose);
-  const int rank = H5Sget_simple_extent_ndims(s.get());
-  if ((cls != H5T_FLOAT && cls != H5T_INTEGER) || rank < 1 || rank > 2) {
-    H5Dclose(d);
+  auto o = openDataset(static_cast<hid_t>(file.id_), file.has(name), name, where);
+  if (!o) return o.error();
+  const H5T_class_t cls = H5Tget_class(o->t.get());
+  const std::size_t rank = o->dims.size();
+  if ((cls != H5T_FLOAT && cls != H5T_INTEGER) || rank < 1 || rank > 2)
     return Error{where + " is not a numeric table (1-D or 2-D)"};
-  }
-  hsize_t dims[2] = {0, 1};
-  H5Sget_simple_extent_dims(s.get(), dims, nullptr);
-  if (auto n = declaredCount(static_cast<hid_t>(file.id_), {dims[0], dims[1]}, where); !n) {
-    H5Dclose(d);
-    return n.error();
-  }
+  const hsize_t dims[2] = {o->dims[0], rank == 2 ? o->dims[1] : 1};
+  if (auto n = declaredCount(static_cast<hid_t>(file.id_), {dims[0], dims[1]}, where); !n) return n.error();
+  const hid_t d = o->d.release();
   return H5RowReader(where, d, static_cast<std::size_t>(dims[0]), rank == 2 ? static_cast<std::size_t>(dims[1]) : 1,
                      static_cast<std::size_t>(rank));
 }

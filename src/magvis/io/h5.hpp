@@ -31,6 +31,13 @@ struct H5Bytes {
 
 class H5RowWriter;
 
+/// Checks the global heap collections of an HDF5 file (where its
+/// variable-length strings live) before HDF5 reads any: HDF5 1.10 loops
+/// forever or reads past its buffer on a collection whose objects do not tile
+/// it. An error names the file and the collection's byte offset; a file that
+/// is not HDF5 passes. H5File runs it before its first variable-length read.
+Result<void> checkHdf5GlobalHeaps(const std::string& path);
+
 /// An open HDF5 file. Objects opened from it (an H5RowWriter's dataset) keep the
 /// file open inside HDF5 after this object is closed or destroyed: the file is
 /// opened with the "weak" close degree, so it is really closed with its last
@@ -88,8 +95,12 @@ class H5File {
   friend class H5RowWriter;
   friend class H5RowReader;
   H5File(std::string path, std::int64_t id) : path_(std::move(path)), id_(id) {}
+  /// Checks the file's global heap collections once, before the first
+  /// variable-length string is read (HDF5 1.10 loops forever on some corrupt ones).
+  Result<void> heapsChecked() const;
   std::string path_;
   std::int64_t id_ = -1;  ///< hid_t
+  mutable bool heaps_checked_ = false;
 };
 
 /// Streams rows of doubles into a chunked, extendible 2-D dataset of shape

@@ -1,6 +1,9 @@
 #include "magvis/vision/camera.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <opencv2/core.hpp>
 
 #include "magvis/core/constants.hpp"
@@ -105,7 +108,41 @@ Result<Intrinsics> readOpenCvCalibration(const std::string& path) {
 }
 }  // namespace
 
+namespace {
+// A calibration file is a small text file. OpenCV 4.6's YAML parser loops
+// forever on a NUL byte (found by fuzzing), so the file's bytes are checked
+// first: at most 1 MiB, no control characters but tab, line feed and
+// carriage return.
+Result<void> checkCalibrationText(const std::string& path) {
+  constexpr std::uintmax_t kMaxBytes = 1 << 20;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot open the camera calibration file"};
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.size() > kMaxBytes)
+    return Error{path + ": " + std::to_string(text.size()) +
+                 " bytes is not a camera calibration file (at most 1 MiB of text)"};
+  std::size_t line = 1, column = 1;
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02x", c);
+      return Error{path + ":" + std::to_string(line) + ":" + std::to_string(column) + ": control byte " + hex +
+                   " in the camera calibration file (a text file: YAML, XML or JSON)"};
+    }
+    if (c == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return {};
+}
+}  // namespace
+
 Result<Intrinsics> readCalibration(const std::string& path) {
+  if (auto r = checkCalibrationText(path); !r) return r.error();
   // OpenCV throws from any node access on a file of the wrong shape (a root
   // that is a scalar or a sequence: "isMap()" asserted by operator[]).
   try {
