@@ -69,6 +69,11 @@ bin="$PWD/$build/tests/fuzz"
 # Leaks inside HDF5's own error paths on corrupt files are not magvis's
 # (tests/fuzz/lsan.supp says why).
 export LSAN_OPTIONS="suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+# An allocation no machine can give (HDF5 and netCDF take sizes of 10^11 bytes
+# and more from a corrupt file's metadata) returns NULL, as in a release
+# build, where the library reports it ("memory allocation failed") and magvis
+# refuses the file; AddressSanitizer would abort instead.
+export ASAN_OPTIONS="allocator_may_return_null=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 found=()
 summary=()
 for t in "${targets[@]}"; do

@@ -1,8 +1,8 @@
-// libFuzzer entry: any bytes as an OpenCV camera calibration file (YAML or
-// XML, told apart by OpenCV from the content; vision/camera.hpp), read as
+// libFuzzer entry: any bytes as an OpenCV camera calibration file (YAML, JSON or
+// XML, told apart by the content; vision/camera.hpp), read as
 // `magvis vision` reads --camera, and the camera it gives used: projection of
 // the optical axis, the ray through the principal point and the corners.
-// OpenCV's parser is not instrumented. Seeds: fuzz_seeds calibration.
+// Seeds: fuzz_seeds calibration.
 #include <cstddef>
 #include <cstdint>
 

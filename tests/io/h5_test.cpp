@@ -261,6 +261,49 @@ TEST_F(H5Test, RefusesACorruptGlobalHeapInsteadOfLoopingInHdf5) {
   EXPECT_FALSE(checkHdf5GlobalHeaps(path_));
 }
 
+// Found by fuzz_flight_flat: a contiguous dataset whose layout declares less
+// storage than its values need made HDF5 1.10 copy past its buffer (a
+// segmentation fault in H5Dread). The layout is checked first.
+TEST_F(H5Test, RefusesAStorageSizeThatIsNotTheValues) {
+  haddr_t offset = HADDR_UNDEF;
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->write("x", H5Array{{4}, {1.0, 2.0, 3.0, 4.0}}));
+  }
+  {
+    hid_t f = H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t d = H5Dopen2(f, "x", H5P_DEFAULT);
+    offset = H5Dget_offset(d);
+    H5Dclose(d);
+    H5Fclose(f);
+  }
+  ASSERT_NE(offset, HADDR_UNDEF);
+  std::string bytes;
+  {
+    std::ifstream in(path_, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  // The layout message (version 3, contiguous): address, then size (32 bytes).
+  std::string pattern = "\x03\x01";
+  for (int k = 0; k < 8; ++k) pattern += static_cast<char>((offset >> (8 * k)) & 0xff);
+  std::string size32(8, '\0');
+  size32[0] = 32;
+  const std::size_t at = bytes.find(pattern + size32);
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + pattern.size()] = 16;
+  std::ofstream(path_, std::ios::binary | std::ios::trunc) << bytes;
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f) << f.error().message;
+  auto x = f->read("x");
+  ASSERT_FALSE(x);
+  EXPECT_NE(
+      x.error().message.find(path_ + ": dataset 'x' is corrupt: its contiguous storage holds 16 bytes for 4 values "
+                                     "of 8 bytes"),
+      std::string::npos)
+      << x.error().message;
+}
+
 // Found by fuzz_flight_flat: a chunked dataset declaring chunks of gigabytes
 // (HDF5 allocates a whole chunk to read it), and numbers of 64 bytes. Both
 // are refused before HDF5 reads.

@@ -236,6 +236,13 @@ TEST_F(XyzTest, BadLinesStopItWithTheirNumberAndLeaveNoOutput) {
   EXPECT_TRUE(contains(e, p + ": line 3: 'GARBAGE here' is neither a comment")) << e;
   e = attempt("/ TIME time\n1 2\n");
   EXPECT_TRUE(contains(e, "columns 'time' and an earlier one both become 'tt'")) << e;
+  // Found by fuzz_xyz: a column "TIM/X" became the dataset path /tim/x (a
+  // group /tim), and the converted file had a column that did not read.
+  e = attempt("/ TIM/X LAT\n1 2\n");
+  EXPECT_TRUE(contains(e, p + ": line 2: the column names before it include 'TIM/X', which cannot name a dataset"))
+      << e;
+  e = attempt("/ . LAT\n1 2\n");
+  EXPECT_TRUE(contains(e, "include '.', which cannot name a dataset")) << e;
   // An existing output is left alone when the conversion fails.
   { std::ofstream(path("bad.h5")) << "old"; }
   { std::ofstream(path("bad.xyz")) << "/ TIME\n1\nx\n"; }

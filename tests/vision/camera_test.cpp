@@ -101,7 +101,7 @@ class CalibrationFile : public ::testing::Test {
 TEST_F(CalibrationFile, ReadsWhatOpenCvWrites) {
   const cv::Mat K = (cv::Mat_<double>(3, 3) << 600.5, 0, 322.25, 0, 598.75, 241.5, 0, 0, 1);
   const cv::Mat D = (cv::Mat_<double>(1, 5) << -0.1, 0.02, 1e-3, -2e-3, 0.005);
-  for (const char* name : {"cam.yaml", "cam.xml"}) {
+  for (const char* name : {"cam.yaml", "cam.xml", "cam.json"}) {
     auto k = readCalibration(write(name, K, D));
     ASSERT_TRUE(k) << k.error().message;
     EXPECT_EQ(k->width, 640);
@@ -168,13 +168,29 @@ TEST_F(CalibrationFile, ErrorsNameTheFileAndField) {
   }
 
   // Found by fuzz_calibration (minimised): OpenCV 4.6's YAML parser threw
-  // std::length_error (basic_string::_M_create) from FileStorage::open.
+  // std::length_error (basic_string::_M_create) from FileStorage::open; and
+  // it looped forever on a ':' after a matrix's rows. The file is no longer
+  // parsed by OpenCV: both are refused naming the file.
   const std::string parser = (dir_ / "parser.yaml").string();
   std::ofstream(parser) << "%YAML:1.0ol:3\n   dt: d\n   :1.\n-- ]\n";
   auto e7 = readCalibration(parser);
   ASSERT_FALSE(e7);
-  EXPECT_NE(e7.error().message.find(parser + ": not an OpenCV calibration file"), std::string::npos)
-      << e7.error().message;
+  EXPECT_NE(e7.error().message.find(parser + ": missing field 'image_width'"), std::string::npos) << e7.error().message;
+  const std::string loop = (dir_ / "loop.yaml").string();
+  std::ofstream(loop) << "%YAML:1.054matrix\n   rows: 1\n  : [ -1.000, 1.0000000000e-01,\n"
+                         "       1.0000000e-04, -2.0000000000000001e-04,\n       1.00000000000e-03 ]\n";
+  auto e9 = readCalibration(loop);
+  ASSERT_FALSE(e9);
+  EXPECT_NE(e9.error().message.find(loop + ": "), std::string::npos) << e9.error().message;
+  // Values that are not numbers, or fewer than declared, name the field.
+  const std::string short_data = (dir_ / "short.yaml").string();
+  std::ofstream(short_data) << "image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, data: [1, 2]}\n"
+                               "distortion_coefficients: [0, 0, 0, 0]\n";
+  auto e10 = readCalibration(short_data);
+  ASSERT_FALSE(e10);
+  EXPECT_NE(e10.error().message.find(short_data + ": field 'camera_matrix' declares 3x3 but holds 2 values"),
+            std::string::npos)
+      << e10.error().message;
 
   // Found by fuzz_calibration: OpenCV 4.6's YAML parser looped forever on a
   // NUL byte in a key. The bytes are checked before OpenCV sees them.

@@ -213,7 +213,22 @@ Result<OpenDataset> openDataset(hid_t file, bool exists, const std::string& data
     return Error{where + " declares numbers of " + std::to_string(element) + " bytes (at most " +
                  std::to_string(kMaxElementBytes) + ")"};
   Handle dcpl(H5Dget_create_plist(d.get()), H5Pclose);
-  if (dcpl.valid() && H5Pget_layout(dcpl.get()) == H5D_CHUNKED) {
+  const H5D_layout_t layout = dcpl.valid() ? H5Pget_layout(dcpl.get()) : H5D_LAYOUT_ERROR;
+  // A compact or contiguous dataset of fixed-size values stores exactly its values; a storage
+  // size that differs is a corrupt layout (HDF5 1.10 copies past its buffer
+  // reading one: found by fuzz_flight_flat). Contiguous storage never
+  // written has size 0 and reads as the fill value.
+  const bool fixed_size = H5Tis_variable_str(t.get()) <= 0 && H5Tdetect_class(t.get(), H5T_VLEN) <= 0;
+  if (fixed_size && (layout == H5D_COMPACT || layout == H5D_CONTIGUOUS)) {
+    const hssize_t n = H5Sget_simple_extent_npoints(s.get());
+    const double expected = static_cast<double>(n) * static_cast<double>(element);
+    const auto stored = static_cast<double>(H5Dget_storage_size(d.get()));
+    if (n < 0 || ((layout == H5D_COMPACT || stored > 0) && stored != expected))
+      return Error{where + " is corrupt: its " + (layout == H5D_COMPACT ? "compact" : "contiguous") +
+                   " storage holds " + std::to_string(static_cast<unsigned long long>(stored)) + " bytes for " +
+                   std::to_string(n) + " values of " + std::to_string(element) + " bytes"};
+  }
+  if (layout == H5D_CHUNKED) {
     std::vector<hsize_t> chunk(static_cast<std::size_t>(std::max(rank, 1)), 0);
     const int crank = H5Pget_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
     double bytes = static_cast<double>(element);

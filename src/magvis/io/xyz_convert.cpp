@@ -258,6 +258,11 @@ Result<XyzSummary> convertXyz(const std::string& in, const std::string& out, con
       std::vector<std::string> names;
       for (const auto& [tb, te] : tok) {
         const std::string x(tb, te), name = xyzFieldName(x);
+        // A column becomes an HDF5 dataset of that name: '/' would make it a
+        // group path, "." a name HDF5 reserves.
+        if (name.find('/') != std::string::npos || name == "." || name == "..")
+          return fail(where(n) + ": the column names before it include '" + x +
+                      "', which cannot name a dataset (no '/', not '.' or '..'): rename it in that comment line");
         if (std::find(names.begin(), names.end(), name) != names.end())
           return fail(in + ": columns '" + x + "' and an earlier one both become '" + name + "'");
         if (upper(x) == "LINE") line_col = static_cast<int>(names.size());

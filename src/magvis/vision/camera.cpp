@@ -1,10 +1,20 @@
 #include "magvis/vision/camera.hpp"
 
+#include <cpl_error.h>
+#include <cpl_minixml.h>
+#include <yaml-cpp/yaml.h>
+
+#include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
-#include <iterator>
+#include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
+#include <sstream>
+#include <utility>
+#include <vector>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/geo/attitude.hpp"
@@ -30,97 +40,192 @@ Intrinsics pinhole(int width, int height, double hfov_deg) {
 }
 
 namespace {
-// An opencv-matrix node's declared rows × cols, checked before OpenCV
-// allocates them (it trusts the file: "rows: 2147483647" asks for gigabytes).
-// A node that is not a map (a plain sequence) is sized by its content.
-Result<void> checkMatrixSize(const cv::FileNode& n, const std::string& path, const char* key) {
-  constexpr double kMaxValues = 64;  // a 3×3 camera matrix, at most 14 distortion terms
-  if (!n.isMap()) return {};
-  const cv::FileNode r = n["rows"], c = n["cols"];
-  const auto text = [](const cv::FileNode& v) {
-    return v.isInt() ? std::to_string(static_cast<int>(v)) : std::string(v.isString() ? "'" + v.string() + "'" : "?");
-  };
-  if (!r.isInt() || !c.isInt() || static_cast<int>(r) < 0 || static_cast<int>(c) < 0 ||
-      static_cast<double>(static_cast<int>(r)) * static_cast<int>(c) > kMaxValues)
-    return Error{path + ": field '" + key + "' declares rows " + text(r) + ", cols " + text(c) +
-                 " (whole numbers, at most 64 values)"};
+
+// The calibration file's fields before they are checked: OpenCV's layout
+// (cv::FileStorage), read by yaml-cpp (YAML and JSON) or GDAL's XML parser
+// (XML) rather than by OpenCV 4.6, whose parsers loop forever on some input
+// (found by fuzz_calibration: a NUL byte, a misplaced ':').
+struct RawMatrix {
+  long long rows = 0, cols = 0;
+  std::vector<double> data;
+};
+struct RawCalibration {
+  std::optional<long long> width, height;
+  std::optional<RawMatrix> K, D;
+};
+
+constexpr long long kMaxMatrixValues = 64;  // a 3×3 camera matrix, at most 14 distortion terms
+
+std::string trim(const std::string& t) {
+  const auto b = t.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  return t.substr(b, t.find_last_not_of(" \t\r\n") - b + 1);
+}
+
+std::optional<long long> wholeNumber(const std::string& text) {
+  const std::string t = trim(text);
+  long long v = 0;
+  const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (t.empty() || ec != std::errc() || end != t.data() + t.size()) return std::nullopt;
+  return v;
+}
+
+std::optional<double> realNumber(const std::string& text) {
+  const std::string t = trim(text);
+  if (t.empty()) return std::nullopt;
+  char* end = nullptr;
+  const double v = std::strtod(t.c_str(), &end);
+  if (end != t.c_str() + t.size()) return std::nullopt;
+  return v;
+}
+
+// rows × cols declared, checked before the values are read.
+Result<void> checkDeclaredSize(long long rows, long long cols, const std::string& path, const char* key) {
+  if (rows < 0 || cols < 0 || static_cast<double>(rows) * static_cast<double>(cols) > kMaxMatrixValues)
+    return Error{path + ": field '" + key + "' declares rows " + std::to_string(rows) + ", cols " +
+                 std::to_string(cols) + " (whole numbers, at most 64 values)"};
   return {};
 }
-Result<Intrinsics> readOpenCvCalibration(const std::string& path) {
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ)) return Error{path + ": cannot open the camera calibration file"};
-  } catch (const cv::Exception& e) {
-    return Error{path + ": not an OpenCV calibration file (" + e.msg + ")"};
-  } catch (const std::exception& e) {  // OpenCV 4.6's YAML parser lets std::length_error out on some input
-    return Error{path + ": not an OpenCV calibration file (OpenCV's parser failed: " + e.what() + ")"};
-  }
-  Intrinsics k;
-  auto need = [&](const char* key) -> Result<cv::FileNode> {
-    cv::FileNode n = fs[key];
-    if (n.empty()) return Error{path + ": missing field '" + key + "'"};
-    return n;
-  };
-  for (const char* key : {"image_width", "image_height"}) {
-    auto n = need(key);
-    if (!n) return n.error();
-    if (!n->isInt() || static_cast<int>(*n) <= 0)
-      return Error{path + ": field '" + key + "' must be a positive integer"};
-  }
-  k.width = static_cast<int>(fs["image_width"]);
-  k.height = static_cast<int>(fs["image_height"]);
-  cv::Mat K, D;
-  try {
-    auto nk = need("camera_matrix");
-    if (!nk) return nk.error();
-    if (auto r = checkMatrixSize(*nk, path, "camera_matrix"); !r) return r.error();
-    *nk >> K;
-    auto nd = need("distortion_coefficients");
-    if (!nd) return nd.error();
-    if (auto r = checkMatrixSize(*nd, path, "distortion_coefficients"); !r) return r.error();
-    *nd >> D;
-  } catch (const cv::Exception& e) {
-    return Error{path + ": camera_matrix or distortion_coefficients is not a matrix (" + e.msg + ")"};
-  }
-  if (K.rows != 3 || K.cols != 3)
-    return Error{path + ": camera_matrix must be 3x3, not " + std::to_string(K.rows) + "x" + std::to_string(K.cols)};
-  K.convertTo(K, CV_64F);
-  D.convertTo(D, CV_64F);
-  const int nd = static_cast<int>(D.total());
-  if (nd < 4)
-    return Error{path + ": distortion_coefficients needs at least 4 values (k1 k2 p1 p2), has " + std::to_string(nd)};
-  const double* d = D.ptr<double>();
-  for (int i = 5; i < nd; ++i)
-    if (d[i] != 0.0)
-      return Error{path + ": distortion_coefficients[" + std::to_string(i) + "] = " + std::to_string(d[i]) +
-                   ": only k1 k2 p1 p2 k3 are supported (the rational and thin-prism terms must be 0)"};
-  for (int i = 0; i < std::min(nd, 5); ++i) k.dist[static_cast<std::size_t>(i)] = d[i];
-  k.fx = K.at<double>(0, 0);
-  k.fy = K.at<double>(1, 1);
-  k.cx = K.at<double>(0, 2);
-  k.cy = K.at<double>(1, 2);
-  if (!(k.fx > 0.0) || !(k.fy > 0.0) || !std::isfinite(k.cx) || !std::isfinite(k.cy))
-    return Error{path + ": camera_matrix has fx = " + std::to_string(k.fx) + ", fy = " + std::to_string(k.fy) +
-                 " (must be positive and finite)"};
-  if (K.at<double>(0, 1) != 0.0)
-    return Error{path + ": camera_matrix has a skew term " + std::to_string(K.at<double>(0, 1)) + " (not supported)"};
-  return k;
-}
-}  // namespace
 
-namespace {
-// A calibration file is a small text file. OpenCV 4.6's YAML parser loops
-// forever on a NUL byte (found by fuzzing), so the file's bytes are checked
-// first: at most 1 MiB, no control characters but tab, line feed and
-// carriage return.
-Result<void> checkCalibrationText(const std::string& path) {
-  constexpr std::uintmax_t kMaxBytes = 1 << 20;
+Result<void> checkValueCount(const RawMatrix& m, const std::string& path, const char* key) {
+  if (static_cast<long long>(m.data.size()) != m.rows * m.cols)
+    return Error{path + ": field '" + key + "' declares " + std::to_string(m.rows) + "x" + std::to_string(m.cols) +
+                 " but holds " + std::to_string(m.data.size()) + " values"};
+  return {};
+}
+
+// ---- YAML and JSON (yaml-cpp) ----
+
+Result<RawMatrix> yamlMatrix(const YAML::Node& n, const std::string& path, const char* key) {
+  RawMatrix m;
+  const auto scalars = [&](const YAML::Node& seq) -> Result<void> {
+    if (!seq.IsSequence() || static_cast<long long>(seq.size()) > kMaxMatrixValues)
+      return Error{path + ": field '" + std::string(key) + "': data must be a list of at most 64 numbers"};
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      const auto v = seq[i].IsScalar() ? realNumber(seq[i].Scalar()) : std::nullopt;
+      if (!v) return Error{path + ": field '" + std::string(key) + "' value " + std::to_string(i) + " is not a number"};
+      m.data.push_back(*v);
+    }
+    return {};
+  };
+  if (n.IsSequence()) {  // a plain list: a column of values
+    if (auto r = scalars(n); !r) return r.error();
+    m.rows = static_cast<long long>(m.data.size());
+    m.cols = 1;
+    return m;
+  }
+  if (!n.IsMap()) return Error{path + ": field '" + std::string(key) + "' is not a matrix (rows, cols, data)"};
+  const YAML::Node r = n["rows"], c = n["cols"];
+  const auto rows = r && r.IsScalar() ? wholeNumber(r.Scalar()) : std::nullopt;
+  const auto cols = c && c.IsScalar() ? wholeNumber(c.Scalar()) : std::nullopt;
+  if (!rows || !cols) {
+    const auto text = [](const YAML::Node& v) { return v && v.IsScalar() ? "'" + v.Scalar() + "'" : std::string("?"); };
+    return Error{path + ": field '" + std::string(key) + "' declares rows " + text(r) + ", cols " + text(c) +
+                 " (whole numbers, at most 64 values)"};
+  }
+  if (auto e = checkDeclaredSize(*rows, *cols, path, key); !e) return e.error();
+  m.rows = *rows;
+  m.cols = *cols;
+  const YAML::Node d = n["data"];
+  if (!d) return Error{path + ": field '" + std::string(key) + "' has no data"};
+  if (auto e = scalars(d); !e) return e.error();
+  if (auto e = checkValueCount(m, path, key); !e) return e.error();
+  return m;
+}
+
+Result<RawCalibration> readYamlCalibration(const std::string& path, std::string text) {
+  // OpenCV starts its YAML with "%YAML:1.0", not a YAML directive: the line is
+  // blanked (line numbers stay).
+  if (text.rfind("%YAML", 0) == 0) text.replace(0, std::min(text.find('\n'), text.size()), "");
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return Error{path + ": not an OpenCV calibration file (" + e.what() + ")"};
+  }
+  if (!root.IsMap())
+    return Error{path + ": not an OpenCV calibration file (the document is not a mapping of image_width, ...)"};
+  RawCalibration c;
+  try {
+    for (const auto& [key, out] : {std::pair<const char*, std::optional<long long>*>{"image_width", &c.width},
+                                   std::pair<const char*, std::optional<long long>*>{"image_height", &c.height}}) {
+      const YAML::Node n = root[key];
+      if (!n) continue;
+      const auto v = n.IsScalar() ? wholeNumber(n.Scalar()) : std::nullopt;
+      *out = v ? *v : -1;
+    }
+    for (const auto& [key, out] :
+         {std::pair<const char*, std::optional<RawMatrix>*>{"camera_matrix", &c.K},
+          std::pair<const char*, std::optional<RawMatrix>*>{"distortion_coefficients", &c.D}}) {
+      const YAML::Node n = root[key];
+      if (!n) continue;
+      auto m = yamlMatrix(n, path, key);
+      if (!m) return m.error();
+      *out = std::move(*m);
+    }
+  } catch (const YAML::Exception& e) {
+    return Error{path + ": not an OpenCV calibration file (" + e.what() + ")"};
+  }
+  return c;
+}
+
+// ---- XML (GDAL's CPL XML parser) ----
+
+Result<RawCalibration> readXmlCalibration(const std::string& path, const std::string& text) {
+  std::unique_ptr<CPLXMLNode, void (*)(CPLXMLNode*)> doc(CPLParseXMLString(text.c_str()), CPLDestroyXMLNode);
+  CPLErrorReset();
+  const CPLXMLNode* storage = doc ? CPLSearchXMLNode(doc.get(), "=opencv_storage") : nullptr;
+  if (!storage) return Error{path + ": not an OpenCV calibration file (no <opencv_storage> element)"};
+  RawCalibration c;
+  for (const auto& [key, out] : {std::pair<const char*, std::optional<long long>*>{"image_width", &c.width},
+                                 std::pair<const char*, std::optional<long long>*>{"image_height", &c.height}}) {
+    const char* v = CPLGetXMLValue(storage, key, nullptr);
+    if (!v) continue;
+    const auto n = wholeNumber(v);
+    *out = n ? *n : -1;
+  }
+  for (const auto& [key, out] : {std::pair<const char*, std::optional<RawMatrix>*>{"camera_matrix", &c.K},
+                                 std::pair<const char*, std::optional<RawMatrix>*>{"distortion_coefficients", &c.D}}) {
+    const CPLXMLNode* n = CPLGetXMLNode(storage, key);
+    if (!n) continue;
+    const char* r = CPLGetXMLValue(n, "rows", nullptr);
+    const char* cl = CPLGetXMLValue(n, "cols", nullptr);
+    const auto rows = r ? wholeNumber(r) : std::nullopt;
+    const auto cols = cl ? wholeNumber(cl) : std::nullopt;
+    if (!rows || !cols)
+      return Error{path + ": field '" + std::string(key) + "' declares rows '" + (r ? r : "?") + "', cols '" +
+                   (cl ? cl : "?") + "' (whole numbers, at most 64 values)"};
+    if (auto e = checkDeclaredSize(*rows, *cols, path, key); !e) return e.error();
+    RawMatrix m;
+    m.rows = *rows;
+    m.cols = *cols;
+    std::istringstream values(CPLGetXMLValue(n, "data", ""));
+    std::string word;
+    while (values >> word) {
+      const auto v = realNumber(word);
+      if (!v || static_cast<long long>(m.data.size()) >= kMaxMatrixValues)
+        return Error{path + ": field '" + std::string(key) + "' data: '" + word.substr(0, 40) +
+                     "' is not a number, or more than 64 values"};
+      m.data.push_back(*v);
+    }
+    if (auto e = checkValueCount(m, path, key); !e) return e.error();
+    *out = std::move(m);
+  }
+  return c;
+}
+
+// A calibration file is a small text file: at most 1 MiB, no control
+// characters but tab, line feed and carriage return.
+Result<std::string> readCalibrationText(const std::string& path) {
+  constexpr std::size_t kMaxBytes = 1 << 20;
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot open the camera calibration file"};
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string text;
+  text.resize(kMaxBytes + 1);
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
   if (text.size() > kMaxBytes)
-    return Error{path + ": " + std::to_string(text.size()) +
-                 " bytes is not a camera calibration file (at most 1 MiB of text)"};
+    return Error{path + ": more than 1 MiB is not a camera calibration file (a small text file)"};
   std::size_t line = 1, column = 1;
   for (const char ch : text) {
     const auto c = static_cast<unsigned char>(ch);
@@ -137,19 +242,56 @@ Result<void> checkCalibrationText(const std::string& path) {
       ++column;
     }
   }
-  return {};
+  return text;
 }
+
 }  // namespace
 
 Result<Intrinsics> readCalibration(const std::string& path) {
-  if (auto r = checkCalibrationText(path); !r) return r.error();
-  // OpenCV throws from any node access on a file of the wrong shape (a root
-  // that is a scalar or a sequence: "isMap()" asserted by operator[]).
-  try {
-    return readOpenCvCalibration(path);
-  } catch (const cv::Exception& e) {
-    return Error{path + ": not an OpenCV calibration file (" + e.msg + ")"};
+  auto text = readCalibrationText(path);
+  if (!text) return text.error();
+  const std::size_t first = text->find_first_not_of(" \t\r\n");
+  auto raw = first != std::string::npos && (*text)[first] == '<' ? readXmlCalibration(path, *text)
+                                                                 : readYamlCalibration(path, *text);
+  if (!raw) return raw.error();
+  Intrinsics k;
+  for (const auto& [key, v] : {std::pair<const char*, const std::optional<long long>&>{"image_width", raw->width},
+                               std::pair<const char*, const std::optional<long long>&>{"image_height", raw->height}}) {
+    if (!v) return Error{path + ": missing field '" + key + "'"};
+    if (*v <= 0 || *v > 1000000) return Error{path + ": field '" + key + "' must be a positive integer"};
   }
+  k.width = static_cast<int>(*raw->width);
+  k.height = static_cast<int>(*raw->height);
+  if (!raw->K) return Error{path + ": missing field 'camera_matrix'"};
+  if (!raw->D) return Error{path + ": missing field 'distortion_coefficients'"};
+  const RawMatrix& K = *raw->K;
+  if (K.rows != 3 || K.cols != 3)
+    return Error{path + ": camera_matrix must be 3x3, not " + std::to_string(K.rows) + "x" + std::to_string(K.cols)};
+  const std::vector<double>& d = raw->D->data;
+  const int nd = static_cast<int>(d.size());
+  if (nd < 4)
+    return Error{path + ": distortion_coefficients needs at least 4 values (k1 k2 p1 p2), has " + std::to_string(nd)};
+  for (int i = 5; i < nd; ++i)
+    if (d[static_cast<std::size_t>(i)] != 0.0)
+      return Error{path + ": distortion_coefficients[" + std::to_string(i) +
+                   "] = " + std::to_string(d[static_cast<std::size_t>(i)]) +
+                   ": only k1 k2 p1 p2 k3 are supported (the rational and thin-prism terms must be 0)"};
+  for (int i = 0; i < std::min(nd, 5); ++i) k.dist[static_cast<std::size_t>(i)] = d[static_cast<std::size_t>(i)];
+  const auto at = [&](int r, int c) { return K.data[static_cast<std::size_t>(r * 3 + c)]; };
+  k.fx = at(0, 0);
+  k.fy = at(1, 1);
+  k.cx = at(0, 2);
+  k.cy = at(1, 2);
+  if (!(k.fx > 0.0) || !(k.fy > 0.0) || !std::isfinite(k.fx) || !std::isfinite(k.fy) || !std::isfinite(k.cx) ||
+      !std::isfinite(k.cy))
+    return Error{path + ": camera_matrix has fx = " + std::to_string(k.fx) + ", fy = " + std::to_string(k.fy) +
+                 " (must be positive and finite)"};
+  if (at(0, 1) != 0.0)
+    return Error{path + ": camera_matrix has a skew term " + std::to_string(at(0, 1)) + " (not supported)"};
+  for (int i = 0; i < std::min(nd, 5); ++i)
+    if (!std::isfinite(k.dist[static_cast<std::size_t>(i)]))
+      return Error{path + ": distortion_coefficients[" + std::to_string(i) + "] is not finite"};
+  return k;
 }
 
 Result<void> writeCalibration(const std::string& path, const Intrinsics& k) {

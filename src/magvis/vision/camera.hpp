@@ -36,10 +36,12 @@ struct Intrinsics {
 /// view (square pixels, principal point at the centre, no distortion).
 Intrinsics pinhole(int width, int height, double hfov_deg);
 
-/// Reads an OpenCV calibration file (YAML or XML written by cv::FileStorage, as
-/// calibrateCamera's samples do): image_width, image_height, camera_matrix
-/// (3×3) and distortion_coefficients (4, 5 or more: k1 k2 p1 p2 [k3]; further
-/// terms must be zero). Errors name the file and the field.
+/// Reads an OpenCV calibration file (YAML, JSON or XML written by
+/// cv::FileStorage, as calibrateCamera's samples do): image_width,
+/// image_height, camera_matrix (3×3) and distortion_coefficients (4, 5 or
+/// more: k1 k2 p1 p2 [k3]; further terms must be zero). The file is parsed by
+/// yaml-cpp (YAML, JSON) or GDAL's XML parser, not by OpenCV 4.6's, which
+/// loops forever on some malformed files. Errors name the file and the field.
 Result<Intrinsics> readCalibration(const std::string& path);
 
 /// Writes intrinsics in the same OpenCV layout readCalibration reads.
