@@ -91,11 +91,14 @@ for t in "${targets[@]}"; do
   echo "== fuzz_$t for ${seconds} s (log: $work/fuzz.log)"
   status=0
   # -max_total_time bounds the run; a finding ends it with a non-zero status.
-  # Allocations up to 4.25 GiB are tolerated: HDF5 1.10 allocates the length
-  # a variable-length string declares (up to 4 GiB; H5T__conv_vlen) before it
-  # reads it, and magvis cannot see that length before the read.
+  # A finding is a crash, a hang (30 s), a leak or resident memory over
+  # 6 GiB, not a large allocation left untouched: HDF5 1.10 allocates the
+  # length a variable-length string declares (up to 4 GiB; H5T__conv_vlen)
+  # and netCDF the sizes a header declares, before reading them and failing
+  # on the file, which a release build survives in a few MiB. Allocations up
+  # to the sanitizer's 1 TiB are let through (larger ones return NULL).
   # shellcheck disable=SC2086
-  (cd "$work" && "$bin/fuzz_$t" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=6144 -malloc_limit_mb=4352 \
+  (cd "$work" && "$bin/fuzz_$t" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=6144 -malloc_limit_mb=1048576 \
     -print_final_stats=1 -artifact_prefix="$work/" ${FUZZ_ARGS:-} corpus >fuzz.log 2>&1) || status=$?
   done_line="$(grep -E '^#[0-9]+[[:space:]]+DONE' "$work/fuzz.log" | tail -1 || true)"
   eps="$(sed -n 's/^stat::average_exec_per_sec:[[:space:]]*//p' "$work/fuzz.log" | tail -1)"

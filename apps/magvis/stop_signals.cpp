@@ -1,7 +1,10 @@
 #include "stop_signals.hpp"
 
 #include <CLI/CLI.hpp>
+#include <time.h>
+
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 
 namespace magvis::app {
@@ -9,17 +12,33 @@ namespace magvis::app {
 namespace {
 
 volatile std::sig_atomic_t g_signal = 0;
+// When the first signal came [ns of CLOCK_MONOTONIC].
+volatile std::int64_t g_first_ns = 0;
 struct sigaction g_old_int {
 }, g_old_term{};
 
+std::int64_t monotonicNs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);  // async-signal-safe
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
 extern "C" void onStopSignal(int sig) {
-  if (g_signal == 0) g_signal = sig;
-  // A second signal takes the default action: the process ends at once.
+  if (g_signal == 0) {
+    g_signal = sig;
+    g_first_ns = monotonicNs();
+    return;
+  }
+  // A second signal ends the process at once (its default action), unless
+  // it comes within 1 s of the first: the same request delivered twice.
+  // coreutils `timeout` signals its child and then its whole process group,
+  // and a terminal's Ctrl-C reaches every process of the job.
+  if (monotonicNs() - g_first_ns < 1000000000) return;
   struct sigaction dfl {};
   dfl.sa_handler = SIG_DFL;
   sigemptyset(&dfl.sa_mask);
-  ::sigaction(SIGINT, &dfl, nullptr);
-  ::sigaction(SIGTERM, &dfl, nullptr);
+  ::sigaction(sig, &dfl, nullptr);
+  ::raise(sig);
 }
 
 }  // namespace

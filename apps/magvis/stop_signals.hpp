@@ -2,8 +2,11 @@
 // SIGINT and SIGTERM as a request to stop, for the commands that can end
 // early with what they have computed (run, demo, simulate, convert, serve).
 // The first signal sets the flag that the command's processing loop asks
-// (through predicate()) and puts both signals back to their default action,
-// so that a second one ends the process at once.
+// (through predicate()); a second one more than 1 s later ends the process at
+// once (the signal's default action). Within 1 s it is the same request
+// delivered twice (coreutils `timeout` signals its child, then its process
+// group: the second copy killed `timeout 60 magvis serve` before it wrote its
+// statistics) and is ignored.
 #include <functional>
 #include <string>
 

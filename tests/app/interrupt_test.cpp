@@ -261,7 +261,7 @@ TEST_F(Interrupt, DemoStoppedBySigtermWritesWholeFilesMarkedIncomplete) {
 }
 
 // GIVEN an earlier flight file WHEN `magvis simulate` of the hour is sent
-// SIGTERM part way THEN status 3 and stderr says so; the earlier file is
+// SIGTERM (twice at once) part way THEN status 3 and stderr says so; the earlier file is
 // untouched; FILE.partial is a valid flight file of the flight so far (the
 // IMU rows up to the stop, their times in order, the root attributes
 // complete = 0 and interrupted naming SIGTERM).
@@ -273,6 +273,10 @@ TEST_F(Interrupt, SimulateStoppedBySigtermLeavesAValidPartialFlight) {
   ASSERT_TRUE(waitForBytes(sim, flight + ".partial", 8u << 20, 60.0))
       << "the simulation ended (or did not write) before it could be interrupted:\n"
       << sim.stderrText();
+  // Twice at once, as coreutils `timeout` delivers it (to the child, then to
+  // its process group): one request, not a second signal that kills (it
+  // did, and serve under `timeout` sometimes ended with status 143).
+  sim.signal(SIGTERM);
   sim.signal(SIGTERM);
   const int status = sim.wait(30.0);
   const std::string err = sim.stderrText();

@@ -5,7 +5,8 @@
 // burst, IMU outages of 0.1 to 5 s, a magnetometer and an IMU sample stamped a
 // day ahead, a clock stepped back 1 s. A flight that holds the calibration
 // box (the hour) is served with the Tolles-Lawson coefficients fitted on it
-// (`magvis calibrate`); how much of the magnetometer was fused is printed.
+// (`magvis calibrate`, with their level over the map): at least 90 % of the
+// scalar samples that reach the filter over the map are then fused.
 //
 // THEN every sample is accounted for (what replay sent is what serve took in;
 // the sequence gaps are the drops, the late ones out of order; each sensor's engine outcomes
@@ -251,14 +252,19 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
       r["faults"]["future"]["scalar_mag"].get<std::uint64_t>() + r["faults"]["future"]["imu"].get<std::uint64_t>());
 
   {
-    // How much of the magnetometer the soak exercised (reported; serve has
-    // no in-flight level of the compensated scalar against the map, so most
-    // samples over the map are gated: see docs/real-time.md).
+    // How much of the magnetometer the soak exercised. With the calibration
+    // box's coefficients (and their level over the map) nearly every sample
+    // over the map that reaches the filter is fused; before the level was
+    // measured, 1405 of 36 053 were (the rest gated).
     const double mag_in = static_cast<double>(count(s, "in", "scalar_mag"));
     const json& m = s["accounting"]["scalar_mag"];
+    const double fused = m["fused"].get<double>(), gated = m["rejected"]["chi2_gate"].get<double>();
     std::printf("scalar magnetometer%s: %.0f of %.0f fused, %.0f gated, %.0f off the map\n",
-                tl.empty() ? " (no Tolles-Lawson coefficients)" : "", m["fused"].get<double>(), mag_in,
-                m["rejected"]["chi2_gate"].get<double>(), m["rejected"]["off_map"].get<double>());
+                tl.empty() ? " (no Tolles-Lawson coefficients)" : "", fused, mag_in, gated,
+                m["rejected"]["off_map"].get<double>());
+    if (!tl.empty()) {
+      EXPECT_GE(fused, 0.9 * (fused + gated));
+    }
   }
 
   // The output never stops: a solution for nearly every IMU sample fused,

@@ -85,7 +85,9 @@ TEST(Engine, EverySampleIsAccountedForAndBadOnesAreRejected) {
   EXPECT_NEAR(a.imu_gap_s, 0.51, 1e-9);
   EXPECT_EQ(flagged, 2u);
   EXPECT_EQ(a.count(Sensor::kScalarMag, Outcome::kNonFinite), 1u);
-  EXPECT_EQ(a.count(Sensor::kScalarMag, Outcome::kNotCompensated), 1u);
+  // The lone scalar sample, and the two whose backward difference had no
+  // previous sample (the first, and the first after the infinite one).
+  EXPECT_EQ(a.count(Sensor::kScalarMag, Outcome::kNotCompensated), 3u);
   EXPECT_EQ(a.count(Sensor::kPositionFix, Outcome::kNonFinite), 1u);
   EXPECT_EQ(solutions, a.count(Sensor::kImu, Outcome::kFused));
   EXPECT_GT(a.count(Sensor::kScalarMag, Outcome::kFused), 2900u);

@@ -105,9 +105,10 @@ Result<GdalRaster> GdalRaster::open(const std::string& path) {
   // as Float32 unless told (7 digits would lose a survey's resolution).
   CPLSetThreadLocalConfigOption("GXF_DATATYPE", "Float64");
   CPLSetThreadLocalConfigOption("AAIGRID_DATATYPE", "Float64");
-  // GDAL reads netCDF-4 and HDF5 rasters through HDF5, whose global heap
-  // decoder loops forever on some corrupt files: those are checked first.
-  if (auto r = checkHdf5GlobalHeaps(path); !r) return r.error();
+  // GDAL reads netCDF-4 and HDF5 rasters through HDF5 1.10, which loops
+  // forever or crashes on some corrupt structures: HDF5 files are walked
+  // first through magvis's checked driver.
+  if (auto r = checkHdf5Structure(path); !r) return r.error();
   auto impl = std::make_unique<Impl>();
   impl->ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
   if (!impl->ds) return Error{path + ": not a raster GDAL reads (" + QuietGdal::last() + ")"};

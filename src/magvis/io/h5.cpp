@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "magvis/core/assert.hpp"
+#include "magvis/io/h5_checked_driver.hpp"
 
 namespace magvis::io {
 
@@ -137,6 +138,10 @@ Result<H5File> H5File::open(const std::string& path, Mode mode) {
   // leaves the file open while objects opened from it (an H5RowWriter's
   // dataset) are, and the last of them closes it.
   Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  // Files are read through the checked driver (h5_checked_driver.hpp): HDF5's
+  // own sec2 driver and metadata accumulator crash on some corrupt addresses.
+  if (mode == Mode::kRead && detail::checkedReadDriver() >= 0)
+    H5Pset_driver(fapl.get(), detail::checkedReadDriver(), nullptr);
   H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_WEAK);
   hid_t id = mode == Mode::kRead        ? H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get())
              : mode == Mode::kReadWrite ? H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get())
@@ -388,6 +393,23 @@ Result<void> checkHdf5GlobalHeaps(const std::string& path) {
     base = next;
   }
   return {};
+}
+
+Result<void> checkHdf5Structure(const std::string& path) {
+  {
+    std::ifstream in(path, std::ios::binary);
+    char sig[8] = {};
+    if (!in.read(sig, sizeof sig) || std::memcmp(sig, "\x89HDF\r\n\x1a\n", 8) != 0) return {};
+  }
+  auto f = H5File::open(path);  // through the checked driver
+  if (!f) return f.error();
+  // Every object reachable from the root, with its attributes' headers: the
+  // group B-trees, symbol tables and object headers another HDF5 reader walks.
+  const herr_t r = H5Ovisit2(
+      static_cast<hid_t>(f->id_), H5_INDEX_NAME, H5_ITER_NATIVE,
+      [](hid_t, const char*, const H5O_info_t*, void*) -> herr_t { return 0; }, nullptr, H5O_INFO_ALL);
+  if (r < 0) return Error{path + ": a corrupt HDF5 file (" + hdf5Reason() + ")"};
+  return checkHdf5GlobalHeaps(path);
 }
 
 namespace {

@@ -38,6 +38,15 @@ class H5RowWriter;
 /// is not HDF5 passes. H5File runs it before its first variable-length read.
 Result<void> checkHdf5GlobalHeaps(const std::string& path);
 
+/// For an HDF5 file that another HDF5 reader (GDAL's HDF5 and netCDF drivers)
+/// is about to open with HDF5's default driver: opens it through magvis's
+/// checked driver, walks every object reachable from the root (group B-trees,
+/// symbol tables, object headers) and checks the global heaps, so that a
+/// corrupt structure is an error here rather than a crash inside HDF5 there
+/// (HDF5 1.10.8 copies into NULL on a B-tree child at the undefined
+/// address). A file without the HDF5 signature at byte 0 passes.
+Result<void> checkHdf5Structure(const std::string& path);
+
 /// An open HDF5 file. Objects opened from it (an H5RowWriter's dataset) keep the
 /// file open inside HDF5 after this object is closed or destroyed: the file is
 /// opened with the "weak" close degree, so it is really closed with its last
@@ -94,6 +103,7 @@ class H5File {
  private:
   friend class H5RowWriter;
   friend class H5RowReader;
+  friend Result<void> checkHdf5Structure(const std::string& path);
   H5File(std::string path, std::int64_t id) : path_(std::move(path)), id_(id) {}
   /// Checks the file's global heap collections once, before the first
   /// variable-length string is read (HDF5 1.10 loops forever on some corrupt ones).

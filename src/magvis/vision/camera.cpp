@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -62,11 +63,13 @@ std::string trim(const std::string& t) {
   return t.substr(b, t.find_last_not_of(" \t\r\n") - b + 1);
 }
 
-std::optional<long long> wholeNumber(const std::string& text) {
+// A whole number, or kNotWhole.
+constexpr long long kNotWhole = std::numeric_limits<long long>::min();
+long long wholeNumber(const std::string& text) {
   const std::string t = trim(text);
   long long v = 0;
   const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-  if (t.empty() || ec != std::errc() || end != t.data() + t.size()) return std::nullopt;
+  if (t.empty() || ec != std::errc() || end != t.data() + t.size()) return kNotWhole;
   return v;
 }
 
@@ -116,16 +119,16 @@ Result<RawMatrix> yamlMatrix(const YAML::Node& n, const std::string& path, const
   }
   if (!n.IsMap()) return Error{path + ": field '" + std::string(key) + "' is not a matrix (rows, cols, data)"};
   const YAML::Node r = n["rows"], c = n["cols"];
-  const auto rows = r && r.IsScalar() ? wholeNumber(r.Scalar()) : std::nullopt;
-  const auto cols = c && c.IsScalar() ? wholeNumber(c.Scalar()) : std::nullopt;
-  if (!rows || !cols) {
+  const long long rows = r && r.IsScalar() ? wholeNumber(r.Scalar()) : kNotWhole;
+  const long long cols = c && c.IsScalar() ? wholeNumber(c.Scalar()) : kNotWhole;
+  if (rows == kNotWhole || cols == kNotWhole) {
     const auto text = [](const YAML::Node& v) { return v && v.IsScalar() ? "'" + v.Scalar() + "'" : std::string("?"); };
     return Error{path + ": field '" + std::string(key) + "' declares rows " + text(r) + ", cols " + text(c) +
                  " (whole numbers, at most 64 values)"};
   }
-  if (auto e = checkDeclaredSize(*rows, *cols, path, key); !e) return e.error();
-  m.rows = *rows;
-  m.cols = *cols;
+  if (auto e = checkDeclaredSize(rows, cols, path, key); !e) return e.error();
+  m.rows = rows;
+  m.cols = cols;
   const YAML::Node d = n["data"];
   if (!d) return Error{path + ": field '" + std::string(key) + "' has no data"};
   if (auto e = scalars(d); !e) return e.error();
@@ -151,8 +154,8 @@ Result<RawCalibration> readYamlCalibration(const std::string& path, std::string 
                                    std::pair<const char*, std::optional<long long>*>{"image_height", &c.height}}) {
       const YAML::Node n = root[key];
       if (!n) continue;
-      const auto v = n.IsScalar() ? wholeNumber(n.Scalar()) : std::nullopt;
-      *out = v ? *v : -1;
+      const long long v = n.IsScalar() ? wholeNumber(n.Scalar()) : kNotWhole;
+      *out = v != kNotWhole ? v : -1;
     }
     for (const auto& [key, out] :
          {std::pair<const char*, std::optional<RawMatrix>*>{"camera_matrix", &c.K},
@@ -181,8 +184,8 @@ Result<RawCalibration> readXmlCalibration(const std::string& path, const std::st
                                  std::pair<const char*, std::optional<long long>*>{"image_height", &c.height}}) {
     const char* v = CPLGetXMLValue(storage, key, nullptr);
     if (!v) continue;
-    const auto n = wholeNumber(v);
-    *out = n ? *n : -1;
+    const long long n = wholeNumber(v);
+    *out = n != kNotWhole ? n : -1;
   }
   for (const auto& [key, out] : {std::pair<const char*, std::optional<RawMatrix>*>{"camera_matrix", &c.K},
                                  std::pair<const char*, std::optional<RawMatrix>*>{"distortion_coefficients", &c.D}}) {
@@ -190,15 +193,15 @@ Result<RawCalibration> readXmlCalibration(const std::string& path, const std::st
     if (!n) continue;
     const char* r = CPLGetXMLValue(n, "rows", nullptr);
     const char* cl = CPLGetXMLValue(n, "cols", nullptr);
-    const auto rows = r ? wholeNumber(r) : std::nullopt;
-    const auto cols = cl ? wholeNumber(cl) : std::nullopt;
-    if (!rows || !cols)
+    const long long rows = r ? wholeNumber(r) : kNotWhole;
+    const long long cols = cl ? wholeNumber(cl) : kNotWhole;
+    if (rows == kNotWhole || cols == kNotWhole)
       return Error{path + ": field '" + std::string(key) + "' declares rows '" + (r ? r : "?") + "', cols '" +
                    (cl ? cl : "?") + "' (whole numbers, at most 64 values)"};
-    if (auto e = checkDeclaredSize(*rows, *cols, path, key); !e) return e.error();
+    if (auto e = checkDeclaredSize(rows, cols, path, key); !e) return e.error();
     RawMatrix m;
-    m.rows = *rows;
-    m.cols = *cols;
+    m.rows = rows;
+    m.cols = cols;
     std::istringstream values(CPLGetXMLValue(n, "data", ""));
     std::string word;
     while (values >> word) {
