@@ -302,6 +302,18 @@ TEST_F(H5Test, RefusesAStorageSizeThatIsNotTheValues) {
                                      "of 8 bytes"),
       std::string::npos)
       << x.error().message;
+  // Found by fuzz_flight_flat: a declared size of 2^64 - 1 bytes (the check
+  // itself converted it through a double, out of range).
+  { const H5File closing = std::move(*f); }  // HDF5 would reuse the open file's metadata
+  for (int k = 0; k < 8; ++k) bytes[at + pattern.size() + static_cast<std::size_t>(k)] = '\xff';
+  std::ofstream(path_, std::ios::binary | std::ios::trunc) << bytes;
+  auto g = H5File::open(path_);
+  ASSERT_TRUE(g) << g.error().message;
+  auto y = g->read("x");
+  ASSERT_FALSE(y);
+  EXPECT_NE(y.error().message.find("contiguous storage holds 18446744073709551615 bytes for 4 values"),
+            std::string::npos)
+      << y.error().message;
 }
 
 // Found by fuzz_flight_flat: a chunked dataset declaring chunks of gigabytes

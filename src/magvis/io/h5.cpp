@@ -227,10 +227,11 @@ Result<OpenDataset> openDataset(hid_t file, bool exists, const std::string& data
   if (fixed_size && (layout == H5D_COMPACT || layout == H5D_CONTIGUOUS)) {
     const hssize_t n = H5Sget_simple_extent_npoints(s.get());
     const double expected = static_cast<double>(n) * static_cast<double>(element);
-    const auto stored = static_cast<double>(H5Dget_storage_size(d.get()));
-    if (n < 0 || ((layout == H5D_COMPACT || stored > 0) && stored != expected))
+    const hsize_t stored_bytes = H5Dget_storage_size(d.get());
+    const auto stored = static_cast<double>(stored_bytes);
+    if (n < 0 || ((layout == H5D_COMPACT || stored_bytes > 0) && stored != expected))
       return Error{where + " is corrupt: its " + (layout == H5D_COMPACT ? "compact" : "contiguous") +
-                   " storage holds " + std::to_string(static_cast<unsigned long long>(stored)) + " bytes for " +
+                   " storage holds " + std::to_string(static_cast<unsigned long long>(stored_bytes)) + " bytes for " +
                    std::to_string(n) + " values of " + std::to_string(element) + " bytes"};
   }
   if (layout == H5D_CHUNKED) {

@@ -104,8 +104,8 @@ herr_t read(H5FD_t* file, H5FD_mem_t /*type*/, hid_t /*dxpl*/, haddr_t addr, siz
     const ssize_t n = ::pread(f->fd, out, size, static_cast<off_t>(addr));
     if (n < 0) {
       if (errno == EINTR) continue;
-      H5Epush2(H5E_DEFAULT, __FILE__, "magvis checked read driver", __LINE__, H5E_ERR_CLS, H5E_IO, H5E_READERROR,
-               "%s", std::strerror(errno));
+      H5Epush2(H5E_DEFAULT, __FILE__, "magvis checked read driver", __LINE__, H5E_ERR_CLS, H5E_IO, H5E_READERROR, "%s",
+               std::strerror(errno));
       return -1;
     }
     if (n == 0) {  // past the end of the file: zeros, as sec2
