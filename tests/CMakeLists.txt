@@ -28,7 +28,7 @@ magvis_test(mag_tolles_lawson_test SOURCES mag/tolles_lawson_test.cpp
 target_link_options(mag_tolles_lawson_test PRIVATE -Wl,--wrap=malloc)
 magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io magvis_test_support)
 magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
-magvis_test(io_map_gdal_test SOURCES io/map_gdal_test.cpp DEPS magvis::io PkgConfig::MATIO)
+magvis_test(io_map_gdal_test SOURCES io/map_gdal_test.cpp DEPS magvis::io PkgConfig::MATIO magvis_test_support)
 magvis_test(io_flat_flight_test SOURCES io/flat_flight_test.cpp DEPS magvis::io)
 magvis_test(io_flat_ins_test SOURCES io/flat_ins_test.cpp DEPS magvis::io magvis::geo)
 magvis_test(io_flat_table_test SOURCES io/flat_table_test.cpp DEPS magvis::io)

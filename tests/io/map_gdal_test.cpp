@@ -14,6 +14,7 @@
 
 #include "magvis/core/constants.hpp"
 #include "magvis/io/gdal_raster.hpp"
+#include "support/test_data.hpp"
 #include "magvis/io/map_file.hpp"
 
 namespace magvis::io {
@@ -363,4 +364,16 @@ TEST_F(MapGdalTest, MatlabV73StructIsRead) {
 }
 
 }  // namespace
+
+// Found by fuzz_map_h5: an HDF5 file with a corrupt string attribute, not in
+// MagNav.jl's layout, was handed to GDAL, whose generic HDF5 driver crashed
+// on the attribute (SEGV). HDF5 files are offered to GDAL's netCDF driver
+// only: it is refused, naming the file.
+TEST(MapGdalHdf5, AnHdf5FileIsOfferedToTheNetCdfDriverOnly) {
+  MAGVIS_TEST_DATA(p, "fuzz/map_h5-gdal-hdf5-attribute.h5");
+  auto r = GdalRaster::open(p);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(p + ": "), std::string::npos) << r.error().message;
+}
+
 }  // namespace magvis::io

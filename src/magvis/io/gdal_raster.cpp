@@ -4,7 +4,9 @@
 #include <ogr_spatialref.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <strings.h>
 
@@ -107,10 +109,20 @@ Result<GdalRaster> GdalRaster::open(const std::string& path) {
   CPLSetThreadLocalConfigOption("AAIGRID_DATATYPE", "Float64");
   // GDAL reads netCDF-4 and HDF5 rasters through HDF5 1.10, which loops
   // forever or crashes on some corrupt structures: HDF5 files are walked
-  // first through magvis's checked driver.
+  // first through magvis's checked driver. An HDF5 file is then offered to
+  // GDAL's netCDF driver only (netCDF-4 grids, as GMT writes them): GDAL's
+  // generic HDF5 driver crashed on a corrupt string attribute (found by
+  // fuzz_map_h5), and magvis reads HDF5 maps itself.
   if (auto r = checkHdf5Structure(path); !r) return r.error();
+  bool hdf5 = false;
+  {
+    std::ifstream in(path, std::ios::binary);
+    char sig[8] = {};
+    hdf5 = in.read(sig, sizeof sig) && std::memcmp(sig, "\x89HDF\r\n\x1a\n", 8) == 0;
+  }
+  static const char* const kHdf5Drivers[] = {"netCDF", nullptr};
   auto impl = std::make_unique<Impl>();
-  impl->ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  impl->ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, hdf5 ? kHdf5Drivers : nullptr));
   if (!impl->ds) return Error{path + ": not a raster GDAL reads (" + QuietGdal::last() + ")"};
   GDALDataset& ds = *impl->ds;
   RasterInfo info;
