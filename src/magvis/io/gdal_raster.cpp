@@ -4,9 +4,7 @@
 #include <ogr_spatialref.h>
 
 #include <cmath>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
 #include <strings.h>
 
@@ -114,12 +112,7 @@ Result<GdalRaster> GdalRaster::open(const std::string& path) {
   // generic HDF5 driver crashed on a corrupt string attribute (found by
   // fuzz_map_h5), and magvis reads HDF5 maps itself.
   if (auto r = checkHdf5Structure(path); !r) return r.error();
-  bool hdf5 = false;
-  {
-    std::ifstream in(path, std::ios::binary);
-    char sig[8] = {};
-    hdf5 = in.read(sig, sizeof sig) && std::memcmp(sig, "\x89HDF\r\n\x1a\n", 8) == 0;
-  }
+  const bool hdf5 = hasHdf5Signature(path);
   static const char* const kHdf5Drivers[] = {"netCDF", nullptr};
   auto impl = std::make_unique<Impl>();
   impl->ds.reset(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, hdf5 ? kHdf5Drivers : nullptr));

@@ -366,7 +366,10 @@ Result<void> checkHdf5GlobalHeaps(const std::string& path) {
     if (!readAt(base, n, block.data())) return Error{path + ": cannot be read"};
     std::uint64_t next = base + (n > 4 ? n - 4 : n);  // the next block overlaps by 4 bytes
     for (std::size_t i = 0; i + 5 <= n; ++i) {
-      if (std::memcmp(&block[i], "GCOL\x01", 5) != 0) continue;
+      // glibc's memmem: the whole file is searched once per file read.
+      const void* hit = ::memmem(block.data() + i, n - i, "GCOL\x01", 5);
+      if (!hit) break;
+      i = static_cast<std::size_t>(static_cast<const unsigned char*>(hit) - block.data());
       const std::uint64_t at = base + i;
       unsigned char hb[16];
       if (at + header > file_bytes || !readAt(at, header, hb)) continue;
@@ -396,12 +399,14 @@ Result<void> checkHdf5GlobalHeaps(const std::string& path) {
   return {};
 }
 
+bool hasHdf5Signature(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char sig[8] = {};
+  return in.read(sig, sizeof sig) && std::memcmp(sig, "\x89HDF\r\n\x1a\n", 8) == 0;
+}
+
 Result<void> checkHdf5Structure(const std::string& path) {
-  {
-    std::ifstream in(path, std::ios::binary);
-    char sig[8] = {};
-    if (!in.read(sig, sizeof sig) || std::memcmp(sig, "\x89HDF\r\n\x1a\n", 8) != 0) return {};
-  }
+  if (!hasHdf5Signature(path)) return {};
   auto f = H5File::open(path);  // through the checked driver
   if (!f) return f.error();
   // Every object reachable from the root, with its attributes' headers: the

@@ -47,6 +47,9 @@ Result<void> checkHdf5GlobalHeaps(const std::string& path);
 /// address). A file without the HDF5 signature at byte 0 passes.
 Result<void> checkHdf5Structure(const std::string& path);
 
+/// The file starts with HDF5's signature (no user block before it).
+bool hasHdf5Signature(const std::string& path);
+
 /// An open HDF5 file. Objects opened from it (an H5RowWriter's dataset) keep the
 /// file open inside HDF5 after this object is closed or destroyed: the file is
 /// opened with the "weak" close degree, so it is really closed with its last
@@ -104,6 +107,9 @@ class H5File {
   friend class H5RowWriter;
   friend class H5RowReader;
   friend Result<void> checkHdf5Structure(const std::string& path);
+
+  /// The file starts with HDF5's signature (no user block before it).
+  bool hasHdf5Signature(const std::string& path);
   H5File(std::string path, std::int64_t id) : path_(std::move(path)), id_(id) {}
   /// Checks the file's global heap collections once, before the first
   /// variable-length string is read (HDF5 1.10 loops forever on some corrupt ones).

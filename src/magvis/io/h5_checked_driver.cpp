@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 #include <new>
+#include <string>
 
 namespace magvis::io::detail {
 
@@ -24,13 +25,18 @@ struct CheckedFile {
 CheckedFile* self(H5FD_t* f) { return reinterpret_cast<CheckedFile*>(f); }
 const CheckedFile* self(const H5FD_t* f) { return reinterpret_cast<const CheckedFile*>(f); }
 
+// Puts `what` on HDF5's error stack (the reason H5File reports).
+void fail(hid_t major, hid_t minor, const std::string& what) {
+  H5Epush2(H5E_DEFAULT, __FILE__, "magvis checked read driver", __LINE__, H5E_ERR_CLS, major, minor, "%s",
+           what.c_str());
+}
+
 // The largest address: that of a signed 64-bit file offset, as sec2's.
 constexpr haddr_t kMaxAddress = (haddr_t{1} << 63) - 1;
 
 H5FD_t* open(const char* name, unsigned flags, hid_t /*fapl*/, haddr_t maxaddr) {
   if ((flags & (H5F_ACC_RDWR | H5F_ACC_TRUNC | H5F_ACC_CREAT)) != 0 || maxaddr == 0 || maxaddr > kMaxAddress) {
-    H5Epush2(H5E_DEFAULT, __FILE__, "magvis checked read driver", __LINE__, H5E_ERR_CLS, H5E_VFL, H5E_BADVALUE,
-             "the checked driver only reads");
+    fail(H5E_VFL, H5E_BADVALUE, "the checked driver only reads");
     return nullptr;
   }
   const int fd = ::open(name, O_RDONLY | O_CLOEXEC);
@@ -38,8 +44,7 @@ H5FD_t* open(const char* name, unsigned flags, hid_t /*fapl*/, haddr_t maxaddr) 
   if (fd < 0 || ::fstat(fd, &st) != 0) {
     const int e = errno;
     if (fd >= 0) ::close(fd);
-    H5Epush2(H5E_DEFAULT, __FILE__, "magvis checked read driver", __LINE__, H5E_ERR_CLS, H5E_FILE, H5E_CANTOPENFILE,
-             "%s", std::strerror(e));
+    fail(H5E_FILE, H5E_CANTOPENFILE, std::strerror(e));
     return nullptr;
   }
   auto* f = new (std::nothrow) CheckedFile{};
@@ -94,9 +99,9 @@ herr_t read(H5FD_t* file, H5FD_mem_t /*type*/, hid_t /*dxpl*/, haddr_t addr, siz
   // An address HDF5 never gives for a sound file (the undefined address, or
   // one whose end overflows) is refused before anything is read.
   if (addr == HADDR_UNDEF || addr > kMaxAddress || size > kMaxAddress - addr) {
-    H5Epush2(H5E_DEFAULT, __FILE__, "magvis checked read driver", __LINE__, H5E_ERR_CLS, H5E_IO, H5E_OVERFLOW,
-             "read of %zu bytes at byte %llu: not an address in a file (of %llu bytes); a corrupt address", size,
-             static_cast<unsigned long long>(addr), static_cast<unsigned long long>(f->eof));
+    fail(H5E_IO, H5E_OVERFLOW,
+         "read of " + std::to_string(size) + " bytes at byte " + std::to_string(addr) +
+             ": not an address in a file (of " + std::to_string(f->eof) + " bytes); a corrupt address");
     return -1;
   }
   auto* out = static_cast<unsigned char*>(buffer);
@@ -104,8 +109,7 @@ herr_t read(H5FD_t* file, H5FD_mem_t /*type*/, hid_t /*dxpl*/, haddr_t addr, siz
     const ssize_t n = ::pread(f->fd, out, size, static_cast<off_t>(addr));
     if (n < 0) {
       if (errno == EINTR) continue;
-      H5Epush2(H5E_DEFAULT, __FILE__, "magvis checked read driver", __LINE__, H5E_ERR_CLS, H5E_IO, H5E_READERROR, "%s",
-               std::strerror(errno));
+      fail(H5E_IO, H5E_READERROR, std::strerror(errno));
       return -1;
     }
     if (n == 0) {  // past the end of the file: zeros, as sec2
@@ -121,8 +125,7 @@ herr_t read(H5FD_t* file, H5FD_mem_t /*type*/, hid_t /*dxpl*/, haddr_t addr, siz
 
 herr_t write(H5FD_t* /*file*/, H5FD_mem_t /*type*/, hid_t /*dxpl*/, haddr_t /*addr*/, size_t /*size*/,
              const void* /*buffer*/) {
-  H5Epush2(H5E_DEFAULT, __FILE__, "magvis checked read driver", __LINE__, H5E_ERR_CLS, H5E_IO, H5E_WRITEERROR,
-           "the checked driver only reads");
+  fail(H5E_IO, H5E_WRITEERROR, "the checked driver only reads");
   return -1;
 }
 
