@@ -27,7 +27,8 @@ magvis_test(mag_tolles_lawson_test SOURCES mag/tolles_lawson_test.cpp
   DEPS magvis::mag magvis::io magvis::sim magvis_test_support)
 target_link_options(mag_tolles_lawson_test PRIVATE -Wl,--wrap=malloc)
 magvis_test(io_h5_test SOURCES io/h5_test.cpp DEPS magvis::io magvis_test_support)
-magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io)
+magvis_test(io_netcdf3_check_test SOURCES io/netcdf3_check_test.cpp DEPS magvis::io magvis_test_support)
+magvis_test(io_map_file_test SOURCES io/map_file_test.cpp DEPS magvis::io magvis_test_support)
 magvis_test(io_map_gdal_test SOURCES io/map_gdal_test.cpp DEPS magvis::io PkgConfig::MATIO magvis_test_support)
 magvis_test(io_flat_flight_test SOURCES io/flat_flight_test.cpp DEPS magvis::io)
 magvis_test(io_flat_ins_test SOURCES io/flat_ins_test.cpp DEPS magvis::io magvis::geo)
@@ -72,6 +73,9 @@ magvis_test(engine_delayed_fusion_test SOURCES engine/delayed_fusion_test.cpp
   DEPS magvis::engine magvis::sim magvis::io magvis::config magvis_test_support LABELS integration)
 target_compile_definitions(engine_delayed_fusion_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_options(engine_delayed_fusion_test PRIVATE -Wl,--wrap=malloc)
+magvis_test(engine_reacquire_test SOURCES engine/reacquire_test.cpp
+  DEPS magvis::engine magvis::sim magvis::config magvis_test_support LABELS integration)
+target_compile_definitions(engine_reacquire_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 magvis_test(engine_crlb_test SOURCES engine/crlb_test.cpp DEPS magvis::engine magvis::mag)
 magvis_test(engine_calibration_test SOURCES engine/calibration_test.cpp DEPS magvis::engine magvis::sim)
 magvis_test(sim_kinematic_trajectory_test SOURCES sim/kinematic_trajectory_test.cpp DEPS magvis::sim)
@@ -387,7 +391,7 @@ foreach(variant soak soak_hour)
   if(variant STREQUAL soak_hour)
     set(soak_label slow)
   endif()
-  magvis_test(app_${variant}_test SOURCES app/soak_test.cpp DEPS magvis::net magvis_test_support
+  magvis_test(app_${variant}_test SOURCES app/soak_test.cpp DEPS magvis::net magvis::io magvis::geo magvis_test_support
     LABELS ${soak_label} RUN_SERIAL)
   add_dependencies(app_${variant}_test magvis)
   target_compile_definitions(app_${variant}_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"

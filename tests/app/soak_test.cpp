@@ -40,6 +40,9 @@
 #include <thread>
 #include <vector>
 
+#include "magvis/core/constants.hpp"
+#include "magvis/geo/wgs84.hpp"
+#include "magvis/io/h5.hpp"
 #include "magvis/net/transport.hpp"
 #include "support/run_magvis.hpp"
 
@@ -56,6 +59,8 @@ constexpr double kDefaultDuration = 3600.0, kDefaultSpeed = 10.0, kSettleWallS =
 #else
 constexpr double kDefaultDuration = 360.0, kDefaultSpeed = 20.0, kSettleWallS = 3.0;
 #endif
+// The error at the last position fix: the fixes are metres accurate.
+constexpr double kLastFixErrorM = 20.0;
 constexpr double kCycleS = 300.0, kFirstCycleS = 60.0, kWindowS = 10.0;
 
 double envOr(const char* name, double fallback) {
@@ -89,6 +94,48 @@ std::vector<PlannedFault> cycle(double c) {
           f("mag a day ahead", 230, 230.05, "kind: future, sensors: [scalar_mag], shift_s: 86400"),
           f("IMU a day ahead", 240, 240.002, "kind: future, sensors: [imu], shift_s: 86400"),
           f("clock back 1 s", 260, 265, "kind: clock_jump, shift_s: 1")};
+}
+
+// The horizontal error [m] of the final solutions (serve's solution.csv) at
+// every whole second of flight, against the flight file's truth.
+std::map<long, double> horizontalErrors(const std::string& solution_csv, const std::string& flight) {
+  // The solutions by time in µs (the file holds every 40th; a truth row at
+  // the same time is the simulator's at that IMU sample), one per second.
+  std::map<long long, std::pair<double, double>> est;  // lat, lon [deg]
+  std::ifstream in(solution_csv);
+  std::string line;
+  std::getline(in, line);  // header: t_s,lat_deg,lon_deg,...
+  long last_second = -1;
+  while (std::getline(in, line)) {
+    char* end = nullptr;
+    const double t = std::strtod(line.c_str(), &end);
+    const double lat = std::strtod(end + 1, &end), lon = std::strtod(end + 1, &end);
+    if (static_cast<long>(std::floor(t)) == last_second) continue;
+    last_second = static_cast<long>(std::floor(t));
+    est[std::llround(t * 1e6)] = {lat, lon};
+  }
+  std::map<long, double> err;
+  auto f = io::H5File::open(flight);
+  EXPECT_TRUE(f) << f.error().message;
+  if (!f) return err;
+  auto rows = io::H5RowReader::open(*f, "/truth");  // t_s, lat_rad, lon_rad, h_m, ...
+  EXPECT_TRUE(rows) << rows.error().message;
+  if (!rows) return err;
+  std::vector<double> block;
+  const std::size_t n = rows->rows(), cols = rows->columns(), step = 65536;
+  for (std::size_t first = 0; first < n; first += step) {
+    const std::size_t count = std::min(step, n - first);
+    EXPECT_TRUE(rows->read(first, count, block));
+    for (std::size_t i = 0; i < count; ++i) {
+      const double* r = &block[i * cols];
+      const auto it = est.find(std::llround(r[0] * 1e6));
+      if (it == est.end()) continue;
+      const double dn = (it->second.first * constants::kDegToRad - r[1]) * geo::metresPerRadianLat(r[1], r[3]);
+      const double de = (it->second.second * constants::kDegToRad - r[2]) * geo::metresPerRadianLon(r[1], r[3]);
+      err[static_cast<long>(std::floor(r[0]))] = std::hypot(dn, de);
+    }
+  }
+  return err;
 }
 
 // The pid of the process whose command line contains `marker` (0: none).
@@ -172,8 +219,8 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
   test::Command serve;
   std::thread server([&] {
     serve = runMagvis("serve --in udp://127.0.0.1:0 --out " + (*sink)->url() + " --flight '" + flight + "' --stats '" +
-                      stats + "'" + tl + " --latency-window " + std::to_string(kWindowS) + " --idle-exit 3 --ready '" +
-                      ready + "'");
+                      stats + "' -o '" + dir + "/out'" + tl + " --latency-window " + std::to_string(kWindowS) +
+                      " --idle-exit 3 --ready '" + ready + "'");
   });
   std::string url;
   for (int i = 0; i < 400 && url.empty(); ++i) {
@@ -317,6 +364,43 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
   std::printf("overall p50 %.0f us, p99 %.0f us, max %.0f us\n", s["latency_us"]["p50"].get<double>(),
               s["latency_us"]["p99"].get<double>(), s["latency_us"]["max"].get<double>());
   EXPECT_FALSE(clean.empty());
+
+  // Accuracy against the truth (the final solutions at 1 Hz): per fault the
+  // largest error from its start to 60 s after it (or the next fault), and
+  // the final error. A filter that lost its fixes after the 5 s IMU outage
+  // (the aids inside it fused at a state predicted on held rates, and the
+  // gate refusing every fix after a stretch without them) ended kilometres
+  // off with no fault after it; the aids inside an outage are now declined
+  // and consistent gated fixes re-acquired.
+  const std::map<long, double> err = horizontalErrors(dir + "/out/solution.csv", flight);
+  ASSERT_GT(err.size(), static_cast<std::size_t>(0.9 * (last_t - first_t)));
+  std::vector<double> all;
+  for (const auto& [t, e] : err) all.push_back(e);
+  std::sort(all.begin(), all.end());
+  std::printf("horizontal error vs truth at 1 Hz over %zu s: p50 %.1f m, p95 %.1f m, max %.1f m, final %.1f m\n",
+              all.size(), all[all.size() / 2], all[all.size() * 95 / 100], all.back(), err.rbegin()->second);
+  std::printf("largest error from each fault's start to 60 s after it:\n");
+  for (const PlannedFault& f : faults) {
+    double worst = 0.0;
+    for (auto it = err.lower_bound(static_cast<long>(f.from_s)); it != err.end() && it->first <= f.to_s + 60.0; ++it)
+      worst = std::max(worst, it->second);
+    std::printf("  %-28s at %6.0f s: %8.1f m\n", f.name.c_str(), f.from_s, worst);
+  }
+  // At the flight's last position fix (the hour ends under vision fixes; the
+  // first 360 s has GNSS fixes up to 303 s, then flies on the INS).
+  double last_fix_s = 0.0;
+  {
+    auto f = io::H5File::open(flight);
+    ASSERT_TRUE(f) << f.error().message;
+    auto fixes = f->read("/position_fix");  // t_s first
+    ASSERT_TRUE(fixes) << fixes.error().message;
+    ASSERT_EQ(fixes->dims.size(), 2u);
+    last_fix_s = fixes->data[(fixes->dims[0] - 1) * fixes->dims[1]];
+  }
+  const auto at_last_fix = err.find(static_cast<long>(std::floor(last_fix_s)));
+  ASSERT_NE(at_last_fix, err.end());
+  std::printf("error at the last position fix (%.0f s): %.1f m\n", last_fix_s, at_last_fix->second);
+  EXPECT_LT(at_last_fix->second, kLastFixErrorM) << "the filter did not come back to its fixes";
 
   if (!::testing::Test::HasFailure()) std::system(("rm -rf '" + dir + "'").c_str());
 }

@@ -261,6 +261,84 @@ TEST_F(H5Test, RefusesACorruptGlobalHeapInsteadOfLoopingInHdf5) {
   EXPECT_FALSE(checkHdf5GlobalHeaps(path_));
 }
 
+// A heap ID naming an object its collection does not hold, or declaring more
+// characters than the object has: HDF5 1.10.8's H5HG_read dereferences the
+// first (SEGV, found by fuzz_map_h5) and copies the second past its buffer.
+TEST_F(H5Test, RefusesAHeapIdTheCollectionDoesNotHold) {
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f) << f.error().message;
+    ASSERT_TRUE(f->writeStringAttribute("/", "format", "magvis-flight"));
+    ASSERT_TRUE(f->writeString("info", "a survey at 300 m"));
+  }
+  ASSERT_TRUE(checkHdf5Structure(path_)) << checkHdf5Structure(path_).error().message;
+  std::string clean;
+  {
+    std::ifstream in(path_, std::ios::binary);
+    clean.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::size_t gcol = clean.find("GCOL\x01");
+  ASSERT_NE(gcol, std::string::npos);
+  // The stored value: 4-byte length, 8-byte collection address, 4-byte index.
+  const auto storedId = [&](std::uint32_t length, std::uint32_t index) {
+    std::string id;
+    for (int k = 0; k < 4; ++k) id += static_cast<char>((length >> (8 * k)) & 0xff);
+    for (int k = 0; k < 8; ++k) id += static_cast<char>((static_cast<std::uint64_t>(gcol) >> (8 * k)) & 0xff);
+    for (int k = 0; k < 4; ++k) id += static_cast<char>((index >> (8 * k)) & 0xff);
+    return id;
+  };
+  const auto patched = [&](const std::string& from, const std::string& to) {
+    std::string bytes = clean;
+    const std::size_t at = bytes.find(from);
+    EXPECT_NE(at, std::string::npos);
+    EXPECT_EQ(bytes.find(from, at + 1), std::string::npos);
+    if (at != std::string::npos) bytes.replace(at, from.size(), to);
+    std::ofstream(path_, std::ios::binary | std::ios::trunc) << bytes;
+  };
+  std::optional<std::uint32_t> format_index, info_index;
+  for (std::uint32_t idx = 1; idx <= 2; ++idx) {
+    if (clean.find(storedId(13, idx)) != std::string::npos) format_index = idx;
+    if (clean.find(storedId(17, idx)) != std::string::npos) info_index = idx;
+  }
+  ASSERT_TRUE(format_index && info_index);
+
+  patched(storedId(13, *format_index), storedId(13, 9));
+  {
+    auto f = H5File::open(path_);
+    ASSERT_TRUE(f) << f.error().message;
+    auto v = f->readStringAttribute("/", "format");
+    ASSERT_FALSE(v);
+    EXPECT_NE(v.error().message.find(path_ +
+                                     ": attribute 'format' of '/' names global heap object 9 of a collection "
+                                     "at byte " +
+                                     std::to_string(gcol) + ", which the file does not hold"),
+              std::string::npos)
+        << v.error().message;
+    auto info = f->readString("info");  // the other value is still read
+    ASSERT_TRUE(info) << info.error().message;
+    EXPECT_EQ(*info, "a survey at 300 m");
+  }
+  auto s = checkHdf5Structure(path_);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("attribute 'format' of '/' names global heap object 9"), std::string::npos)
+      << s.error().message;
+
+  patched(storedId(17, *info_index), storedId(4000, *info_index));
+  {
+    auto f = H5File::open(path_);
+    ASSERT_TRUE(f) << f.error().message;
+    auto v = f->readString("info");
+    ASSERT_FALSE(v);
+    EXPECT_NE(v.error().message.find(path_ + ": dataset 'info' declares 4000 elements of 1 bytes for a heap object "
+                                             "of 17 bytes"),
+              std::string::npos)
+        << v.error().message;
+  }
+  s = checkHdf5Structure(path_);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("dataset '/info' declares 4000 elements"), std::string::npos) << s.error().message;
+}
+
 // Found by fuzz_flight_flat: a contiguous dataset whose layout declares less
 // storage than its values need made HDF5 1.10 copy past its buffer (a
 // segmentation fault in H5Dread). The layout is checked first.

@@ -10,6 +10,7 @@
 #include "magvis/core/constants.hpp"
 #include "magvis/io/flight_reader.hpp"
 #include "magvis/io/h5.hpp"
+#include "support/test_data.hpp"
 
 #include <hdf5.h>
 #include <matio.h>
@@ -425,6 +426,24 @@ TEST_F(MapFileTest, MaskValuesOtherThan0And1AreRefusedNotTruncated) {
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("mask.csv: the value at row 1, column 1 is 2;"), std::string::npos)
       << r.error().message;
+}
+
+// Found by fuzz_map_h5: the map's 'layout' attribute names global heap
+// object 63488 of a collection that holds no such object; HDF5 1.10.8's
+// H5HG_read dereferenced it (SEGV, status 139 from `magvis map info`). The
+// heap ID is checked against the collection first: an error naming the file,
+// the attribute and the object.
+TEST_F(MapFileTest, AHeapIdNamingADeadObjectIsRefused) {
+  MAGVIS_TEST_DATA(p, "fuzz/map_h5-heap-object-index.h5");
+  auto r = readMapH5(p);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(p + ": attribute 'layout' of 'map' names global heap object 63488 of a "
+                                       "collection at byte 2176, which the file does not hold"),
+            std::string::npos)
+      << r.error().message;
+  auto s = checkHdf5Structure(p);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("names global heap object 63488"), std::string::npos) << s.error().message;
 }
 
 }  // namespace magvis::io

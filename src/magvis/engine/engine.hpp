@@ -102,6 +102,10 @@ enum class Outcome : std::uint8_t {
   kDisabled,        ///< the aid is switched off in the options
   kNumerical,       ///< innovation covariance not positive
   kDropped,         ///< dropped before the engine by a buffer policy (recordDropped)
+  /// stamped inside an IMU gap (over 1.5 IMU periods after the last IMU
+  /// sample): the state at its time is the held rates' guess, and P does not
+  /// hold their error yet (it is added when the gap is bridged)
+  kImuGap,
   kCount
 };
 const char* toString(Outcome o);
@@ -117,6 +121,9 @@ struct Accounting {
   std::uint64_t history_overflows = 0;  ///< samples finalized early because the history was full
   /// IMU clock moved beyond max_lead_s, confirmed by the IMU samples that followed (an outage)
   std::uint64_t imu_clock_jumps = 0;
+  /// position fixes fused by a re-acquisition after consecutive gated ones
+  /// (NavigatorOptions::fix_reacquire_count)
+  std::uint64_t fix_reacquisitions = 0;
   std::uint64_t count(Sensor s, Outcome o) const {
     return counts[static_cast<std::size_t>(s)][static_cast<std::size_t>(o)];
   }
@@ -273,6 +280,7 @@ class Engine {
   void emitSolution(Time t);
   void pairMag();
   void fuseMag(const ScalarMagSample& s, double compensated_nT);
+  bool inImuGap(Time t) const;
   /// Counts an aid sample's outcome and reports it (live now, final with its entry).
   void settleAid(Sensor s, std::uint32_t id, Time t, Outcome o, const filter::UpdateReport& r = {});
   /// An aid sample rejected before the history: counted and reported live and final at once.

@@ -1,6 +1,10 @@
 #include "magvis/engine/navigator.hpp"
 
+#include <algorithm>
 #include <cmath>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 
 #include "magvis/core/assert.hpp"
 #include "magvis/filter/measurements.hpp"
@@ -232,6 +236,7 @@ filter::UpdateReport Navigator::updateScalarMag(Time t, double compensated_nT) {
 
 filter::UpdateReport Navigator::updatePositionFix(const PositionFix& f) {
   propagate();
+  last_reacquired_ = false;
   double dt = 0.0;
   const geo::Lla p = predictedAt(f.t, &dt).lla;
   const geo::Lla fl{f.lat_rad, f.lon_rad, f.h_m};
@@ -240,12 +245,64 @@ filter::UpdateReport Navigator::updatePositionFix(const PositionFix& f) {
     auto m = filter::positionFixMeasurement(fl, f.cov_ned_m2, p);
     carryBack(m.H, dt);
     r = kf_.update<3>(m.innovation, m.H, m.R, o_.gate_probability);
+    if (!r.accepted) return reacquire<3>(f, m.innovation, m.H, m.R, r);
   } else {
     auto m = filter::positionFixMeasurement2(fl, f.cov_ned_m2.topLeftCorner<2, 2>(), p);
     carryBack(m.H, dt);
     r = kf_.update<2>(m.innovation, m.H, m.R, o_.gate_probability);
+    if (!r.accepted) return reacquire<2>(f, m.innovation, m.H, m.R, r);
   }
-  if (r.accepted) applyCorrection();
+  n_gated_ = 0;
+  applyCorrection();
+  return r;
+}
+
+template <int M>
+filter::UpdateReport Navigator::reacquire(const PositionFix& f, const Vec<M>& nu, const Mat<M, st::kDim>& H,
+                                          const Mat<M, M>& R, const filter::UpdateReport& refused) {
+  const int k_need = o_.fix_reacquire_count;
+  if (refused.reason != filter::RejectReason::kGate || k_need <= 0) return refused;
+  if (n_gated_ > 0 && gated_[static_cast<std::size_t>(n_gated_ - 1)].source != f.source) n_gated_ = 0;
+  if (n_gated_ == kMaxGatedFixes) {
+    std::copy(gated_.begin() + 1, gated_.end(), gated_.begin());
+    --n_gated_;
+  }
+  GatedFix& g = gated_[static_cast<std::size_t>(n_gated_++)];
+  g.t_s = f.t.seconds();
+  g.nu.setZero();
+  g.nu.template head<M>() = nu;
+  g.r_max = Eigen::SelfAdjointEigenSolver<Mat<M, M>>(R, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+  g.source = f.source;
+  const int k = std::clamp(k_need, 3, kMaxGatedFixes);
+  if (n_gated_ < k) return refused;
+  // The last k innovations against a quadratic in time (τ = t − t_now):
+  // offset a, rate b and curvature per axis, by least squares.
+  const GatedFix* last = &gated_[static_cast<std::size_t>(n_gated_ - k)];
+  Eigen::Matrix<double, Eigen::Dynamic, 3> A(k, 3);
+  Eigen::Matrix<double, Eigen::Dynamic, M> Y(k, M);
+  for (int i = 0; i < k; ++i) {
+    const double tau = last[i].t_s - g.t_s;
+    A.row(i) << 1.0, tau, tau * tau;
+    Y.row(i) = last[i].nu.template head<M>().transpose();
+  }
+  const Eigen::Matrix<double, 3, M> c = A.colPivHouseholderQr().solve(Y);
+  for (int i = 0; i < k; ++i) {
+    const double e = (Y.row(i) - A.row(i) * c).norm();
+    const double bound = 3.0 * std::sqrt(last[i].r_max) + 1.0 + 0.05 * last[i].nu.norm();
+    if (!(e <= bound)) return refused;  // the fixes do not agree with each other
+  }
+  // The filter lost its fixes: P grows by the track's offset and rate, then
+  // the fix is fused (the gate still applies, to the grown P).
+  filter::StateMat P = kf_.P();
+  const Vec<M> a = c.row(0).transpose(), b = c.row(1).transpose();
+  P.template block<M, M>(st::kPos.idx, st::kPos.idx) += a * a.transpose() + R;
+  P.template block<M, M>(st::kVel.idx, st::kVel.idx) += b * b.transpose();
+  kf_.setP(P);
+  const auto r = kf_.update<M>(nu, H, R, o_.gate_probability);
+  if (!r.accepted) return r;
+  n_gated_ = 0;
+  last_reacquired_ = true;
+  applyCorrection();
   return r;
 }
 

@@ -20,6 +20,8 @@
 // measurement models are evaluated at that corrected solution, with the bias
 // estimates seed + x. This is how flights that recorded only an INS output
 // (the public SGL data, MagNav.jl's examples) are navigated.
+#include <array>
+#include <cstdint>
 #include <memory>
 #include <optional>
 
@@ -64,6 +66,16 @@ struct NavigatorOptions {
   /// angular-rate 1σ over the gap.
   double gap_accel_sigma_m_s2 = 1.0;
   double gap_rate_sigma_rad_s = 0.01;
+  /// Re-acquisition: after this many consecutive position fixes of one
+  /// source refused by the χ² gate (3 … 16; 0: never), whose innovations
+  /// follow a smooth track (a quadratic in time, residuals within 3σ of each
+  /// fix + 1 m + 5 % of the innovation), the fixes are taken to agree with
+  /// each other and the filter to have lost them: the position covariance
+  /// grows by the track's offset (ννᵀ) and the velocity covariance by its
+  /// rate, and the last fix is fused. Without it, a filter that left its
+  /// fixes' gate (after an outage and a stretch without fixes) refused every
+  /// later one.
+  int fix_reacquire_count = 5;
   Loop loop = Loop::kClosed;  ///< kOpen: on an external INS solution
 };
 
@@ -135,12 +147,19 @@ class Navigator {
   /// The anomaly the magnetometer sees per the last update (z), and the map at p̂.
   double lastAnomaly() const { return last_anomaly_; }
   bool lastOffMap() const { return last_off_map_; }
+  /// The last position fix was fused by a re-acquisition (fix_reacquire_count).
+  bool lastReacquired() const { return last_reacquired_; }
 
  private:
   void propagate();
   void inject();
   /// After an accepted update: inject and reset (closed loop) or correct the external INS (open loop).
   void applyCorrection();
+  /// After a fix refused by the gate: records it, and re-acquires (see
+  /// fix_reacquire_count) if the last ones agree. Returns the update's report.
+  template <int M>
+  filter::UpdateReport reacquire(const PositionFix& f, const Vec<M>& innovation, const Mat<M, filter::st::kDim>& H,
+                                 const Mat<M, M>& R, const filter::UpdateReport& refused);
 
   NavigatorOptions o_;
   std::shared_ptr<const mag::MapStack> maps_;
@@ -157,6 +176,18 @@ class Navigator {
   std::optional<ImuSample> last_imu_;     // closed loop: the last integrated sample
   std::optional<InsSolutionSample> ext_;  // open loop: the last external INS sample
   ins::NavState corrected_;               // open loop: ext_ corrected by x
+  // The consecutive fixes refused by the gate (oldest first): time, N-E-D
+  // innovation, the largest variance of the fix's covariance.
+  struct GatedFix {
+    double t_s = 0.0;
+    Vec3 nu = Vec3::Zero();
+    double r_max = 0.0;
+    std::uint32_t source = 0;
+  };
+  static constexpr int kMaxGatedFixes = 16;
+  std::array<GatedFix, kMaxGatedFixes> gated_{};
+  int n_gated_ = 0;
+  bool last_reacquired_ = false;
 };
 
 }  // namespace magvis::engine

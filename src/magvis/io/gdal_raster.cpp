@@ -10,6 +10,7 @@
 
 #include "magvis/core/partial_file.hpp"
 #include "magvis/io/h5.hpp"
+#include "magvis/io/netcdf3_check.hpp"
 
 namespace magvis::io {
 
@@ -110,8 +111,11 @@ Result<GdalRaster> GdalRaster::open(const std::string& path) {
   // first through magvis's checked driver. An HDF5 file is then offered to
   // GDAL's netCDF driver only (netCDF-4 grids, as GMT writes them): GDAL's
   // generic HDF5 driver crashed on a corrupt string attribute (found by
-  // fuzz_map_h5), and magvis reads HDF5 maps itself.
+  // fuzz_map_h5), and magvis reads HDF5 maps itself. A netCDF-3 header is
+  // checked for counts its bytes cannot hold: libnetcdf allocates by them
+  // (netcdf3_check.hpp; found by fuzz_map_gdal).
   if (auto r = checkHdf5Structure(path); !r) return r.error();
+  if (auto r = checkNetcdf3Header(path); !r) return r.error();
   const bool hdf5 = hasHdf5Signature(path);
   static const char* const kHdf5Drivers[] = {"netCDF", nullptr};
   auto impl = std::make_unique<Impl>();

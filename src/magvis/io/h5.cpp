@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <map>
 #include <cstring>
 #include <fstream>
 #include <utility>
@@ -154,14 +155,14 @@ Result<H5File> H5File::open(const std::string& path, Mode mode) {
 }
 
 H5File::H5File(H5File&& o) noexcept
-    : path_(std::move(o.path_)), id_(std::exchange(o.id_, -1)), heaps_checked_(o.heaps_checked_) {}
+    : path_(std::move(o.path_)), id_(std::exchange(o.id_, -1)), heaps_(std::move(o.heaps_)) {}
 
 H5File& H5File::operator=(H5File&& o) noexcept {
   if (this != &o) {
     if (id_ >= 0) H5Fclose(static_cast<hid_t>(id_));
     path_ = std::move(o.path_);
     id_ = std::exchange(o.id_, -1);
-    heaps_checked_ = o.heaps_checked_;
+    heaps_ = std::move(o.heaps_);
   }
   return *this;
 }
@@ -323,6 +324,18 @@ Result<double> H5File::readScalar(const std::string& dataset) const {
   return a->data[0];
 }
 
+namespace detail {
+// The live objects of a file's global heap collections, by the absolute byte
+// offset of their collection and their index: their sizes in bytes.
+struct GlobalHeapObjects {
+  std::uint64_t base = 0;         // the superblock's offset: addresses in the file are relative to it
+  std::size_t address_bytes = 8;  // the superblock's size of offsets
+  std::map<std::pair<std::uint64_t, std::uint32_t>, std::uint64_t> size;
+};
+}  // namespace detail
+
+namespace {
+
 // The global heap collections of an HDF5 file (where variable-length strings
 // live), walked with bounds before HDF5 reads any of them. HDF5 1.10 decodes
 // a collection by stepping from object to object by the sizes the file
@@ -332,8 +345,10 @@ Result<double> H5File::readScalar(const std::string& dataset) const {
 // exactly is refused here, naming its offset. Candidates are found by their
 // signature; one declaring more bytes than the file has after it is not
 // walked (HDF5 refuses to read it), which also keeps data that happen to
-// spell "GCOL" from being mistaken for a collection.
-Result<void> checkHdf5GlobalHeaps(const std::string& path) {
+// spell "GCOL" from being mistaken for a collection. The objects found are
+// returned, for the heap IDs to be checked against (checkHeapIds).
+Result<detail::GlobalHeapObjects> walkGlobalHeaps(const std::string& path) {
+  detail::GlobalHeapObjects objects;
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot be read"};
   in.seekg(0, std::ios::end);
@@ -343,16 +358,19 @@ Result<void> checkHdf5GlobalHeaps(const std::string& path) {
     in.seekg(static_cast<std::streamoff>(at));
     return static_cast<bool>(in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
   };
-  // The superblock (at 0, 512, 1024, 2048, ...) gives the size of lengths.
+  // The superblock (at 0, 512, 1024, 2048, ...) gives the sizes of offsets
+  // and lengths (bytes 13 and 14 in versions 0 and 1, 9 and 10 in 2 and 3).
   std::size_t lengths = 0;
   static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
   for (std::uint64_t at = 0; at + 16 <= file_bytes && lengths == 0; at = at == 0 ? 512 : at * 2) {
     unsigned char sb[16];
     if (!readAt(at, sizeof sb, sb) || std::memcmp(sb, kSignature, 8) != 0) continue;
-    lengths = sb[8] <= 1 ? sb[14] : sb[10];  // superblock version 0/1 or 2/3
-    if (lengths == 0) lengths = 1;           // not HDF5's: leaves the loop, walks nothing below
+    lengths = sb[8] <= 1 ? sb[14] : sb[10];
+    objects.address_bytes = sb[8] <= 1 ? sb[13] : sb[9];
+    objects.base = at;
+    if (lengths == 0) lengths = 1;  // not HDF5's: leaves the loop, walks nothing below
   }
-  if (lengths != 2 && lengths != 4 && lengths != 8) return {};  // HDF5 refused such a file at open
+  if (lengths != 2 && lengths != 4 && lengths != 8) return objects;  // HDF5 refused such a file at open
   const auto decode = [&](const unsigned char* p) {
     std::uint64_t v = 0;
     for (std::size_t k = lengths; k-- > 0;) v = (v << 8) | p[k];
@@ -377,6 +395,7 @@ Result<void> checkHdf5GlobalHeaps(const std::string& path) {
       if (size > file_bytes - at || size < header) continue;
       heap.resize(static_cast<std::size_t>(size));
       if (!readAt(at, heap.size(), heap.data())) return Error{path + ": cannot be read"};
+      std::vector<std::pair<std::uint32_t, std::uint64_t>> found;
       for (std::uint64_t p = header; p < size;) {
         if (p + object_header > size) break;  // a tail too short for an object: free space
         const unsigned idx = heap[p] | (static_cast<unsigned>(heap[p + 1]) << 8);
@@ -386,8 +405,10 @@ Result<void> checkHdf5GlobalHeaps(const std::string& path) {
           return Error{path + ": corrupt global heap collection at byte " + std::to_string(at) + " (object " +
                        std::to_string(idx) + " at byte " + std::to_string(at + p) + " declares " +
                        std::to_string(object) + " bytes in a collection of " + std::to_string(size) + ")"};
+        if (idx > 0) found.emplace_back(idx, object);
         p += need;
       }
+      for (const auto& [idx, bytes] : found) objects.size[{at, idx}] = bytes;
       // A valid collection is not searched again for signatures.
       if (at + size > next) next = at + size;
       if (at + size > base + n) break;
@@ -396,6 +417,115 @@ Result<void> checkHdf5GlobalHeaps(const std::string& path) {
     if (next <= base) next = base + 1;
     base = next;
   }
+  return objects;
+}
+
+// A variable-length value as HDF5 stores it: its element count, then the heap
+// ID (the collection's address, the object's index). HDF5 1.10 hands the ID to
+// H5HG_read unchecked: an index the collection does not hold is dereferenced
+// (SEGV, found by fuzzing), and an object longer than the declared count is
+// copied past the buffer sized by that count. The stored form is read by a
+// conversion to an opaque type of the same size, registered here, that leaves
+// the bytes as they are; nothing of the heap is read.
+constexpr const char* kRawHeapIdTag = "magvis: stored variable-length value";
+
+herr_t keepStoredBytes(hid_t src, hid_t dst, H5T_cdata_t* cdata, std::size_t, std::size_t, std::size_t, void*, void*,
+                       hid_t) {
+  if (cdata->command != H5T_CONV_INIT) return 0;  // converting in place to the same bytes; nothing to free
+  cdata->need_bkg = H5T_BKG_NO;
+  char* tag = H5Tget_tag(dst);
+  const bool ours = tag && std::strcmp(tag, kRawHeapIdTag) == 0 && H5Tget_size(src) == H5Tget_size(dst);
+  if (tag) H5free_memory(tag);
+  return ours ? 0 : -1;
+}
+
+void registerStoredBytesConversion() {
+  static const bool done = [] {
+    Handle vlen(H5Tvlen_create(H5T_NATIVE_UCHAR), H5Tclose);
+    Handle opaque(H5Tcreate(H5T_OPAQUE, 1), H5Tclose);
+    H5Tregister(H5T_PERS_SOFT, "magvis stored bytes", vlen.get(), opaque.get(), keepStoredBytes);
+    return true;
+  }();
+  (void)done;
+}
+
+// Checks the `n` stored variable-length values of file type `t` (a string or
+// a sequence of `element_bytes`-byte elements) read by `reader(mem_type,
+// buffer)`: each must name a heap object the file holds, of the declared
+// count's size.
+template <typename ReadFn>
+Result<void> checkHeapIds(const detail::GlobalHeapObjects& heaps, std::size_t n, std::size_t element_bytes,
+                          ReadFn reader, const std::string& where) {
+  registerStoredBytesConversion();
+  const std::size_t a = heaps.address_bytes;
+  if (a < 2 || a > 8) return Error{where + ": the file declares " + std::to_string(a) + "-byte addresses"};
+  const std::size_t id_bytes = 8 + a;
+  Handle raw(H5Tcreate(H5T_OPAQUE, id_bytes), H5Tclose);
+  H5Tset_tag(raw.get(), kRawHeapIdTag);
+  std::vector<unsigned char> buf(n * id_bytes);
+  if (reader(raw.get(), buf.data()) < 0) return Error{where + ": its stored values cannot be read"};
+  const auto le = [](const unsigned char* p, std::size_t bytes) {
+    std::uint64_t v = 0;
+    for (std::size_t k = bytes; k-- > 0;) v = (v << 8) | p[k];
+    return v;
+  };
+  for (std::size_t k = 0; k < n; ++k) {
+    const unsigned char* p = &buf[k * id_bytes];
+    const std::uint64_t count = le(p, 4), address = le(p + 4, a), index = le(p + 4 + a, 4);
+    if (address == 0) continue;  // a null value: HDF5 reads nothing
+    const auto it = heaps.size.find({heaps.base + address, static_cast<std::uint32_t>(index)});
+    if (it == heaps.size.end())
+      return Error{where + " names global heap object " + std::to_string(index) + " of a collection at byte " +
+                   std::to_string(heaps.base + address) + ", which the file does not hold (value " + std::to_string(k) +
+                   ")"};
+    if (static_cast<double>(count) * static_cast<double>(element_bytes) != static_cast<double>(it->second))
+      return Error{where + " declares " + std::to_string(count) + " elements of " + std::to_string(element_bytes) +
+                   " bytes for a heap object of " + std::to_string(it->second) + " bytes (value " + std::to_string(k) +
+                   ")"};
+  }
+  return {};
+}
+
+// Type `t` holds variable-length data (strings or sequences), at any depth.
+bool holdsVariableLength(hid_t t) {
+  if (H5Tis_variable_str(t) > 0) return true;
+  switch (H5Tget_class(t)) {
+    case H5T_VLEN: return true;
+    case H5T_ARRAY: {
+      Handle base(H5Tget_super(t), H5Tclose);
+      return holdsVariableLength(base.get());
+    }
+    case H5T_COMPOUND: {
+      const int members = H5Tget_nmembers(t);
+      for (int m = 0; m < members; ++m) {
+        Handle mt(H5Tget_member_type(t, static_cast<unsigned>(m)), H5Tclose);
+        if (holdsVariableLength(mt.get())) return true;
+      }
+      return false;
+    }
+    default: return false;
+  }
+}
+
+// The element size of a variable-length type whose stored values can be
+// checked (1 for a string; a sequence of elements that hold no
+// variable-length data), 0 for a type that holds none, or an error for
+// variable-length data nested in another type.
+Result<std::size_t> variableLengthElementBytes(hid_t t, const std::string& where) {
+  if (H5Tis_variable_str(t) > 0) return std::size_t{1};
+  if (H5Tget_class(t) == H5T_VLEN) {
+    Handle base(H5Tget_super(t), H5Tclose);
+    if (!holdsVariableLength(base.get())) return H5Tget_size(base.get());
+  }
+  if (!holdsVariableLength(t)) return std::size_t{0};
+  return Error{where + " holds variable-length data inside a compound, array or sequence (magvis does not read it)"};
+}
+
+}  // namespace
+
+Result<void> checkHdf5GlobalHeaps(const std::string& path) {
+  auto r = walkGlobalHeaps(path);
+  if (!r) return r.error();
   return {};
 }
 
@@ -405,17 +535,109 @@ bool hasHdf5Signature(const std::string& path) {
   return in.read(sig, sizeof sig) && std::memcmp(sig, "\x89HDF\r\n\x1a\n", 8) == 0;
 }
 
+namespace {
+// What the structure check's visit carries from object to object.
+struct StructureVisit {
+  const detail::GlobalHeapObjects* heaps;
+  hid_t file;
+  std::string path;
+  std::string object;
+  Result<void> result;
+};
+
+constexpr std::size_t kMaxCheckedValues = std::size_t{1} << 22;
+
+herr_t checkAttributeHeapIds(hid_t loc, const char* name, const H5A_info_t*, void* data) {
+  auto& v = *static_cast<StructureVisit*>(data);
+  const std::string where = v.path + ": attribute '" + name + "' of '" + v.object + "'";
+  Handle a(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
+  Handle t(H5Aget_type(a.get()), H5Tclose);
+  Handle sp(H5Aget_space(a.get()), H5Sclose);
+  if (!a.valid() || !t.valid() || !sp.valid()) {
+    v.result = Error{where + " cannot be opened (" + hdf5Reason() + ")"};
+    return -1;
+  }
+  auto bytes = variableLengthElementBytes(t.get(), where);
+  const hssize_t n = H5Sget_simple_extent_npoints(sp.get());
+  if (bytes && *bytes > 0 && n > 0 && static_cast<std::size_t>(n) <= kMaxCheckedValues) {
+    v.result = checkHeapIds(
+        *v.heaps, static_cast<std::size_t>(n), *bytes, [&](hid_t mt, void* buf) { return H5Aread(a.get(), mt, buf); },
+        where);
+  } else if (!bytes) {
+    v.result = bytes.error();
+  } else if (*bytes > 0 && n > 0) {
+    v.result = Error{where + " holds " + std::to_string(n) + " variable-length values (magvis checks at most " +
+                     std::to_string(kMaxCheckedValues) + ")"};
+  }
+  return v.result ? 0 : -1;
+}
+
+herr_t checkObjectHeapIds(hid_t root, const char* name, const H5O_info_t* info, void* data) {
+  auto& v = *static_cast<StructureVisit*>(data);
+  v.object = std::strcmp(name, ".") == 0 ? "/" : "/" + std::string(name);
+  Handle o(H5Oopen(root, name, H5P_DEFAULT), H5Oclose);
+  if (!o.valid()) {
+    v.result = Error{v.path + ": '" + v.object + "' cannot be opened (" + hdf5Reason() + ")"};
+    return -1;
+  }
+  if (H5Aiterate2(o.get(), H5_INDEX_NAME, H5_ITER_NATIVE, nullptr, checkAttributeHeapIds, &v) < 0) {
+    if (v.result)
+      v.result = Error{v.path + ": the attributes of '" + v.object + "' cannot be read (" + hdf5Reason() + ")"};
+    return -1;
+  }
+  if (info->type != H5O_TYPE_DATASET) return 0;
+  const std::string where = v.path + ": dataset '" + v.object + "'";
+  Handle t(H5Dget_type(o.get()), H5Tclose);
+  auto bytes = variableLengthElementBytes(t.get(), where);
+  if (!bytes) {
+    v.result = bytes.error();
+    return -1;
+  }
+  if (*bytes == 0) return 0;
+  auto d = openDataset(root, true, name, where);
+  if (!d) {
+    v.result = d.error();
+    return -1;
+  }
+  auto count = declaredCount(v.file, d->dims, where);
+  if (!count) {
+    v.result = count.error();
+    return -1;
+  }
+  if (*count > kMaxCheckedValues) {
+    v.result = Error{where + " holds " + std::to_string(*count) + " variable-length values (magvis checks at most " +
+                     std::to_string(kMaxCheckedValues) + ")"};
+    return -1;
+  }
+  if (*count == 0) return 0;
+  v.result = checkHeapIds(
+      *v.heaps, *count, *bytes,
+      [&](hid_t mt, void* buf) { return H5Dread(d->d.get(), mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf); }, where);
+  return v.result ? 0 : -1;
+}
+}  // namespace
+
 Result<void> checkHdf5Structure(const std::string& path) {
   if (!hasHdf5Signature(path)) return {};
   auto f = H5File::open(path);  // through the checked driver
   if (!f) return f.error();
   // Every object reachable from the root, with its attributes' headers: the
   // group B-trees, symbol tables and object headers another HDF5 reader walks.
+  const hid_t root = static_cast<hid_t>(f->id_);
   const herr_t r = H5Ovisit2(
-      static_cast<hid_t>(f->id_), H5_INDEX_NAME, H5_ITER_NATIVE,
-      [](hid_t, const char*, const H5O_info_t*, void*) -> herr_t { return 0; }, nullptr, H5O_INFO_ALL);
+      root, H5_INDEX_NAME, H5_ITER_NATIVE, [](hid_t, const char*, const H5O_info_t*, void*) -> herr_t { return 0; },
+      nullptr, H5O_INFO_ALL);
   if (r < 0) return Error{path + ": a corrupt HDF5 file (" + hdf5Reason() + ")"};
-  return checkHdf5GlobalHeaps(path);
+  // Then the heap ID of every variable-length value of every attribute and
+  // dataset, against the collections the file holds.
+  auto heaps = f->heapsChecked();
+  if (!heaps) return heaps.error();
+  StructureVisit visit{heaps->get(), root, path, "/", {}};
+  if (H5Ovisit2(root, H5_INDEX_NAME, H5_ITER_NATIVE, checkObjectHeapIds, &visit, H5O_INFO_BASIC) < 0) {
+    if (visit.result) return Error{path + ": a corrupt HDF5 file (" + hdf5Reason() + ")"};
+    return visit.result.error();
+  }
+  return {};
 }
 
 namespace {
@@ -423,7 +645,8 @@ namespace {
 // Reads a string from an open dataset or attribute of string type `t` and
 // dataspace `sp` through `reader` (H5Dread or H5Aread). A variable-length
 // value is read only after `heaps_checked` has checked the file's global heap
-// collections (checkHdf5GlobalHeaps, once per file).
+// collections (once per file) and its heap ID has been found in them
+// (checkHeapIds).
 constexpr hssize_t kMaxStringElements = 4096;
 constexpr std::size_t kMaxStringBytes = std::size_t{16} << 20;
 
@@ -436,7 +659,9 @@ Result<std::string> readStringValue(hid_t t, hid_t sp, ReadFn reader, CheckFn he
     return Error{where + " holds " + std::to_string(n) + " strings (magvis reads string scalars, at most " +
                  std::to_string(kMaxStringElements) + ")"};
   if (H5Tis_variable_str(t) > 0) {
-    if (auto r = heaps_checked(); !r) return r.error();
+    auto heaps = heaps_checked();
+    if (!heaps) return heaps.error();
+    if (auto r = checkHeapIds(**heaps, static_cast<std::size_t>(n), 1, reader, where); !r) return r.error();
     std::vector<char*> buf(static_cast<std::size_t>(n), nullptr);
     Handle mt(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mt.get(), H5T_VARIABLE);
@@ -459,12 +684,13 @@ Result<std::string> readStringValue(hid_t t, hid_t sp, ReadFn reader, CheckFn he
 
 }  // namespace
 
-Result<void> H5File::heapsChecked() const {
-  if (!heaps_checked_) {
-    if (auto r = checkHdf5GlobalHeaps(path_); !r) return r.error();
-    heaps_checked_ = true;
+Result<std::shared_ptr<const detail::GlobalHeapObjects>> H5File::heapsChecked() const {
+  if (!heaps_) {
+    auto r = walkGlobalHeaps(path_);
+    if (!r) return r.error();
+    heaps_ = std::make_shared<const detail::GlobalHeapObjects>(std::move(*r));
   }
-  return {};
+  return heaps_;
 }
 
 Result<std::string> H5File::readString(const std::string& dataset) const {
@@ -489,6 +715,11 @@ Result<std::int64_t> openAttribute(std::int64_t file, const std::string& path, c
   return static_cast<std::int64_t>(a);
 }
 }  // namespace
+
+bool H5File::hasAttribute(const std::string& object, const std::string& name) const {
+  if (object != "/" && !has(object)) return false;
+  return H5Aexists_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT) > 0;
+}
 
 Result<std::string> H5File::readStringAttribute(const std::string& object, const std::string& name) const {
   const std::string where = path_ + ": attribute '" + name + "' of '" + object + "'";

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -30,12 +31,17 @@ struct H5Bytes {
 };
 
 class H5RowWriter;
+namespace detail {
+struct GlobalHeapObjects;  // h5.cpp: the objects a file's global heap collections hold
+}
 
 /// Checks the global heap collections of an HDF5 file (where its
 /// variable-length strings live) before HDF5 reads any: HDF5 1.10 loops
 /// forever or reads past its buffer on a collection whose objects do not tile
 /// it. An error names the file and the collection's byte offset; a file that
-/// is not HDF5 passes. H5File runs it before its first variable-length read.
+/// is not HDF5 passes. H5File runs it before its first variable-length read,
+/// and then checks every heap ID it is about to hand to HDF5 against the
+/// objects the collections hold (HDF5 dereferences a dead one: SEGV).
 Result<void> checkHdf5GlobalHeaps(const std::string& path);
 
 /// For an HDF5 file that another HDF5 reader (GDAL's HDF5 and netCDF drivers)
@@ -44,7 +50,9 @@ Result<void> checkHdf5GlobalHeaps(const std::string& path);
 /// symbol tables, object headers) and checks the global heaps, so that a
 /// corrupt structure is an error here rather than a crash inside HDF5 there
 /// (HDF5 1.10.8 copies into NULL on a B-tree child at the undefined
-/// address). A file without the HDF5 signature at byte 0 passes.
+/// address). Every variable-length attribute and dataset value is checked to
+/// name a heap object the file holds, of its declared length. A file without
+/// the HDF5 signature at byte 0 passes.
 Result<void> checkHdf5Structure(const std::string& path);
 
 /// The file starts with HDF5's signature (no user block before it).
@@ -80,6 +88,8 @@ class H5File {
   Result<double> readScalar(const std::string& dataset) const;
   /// Reads a string dataset (fixed or variable length, scalar or first element).
   Result<std::string> readString(const std::string& dataset) const;
+  /// The dataset or group ("/" is the root) has attribute `name`.
+  bool hasAttribute(const std::string& object, const std::string& name) const;
   /// Reads a string attribute of a dataset or group; empty optional-like error if absent.
   Result<std::string> readStringAttribute(const std::string& object, const std::string& name) const;
   /// Writes a double dataset, creating intermediate groups.
@@ -112,11 +122,12 @@ class H5File {
   bool hasHdf5Signature(const std::string& path);
   H5File(std::string path, std::int64_t id) : path_(std::move(path)), id_(id) {}
   /// Checks the file's global heap collections once, before the first
-  /// variable-length string is read (HDF5 1.10 loops forever on some corrupt ones).
-  Result<void> heapsChecked() const;
+  /// variable-length string is read (HDF5 1.10 loops forever on some corrupt
+  /// ones), and returns the objects they hold.
+  Result<std::shared_ptr<const detail::GlobalHeapObjects>> heapsChecked() const;
   std::string path_;
   std::int64_t id_ = -1;  ///< hid_t
-  mutable bool heaps_checked_ = false;
+  mutable std::shared_ptr<const detail::GlobalHeapObjects> heaps_;
 };
 
 /// Streams rows of doubles into a chunked, extendible 2-D dataset of shape

@@ -119,8 +119,14 @@ Result<mag::MapGrid> readMapH5Into(const std::string& path, const MapValuesInto&
     return r.error();
   g.nx = static_cast<int>(xx->size());
   g.ny = static_cast<int>(yy->size());
-  auto layout = f->readStringAttribute(prefix + "map", "layout");
-  const bool julia_square = !(layout && *layout == kRowMajorLayout);
+  // A layout attribute that is there but cannot be read is an error, not
+  // Julia's order assumed.
+  bool julia_square = true;
+  if (f->hasAttribute(prefix + "map", "layout")) {
+    auto layout = f->readStringAttribute(prefix + "map", "layout");
+    if (!layout) return layout.error();
+    julia_square = *layout != kRowMajorLayout;
+  }
   auto transposed = transposedInFile(*f, prefix + "map", *map_dims, yy->size(), xx->size(), julia_square);
   if (!transposed) return transposed.error();
 
@@ -149,7 +155,8 @@ Result<mag::MapGrid> readMapH5Into(const std::string& path, const MapValuesInto&
   }
   if (f->has(prefix + "info")) {
     auto info = f->readString(prefix + "info");
-    if (info) g.info = *info;
+    if (!info) return info.error();
+    g.info = *info;
   }
 
   if (auto r = mag::checkMapHeader(g, path); !r) return r.error();

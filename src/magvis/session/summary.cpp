@@ -33,6 +33,7 @@ nlohmann::ordered_json accountingJson(const engine::Accounting& a) {
   }
   j["imu_gaps"] = {{"count", a.imu_gaps}, {"seconds", jsonNumber(a.imu_gap_s)}};
   j["imu_clock_jumps"] = a.imu_clock_jumps;
+  j["fix_reacquisitions"] = a.fix_reacquisitions;
   j["delayed"] = {{"replays", a.replays}, {"replayed", a.replayed}, {"history_overflows", a.history_overflows}};
   return j;
 }
@@ -73,6 +74,9 @@ std::string accountingText(const engine::Accounting& acc) {
   if (acc.imu_clock_jumps)
     out += format("%-13s %llu: the IMU came back beyond the lead bound, confirmed by the samples after\n",
                   "clock jumps", static_cast<unsigned long long>(acc.imu_clock_jumps));
+  if (acc.fix_reacquisitions)
+    out += format("%-13s %llu: position fixes fused after consecutive gated ones agreed with each other\n",
+                  "reacquired", static_cast<unsigned long long>(acc.fix_reacquisitions));
   return out;
 }
 
