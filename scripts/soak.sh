@@ -3,8 +3,9 @@
 # streamed by `magvis replay --faults` over loopback at a multiple of real
 # time, with drops, reordering, duplicates, NaN bursts, IMU outages, samples
 # stamped a day ahead and a clock stepped back, in cycles of 300 s of flight.
-# Checks the accounting, the output's continuity and the resident memory, and
-# prints the latency p99 per fault window.
+# Checks the accounting, the output's continuity, the resident memory and the
+# error at the last position fix against the truth, and prints the latency
+# p99 and the largest error per fault window.
 #   scripts/soak.sh [DURATION_S] [SPEED]      default: 3600 s at 10x (6 min)
 # Builds the release tree (build/) first.
 set -euo pipefail

@@ -13,7 +13,10 @@
 // add up to what came in), the output never stops (a solution for nearly
 // every IMU sample, none missing for longer than the longest outage, up to
 // the end of the flight), resident memory stays within 1 MiB of its value
-// after the first minute, and the latency percentiles are printed per fault.
+// after the first minute, the final solutions are within 20 m of the truth
+// at the flight's last position fix (the filter came back to its fixes
+// after every fault), and the latency percentiles and the largest errors
+// are printed per fault.
 //
 // The default build flies 360 s at 20x real time (one cycle); the `slow` one
 // (MAGVIS_SOAK_HOUR) an hour at 10x. MAGVIS_SOAK_DURATION and MAGVIS_SOAK_SPEED
@@ -373,7 +376,8 @@ TEST(Soak, ServeSurvivesFaultsOverLoopback) {
   // off with no fault after it; the aids inside an outage are now declined
   // and consistent gated fixes re-acquired.
   const std::map<long, double> err = horizontalErrors(dir + "/out/solution.csv", flight);
-  ASSERT_GT(err.size(), static_cast<std::size_t>(0.9 * (last_t - first_t)));
+  ASSERT_GT(err.size(), static_cast<std::size_t>(0.9 * (last_t - first_t)))
+      << "solutions from " << first_t << " s to " << last_t << " s";
   std::vector<double> all;
   for (const auto& [t, e] : err) all.push_back(e);
   std::sort(all.begin(), all.end());

@@ -74,7 +74,8 @@ TEST(Reacquire, FixesThatAgreeWithEachOtherAreReacquiredAfterFiveGated) {
   EXPECT_EQ(ref.acc.fix_reacquisitions, 0u);
   EXPECT_EQ(ref.acc.count(Sensor::kPositionFix, Outcome::kGate), 0u);
   int moved = 0;
-  const auto samples = movedFixes(60.0, 1e9, [](int) { return Vec2(400.0, 0.0); }, &moved);
+  const auto samples = movedFixes(
+      60.0, 1e9, [](int) { return Vec2(400.0, 0.0); }, &moved);
   ASSERT_GT(moved, 40);
 
   const Ran r = run(samples, o, false);

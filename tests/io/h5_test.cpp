@@ -18,6 +18,25 @@
 
 namespace magvis::io {
 
+namespace {
+// Closes an HDF5 identifier (files made with the C API for a test).
+class Handle {
+ public:
+  Handle(hid_t id, herr_t (*closer)(hid_t)) : id_(id), closer_(closer) {}
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() {
+    if (id_ >= 0) closer_(id_);
+  }
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  herr_t (*closer_)(hid_t);
+};
+}  // namespace
+
 class H5Test : public ::testing::Test {
  protected:
   std::string path_ = (std::filesystem::temp_directory_path() /
@@ -259,6 +278,79 @@ TEST_F(H5Test, RefusesACorruptGlobalHeapInsteadOfLoopingInHdf5) {
   ASSERT_TRUE(x) << x.error().message;
   EXPECT_EQ(x->data, (std::vector<double>{1.0, 2.0}));
   EXPECT_FALSE(checkHdf5GlobalHeaps(path_));
+}
+
+// Attribute messages are checked with bounds before HDF5 decodes them
+// (HDF5 1.10.8 decodes a datatype, dataspace and values past the message's
+// end: a heap overflow found by fuzz_map_h5). Headers of both versions with
+// continuation chunks (40 attributes on one object) read as before; a message
+// whose fields overrun it is refused, naming the object.
+TEST_F(H5Test, AttributeMessagesAreCheckedBeforeHdf5DecodesThem) {
+  for (const bool latest : {false, true}) {
+    SCOPED_TRACE(latest ? "version 2 headers" : "version 1 headers");
+    {
+      Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+      if (latest) H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+      Handle file(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
+      ASSERT_TRUE(file.valid());
+      Handle gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+      H5Pset_attr_phase_change(gcpl.get(), 1000, 900);  // compact: every attribute in the header
+      H5Pset_attr_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED);
+      Handle g(H5Gcreate2(file.get(), "grid", H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
+      Handle sp(H5Screate(H5S_SCALAR), H5Sclose);
+      for (int k = 0; k < 40; ++k) {
+        const std::string name = "attribute_" + std::to_string(k);
+        Handle a(H5Acreate2(g.get(), name.c_str(), H5T_IEEE_F64LE, sp.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+        const double v = 0.5 * k;
+        ASSERT_GE(H5Awrite(a.get(), H5T_NATIVE_DOUBLE, &v), 0);
+      }
+    }
+    ASSERT_TRUE(checkHdf5Structure(path_)) << checkHdf5Structure(path_).error().message;
+    auto f = H5File::open(path_);
+    ASSERT_TRUE(f) << f.error().message;
+    for (int k : {0, 17, 39}) {
+      auto v = f->readScalarAttribute("grid", "attribute_" + std::to_string(k));
+      ASSERT_TRUE(v) << v.error().message;
+      EXPECT_EQ(*v, 0.5 * k);
+    }
+    auto has = f->hasAttribute("grid", "attribute_39");
+    ASSERT_TRUE(has) << has.error().message;
+    EXPECT_TRUE(*has);
+  }
+  // A version 1 attribute message ("format" on the root) whose dataspace is
+  // declared 65535 bytes long.
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f) << f.error().message;
+    ASSERT_TRUE(f->writeStringAttribute("/", "format", "magvis-flight"));
+  }
+  std::string bytes;
+  {
+    std::ifstream in(path_, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::size_t name_at = bytes.find(std::string("format\0", 7));
+  ASSERT_NE(name_at, std::string::npos);
+  ASSERT_GE(name_at, 8u);
+  const std::size_t m = name_at - 8;  // version 1, reserved, name size 7, datatype size, dataspace size
+  ASSERT_EQ(bytes[m], '\x01');
+  ASSERT_EQ(bytes[m + 2], '\x07');
+  auto v = H5File::open(path_)->readStringAttribute("/", "format");
+  ASSERT_TRUE(v) << v.error().message;
+  bytes[m + 6] = '\xff';
+  bytes[m + 7] = '\xff';
+  std::ofstream(path_, std::ios::binary | std::ios::trunc) << bytes;
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f) << f.error().message;
+  v = f->readStringAttribute("/", "format");
+  ASSERT_FALSE(v);
+  EXPECT_NE(v.error().message.find(path_ + ": a corrupt HDF5 file (object '/': an attribute message of "),
+            std::string::npos)
+      << v.error().message;
+  EXPECT_NE(v.error().message.find("declares a name of 7, a datatype of "), std::string::npos) << v.error().message;
+  EXPECT_NE(v.error().message.find(" and a dataspace of 65535 bytes"), std::string::npos) << v.error().message;
+  EXPECT_FALSE(f->hasAttribute("/", "format"));
+  EXPECT_FALSE(checkHdf5Structure(path_));
 }
 
 // A heap ID naming an object its collection does not hold, or declaring more

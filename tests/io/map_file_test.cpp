@@ -446,4 +446,21 @@ TEST_F(MapFileTest, AHeapIdNamingADeadObjectIsRefused) {
   EXPECT_NE(s.error().message.find("names global heap object 63488"), std::string::npos) << s.error().message;
 }
 
+// Found by fuzz_map_h5: an attribute message of 64 bytes of dataset 'amp'
+// declares a 72-byte dataspace; HDF5 1.10.8 decoded it past the message (a
+// heap overflow under H5Aiterate2, reached by GDAL's netCDF driver and by the
+// structure check before it). Attribute messages are checked with bounds
+// before HDF5 decodes any.
+TEST_F(MapFileTest, AnAttributeMessageShorterThanItsFieldsIsRefused) {
+  MAGVIS_TEST_DATA(p, "fuzz/map_h5-attribute-past-its-message.h5");
+  const std::string expected = p + ": a corrupt HDF5 file (object 'amp': an attribute message of 64 bytes declares a "
+                                   "name of 7, a datatype of 20 and a dataspace of 72 bytes)";
+  auto s = checkHdf5Structure(p);
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.error().message, expected);
+  auto info = mapFileInfo(p);
+  ASSERT_FALSE(info);
+  EXPECT_NE(info.error().message.find(expected), std::string::npos) << info.error().message;
+}
+
 }  // namespace magvis::io

@@ -521,6 +521,191 @@ Result<std::size_t> variableLengthElementBytes(hid_t t, const std::string& where
   return Error{where + " holds variable-length data inside a compound, array or sequence (magvis does not read it)"};
 }
 
+// The attribute messages of an object header, checked with bounds before
+// HDF5 decodes any (HDF5 1.10.8's attribute decoder copies the values by the
+// size the datatype and dataspace declare, past the end of the message: a
+// heap overflow, found by fuzz_map_h5). The header is read as the HDF5 file
+// format specification lays it out (version 1: a 16-byte prefix, then
+// 8-byte message headers; version 2: "OHDR", then 4- or 6-byte message
+// headers; continuation messages point to further chunks, "OCHK" in version
+// 2). Each attribute message (version 1 to 3) must hold its name (with its
+// NUL), datatype, dataspace and as many bytes of values as the datatype's
+// size times the dataspace's element count. A datatype or dataspace shared
+// from elsewhere is not sized here.
+class HeaderReader {
+ public:
+  HeaderReader(const std::string& path, std::uint64_t base, std::size_t offsets, std::size_t lengths)
+      : path_(path), in_(path, std::ios::binary), base_(base), offsets_(offsets), lengths_(lengths) {
+    in_.seekg(0, std::ios::end);
+    file_bytes_ = in_ ? static_cast<std::uint64_t>(in_.tellg()) : 0;
+  }
+
+  Result<void> check(std::uint64_t address, const std::string& object) {
+    object_ = object;
+    const std::uint64_t at = base_ + address;
+    unsigned char prefix[16] = {};
+    if (at > file_bytes_ || file_bytes_ - at < 16 || !readAt(at, 16, prefix))
+      return corrupt("its header at byte " + std::to_string(at) + " is past the end of the file");
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> chunks;  // messages' [from, to)
+    bool v2 = std::memcmp(prefix, "OHDR", 4) == 0;
+    if (v2) {
+      if (prefix[4] != 2) return corrupt("its header version is " + std::to_string(prefix[4]));
+      const unsigned flags = prefix[5];
+      std::uint64_t p = 6 + ((flags & 0x20) ? 16 : 0) + ((flags & 0x10) ? 4 : 0);
+      const std::size_t width = std::size_t{1} << (flags & 3);
+      unsigned char size[8] = {};
+      if (!readAt(at + p, width, size)) return corrupt("its header is cut short");
+      p += width;
+      const std::uint64_t chunk0 = le(size, width);
+      if (chunk0 > file_bytes_ - at - p) return corrupt("its first header chunk runs past the end of the file");
+      chunks.emplace_back(at + p, at + p + chunk0);
+      creation_order_ = (flags & 0x04) != 0;
+    } else {
+      if (prefix[0] != 1) return corrupt("its header version is " + std::to_string(prefix[0]));
+      const std::uint64_t size = le(prefix + 8, 4);
+      if (size > file_bytes_ - at - 16) return corrupt("its header runs past the end of the file");
+      chunks.emplace_back(at + 16, at + 16 + size);
+    }
+    std::vector<unsigned char> bytes;
+    for (std::size_t c = 0; c < chunks.size(); ++c) {
+      if (c >= 256) return corrupt("its header has more than 256 continuation chunks");
+      const auto [from, to] = chunks[c];
+      if (to - from > (std::uint64_t{64} << 20)) return corrupt("a header chunk declares over 64 MiB");
+      bytes.resize(static_cast<std::size_t>(to - from));
+      if (!bytes.empty() && !readAt(from, bytes.size(), bytes.data())) return corrupt("a header chunk is cut short");
+      std::size_t p = 0, end = bytes.size();
+      if (v2 && c > 0) {  // "OCHK", messages, checksum
+        if (end < 8 || std::memcmp(bytes.data(), "OCHK", 4) != 0)
+          return corrupt("a continuation chunk at byte " + std::to_string(from) + " has no OCHK signature");
+        p = 4;
+      }
+      // A continuation chunk's length holds its checksum; chunk 0's size
+      // does not (the checksum follows it).
+      if (v2 && c > 0) end -= 4;
+      const std::size_t head = v2 ? (creation_order_ ? 6 : 4) : 8;
+      while (end - p >= head) {
+        const unsigned type = v2 ? bytes[p] : static_cast<unsigned>(le(&bytes[p], 2));
+        const std::size_t size = static_cast<std::size_t>(le(&bytes[p + (v2 ? 1 : 2)], 2));
+        p += head;
+        if (size > end - p)
+          return corrupt("a header message of type " + std::to_string(type) + " declares " + std::to_string(size) +
+                         " bytes, " + std::to_string(end - p) + " are left in its chunk");
+        const unsigned char* m = &bytes[p];
+        if (type == 0x10) {  // continuation: offset, length
+          if (size < offsets_ + lengths_) return corrupt("a continuation message is too short");
+          const std::uint64_t offset = le(m, offsets_), length = le(m + offsets_, lengths_);
+          if (offset > file_bytes_ || base_ + offset > file_bytes_ || length > file_bytes_ - base_ - offset)
+            return corrupt("a continuation chunk runs past the end of the file");
+          chunks.emplace_back(base_ + offset, base_ + offset + length);
+        } else if (type == 0x0C) {
+          if (auto r = attribute(m, size); !r) return r;
+        }
+        p += size;
+      }
+    }
+    return {};
+  }
+
+ private:
+  static std::uint64_t le(const unsigned char* p, std::size_t n) {
+    std::uint64_t v = 0;
+    for (std::size_t k = n; k-- > 0;) v = (v << 8) | p[k];
+    return v;
+  }
+  bool readAt(std::uint64_t at, std::size_t n, unsigned char* out) {
+    in_.clear();
+    in_.seekg(static_cast<std::streamoff>(at));
+    return static_cast<bool>(in_.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
+  }
+  Error corrupt(const std::string& why) const {
+    return Error{path_ + ": a corrupt HDF5 file (object '" + object_ + "': " + why + ")"};
+  }
+  static std::size_t padded(std::size_t n, bool pad) { return pad ? (n + 7) & ~std::size_t{7} : n; }
+
+  Result<void> attribute(const unsigned char* m, std::size_t size) {
+    if (size < 8) return corrupt("an attribute message of " + std::to_string(size) + " bytes");
+    const unsigned version = m[0], flags = m[1];
+    if (version < 1 || version > 3) return corrupt("an attribute message of version " + std::to_string(version));
+    const std::size_t name = le(m + 2, 2), dt = le(m + 4, 2), ds = le(m + 6, 2);
+    const bool pad = version == 1;
+    const std::size_t off = version == 3 ? 9 : 8;
+    const double fields = static_cast<double>(off) + static_cast<double>(padded(name, pad)) +
+                          static_cast<double>(padded(dt, pad)) + static_cast<double>(padded(ds, pad));
+    if (fields > static_cast<double>(size))
+      return corrupt("an attribute message of " + std::to_string(size) + " bytes declares a name of " +
+                     std::to_string(name) + ", a datatype of " + std::to_string(dt) + " and a dataspace of " +
+                     std::to_string(ds) + " bytes");
+    const unsigned char* n = m + off;
+    if (name == 0 || std::memchr(n, '\0', name) == nullptr)
+      return corrupt("an attribute's name is not terminated within its " + std::to_string(name) + " bytes");
+    const std::string attr(reinterpret_cast<const char*>(n));
+    if ((flags & 0x03) != 0) return {};  // a shared datatype or dataspace: sized where it lives
+    const unsigned char* t = n + padded(name, pad);
+    const unsigned char* sp = t + padded(dt, pad);
+    if (dt < 8) return corrupt("attribute '" + attr + "' has a datatype of " + std::to_string(dt) + " bytes");
+    const unsigned cls = t[0] & 0x0f;
+    const double element = cls == 9 ? static_cast<double>(4 + offsets_ + 4) : static_cast<double>(le(t + 4, 4));
+    // The dataspace: version 1 (dims from byte 8) or 2 (byte 4, its type at byte 3: 2 = null).
+    if (ds < 4) return corrupt("attribute '" + attr + "' has a dataspace of " + std::to_string(ds) + " bytes");
+    const unsigned ds_version = sp[0], rank = sp[1];
+    const std::size_t dims_at = ds_version == 1 ? 8 : 4;
+    double count = 1.0;
+    if (ds_version == 2 && sp[3] == 2) count = 0.0;
+    if (dims_at + static_cast<std::size_t>(rank) * lengths_ > ds)
+      return corrupt("attribute '" + attr + "' declares " + std::to_string(rank) + " dimensions in a dataspace of " +
+                     std::to_string(ds) + " bytes");
+    for (unsigned k = 0; k < rank; ++k) count *= static_cast<double>(le(sp + dims_at + k * lengths_, lengths_));
+    const double values = count * element, left = static_cast<double>(size) - fields;
+    if (values > left)
+      return corrupt("attribute '" + attr + "' declares " +
+                     std::to_string(static_cast<unsigned long long>(std::min(values, 1.8e19))) +
+                     " bytes of values, its message holds " + std::to_string(static_cast<std::size_t>(left)));
+    return {};
+  }
+
+  std::string path_, object_;
+  std::ifstream in_;
+  std::uint64_t base_ = 0, file_bytes_ = 0;
+  std::size_t offsets_ = 8, lengths_ = 8;
+  bool creation_order_ = false;
+};
+
+// The superblock's base address and sizes of offsets and lengths (at 0, 512,
+// 1024, ...; bytes 13 and 14 in versions 0 and 1, 9 and 10 in 2 and 3).
+struct SuperblockSizes {
+  std::uint64_t base = 0;
+  std::size_t offsets = 0, lengths = 0;
+};
+
+SuperblockSizes superblockSizes(const std::string& path) {
+  SuperblockSizes s;
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(0, std::ios::end);
+  const auto file_bytes = in ? static_cast<std::uint64_t>(in.tellg()) : 0;
+  static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  for (std::uint64_t at = 0; at + 16 <= file_bytes; at = at == 0 ? 512 : at * 2) {
+    unsigned char sb[16];
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(at));
+    if (!in.read(reinterpret_cast<char*>(sb), sizeof sb) || std::memcmp(sb, kSignature, 8) != 0) continue;
+    s.base = at;
+    s.offsets = sb[8] <= 1 ? sb[13] : sb[9];
+    s.lengths = sb[8] <= 1 ? sb[14] : sb[10];
+    break;
+  }
+  return s;
+}
+
+Result<void> checkHeaderAttributes(const std::string& path, hid_t loc, const std::string& object) {
+  const SuperblockSizes sb = superblockSizes(path);
+  const auto valid = [](std::size_t n) { return n == 2 || n == 4 || n == 8; };
+  if (!valid(sb.offsets) || !valid(sb.lengths)) return {};  // HDF5 refused such a file at open
+  H5O_info_t info;
+  if (H5Oget_info_by_name2(loc, object.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0)
+    return Error{path + ": '" + object + "' cannot be opened (" + hdf5Reason() + ")"};
+  return HeaderReader(path, sb.base, sb.offsets, sb.lengths).check(info.addr, object);
+}
+
 }  // namespace
 
 Result<void> checkHdf5GlobalHeaps(const std::string& path) {
@@ -575,6 +760,11 @@ herr_t checkAttributeHeapIds(hid_t loc, const char* name, const H5A_info_t*, voi
 herr_t checkObjectHeapIds(hid_t root, const char* name, const H5O_info_t* info, void* data) {
   auto& v = *static_cast<StructureVisit*>(data);
   v.object = std::strcmp(name, ".") == 0 ? "/" : "/" + std::string(name);
+  // The attribute messages with bounds before HDF5 decodes them.
+  if (auto r = checkHeaderAttributes(v.path, root, name); !r) {
+    v.result = r.error();
+    return -1;
+  }
   Handle o(H5Oopen(root, name, H5P_DEFAULT), H5Oclose);
   if (!o.valid()) {
     v.result = Error{v.path + ": '" + v.object + "' cannot be opened (" + hdf5Reason() + ")"};
@@ -705,9 +895,12 @@ Result<std::string> H5File::readString(const std::string& dataset) const {
 
 namespace {
 // Opens attribute `name` of `object` (an id ≥ 0), or explains why it cannot.
+// The object's attribute messages are checked first (checkHeaderAttributes):
+// finding an attribute by name decodes them.
 Result<std::int64_t> openAttribute(std::int64_t file, const std::string& path, const std::string& object,
                                    const std::string& name, bool object_exists, const std::string& where) {
   if (object != "/" && !object_exists) return Error{path + ": '" + object + "' not found"};
+  if (auto r = checkHeaderAttributes(path, static_cast<hid_t>(file), object); !r) return r.error();
   if (H5Aexists_by_name(static_cast<hid_t>(file), object.c_str(), name.c_str(), H5P_DEFAULT) <= 0)
     return Error{where + " not found"};
   const hid_t a = H5Aopen_by_name(static_cast<hid_t>(file), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
@@ -716,8 +909,9 @@ Result<std::int64_t> openAttribute(std::int64_t file, const std::string& path, c
 }
 }  // namespace
 
-bool H5File::hasAttribute(const std::string& object, const std::string& name) const {
+Result<bool> H5File::hasAttribute(const std::string& object, const std::string& name) const {
   if (object != "/" && !has(object)) return false;
+  if (auto r = checkHeaderAttributes(path_, static_cast<hid_t>(id_), object); !r) return r.error();
   return H5Aexists_by_name(static_cast<hid_t>(id_), object.c_str(), name.c_str(), H5P_DEFAULT) > 0;
 }
 

@@ -88,8 +88,9 @@ class H5File {
   Result<double> readScalar(const std::string& dataset) const;
   /// Reads a string dataset (fixed or variable length, scalar or first element).
   Result<std::string> readString(const std::string& dataset) const;
-  /// The dataset or group ("/" is the root) has attribute `name`.
-  bool hasAttribute(const std::string& object, const std::string& name) const;
+  /// The dataset or group ("/" is the root) has attribute `name`; an error
+  /// for an object whose attribute messages are corrupt.
+  Result<bool> hasAttribute(const std::string& object, const std::string& name) const;
   /// Reads a string attribute of a dataset or group; empty optional-like error if absent.
   Result<std::string> readStringAttribute(const std::string& object, const std::string& name) const;
   /// Writes a double dataset, creating intermediate groups.

@@ -122,7 +122,9 @@ Result<mag::MapGrid> readMapH5Into(const std::string& path, const MapValuesInto&
   // A layout attribute that is there but cannot be read is an error, not
   // Julia's order assumed.
   bool julia_square = true;
-  if (f->hasAttribute(prefix + "map", "layout")) {
+  auto has_layout = f->hasAttribute(prefix + "map", "layout");
+  if (!has_layout) return has_layout.error();
+  if (*has_layout) {
     auto layout = f->readStringAttribute(prefix + "map", "layout");
     if (!layout) return layout.error();
     julia_square = *layout != kRowMajorLayout;
