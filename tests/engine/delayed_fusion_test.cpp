@@ -29,19 +29,9 @@ struct Outcomes {
   filter::StateMat end_P;
 };
 
-std::unique_ptr<Engine> makeEngine(const test::RecordedFlight& f, EngineOptions o) {
-  o.imu_period_s = 0.01;
-  o.navigator.imu = f.scenario.imu.errors;
-  auto e = std::make_unique<Engine>(f.start, o, f.world.maps, std::make_shared<mag::MainField>(f.world.main_field));
-  EXPECT_TRUE(e->setCompensation(mag::TlModel{mag::TlTerms{}, 50000.0, mag::TlDerivative::kBackward},
-                                 f.world.tl_coefficients, Time::fromSeconds(0.1), false)
-                  .ok());
-  return e;
-}
-
 Outcomes run(const std::vector<Sample>& arrivals, EngineOptions o = {}) {
   Outcomes r;
-  auto e = makeEngine(flight(), o);
+  auto e = test::makeEngine(flight(), o);
   e->onFinal([&](const Solution& s) { r.finals.push_back(s); });
   e->onSolution([&](const Solution& s) { r.live.push_back(s); });
   for (const Sample& s : arrivals) e->push(s);
@@ -308,7 +298,7 @@ TEST(DelayedFusion, SwitchedOffLateSamplesAreFusedAsTheyCome) {
 // THEN not one heap allocation is made.
 TEST(DelayedFusion, NoHeapAllocationPerSample) {
   const std::vector<Sample> a = shuffled(1.2, 0.35, 7);
-  auto e = makeEngine(flight(), EngineOptions{});
+  auto e = test::makeEngine(flight(), EngineOptions{});
   std::uint64_t n = 0;
   e->onFinal([&](const Solution&) { ++n; });
   std::size_t i = 0;
@@ -328,7 +318,7 @@ TEST(DelayedFusion, NoHeapAllocationPerSample) {
 // THEN healthAt flags the IMU timeout once imu_timeout_s has passed, and the
 // magnetometer timeout after mag_timeout_s without a fused scalar sample.
 TEST(DelayedFusion, TimeoutsSetHealthFlags) {
-  auto e = makeEngine(flight(), EngineOptions{});
+  auto e = test::makeEngine(flight(), EngineOptions{});
   Time last;
   for (const Sample& s : flight().samples) {
     if (timeOf(s).seconds() > 10.0) break;

@@ -24,17 +24,11 @@ struct Ran {
 };
 
 Ran run(const std::vector<Sample>& samples, EngineOptions o, bool use_mag) {
-  const test::RecordedFlight& f = flight();
-  o.imu_period_s = 0.01;
-  o.navigator.imu = f.scenario.imu.errors;
-  Engine e(f.start, o, f.world.maps, std::make_shared<mag::MainField>(f.world.main_field));
-  EXPECT_TRUE(e.setCompensation(mag::TlModel{mag::TlTerms{}, 50000.0, mag::TlDerivative::kBackward},
-                                f.world.tl_coefficients, Time::fromSeconds(0.1), false)
-                  .ok());
-  e.setAids(use_mag, true, true);
-  for (const Sample& s : samples) e.push(s);
-  e.flush();
-  return {e.accounting(), e.navigator().state()};
+  auto e = test::makeEngine(flight(), o);
+  e->setAids(use_mag, true, true);
+  for (const Sample& s : samples) e->push(s);
+  e->flush();
+  return {e->accounting(), e->navigator().state()};
 }
 
 // North and east offset [m] of b from a.

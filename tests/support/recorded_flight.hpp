@@ -3,6 +3,7 @@
 // stream, in time order, for engine tests.
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,19 @@ inline RecordedFlight recordFlight(const std::string& source_dir, double duratio
   sink.out = &r.samples;
   EXPECT_TRUE(sim::simulate(s, *w, sink).ok());
   return r;
+}
+
+/// An engine on a flight recorded at 100 Hz: its start, world, IMU error
+/// model and true Tolles-Lawson coefficients, with `o` otherwise.
+inline std::unique_ptr<engine::Engine> makeEngine(const RecordedFlight& f, engine::EngineOptions o) {
+  o.imu_period_s = 0.01;
+  o.navigator.imu = f.scenario.imu.errors;
+  auto e = std::make_unique<engine::Engine>(f.start, o, f.world.maps,
+                                            std::make_shared<mag::MainField>(f.world.main_field));
+  EXPECT_TRUE(e->setCompensation(mag::TlModel{mag::TlTerms{}, 50000.0, mag::TlDerivative::kBackward},
+                                 f.world.tl_coefficients, Time::fromSeconds(0.1), false)
+                  .ok());
+  return e;
 }
 
 }  // namespace magvis::test

@@ -504,25 +504,24 @@ void Engine::pairMag() {
 }
 
 // An aid stamped over 1.5 IMU periods after the last IMU sample (closed loop)
-// falls in an IMU gap: no IMU has carried the state to its time. Fusing it at
-// the state predicted on held rates, with a covariance that does not yet hold
-// their error and a Jacobian carried back over seconds, made the filter
-// overconfident in its velocity after a 5 s outage (the soak hour diverged by
-// kilometres). It is declined; when the IMU resumes, the gap is bridged and
-// the aids after it are fused. An aid that arrives before IMU samples that
-// are only late is declined until they come: they replay the history, and
-// it is fused then.
-bool Engine::inImuGap(Time t) const {
+// falls in an IMU gap: no IMU has carried the state to its time. Fused, it
+// would be evaluated at the state predicted on held rates, with a covariance
+// that does not yet hold their error and a Jacobian carried back over
+// seconds (after a 5 s outage in the soak hour, 49 magnetometer samples and
+// a fix were). It is declined and counted; when the IMU resumes, the gap is
+// bridged and the aids after it are fused. An aid that arrives before IMU
+// samples that are only late is declined until they come: they replay the
+// history, and it is fused then.
+bool Engine::declinedInImuGap(Sensor s, std::uint32_t id, Time t) {
   if (cur_.nav.openLoop()) return false;
   const auto& last = cur_.last_t[static_cast<std::size_t>(Sensor::kImu)];
-  return last && (t - *last).seconds() > 1.5 * o_.imu_period_s;
+  if (!last || !((t - *last).seconds() > 1.5 * o_.imu_period_s)) return false;
+  settleAid(s, id, t, Outcome::kImuGap);
+  return true;
 }
 
 void Engine::fuseMag(const ScalarMagSample& s, double compensated_nT) {
-  if (inImuGap(s.t)) {
-    settleAid(Sensor::kScalarMag, s.sensor, s.t, Outcome::kImuGap);
-    return;
-  }
+  if (declinedInImuGap(Sensor::kScalarMag, s.sensor, s.t)) return;
   if (cur_.mag_bias_seed) {
     cur_.nav.setMagBias(*cur_.mag_bias_seed);
     cur_.mag_bias_seed.reset();
@@ -545,10 +544,7 @@ void Engine::processBaro(const BaroSample& s) {
     settleAid(Sensor::kBaro, 0, s.t, Outcome::kDisabled);
     return;
   }
-  if (inImuGap(s.t)) {
-    settleAid(Sensor::kBaro, 0, s.t, Outcome::kImuGap);
-    return;
-  }
+  if (declinedInImuGap(Sensor::kBaro, 0, s.t)) return;
   const filter::UpdateReport r = cur_.nav.updateBaro(s);
   settleAid(Sensor::kBaro, 0, s.t, outcomeOf(r), r);
 }
@@ -559,10 +555,7 @@ void Engine::processFix(const PositionFix& s) {
     settleAid(Sensor::kPositionFix, s.source, s.t, Outcome::kDisabled);
     return;
   }
-  if (inImuGap(s.t)) {
-    settleAid(Sensor::kPositionFix, s.source, s.t, Outcome::kImuGap);
-    return;
-  }
+  if (declinedInImuGap(Sensor::kPositionFix, s.source, s.t)) return;
   const filter::UpdateReport r = cur_.nav.updatePositionFix(s);
   if (cur_.nav.lastReacquired()) ++cur_.acc.fix_reacquisitions;
   settleAid(Sensor::kPositionFix, s.source, s.t, outcomeOf(r), r);

@@ -280,7 +280,8 @@ class Engine {
   void emitSolution(Time t);
   void pairMag();
   void fuseMag(const ScalarMagSample& s, double compensated_nT);
-  bool inImuGap(Time t) const;
+  /// An aid stamped inside an IMU gap is counted as Outcome::kImuGap (true) and not fused.
+  bool declinedInImuGap(Sensor s, std::uint32_t id, Time t);
   /// Counts an aid sample's outcome and reports it (live now, final with its entry).
   void settleAid(Sensor s, std::uint32_t id, Time t, Outcome o, const filter::UpdateReport& r = {});
   /// An aid sample rejected before the history: counted and reported live and final at once.

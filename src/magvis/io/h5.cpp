@@ -336,6 +336,32 @@ struct GlobalHeapObjects {
 
 namespace {
 
+// The superblock's base address and sizes of offsets and lengths (at 0, 512,
+// 1024, ...; bytes 13 and 14 in versions 0 and 1, 9 and 10 in 2 and 3).
+struct SuperblockSizes {
+  std::uint64_t base = 0;
+  std::size_t offsets = 0, lengths = 0;
+};
+
+SuperblockSizes superblockSizes(const std::string& path) {
+  SuperblockSizes s;
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(0, std::ios::end);
+  const auto file_bytes = in ? static_cast<std::uint64_t>(in.tellg()) : 0;
+  static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  for (std::uint64_t at = 0; at + 16 <= file_bytes; at = at == 0 ? 512 : at * 2) {
+    unsigned char sb[16];
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(at));
+    if (!in.read(reinterpret_cast<char*>(sb), sizeof sb) || std::memcmp(sb, kSignature, 8) != 0) continue;
+    s.base = at;
+    s.offsets = sb[8] <= 1 ? sb[13] : sb[9];
+    s.lengths = sb[8] <= 1 ? sb[14] : sb[10];
+    break;
+  }
+  return s;
+}
+
 // The global heap collections of an HDF5 file (where variable-length strings
 // live), walked with bounds before HDF5 reads any of them. HDF5 1.10 decodes
 // a collection by stepping from object to object by the sizes the file
@@ -358,18 +384,10 @@ Result<detail::GlobalHeapObjects> walkGlobalHeaps(const std::string& path) {
     in.seekg(static_cast<std::streamoff>(at));
     return static_cast<bool>(in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
   };
-  // The superblock (at 0, 512, 1024, 2048, ...) gives the sizes of offsets
-  // and lengths (bytes 13 and 14 in versions 0 and 1, 9 and 10 in 2 and 3).
-  std::size_t lengths = 0;
-  static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-  for (std::uint64_t at = 0; at + 16 <= file_bytes && lengths == 0; at = at == 0 ? 512 : at * 2) {
-    unsigned char sb[16];
-    if (!readAt(at, sizeof sb, sb) || std::memcmp(sb, kSignature, 8) != 0) continue;
-    lengths = sb[8] <= 1 ? sb[14] : sb[10];
-    objects.address_bytes = sb[8] <= 1 ? sb[13] : sb[9];
-    objects.base = at;
-    if (lengths == 0) lengths = 1;  // not HDF5's: leaves the loop, walks nothing below
-  }
+  const SuperblockSizes sb = superblockSizes(path);
+  objects.base = sb.base;
+  objects.address_bytes = sb.offsets;
+  const std::size_t lengths = sb.lengths;
   if (lengths != 2 && lengths != 4 && lengths != 8) return objects;  // HDF5 refused such a file at open
   const auto decode = [&](const unsigned char* p) {
     std::uint64_t v = 0;
@@ -669,32 +687,6 @@ class HeaderReader {
   std::size_t offsets_ = 8, lengths_ = 8;
   bool creation_order_ = false;
 };
-
-// The superblock's base address and sizes of offsets and lengths (at 0, 512,
-// 1024, ...; bytes 13 and 14 in versions 0 and 1, 9 and 10 in 2 and 3).
-struct SuperblockSizes {
-  std::uint64_t base = 0;
-  std::size_t offsets = 0, lengths = 0;
-};
-
-SuperblockSizes superblockSizes(const std::string& path) {
-  SuperblockSizes s;
-  std::ifstream in(path, std::ios::binary);
-  in.seekg(0, std::ios::end);
-  const auto file_bytes = in ? static_cast<std::uint64_t>(in.tellg()) : 0;
-  static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-  for (std::uint64_t at = 0; at + 16 <= file_bytes; at = at == 0 ? 512 : at * 2) {
-    unsigned char sb[16];
-    in.clear();
-    in.seekg(static_cast<std::streamoff>(at));
-    if (!in.read(reinterpret_cast<char*>(sb), sizeof sb) || std::memcmp(sb, kSignature, 8) != 0) continue;
-    s.base = at;
-    s.offsets = sb[8] <= 1 ? sb[13] : sb[9];
-    s.lengths = sb[8] <= 1 ? sb[14] : sb[10];
-    break;
-  }
-  return s;
-}
 
 Result<void> checkHeaderAttributes(const std::string& path, hid_t loc, const std::string& object) {
   const SuperblockSizes sb = superblockSizes(path);
