@@ -18,3 +18,6 @@ target_link_libraries(bench_engine PRIVATE magvis::engine magvis::sim magvis::io
 target_compile_definitions(bench_engine PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(bench_xyz bench_xyz.cpp)
 target_link_libraries(bench_xyz PRIVATE magvis::io benchmark::benchmark magvis_warnings)
+add_executable(bench_grid bench_grid.cpp)
+target_link_libraries(bench_grid PRIVATE magvis::mag benchmark::benchmark magvis_warnings)
+target_include_directories(bench_grid PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -18,6 +18,7 @@ packages=(
   clang-format-14 clang-tidy-14 nlohmann-json3-dev
   libmatio-dev
   libgdal-dev gdal-bin   # gdal-bin: the tests make GeoTIFF/netCDF maps with GDAL's own tools
+  gmt                    # the reference for upward continuation (grdfft) and gridding (surface)
 )
 
 missing=()

@@ -22,6 +22,7 @@ magvis_test(mag_continuation_test SOURCES mag/continuation_test.cpp
   DEPS magvis::mag magvis::io magvis_test_support)
 magvis_test(mag_map_stack_test SOURCES mag/map_stack_test.cpp DEPS magvis::mag)
 magvis_test(mag_synthetic_map_test SOURCES mag/synthetic_map_test.cpp DEPS magvis::mag)
+magvis_test(mag_gridding_test SOURCES mag/gridding_test.cpp DEPS magvis::mag magvis_test_support)
 magvis_test(mag_butterworth_test SOURCES mag/butterworth_test.cpp DEPS magvis::mag)
 magvis_test(mag_tolles_lawson_test SOURCES mag/tolles_lawson_test.cpp
   DEPS magvis::mag magvis::io magvis::sim magvis_test_support)
@@ -33,6 +34,7 @@ magvis_test(io_map_gdal_test SOURCES io/map_gdal_test.cpp DEPS magvis::io PkgCon
 magvis_test(io_flat_flight_test SOURCES io/flat_flight_test.cpp DEPS magvis::io)
 magvis_test(io_flat_ins_test SOURCES io/flat_ins_test.cpp DEPS magvis::io magvis::geo)
 magvis_test(io_flat_table_test SOURCES io/flat_table_test.cpp DEPS magvis::io)
+magvis_test(io_survey_file_test SOURCES io/survey_file_test.cpp DEPS magvis::io magvis::session magvis_test_support)
 magvis_test(io_xyz_convert_test SOURCES io/xyz_convert_test.cpp DEPS magvis::io)
 magvis_test(io_flight_reader_test SOURCES io/flight_reader_test.cpp DEPS magvis::io magvis::session magvis::config)
 magvis_test(vision_vision_files_test SOURCES vision/vision_files_test.cpp DEPS magvis::vision)
@@ -84,6 +86,8 @@ magvis_test(sim_imu_statistics_test SOURCES sim/imu_statistics_test.cpp DEPS mag
 magvis_test(sim_calibration_flight_test SOURCES sim/calibration_flight_test.cpp DEPS magvis::sim)
 magvis_test(sim_flight_plan_test SOURCES sim/flight_plan_test.cpp DEPS magvis::sim LABELS integration)
 magvis_test(sim_terrain_test SOURCES sim/terrain_test.cpp DEPS magvis::sim)
+magvis_test(sim_crustal_truth_test SOURCES sim/crustal_truth_test.cpp DEPS magvis::sim)
+magvis_test(sim_survey_sim_test SOURCES sim/survey_sim_test.cpp DEPS magvis::sim)
 magvis_test(sim_reference_imagery_test SOURCES sim/reference_imagery_test.cpp DEPS magvis::sim)
 magvis_test(sim_camera_sim_test SOURCES sim/camera_sim_test.cpp DEPS magvis::sim)
 magvis_test(sim_vision_pipeline_test SOURCES sim/vision_pipeline_test.cpp DEPS magvis::sim magvis::vision
@@ -500,3 +504,14 @@ if(MAGVIS_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
+
+# magvis map grid: a 3 km survey of a plane field (awk), lines offset by 0, 2 and 4 nT: the
+# levelling explains the crossings, the grid is written with its 1σ.
+add_test(NAME app_map_grid_levels_and_grids
+  COMMAND sh -c "awk 'BEGIN { print \"line,lat,lon,alt,f\"; for (k = 0; k < 8; ++k) for (y = 0; y <= 3000; y += 20) { x = 100 + 400 * k; printf \"%d,%.10f,%.10f,300,%.6f\\n\", 1001 + k, 39 + y / 111000, -95.5 + x / 86300, 0.01 * x + 0.02 * y + 2 * (k % 3) } for (t = 0; t < 2; ++t) for (x = 0; x <= 3000; x += 20) { y = 300 + 2000 * t; printf \"%d,%.10f,%.10f,300,%.6f\\n\", 2001 + t, 39 + y / 111000, -95.5 + x / 86300, 0.01 * x + 0.02 * y } }' > ${MAP_CLI_DIR}/lines.csv && $<TARGET_FILE:magvis> map grid ${MAP_CLI_DIR}/lines.csv -o ${MAP_CLI_DIR}/lines_map.h5 --field f --cell 100 && $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/lines_map.h5")
+set_tests_properties(app_map_grid_levels_and_grids PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "levelling +16 crossings, difference RMS [0-9.]+ nT before, 0\\.00[0-9] nT after.*wrote .*lines_map\\.h5: 32 x 32 cells of 100 m at 300\\.0 m.*sigma")
+add_test(NAME app_map_grid_names_a_missing_field
+  COMMAND sh -c "printf 'line,lat,lon,alt\\n1,39,-95,300\\n' > ${MAP_CLI_DIR}/nofield.csv; $<TARGET_FILE:magvis> map grid ${MAP_CLI_DIR}/nofield.csv -o ${MAP_CLI_DIR}/x.h5 2>&1")
+set_tests_properties(app_map_grid_names_a_missing_field PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "nofield\\.csv: no column 'mag_1_igrf' \\(the field to grid; choose another with --field\\)")

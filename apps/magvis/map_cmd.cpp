@@ -1,4 +1,4 @@
-// `magvis map info | convert | upward | synth`: anomaly map tools.
+// `magvis map info | convert | upward | synth | grid`: anomaly map tools.
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -28,7 +28,7 @@ void addReadOptions(CLI::App* c, io::MapReadOptions& o, std::shared_ptr<double> 
 void addMap(CLI::App& app) {
   CLI::App* map = app.add_subcommand(
       "map",
-      "Anomaly map tools: info, convert, upward continuation, synthetic maps.\n"
+      "Anomaly map tools: info, convert, upward continuation, synthetic maps, maps gridded from survey lines.\n"
       "Maps are read from MagNav.jl HDF5 (.h5), MATLAB (.mat, v5 and v7.3), CSV folders and every raster GDAL\n"
       "reads (GeoTIFF, GXF, netCDF, ERS, Surfer GRD, ...; projected grids are resampled onto longitude/latitude,\n"
       "no-data cells are masked). They are written by extension: .h5 .mat .tif (MAMMAL GeoTIFF: bands F, STD,\n"
@@ -142,6 +142,46 @@ void addMap(CLI::App& app) {
     so->extent_north_m = (*extent)[0] * 1e3;
     so->extent_east_m = (*extent)[1] * 1e3;
     auto t = session::synthesizeMapFile(*so, *synth_out);
+    if (!t) fail(t.error().message);
+    std::fputs(t->c_str(), stdout);
+  });
+
+  auto gr = std::make_shared<session::GridRequest>();
+  auto max_dist = std::make_shared<double>(0.0);
+  auto no_level = std::make_shared<bool>(false);
+  auto alt = std::make_shared<double>(0.0);
+  CLI::App* grid = map->add_subcommand(
+      "grid",
+      "Make an anomaly map from survey lines: tie-line levelling (least-squares line offsets at the crossings),\n"
+      "minimum-curvature gridding (GMT surface -T0's problem) and a per-cell 1 sigma from the crossing residuals\n"
+      "and the distance to the nearest data. The input is a flat flight file (HDF5, CSV or MAT) with columns\n"
+      "line, lat, lon [deg], alt [m] and the field [nT] (magvis convert of an SGL XYZ file, or a simulated\n"
+      "survey). Cells far from the data, or beyond the outermost lines, are masked.");
+  grid->add_option("LINES", gr->in, "Survey lines (flat flight file)")->required();
+  grid->add_option("-o,--output", gr->out, "Output map (format by extension: .h5, .tif, ...)")->required();
+  grid->add_option("--cell", gr->options.cell_m, "Cell size at the centre latitude [m]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  grid->add_option("--field", gr->read.field, "The field column to grid [nT] (SGL: mag_1_igrf, the anomaly)")
+      ->capture_default_str();
+  grid->add_flag("--no-level", *no_level, "Grid the values as they are, without tie-line levelling");
+  grid->add_option("--smoothing", gr->options.smoothing,
+                   "Weight of the curvature against the data, per node (larger: smoother, looser fit)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  auto* md = grid->add_option("--max-distance", *max_dist,
+                              "Mask cells farther than this from any sample [m] (default: 1.5 x the 99th percentile "
+                              "of the nodes' distance to the data)");
+  md->check(CLI::PositiveNumber);
+  auto* al = grid->add_option("--alt", *alt, "Map altitude [m] (default: the samples' mean altitude)");
+  grid->add_flag("--drop-missing", gr->read.drop_missing,
+                 "Leave out rows with a missing value (NaN, an XYZ dummy) and count them, instead of an error");
+  grid->callback([gr, max_dist, no_level, alt, md, al] {
+    session::GridRequest r = *gr;
+    r.options.level = !*no_level;
+    if (md->count() > 0) r.options.max_distance_m = *max_dist;
+    if (al->count() > 0) r.options.alt_m = *alt;
+    auto t = session::gridMapFile(r);
     if (!t) fail(t.error().message);
     std::fputs(t->c_str(), stdout);
   });

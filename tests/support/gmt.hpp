@@ -42,4 +42,38 @@ inline std::vector<double> gmtUpward(const std::vector<double>& v, int ny, int n
   return r;
 }
 
+/// Grids scattered points (x, y [m], v) by GMT's minimum curvature: `blockmean`
+/// to one mean per node, then `surface -T0` on the node grid 0 .. (nx-1)·cell
+/// by 0 .. (ny-1)·cell. Row-major from the south (ny×nx), empty on failure.
+/// `seconds` receives the wall time of blockmean and surface together.
+inline std::vector<double> gmtSurface(const std::vector<double>& x, const std::vector<double>& y,
+                                      const std::vector<double>& v, int ny, int nx, double cell,
+                                      const std::string& workdir, double* seconds = nullptr,
+                                      const std::string& extra = "") {
+  const std::string raw = workdir + "/gmt_pts.bin", out = workdir + "/gmt_surface.nc",
+                    back = workdir + "/gmt_surface.bin";
+  {
+    std::ofstream f(raw, std::ios::binary);
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      const double r[3] = {x[k], y[k], v[k]};
+      f.write(reinterpret_cast<const char*>(r), sizeof r);
+    }
+  }
+  char region[160];
+  std::snprintf(region, sizeof region, " -R0/%.17g/0/%.17g -I%.17g", (nx - 1) * cell, (ny - 1) * cell, cell);
+  const std::string cmd = "gmt blockmean " + raw + " -bi3d -bo3d" + region + " | gmt surface -bi3d -T0" + region + " " +
+                          extra + " -G" + out + "=nd";
+  const auto t0 = std::chrono::steady_clock::now();
+  if (std::system(cmd.c_str()) != 0) return {};
+  const auto t1 = std::chrono::steady_clock::now();
+  if (seconds) *seconds = std::chrono::duration<double>(t1 - t0).count();
+  const std::string from_grid = "gmt grd2xyz " + out + " -ZBLd > " + back;
+  if (std::system(from_grid.c_str()) != 0) return {};
+  std::vector<double> r(static_cast<std::size_t>(ny) * static_cast<std::size_t>(nx));
+  std::ifstream f(back, std::ios::binary);
+  f.read(reinterpret_cast<char*>(r.data()), static_cast<std::streamsize>(r.size() * sizeof(double)));
+  if (!f) return {};
+  return r;
+}
+
 }  // namespace magvis::test

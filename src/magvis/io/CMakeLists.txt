@@ -5,6 +5,6 @@
 # text (config parses it).
 magvis_module(io SOURCES h5.cpp h5_checked_driver.cpp map_file.cpp flat_flight.cpp flat_ins.cpp flight_file.cpp flight_reader.cpp
   solution_writer.cpp map_grid_csv.cpp flat_table.cpp xyz_convert.cpp map_mat.cpp gdal_raster.cpp map_gdal.cpp
-  netcdf3_check.cpp
+  netcdf3_check.cpp survey_file.cpp
   DEPS magvis::core magvis::geo magvis::mag magvis::sample
   EXTERNAL HDF5::HDF5 PkgConfig::MATIO GDAL::GDAL)

@@ -173,4 +173,21 @@ Result<std::string> synthesizeMapFile(const mag::SyntheticMapOptions& o, const s
                 s.min_nT, s.max_nT);
 }
 
+Result<std::string> gridMapFile(const GridRequest& r) {
+  auto sv = io::readSurvey(r.in, r.read);
+  if (!sv) return sv.error();
+  auto g = mag::gridSurvey(sv->data, r.options);
+  if (!g) return Error{r.in + ": " + g.error().message};
+  std::vector<std::string> dropped;
+  if (auto w = writeMapFile(r.out, g->map, &dropped); !w) return w.error();
+  std::string t = format("read %s: %zu rows, field '%s'", r.in.c_str(), sv->rows, r.read.field.c_str());
+  if (sv->dropped) t += format(", %zu rows with a missing value left out", sv->dropped);
+  t += "\n" + mag::text(g->report);
+  const mag::MapSummary s = g->map.summary();
+  t += format("wrote %s: %d x %d cells of %.0f m at %.1f m, 1 sigma %.2f .. %.2f nT (mean %.2f nT)\n", r.out.c_str(),
+              s.ny, s.nx, r.options.cell_m, s.alt_m, s.sigma_min_nT, s.sigma_max_nT, s.sigma_mean_nT);
+  for (const std::string& d : dropped) t += "not written (the format cannot hold it): " + d + "\n";
+  return t;
+}
+
 }  // namespace magvis::session

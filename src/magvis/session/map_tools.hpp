@@ -1,5 +1,5 @@
 #pragma once
-// Anomaly map tools (`magvis map info | convert | upward | synth`) as library
+// Anomaly map tools (`magvis map info | convert | upward | synth | grid`) as library
 // calls: describe a map file, convert it, continue one to other altitudes,
 // synthesize one. Maps are read from every format io::readMap knows and
 // written in the format of the output's extension (io::writeMap: .h5, .mat,
@@ -12,7 +12,9 @@
 
 #include "magvis/core/result.hpp"
 #include "magvis/io/map_file.hpp"
+#include "magvis/io/survey_file.hpp"
 #include "magvis/mag/continuation.hpp"
+#include "magvis/mag/gridding.hpp"
 #include "magvis/mag/map.hpp"
 #include "magvis/mag/synthetic_map.hpp"
 
@@ -51,6 +53,17 @@ Result<std::vector<MapFileWritten>> continueMapFile(const UpwardRequest& r,
                                                     const std::function<void(const MapFileWritten&)>& written = {});
 /// "wrote PATH (altitude A m)"
 std::string text(const MapFileWritten& w);
+
+struct GridRequest {
+  std::string in, out;         ///< survey lines (io/survey_file.hpp); the map (format by extension)
+  io::SurveyReadOptions read;  ///< the field column, missing values
+  mag::GridOptions options;
+};
+
+/// Reads the survey, levels and grids it (mag/gridding.hpp) and writes the
+/// map with its 1σ; returns the lines to print (what was read, the
+/// levelling, the errors, what was written and what the format dropped).
+Result<std::string> gridMapFile(const GridRequest& r);
 
 /// Synthesizes the map and writes it; returns the line to print.
 Result<std::string> synthesizeMapFile(const mag::SyntheticMapOptions& o, const std::string& out);
