@@ -88,6 +88,7 @@ magvis_test(sim_flight_plan_test SOURCES sim/flight_plan_test.cpp DEPS magvis::s
 magvis_test(sim_terrain_test SOURCES sim/terrain_test.cpp DEPS magvis::sim)
 magvis_test(sim_crustal_truth_test SOURCES sim/crustal_truth_test.cpp DEPS magvis::sim)
 magvis_test(sim_survey_sim_test SOURCES sim/survey_sim_test.cpp DEPS magvis::sim)
+magvis_test(sim_magnetic_world_test SOURCES sim/magnetic_world_test.cpp DEPS magvis::sim)
 magvis_test(sim_reference_imagery_test SOURCES sim/reference_imagery_test.cpp DEPS magvis::sim)
 magvis_test(sim_camera_sim_test SOURCES sim/camera_sim_test.cpp DEPS magvis::sim)
 magvis_test(sim_vision_pipeline_test SOURCES sim/vision_pipeline_test.cpp DEPS magvis::sim magvis::vision
@@ -510,7 +511,7 @@ endif()
 add_test(NAME app_map_grid_levels_and_grids
   COMMAND sh -c "awk 'BEGIN { print \"line,lat,lon,alt,f\"; for (k = 0; k < 8; ++k) for (y = 0; y <= 3000; y += 20) { x = 100 + 400 * k; printf \"%d,%.10f,%.10f,300,%.6f\\n\", 1001 + k, 39 + y / 111000, -95.5 + x / 86300, 0.01 * x + 0.02 * y + 2 * (k % 3) } for (t = 0; t < 2; ++t) for (x = 0; x <= 3000; x += 20) { y = 300 + 2000 * t; printf \"%d,%.10f,%.10f,300,%.6f\\n\", 2001 + t, 39 + y / 111000, -95.5 + x / 86300, 0.01 * x + 0.02 * y } }' > ${MAP_CLI_DIR}/lines.csv && $<TARGET_FILE:magvis> map grid ${MAP_CLI_DIR}/lines.csv -o ${MAP_CLI_DIR}/lines_map.h5 --field f --cell 100 && $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/lines_map.h5")
 set_tests_properties(app_map_grid_levels_and_grids PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "levelling +16 crossings, difference RMS [0-9.]+ nT before, 0\\.00[0-9] nT after.*wrote .*lines_map\\.h5: 32 x 32 cells of 100 m at 300\\.0 m.*sigma")
+  PASS_REGULAR_EXPRESSION "levelling +16 crossings, difference RMS [0-9.]+ nT before, 0\\.00[0-9] nT after.*wrote .*lines_map\\.h5: 31 x 31 cells of 100\\.[0-9]+ m north, 100\\.[0-9]+ m east at 300\\.0 m.*sigma")
 add_test(NAME app_map_grid_names_a_missing_field
   COMMAND sh -c "printf 'line,lat,lon,alt\\n1,39,-95,300\\n' > ${MAP_CLI_DIR}/nofield.csv; $<TARGET_FILE:magvis> map grid ${MAP_CLI_DIR}/nofield.csv -o ${MAP_CLI_DIR}/x.h5 2>&1")
 set_tests_properties(app_map_grid_names_a_missing_field PROPERTIES LABELS unit

@@ -144,6 +144,7 @@ void writeFlight(const std::string& p) {
                          sim::AircraftFieldModel{},
                          sim::exampleTlCoefficients(),
                          "test map",
+                         nullptr,
                          nullptr};
   auto writer = FlightFileWriter::create(p, s, w, smallMap());
   ASSERT_TRUE(writer) << writer.error().message;

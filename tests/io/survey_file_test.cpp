@@ -108,7 +108,8 @@ TEST(SurveyFile, GridMapFileWritesTheMapWithItsSigma) {
   ASSERT_TRUE(m->hasSigma());
   const mag::MapGrid& g = m->grid();
   EXPECT_NEAR(g.alt_m, 300.0, 1e-9);
-  EXPECT_NEAR(m->dxMetres(), 100.0, 0.01);
+  EXPECT_NEAR(m->dxMetres(), 100.0, 0.5);  // adjusted to fit the extent in whole cells
+  EXPECT_NEAR(m->dyMetres(), 100.0, 0.5);
   std::vector<double> e;
   for (int i = 0; i < g.ny; ++i)
     for (int j = 0; j < g.nx; ++j)

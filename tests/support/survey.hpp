@@ -30,8 +30,8 @@ struct SurveyPlan {
   double tie_spacing_m = 4000.0;  ///< east-west ties [m]
   double step_m = 7.0;            ///< along-line sample spacing [m]
   double alt_m = 300.0;
-  double line_offset_nT = 0.0;    ///< level offset per line, 1σ [nT]
-  double noise_nT = 0.0;          ///< white noise 1σ [nT]
+  double line_offset_nT = 0.0;  ///< level offset per line, 1σ [nT]
+  double noise_nT = 0.0;        ///< white noise 1σ [nT]
 };
 
 struct Survey {

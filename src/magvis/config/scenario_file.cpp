@@ -129,7 +129,28 @@ const Fields<sim::PlanItem>& itemFields() {
 
 const Fields<sim::MapOptions>& mapFields() {
   using S = sim::MapOptions;
-  static const Fields<S> f{{"file", &S::file}, {"levels_m", &S::levels_m}};
+  static const Fields<S> f{
+      {"file", &S::file}, {"levels_m", &S::levels_m}, {"truth_spacing_m", &S::truth_spacing_m, kNonNegative}};
+  return f;
+}
+
+const Fields<sim::SurveyMapOptions>& surveyFields() {
+  using S = sim::SurveyMapOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"line_spacing_m", &S::line_spacing_m, kPositive},
+      {"tie_spacing_m", &S::tie_spacing_m, kPositive},
+      {"alt_m", &S::alt_m},
+      {"margin_m", &S::margin_m, kNonNegative},
+      {"speed_m_s", &S::speed_m_s, kPositive},
+      {"rate_Hz", &S::rate_Hz, kRate},
+      {"noise_nT", &S::noise_nT, kNonNegative},
+      {"heading_error_nT", &S::heading_error_nT},
+      {"temporal_residual_nT", &S::temporal_residual_nT, kNonNegative},
+      {"temporal_residual_tau_s", &S::temporal_residual_tau_s, kPositive},
+      {"line_offset_nT", &S::line_offset_nT, kNonNegative},
+      {"cell_m", &S::cell_m, kPositive},
+  };
   return f;
 }
 
@@ -420,6 +441,8 @@ void ScenarioReader::readMap(const YAML::Node& n, const std::string& path, sim::
   keys.push_back({"synthetic", [&](const YAML::Node& v, const std::string& p) {
                     r_.readSection(v, p, m.synthetic, syntheticFields());
                   }});
+  keys.push_back(
+      {"survey", [&](const YAML::Node& v, const std::string& p) { r_.readSection(v, p, m.survey, surveyFields()); }});
   r_.readMapping(n, path, keys);
 }
 
@@ -531,6 +554,8 @@ std::string scenarioToYaml(const sim::Scenario& s) {
   writeFields(out, "  ", s.map, mapFields());
   out << "  synthetic:\n";
   writeFields(out, "    ", s.map.synthetic, syntheticFields());
+  out << "  survey:\n";
+  writeFields(out, "    ", s.map.survey, surveyFields());
 
   writeSection(out, "", "scalar_mag", s.scalar_mag, scalarMagFields());
   writeSection(out, "", "fluxgate", s.fluxgate, fluxgateFields());

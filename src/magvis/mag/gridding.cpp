@@ -79,7 +79,7 @@ std::vector<Run> runsOf(const SurveyData& d, std::vector<double>& lines) {
 }
 
 struct Crossing {
-  int a, b;      // line indices
+  int a, b;  // line indices
   double va, vb;
 };
 
@@ -131,8 +131,8 @@ std::vector<Crossing> findCrossings(const SurveyData& d, const std::vector<Run>&
         if (t < 0.0 || t >= 1.0 || s < 0.0 || s >= 1.0) continue;
         // Count the crossing once: in the bucket that holds the point.
         const double cx = x[i] + t * rx, cy = y[i] + t * ry;
-        if (key(static_cast<std::int64_t>(std::floor(cx / bucket)), static_cast<std::int64_t>(std::floor(cy / bucket))) !=
-            k)
+        if (key(static_cast<std::int64_t>(std::floor(cx / bucket)),
+                static_cast<std::int64_t>(std::floor(cy / bucket))) != k)
           continue;
         const double va = d.value_nT[i] + t * (d.value_nT[i + 1] - d.value_nT[i]);
         const double vb = d.value_nT[j] + s * (d.value_nT[j + 1] - d.value_nT[j]);
@@ -177,8 +177,8 @@ std::vector<double> splineSecond(const std::vector<double>& s, const std::vector
   return m;
 }
 
-double splineAt(const std::vector<double>& s, const std::vector<double>& v, const std::vector<double>& m,
-                std::size_t k, double q) {
+double splineAt(const std::vector<double>& s, const std::vector<double>& v, const std::vector<double>& m, std::size_t k,
+                double q) {
   const double h = s[k + 1] - s[k];
   const double A = (s[k + 1] - q) / h, B = (q - s[k]) / h;
   return A * v[k] + B * v[k + 1] + ((A * A * A - A) * m[k] + (B * B * B - B) * m[k + 1]) * h * h / 6.0;
@@ -394,7 +394,8 @@ double bilinear(const double* u, int ny, int nx, double fi, double fj) {
   const int i = std::min(static_cast<int>(fi), ny - 2), j = std::min(static_cast<int>(fj), nx - 2);
   const double a = fi - i, b = fj - j;
   const auto at = [&](int r, int q) { return u[static_cast<std::size_t>(r) * static_cast<std::size_t>(nx) + q]; };
-  return (1 - a) * (1 - b) * at(i, j) + (1 - a) * b * at(i, j + 1) + a * (1 - b) * at(i + 1, j) + a * b * at(i + 1, j + 1);
+  return (1 - a) * (1 - b) * at(i, j) + (1 - a) * b * at(i, j + 1) + a * (1 - b) * at(i + 1, j) +
+         a * b * at(i + 1, j + 1);
 }
 
 // Distance of each node to the nearest datum [m]: the exact Euclidean
@@ -619,8 +620,10 @@ Result<GridResult> gridSurvey(SurveyData d, const GridOptions& o) {
   g.dlon_rad = o.cell_m / geo::metresPerRadianLon(lat_c, alt);
   g.lat0_rad = reg.lat_min_rad;
   g.lon0_rad = reg.lon_min_rad;
-  const double fny = std::ceil((reg.lat_max_rad - reg.lat_min_rad) / g.dlat_rad - 1e-9) + 1.0;
-  const double fnx = std::ceil((reg.lon_max_rad - reg.lon_min_rad) / g.dlon_rad - 1e-9) + 1.0;
+  // Whole cells over the region: the spacing is adjusted to fit it (as GMT
+  // does by default), by at most half a cell over the region's width.
+  const double fny = std::max(1.0, std::round((reg.lat_max_rad - reg.lat_min_rad) / g.dlat_rad)) + 1.0;
+  const double fnx = std::max(1.0, std::round((reg.lon_max_rad - reg.lon_min_rad) / g.dlon_rad)) + 1.0;
   if (fny < 3.0 || fnx < 3.0)
     return Error{"map grid: the region is " + fmt(fny) + " × " + fmt(fnx) + " nodes of " + fmt(o.cell_m) +
                  " m: at least 3 × 3 are needed (a smaller --cell)"};
@@ -630,6 +633,8 @@ Result<GridResult> gridSurvey(SurveyData d, const GridOptions& o) {
                  fmt(kMaxNodes) + " nodes are not gridded in one solve (a larger --cell or a smaller region)"};
   g.ny = static_cast<int>(fny);
   g.nx = static_cast<int>(fnx);
+  g.dlat_rad = (reg.lat_max_rad - reg.lat_min_rad) / (fny - 1.0);
+  g.dlon_rad = (reg.lon_max_rad - reg.lon_min_rad) / (fnx - 1.0);
   const int ny = g.ny, nx = g.nx;
   const std::size_t nn = static_cast<std::size_t>(ny) * static_cast<std::size_t>(nx);
 
@@ -687,8 +692,8 @@ Result<GridResult> gridSurvey(SurveyData d, const GridOptions& o) {
   std::vector<double> line_tmp;
   const std::vector<Run> runs = runsOf(d, line_tmp);
   const Plane p(lat_c, 0.5 * (reg.lon_min_rad + reg.lon_max_rad), alt);
-  const std::vector<std::uint8_t> enclosed =
-      enclosedNodes(fi, fj, ny, nx, static_cast<int>(std::ceil(2.0 * max_d / o.cell_m)));
+  const std::vector<std::uint8_t> enclosed = enclosedNodes(fi, fj, ny, nx,
+                                                           static_cast<int>(std::ceil(2.0 * max_d / o.cell_m)));
   // The line spacing s: twice the 99th percentile of the distance to the
   // data over the nodes between data (for lines s apart the distances spread
   // evenly over 0 .. s/2).
@@ -760,11 +765,12 @@ Result<GridResult> gridSurvey(SurveyData d, const GridOptions& o) {
   g.mask.assign(nn, 1);
   for (std::size_t q = 0; q < nn; ++q) {
     const double k2 = rep.interpolation_scale * rep.interpolation_scale;
-    g.sigma_nT[q] = std::sqrt(rep.crossing_sigma_nT * rep.crossing_sigma_nT + k2 * interp2(rep.interpolation_error, dist[q]));
+    g.sigma_nT[q] = std::sqrt(rep.crossing_sigma_nT * rep.crossing_sigma_nT +
+                              k2 * interp2(rep.interpolation_error, dist[q]));
     if (!(dist[q] <= max_d)) {
       g.mask[q] = 0;
       ++rep.cells_masked;
-    } else if (!enclosed[q] && dist[q] > o.cell_m) {
+    } else if (!enclosed[q] && dist[q] > 0.5 * o.cell_m) {
       g.mask[q] = 0;
       ++rep.cells_masked;
       ++rep.cells_outside_lines;
@@ -772,8 +778,8 @@ Result<GridResult> gridSurvey(SurveyData d, const GridOptions& o) {
   }
   rep.cells = nn;
   std::ostringstream info;
-  info << "gridded by magvis map grid: minimum curvature, " << o.cell_m << " m cells, " << rep.samples
-       << " samples on " << rep.lines << " lines" << (o.level ? ", tie-line levelled" : "");
+  info << "gridded by magvis map grid: minimum curvature, " << o.cell_m << " m cells, " << rep.samples << " samples on "
+       << rep.lines << " lines" << (o.level ? ", tie-line levelled" : "");
   g.info = info.str();
   auto m = Map::create(std::move(g), "map grid");
   if (!m) return m.error();
@@ -800,7 +806,8 @@ std::string text(const GridReport& r) {
   s << "fit           " << r.fit_rms_nT << " nT RMS at the data\n";
   s << "altitude      " << r.altitude_spread_m << " m RMS about the map's altitude\n";
   s << "interpolation";
-  for (const auto& [dist, e] : r.interpolation_error) s << " " << std::setprecision(0) << dist << " m: " << std::setprecision(2) << e;
+  for (const auto& [dist, e] : r.interpolation_error)
+    s << " " << std::setprecision(0) << dist << " m: " << std::setprecision(2) << e;
   s << " nT\n";
   s.precision(0);
   s << "cells         " << r.cells << ", " << r.cells_masked << " masked (farther than " << r.max_distance_m

@@ -22,14 +22,15 @@
 //     its midpoints, and e(d) is the RMS of those predictions' errors (an
 //     isotropic field varies across the lines as it does along them).
 //     Cells farther than max_distance_m from any datum are masked, and so are
-//     cells more than a cell from the data that do not lie between data
+//     cells more than half a cell from the data that do not lie between data
 //     (along no axis through them is there data on both sides within
 //     2 max_distance_m): the map does not extrapolate beyond its outermost
 //     lines, where the error has no measured bound.
 //
-// The grid is uniform in latitude and longitude: square cells of cell_m at
-// the centre latitude, over the data's extent (or a given region), at the
-// data's mean altitude.
+// The grid is uniform in latitude and longitude: cells of cell_m at the
+// centre latitude, over the data's extent (or a given region), the spacing
+// adjusted north and east to fit the region in whole cells (as GMT does by
+// default), at the data's mean altitude.
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -42,13 +43,13 @@
 namespace magvis::mag {
 
 struct Levelling {
-  std::vector<double> lines;          ///< line numbers, in order of first appearance
-  std::vector<double> offset_nT;      ///< per line: subtracted from its values [nT]
-  std::vector<int> crossings_of;      ///< per line: crossings it takes part in
-  std::size_t crossings = 0;          ///< crossings found
-  double rms_before_nT = 0.0;         ///< RMS crossing difference before levelling [nT]
-  double rms_after_nT = 0.0;          ///< after (the residual the offsets cannot explain) [nT]
-  std::vector<double> residual_nT;    ///< per crossing, after levelling [nT]
+  std::vector<double> lines;        ///< line numbers, in order of first appearance
+  std::vector<double> offset_nT;    ///< per line: subtracted from its values [nT]
+  std::vector<int> crossings_of;    ///< per line: crossings it takes part in
+  std::size_t crossings = 0;        ///< crossings found
+  double rms_before_nT = 0.0;       ///< RMS crossing difference before levelling [nT]
+  double rms_after_nT = 0.0;        ///< after (the residual the offsets cannot explain) [nT]
+  std::vector<double> residual_nT;  ///< per crossing, after levelling [nT]
 };
 
 /// The crossings of every pair of lines and the least-squares line offsets.
@@ -64,29 +65,29 @@ struct GridRegion {
 };
 
 struct GridOptions {
-  double cell_m = 100.0;         ///< cell size at the centre latitude [m]
-  bool level = true;             ///< tie-line levelling before gridding
-  bool calibrate_sigma = true;   ///< scale e(d) by a second solve without every other line (else by 1)
-  double smoothing = 1e-3;       ///< λ of the curvature term, per node, against unit data weight [-]
-  double max_distance_m = 0.0;   ///< mask cells farther from any datum [m]; 0: automatic (see gridSurvey)
+  double cell_m = 100.0;             ///< cell size at the centre latitude [m]
+  bool level = true;                 ///< tie-line levelling before gridding
+  bool calibrate_sigma = true;       ///< scale e(d) by a second solve without every other line (else by 1)
+  double smoothing = 1e-3;           ///< λ of the curvature term, per node, against unit data weight [-]
+  double max_distance_m = 0.0;       ///< mask cells farther from any datum [m]; 0: automatic (see gridSurvey)
   std::optional<GridRegion> region;  ///< default: the data's extent
   std::optional<double> alt_m;       ///< map altitude; default: the data's mean altitude
 };
 
 struct GridReport {
-  std::size_t samples = 0;             ///< data used
-  std::size_t samples_outside = 0;     ///< data outside the region (not used)
+  std::size_t samples = 0;          ///< data used
+  std::size_t samples_outside = 0;  ///< data outside the region (not used)
   std::size_t lines = 0;
   std::optional<Levelling> levelling;  ///< when levelled
   double crossing_sigma_nT = 0.0;      ///< σ_x: per-line error from the crossing residuals [nT]
   std::vector<std::pair<double, double>> interpolation_error;  ///< (d [m], e(d) [nT]) as measured
-  double line_spacing_m = 0.0;         ///< the line spacing the 1σ assumes (from the nodes' distances) [m]
-  double interpolation_scale = 1.0;    ///< e(d) scaled by this (from the lines left out, ≥ 1)
-  double max_distance_m = 0.0;         ///< the masking distance used [m]
+  double line_spacing_m = 0.0;       ///< the line spacing the 1σ assumes (from the nodes' distances) [m]
+  double interpolation_scale = 1.0;  ///< e(d) scaled by this (from the lines left out, ≥ 1)
+  double max_distance_m = 0.0;       ///< the masking distance used [m]
   std::size_t cells = 0, cells_masked = 0;
-  std::size_t cells_outside_lines = 0;  ///< of those masked: not between data, more than a cell from them
-  double fit_rms_nT = 0.0;             ///< RMS of grid − data at the data [nT]
-  double altitude_spread_m = 0.0;      ///< RMS of the data's altitude about the map's [m]
+  std::size_t cells_outside_lines = 0;  ///< of those masked: not between data, more than half a cell from them
+  double fit_rms_nT = 0.0;              ///< RMS of grid − data at the data [nT]
+  double altitude_spread_m = 0.0;       ///< RMS of the data's altitude about the map's [m]
 };
 
 struct GridResult {

@@ -9,12 +9,12 @@
 namespace magvis::mag {
 
 struct SurveyData {
-  std::vector<double> lat_rad;          ///< [rad]
-  std::vector<double> lon_rad;          ///< [rad]
-  std::vector<double> alt_m;            ///< height above the ellipsoid [m]
-  std::vector<double> value_nT;         ///< the anomaly field measured (main field and diurnal removed) [nT]
-  std::vector<double> line;             ///< line number as the survey writes it (1003.01, ...)
-  std::vector<double> t_s;              ///< time of the sample [s] (optional: empty when unknown)
+  std::vector<double> lat_rad;   ///< [rad]
+  std::vector<double> lon_rad;   ///< [rad]
+  std::vector<double> alt_m;     ///< height above the ellipsoid [m]
+  std::vector<double> value_nT;  ///< the anomaly field measured (main field and diurnal removed) [nT]
+  std::vector<double> line;      ///< line number as the survey writes it (1003.01, ...)
+  std::vector<double> t_s;       ///< time of the sample [s] (optional: empty when unknown)
   std::size_t size() const { return value_nT.size(); }
 };
 

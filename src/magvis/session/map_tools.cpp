@@ -184,8 +184,9 @@ Result<std::string> gridMapFile(const GridRequest& r) {
   if (sv->dropped) t += format(", %zu rows with a missing value left out", sv->dropped);
   t += "\n" + mag::text(g->report);
   const mag::MapSummary s = g->map.summary();
-  t += format("wrote %s: %d x %d cells of %.0f m at %.1f m, 1 sigma %.2f .. %.2f nT (mean %.2f nT)\n", r.out.c_str(),
-              s.ny, s.nx, r.options.cell_m, s.alt_m, s.sigma_min_nT, s.sigma_max_nT, s.sigma_mean_nT);
+  t += format(
+      "wrote %s: %d x %d cells of %.2f m north, %.2f m east at %.1f m, 1 sigma %.2f .. %.2f nT (mean %.2f nT)\n",
+      r.out.c_str(), s.ny, s.nx, s.dy_m, s.dx_m, s.alt_m, s.sigma_min_nT, s.sigma_max_nT, s.sigma_mean_nT);
   for (const std::string& d : dropped) t += "not written (the format cannot hold it): " + d + "\n";
   return t;
 }

@@ -1,5 +1,7 @@
 #include "magvis/session/run_scenario.hpp"
 
+#include "magvis/sim/magnetic_world.hpp"
+
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -67,8 +69,8 @@ class ScenarioSink : public sim::SimulationSink {
 
 Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto map = mag::synthesizeMap(s.map.synthetic);
-  if (!map) return Error{"map: " + map.error().message};
+  auto mw = sim::buildMagneticWorld(s);
+  if (!mw) return mw.error();
   std::string warning;
   auto field = mag::loadMainField(s.main_field, &warning);
   if (!field) return Error{"main_field: " + field.error().message};
@@ -77,7 +79,7 @@ Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& 
   if (vision && !s.camera.enabled) return Error{"vision fixes: the scenario has no camera (camera.enabled is false)"};
   sim::Scenario flown = s;
   flown.camera.enabled = vision;  // no frames to render when the stand-in fixes are used
-  auto world = sim::buildWorld(flown, *map, *field, "synthetic");
+  auto world = sim::buildWorld(flown, mw->map, *field, mw->source, mw->truth);
   if (!world) return world.error();
 
   // The navigators start with an alignment error drawn from their own initial
@@ -158,7 +160,7 @@ Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& 
   r->seed = s.seed;
   r->duration_s = sum->duration_s;
   r->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r->map_source = "synthetic (scenario map.synthetic)";
+  r->map_source = mw->source;
   r->main_field = world->main_field.description();
   r->compensation = "fitted in flight on the calibration box";
   return r;

@@ -6,7 +6,7 @@
 
 #include "magvis/session/flight_writers.hpp"
 #include "magvis/io/map_file.hpp"
-#include "magvis/mag/synthetic_map.hpp"
+#include "magvis/sim/magnetic_world.hpp"
 #include "magvis/session/summary.hpp"
 
 namespace magvis::session {
@@ -15,19 +15,22 @@ Result<SimulationSetup> setUpSimulation(const sim::Scenario& s, const std::strin
   SimulationSetup r;
   r.scenario = s;
   r.name = name;
-  Result<mag::Map> map = Error{""};
+  std::shared_ptr<const sim::CrustalTruth> truth;
   if (!s.map.file.empty()) {
-    map = io::readMap(s.map.file);
+    auto map = io::readMap(s.map.file);
+    if (!map) return Error{name + ": map: " + map.error().message};
+    r.map = std::move(*map);
     r.map_source = s.map.file;
   } else {
-    map = mag::synthesizeMap(s.map.synthetic);
-    r.map_source = "synthetic (seed " + std::to_string(s.map.synthetic.seed) + ")";
+    auto mw = sim::buildMagneticWorld(s);
+    if (!mw) return Error{name + ": " + mw.error().message};
+    r.map = std::move(mw->map);
+    r.map_source = mw->source;
+    truth = mw->truth;
   }
-  if (!map) return Error{name + ": map: " + map.error().message};
-  r.map = std::move(*map);
   auto field = mag::loadMainField(s.main_field, &r.field_warning);
   if (!field) return Error{name + ": main_field: " + field.error().message};
-  auto world = sim::buildWorld(s, *r.map, *field, r.map_source);
+  auto world = sim::buildWorld(s, *r.map, *field, r.map_source, truth);
   if (!world) return Error{name + ": " + world.error().message};
   r.world.emplace(std::move(*world));
   return r;

@@ -1,5 +1,9 @@
 #include "magvis/session/vision_tools.hpp"
 
+#include <optional>
+
+#include "magvis/sim/magnetic_world.hpp"
+
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -31,13 +35,25 @@ bool endsWith(const std::string& s, const std::string& e) {
 
 // The scenario's world with its camera: terrain (land cover, clouds) and the procedural imagery.
 Result<sim::SimulationWorld> imageryWorld(sim::Scenario s, const std::string& name) {
-  auto map = s.map.file.empty() ? mag::synthesizeMap(s.map.synthetic) : io::readMap(s.map.file);
-  if (!map) return Error{name + ": map: " + map.error().message};
+  std::optional<mag::Map> map;
+  std::shared_ptr<const sim::CrustalTruth> truth;
+  std::string source = s.map.file;
+  if (s.map.file.empty()) {
+    auto mw = sim::buildMagneticWorld(s);
+    if (!mw) return Error{name + ": " + mw.error().message};
+    map.emplace(std::move(mw->map));
+    truth = mw->truth;
+    source = mw->source;
+  } else {
+    auto m = io::readMap(s.map.file);
+    if (!m) return Error{name + ": map: " + m.error().message};
+    map.emplace(std::move(*m));
+  }
   std::string warning;
   auto field = mag::loadMainField(s.main_field, &warning);
   if (!field) return Error{name + ": main_field: " + field.error().message};
   s.camera.enabled = true;  // build the camera and its imagery even if the flight would not use them
-  auto w = sim::buildWorld(s, *map, *field, s.map.file.empty() ? "synthetic" : s.map.file);
+  auto w = sim::buildWorld(s, *map, *field, source, truth);
   if (!w) return Error{name + ": " + w.error().message};
   return std::move(*w);
 }

@@ -50,10 +50,10 @@ const char* toString(FixOutageReason r) {
 }
 
 Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& map, const mag::MainField& field,
-                                   const std::string& map_source) {
+                                   const std::string& map_source, std::shared_ptr<const CrustalTruth> crustal_truth) {
   auto route = planRoute(s.trajectory);
   if (!route) return route.error();
-  SimulationWorld w{*route, field, nullptr, nullptr, {}, {}, map_source, nullptr};
+  SimulationWorld w{*route, field, nullptr, nullptr, {}, {}, map_source, nullptr, std::move(crustal_truth)};
 
   // Map levels over the altitudes flown.
   double lo = s.trajectory.start_alt_m, hi = lo;
@@ -174,6 +174,12 @@ struct Simulation::Impl {
       ScalarMagTerms terms;
       terms.main_nT = B.total_nT;
       terms.anomaly_nT = a.map.value_nT;
+      if (w.crustal_truth) {
+        terms.anomaly_nT = w.crustal_truth->at(tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m);
+        if (!std::isfinite(terms.anomaly_nT))
+          return Error{"the flight leaves the crustal truth (" + w.map_source + ") at t = " + fmt(tr.t.seconds()) +
+                       " s, " + fmt(tr.lla.h_m) + " m"};
+      }
       terms.temporal_nT = k == 0 ? temporal.value() : temporal.step(dt_mag);
       const double ph = s.scalar_mag.diurnal_phase_deg * c::kDegToRad;
       terms.diurnal_nT = s.scalar_mag.diurnal_amplitude_nT *

@@ -33,6 +33,7 @@
 #include "magvis/sample/sample.hpp"
 #include "magvis/sample/samples.hpp"
 #include "magvis/sim/camera_sim.hpp"
+#include "magvis/sim/crustal_truth.hpp"
 #include "magvis/sim/flight_plan.hpp"
 #include "magvis/sim/scenario.hpp"
 #include "magvis/sim/sensors.hpp"
@@ -84,6 +85,9 @@ struct SimulationWorld {
   /// The camera's frame renderer over the procedural reference imagery
   /// (camera.enabled; else null). Frames: render(truth, index) on any thread.
   std::shared_ptr<const FrameRenderer> camera;
+  /// The crustal field the magnetometer measures when it is not the map
+  /// (sim/magnetic_world.hpp); null: the map stack is the truth.
+  std::shared_ptr<const CrustalTruth> crustal_truth;
 };
 
 /// Builds the world for a scenario around an anomaly map (read or synthesized
@@ -92,7 +96,8 @@ struct SimulationWorld {
 /// reference imagery. Errors: route problems, a plan below the map altitude, a
 /// main field that cannot be loaded, a camera that cannot be built (camera.<key>).
 Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& anomaly_map, const mag::MainField& field,
-                                   const std::string& map_source);
+                                   const std::string& map_source,
+                                   std::shared_ptr<const CrustalTruth> crustal_truth = nullptr);
 
 struct SimulationSummary {
   double duration_s = 0.0;

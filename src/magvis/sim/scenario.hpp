@@ -72,10 +72,36 @@ struct ImuOptions {
   ins::ImuErrorModel errors = ins::navigation();  ///< the grade's figures, each overridable
 };
 
+/// The navigation map made by a simulated aeromagnetic survey of the truth
+/// (sim/survey_sim.hpp), levelled and gridded (mag/gridding.hpp), instead
+/// of the truth's own grid. Needs a truth finer than the map
+/// (map.truth_spacing_m > 0).
+struct SurveyMapOptions {
+  bool enabled = false;
+  double line_spacing_m = 400.0;            ///< survey lines, north-south [m]
+  double tie_spacing_m = 4000.0;            ///< tie lines, east-west [m]
+  double alt_m = 300.0;                     ///< survey altitude (HAE) [m]
+  double margin_m = 200.0;                  ///< lines start this far inside the map's area [m]
+  double speed_m_s = 70.0;                  ///< [m/s]
+  double rate_Hz = 10.0;                    ///< samples per second [Hz]
+  double noise_nT = 0.1;                    ///< white noise 1σ [nT]
+  double heading_error_nT = 1.5;            ///< ± on the two directions of flight [nT]
+  double temporal_residual_nT = 1.0;        ///< temporal variation left after the base station, FOGM 1σ [nT]
+  double temporal_residual_tau_s = 1800.0;  ///< its time constant [s]
+  double line_offset_nT = 3.0;              ///< per-line level error 1σ [nT]
+  double cell_m = 100.0;                    ///< map cell [m]
+};
+
 struct MapOptions {
   std::string file;                    ///< anomaly map (.h5 / CSV folder); empty: synthetic
   mag::SyntheticMapOptions synthetic;  ///< used when file is empty
   std::vector<double> levels_m;        ///< continuation levels [m]; empty: chosen from the flight's altitudes
+  /// 0: the magnetometer's truth is the navigation map itself (the ideal
+  /// world). > 0: a crustal field of map.synthetic's statistics on this finer
+  /// grid, continued in 3-D (sim/crustal_truth.hpp), which the map does not
+  /// hold exactly [m].
+  double truth_spacing_m = 0.0;
+  SurveyMapOptions survey;
 };
 
 struct ScalarMagOptions {
