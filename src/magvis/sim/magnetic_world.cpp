@@ -38,8 +38,8 @@ Result<MagneticWorld> buildMagneticWorld(const Scenario& s) {
     return MagneticWorld{std::move(*m), nullptr, "synthetic (seed " + std::to_string(syn.seed) + ")", std::nullopt};
   }
   if (!(mo.truth_spacing_m > 0.0) || !(mo.truth_spacing_m <= syn.spacing_m))
-    return Error{"map.truth_spacing_m = " + fmt(mo.truth_spacing_m) + ": must be > 0 and at most map.synthetic.spacing_m (" +
-                 fmt(syn.spacing_m) + " m)"};
+    return Error{"map.truth_spacing_m = " + fmt(mo.truth_spacing_m) +
+                 ": must be > 0 and at most map.synthetic.spacing_m (" + fmt(syn.spacing_m) + " m)"};
 
   // The altitudes the truth must answer: the flight's and the survey's.
   auto route = planRoute(s.trajectory);
@@ -76,7 +76,8 @@ Result<MagneticWorld> buildMagneticWorld(const Scenario& s) {
     for (int i = 0; i < g.ny; ++i)
       for (int j = 0; j < g.nx; ++j) {
         const double v = shared->at(g.lat0_rad + i * g.dlat_rad, g.lon0_rad + j * g.dlon_rad, g.alt_m);
-        const std::size_t q = static_cast<std::size_t>(i) * static_cast<std::size_t>(g.nx) + static_cast<std::size_t>(j);
+        const std::size_t q = static_cast<std::size_t>(i) * static_cast<std::size_t>(g.nx) +
+                              static_cast<std::size_t>(j);
         g.values_nT[q] = std::isfinite(v) ? v : 0.0;
         g.mask[q] = std::isfinite(v) ? 1 : 0;
       }
@@ -100,9 +101,8 @@ Result<MagneticWorld> buildMagneticWorld(const Scenario& s) {
   // them, and the continuation to the flight levels needs every cell.
   o.extent_east_m = std::floor((syn.extent_east_m - 2.0 * so.margin_m) / so.line_spacing_m) * so.line_spacing_m;
   if (!(o.extent_north_m > so.line_spacing_m) || !(o.extent_east_m > so.line_spacing_m))
-    return Error{"map.survey.margin_m = " + fmt(so.margin_m) + ": leaves no room for lines " +
-                 fmt(so.line_spacing_m) + " m apart in the map's " + fmt(syn.extent_north_m) + " x " +
-                 fmt(syn.extent_east_m) + " m"};
+    return Error{"map.survey.margin_m = " + fmt(so.margin_m) + ": leaves no room for lines " + fmt(so.line_spacing_m) +
+                 " m apart in the map's " + fmt(syn.extent_north_m) + " x " + fmt(syn.extent_east_m) + " m"};
   o.alt_m = so.alt_m;
   o.line_spacing_m = so.line_spacing_m;
   o.tie_spacing_m = so.tie_spacing_m;
