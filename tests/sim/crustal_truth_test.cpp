@@ -120,7 +120,12 @@ TEST(CrustalTruth, DefaultWorldCost) {
   std::printf("query (value and gradient): %.2f µs (checksum %.3f)\n", per_query_us, sink);
   EXPECT_TRUE(std::isfinite(sink));
   EXPECT_LT(static_cast<double>(t.memoryBytes()), 300e6);
+#if defined(__SANITIZE_ADDRESS__)
+  // Under AddressSanitizer the resident set holds its shadow memory and the
+  // quarantine of freed blocks (up to 256 MB), not only the program's.
+#else
   EXPECT_LT(b.peak_rss_MB, 300.0);
+#endif
   EXPECT_LT(b.build_s, 20.0);  // a gross-regression bound only (measured ≈ 1 s; the machine is shared)
   ASSERT_GE(t.levels().size(), 2u);
   EXPECT_EQ(t.levels().front().alt_m, 300.0);
