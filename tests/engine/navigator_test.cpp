@@ -148,4 +148,29 @@ TEST(Navigator, PositionFixesGiveMetreLevelAccuracy) {
   EXPECT_LT(r.nees_pos, 6.0);
 }
 
+// GIVEN the map error model (NavigatorOptions::use_map_sigma)
+// WHEN two updates lie Δs apart on a map of 1σ σ_map
+// THEN R is the sensor's and the unresolved field's variance, and the bias
+//      covariance grows by σ_map² (1 − e^(−2Δs/L)): the increment of a
+//      Gauss-Markov process over distance.
+TEST(MapErrorModel, RAndTheBiasIncrementOverDistance) {
+  NavigatorOptions o;
+  o.mag_sensor_noise_nT = 0.1;
+  o.map_unresolved_nT = 0.2;
+  o.map_error_length_m = 400.0;
+  const geo::Lla a{0.68, -1.66, 300.0};
+  const geo::Lla b = geo::nedToLla(Vec3(300.0, 400.0, 0.0), a);  // 500 m away
+  const MapErrorModel first = mapErrorModel(o, 0.5, a, std::nullopt);
+  EXPECT_NEAR(first.R_nT2, 0.05, 1e-15);
+  EXPECT_EQ(first.bias_increment_nT2, 0.0);
+  const MapErrorModel e = mapErrorModel(o, 0.5, b, a);
+  EXPECT_NEAR(e.bias_increment_nT2, 0.25 * (1.0 - std::exp(-2.0 * 500.0 / 400.0)), 1e-9);
+  // Far apart the map errors are independent: the increment is the whole variance.
+  const geo::Lla far = geo::nedToLla(Vec3(20000.0, 0.0, 0.0), a);
+  EXPECT_NEAR(mapErrorModel(o, 0.5, far, a).bias_increment_nT2, 0.25, 1e-12);
+  // Height differences do not count as distance along the map.
+  const geo::Lla up{a.lat_rad, a.lon_rad, 900.0};
+  EXPECT_NEAR(mapErrorModel(o, 0.5, up, a).bias_increment_nT2, 0.0, 1e-12);
+}
+
 }  // namespace magvis::engine

@@ -546,3 +546,29 @@ TEST_F(FlightReaderTest, RefusesAHasHeightOfTheWrongLengthShapeOrValue) {
 
 }  // namespace
 }  // namespace magvis::io
+
+namespace magvis::io {
+namespace {
+
+// GIVEN a map with a per-cell 1σ (a survey's grid)
+// WHEN a magvis-flight file carries it (/map) and it is read back
+// THEN the 1σ comes back with it, cell for cell (the filter's map error model reads it).
+TEST_F(FlightReaderTest, TheMapsSigmaRoundTrips) {
+  mag::MapGrid g = smallMap().grid();
+  for (int i = 0; i < 12; ++i) g.sigma_nT.push_back(0.25 + 0.01 * i);
+  auto m = mag::Map::create(std::move(g));
+  ASSERT_TRUE(m) << m.error().message;
+  const std::string p = path("sigma.h5");
+  {
+    auto f = H5File::open(p, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f) << f.error().message;
+    ASSERT_TRUE(writeFlightMap(*f, *m, "test"));
+  }
+  auto back = readFlightMap(p);
+  ASSERT_TRUE(back) << back.error().message;
+  ASSERT_TRUE(back->hasSigma());
+  EXPECT_EQ(back->grid().sigma_nT, m->grid().sigma_nT);
+}
+
+}  // namespace
+}  // namespace magvis::io

@@ -6,6 +6,7 @@
 // posterior CRLB recursion is the Kalman covariance recursion at truth). The
 // filter's own P can be compared with it, and its errors should approach it.
 #include <memory>
+#include <optional>
 
 #include "magvis/engine/navigator.hpp"
 #include "magvis/filter/eskf.hpp"
@@ -44,6 +45,7 @@ class Crlb {
   TruthSample truth_;
   Vec3 f_n_sum_ = Vec3::Zero();
   double dt_sum_ = 0.0;
+  std::optional<geo::Lla> last_map_point_;
 };
 
 }  // namespace magvis::engine

@@ -219,15 +219,38 @@ void carryBack(Mat<M, st::kDim>& H, double dt) {
 }
 }  // namespace
 
+MapErrorModel mapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
+                            const std::optional<geo::Lla>& last) {
+  MapErrorModel e;
+  e.R_nT2 = o.mag_sensor_noise_nT * o.mag_sensor_noise_nT + o.map_unresolved_nT * o.map_unresolved_nT;
+  if (last && o.map_error_length_m > 0.0) {
+    const Vec3 d = geo::llaToNed(p, *last);
+    const double ds = std::hypot(d.x(), d.y());
+    e.bias_increment_nT2 = map_sigma_nT * map_sigma_nT * (1.0 - std::exp(-2.0 * ds / o.map_error_length_m));
+  }
+  return e;
+}
+
 filter::UpdateReport Navigator::updateScalarMag(Time t, double compensated_nT) {
   propagate();
   double dt = 0.0;
   const geo::Lla p = predictedAt(t, &dt).lla;
   const double anomaly = o_.mag_is_anomaly ? compensated_nT : compensated_nT - field_->at(o_.year, p).total_nT;
   last_anomaly_ = anomaly;
-  auto m = filter::scalarMagMeasurement(anomaly, p, magBias(), *maps_, o_.mag_noise_nT);
+  double map_sigma = 0.0;
+  auto m = filter::scalarMagMeasurement(anomaly, p, magBias(), *maps_, o_.mag_noise_nT, &map_sigma);
   last_off_map_ = !m.valid;
   if (!m.valid) return filter::UpdateReport{};
+  if (o_.use_map_sigma && std::isfinite(map_sigma)) {
+    const MapErrorModel e = mapErrorModel(o_, map_sigma, p, last_map_point_);
+    last_map_point_ = p;
+    m.R(0, 0) = e.R_nT2;
+    if (e.bias_increment_nT2 > 0.0) {
+      filter::StateMat P = kf_.P();
+      P(st::kMagBias.idx, st::kMagBias.idx) += e.bias_increment_nT2;
+      kf_.setP(P);
+    }
+  }
   carryBack(m.H, dt);
   const auto r = kf_.update<1>(m.innovation, m.H, m.R, o_.gate_probability);
   if (r.accepted) applyCorrection();

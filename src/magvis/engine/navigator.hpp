@@ -54,12 +54,31 @@ struct NavigatorOptions {
   /// NEES 7.51 inside its 95 % bounds 7.24 … 10.95; 1 nT gave 6.59 (too
   /// conservative), 0.5 nT 7.06.
   double mag_noise_nT = 0.4;
-  double baro_bias_sigma_m = 5.0;   ///< barometer bias FOGM 1σ [m]
-  double baro_bias_tau_s = 1800.0;  ///< [s]
-  double baro_noise_m = 1.0;        ///< [m]
-  double gate_probability = 0.999;  ///< χ² gate (0: none)
-  double year = 2026.5;             ///< decimal year for the main field
-  bool mag_is_anomaly = false;      ///< the scalar input has the core field removed already
+  /// use_map_sigma: a map that carries its own 1σ (a survey's grid,
+  /// mag/gridding.hpp) is used by its error model instead of mag_noise_nT:
+  ///  - the measurement's R is what is white from sample to sample: the
+  ///    compensated sensor (mag_sensor_noise_nT) and the field finer than the
+  ///    map resolves (map_unresolved_nT);
+  ///  - the map's error, correlated along the track, enters the magnetic
+  ///    bias: between two scalar updates a distance Δs apart, P_bb grows by
+  ///    σ_map² (1 − e^(−2Δs/L)), σ_map the map's 1σ at the point and L =
+  ///    map_error_length_m (the increments of a Gauss-Markov process over
+  ///    distance of variance σ_map² and correlation length L).
+  /// Off by default: on the survey world (scenarios/survey.yaml, seed 1) it
+  /// made the filter less consistent than mag_noise_nT (docs/mag.md), the
+  /// map error being small there (0.28 nT along the track) and the
+  /// inconsistency the filter's own (a small R is inconsistent on the ideal
+  /// world too).
+  bool use_map_sigma = false;
+  double mag_sensor_noise_nT = 0.1;   ///< [nT]
+  double map_unresolved_nT = 0.1;     ///< [nT]
+  double map_error_length_m = 400.0;  ///< [m]
+  double baro_bias_sigma_m = 5.0;     ///< barometer bias FOGM 1σ [m]
+  double baro_bias_tau_s = 1800.0;    ///< [s]
+  double baro_noise_m = 1.0;          ///< [m]
+  double gate_probability = 0.999;    ///< χ² gate (0: none)
+  double year = 2026.5;               ///< decimal year for the main field
+  bool mag_is_anomaly = false;        ///< the scalar input has the core field removed already
   CovariancePropagation propagation = CovariancePropagation::kAccumulated;
   /// Across an IMU gap the last sample's rates are held (bridge()), and the
   /// covariance grows by what holding them may miss: this acceleration and
@@ -94,6 +113,16 @@ ins::PinsonNoise filterNoise(const NavigatorOptions& o);
 /// Pinson 15 (trapezoidal discretization) and the two FOGM biases (exact).
 ins::Discrete<filter::st::kDim> errorStateDiscrete(const ins::PinsonPoint& p, const ins::PinsonNoise& n,
                                                    const NavigatorOptions& o, double dt_s);
+
+/// The magnetometer's measurement model at a point of a map with a 1σ
+/// (NavigatorOptions::use_map_sigma): R and the bias covariance increment
+/// since `last` (none: 0). Shared by the navigator and its bound (Crlb).
+struct MapErrorModel {
+  double R_nT2 = 0.0;
+  double bias_increment_nT2 = 0.0;
+};
+MapErrorModel mapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
+                            const std::optional<geo::Lla>& last);
 
 class Navigator {
  public:
@@ -173,9 +202,10 @@ class Navigator {
   double dt_sum_ = 0.0;
   double last_anomaly_ = 0.0;
   bool last_off_map_ = false;
-  std::optional<ImuSample> last_imu_;     // closed loop: the last integrated sample
-  std::optional<InsSolutionSample> ext_;  // open loop: the last external INS sample
-  ins::NavState corrected_;               // open loop: ext_ corrected by x
+  std::optional<geo::Lla> last_map_point_;  // where the map error was last accounted for
+  std::optional<ImuSample> last_imu_;       // closed loop: the last integrated sample
+  std::optional<InsSolutionSample> ext_;    // open loop: the last external INS sample
+  ins::NavState corrected_;                 // open loop: ext_ corrected by x
   // The consecutive fixes refused by the gate (oldest first): time, N-E-D
   // innovation, the largest variance of the fix's covariance.
   struct GatedFix {

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace magvis::filter {
 
 Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p, double mag_bias_nT, const mag::MapStack& maps,
-                                    double sigma_nT) {
+                                    double sigma_nT, double* map_sigma_nT) {
   Measurement<1> m;
+  if (map_sigma_nT) *map_sigma_nT = std::numeric_limits<double>::quiet_NaN();
   // A flight at (or just below) the lowest level, or above the highest, reads
   // the nearest level: the height error is metres, the levels 100 m apart, and
   // the vertical gradient still enters H.
@@ -25,6 +27,7 @@ Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p, double
   m.H(0, st::kMagBias.idx) = 1.0;
   m.R(0, 0) = sigma_nT * sigma_nT;
   m.valid = true;
+  if (map_sigma_nT) *map_sigma_nT = s.map.sigma_nT;
   return m;
 }
 

@@ -27,9 +27,10 @@ struct Measurement {
 
 /// The scalar anomaly measurement at the estimated position p̂ with the current
 /// magnetic-bias estimate. Invalid off the map; heights outside the stack's
-/// levels read the nearest level.
+/// levels read the nearest level. `map_sigma_nT`, when given, receives the
+/// map's own 1σ there (NaN when the map carries none).
 Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p_hat, double mag_bias_nT,
-                                    const mag::MapStack& maps, double sigma_nT);
+                                    const mag::MapStack& maps, double sigma_nT, double* map_sigma_nT = nullptr);
 
 /// A position fix (lat, lon, h) with its NED covariance; positionFixMeasurement2
 /// is the horizontal-only fix (N, E).

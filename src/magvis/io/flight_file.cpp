@@ -33,6 +33,11 @@ Result<void> writeFlightMap(H5File& f, const mag::Map& map, const std::string& s
     if (auto r = f.write("/map/mask", H5Array{{static_cast<std::size_t>(g.ny), static_cast<std::size_t>(g.nx)}, m}); !r)
       return r;
   }
+  if (!g.sigma_nT.empty())
+    if (auto r = f.write("/map/std",
+                         H5Array{{static_cast<std::size_t>(g.ny), static_cast<std::size_t>(g.nx)}, g.sigma_nT});
+        !r)
+      return r;
   return f.writeStringAttribute("/map", "source", source);
 }
 

@@ -19,6 +19,15 @@ Result<MapStack> MapStack::build(const Map& base, std::vector<double> alts, cons
     }
     auto m = continueMap(base, dz, o);
     if (!m) return Error{"map stack: level " + std::to_string(a) + " m: " + m.error().message};
+    if (base.hasSigma() && !m->hasSigma()) {
+      // The base's 1σ at every level: continuing up attenuates the map's
+      // errors as it does the field, so this is an upper bound above it.
+      MapGrid g = m->grid();
+      g.sigma_nT = base.grid().sigma_nT;
+      auto with = Map::create(std::move(g), "map stack");
+      if (!with) return Error{"map stack: level " + std::to_string(a) + " m: " + with.error().message};
+      m = std::move(with);
+    }
     s.levels_.push_back(std::move(*m));
   }
   return s;
@@ -42,6 +51,7 @@ StackSample MapStack::at(double lat, double lon, double alt, Interpolation metho
   out.map.d_dlon_nT_per_rad = mix(sa.d_dlon_nT_per_rad, sb.d_dlon_nT_per_rad);
   out.map.dN_nT_per_m = mix(sa.dN_nT_per_m, sb.dN_nT_per_m);
   out.map.dE_nT_per_m = mix(sa.dE_nT_per_m, sb.dE_nT_per_m);
+  out.map.sigma_nT = mix(sa.sigma_nT, sb.sigma_nT);
   out.map.valid = true;
   out.dUp_nT_per_m = (sb.value_nT - sa.value_nT) / dz;
   out.valid = true;

@@ -2,7 +2,9 @@
 // Maps of the same survey at several altitudes (built by continuation), for
 // queries at the flight altitude with a vertical gradient. Between two levels
 // value and horizontal gradient are interpolated linearly in altitude and the
-// vertical gradient is the difference quotient of the two levels.
+// vertical gradient is the difference quotient of the two levels. A base map
+// with a per-cell 1σ gives its 1σ to every level (an upper bound above it),
+// interpolated like the value.
 #include <vector>
 
 #include "magvis/mag/continuation.hpp"
