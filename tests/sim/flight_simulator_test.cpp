@@ -262,3 +262,85 @@ TEST(SimulatedSource, GivesTheSinksSamplesInTheCanonicalOrder) {
 }
 
 }  // namespace magvis::sim
+
+namespace magvis::sim {
+
+// GIVEN the aircraft terms outside Tolles-Lawson (AircraftExtraField)
+// THEN the drift is d·t, the load is on for its share of the time
+//      (on / (on + off) means), and the quadratic term is Q (B ∘ B) / 50 000.
+TEST(AircraftExtra, DriftLoadAndQuadraticTerms) {
+  AircraftExtraOptions o;
+  o.induced_quadratic.assign(9, 0.0);
+  o.load_step_nT = {0.0, 0.0, 0.0};
+  AircraftExtraField drift(o, 5);
+  const Vec3 d = drift.at(7200.0, Vec3::Zero());
+  EXPECT_NEAR(d.x(), 3.0, 1e-12);
+  EXPECT_NEAR(d.y(), -2.0, 1e-12);
+  EXPECT_NEAR(d.z(), 4.0, 1e-12);
+
+  AircraftExtraOptions q;
+  q.permanent_drift_nT_per_h.assign(3, 0.0);
+  q.load_step_nT = {0.0, 0.0, 0.0};
+  AircraftExtraField quad(q, 5);
+  const Vec3 B(20000.0, -5000.0, 45000.0);
+  const Vec3 e = quad.at(0.0, B);
+  EXPECT_NEAR(e.x(), (2e-5 * 4e8 - 1e-5 * 2.025e9) / 5e4, 1e-9);
+  EXPECT_NEAR(e.z(), (1e-5 * 4e8 + 3e-5 * 2.025e9) / 5e4, 1e-9);
+
+  AircraftExtraOptions l;
+  l.permanent_drift_nT_per_h.assign(3, 0.0);
+  l.induced_quadratic.assign(9, 0.0);
+  AircraftExtraField load(l, 9);
+  double on = 0.0;
+  const double dt = 1.0, T = 2e6;
+  for (double t = 0.0; t < T; t += dt) {
+    const Vec3 v = load.at(t, B);
+    if (load.loadOn()) {
+      EXPECT_NEAR(v.z(), 3.0, 1e-12);
+      on += dt;
+    } else {
+      EXPECT_EQ(v.z(), 0.0);
+    }
+  }
+  std::printf("load on %.4f of the time, %d switches\n", on / T, load.switches());
+  EXPECT_NEAR(on / T, 120.0 / 420.0, 0.02);
+  EXPECT_NEAR(load.switches(), 2.0 * T / 420.0, 0.1 * 2.0 * T / 420.0);
+}
+
+// GIVEN the default scenario flown for 600 s with and without aircraft_extra
+// THEN the streams are equal but for the aircraft field, which differs by
+//      exactly AircraftExtraField (same seed stream) at the body field
+//      seen, in both magnetometers; the random streams are not shifted.
+TEST(AircraftExtra, SimulatedFlightsDifferByTheExtraFieldAlone) {
+  Scenario s = defaultScenario();
+  s.duration_s = 600.0;
+  s.trajectory.rate_Hz = 100.0;
+  s.truth_rate_Hz = 10.0;
+  s.camera.enabled = false;
+  World plain = makeWorld(s);
+  Recorder a;
+  ASSERT_TRUE(simulate(plain.scenario, plain.world, a));
+  s.aircraft_extra.enabled = true;
+  World with = makeWorld(s);
+  Recorder b;
+  ASSERT_TRUE(simulate(with.scenario, with.world, b));
+  ASSERT_EQ(a.scalars.size(), b.scalars.size());
+  ASSERT_GT(a.scalars.size(), 5000u);
+  AircraftExtraField ref(s.aircraft_extra, streamSeed(s.seed, 10));
+  double worst = 0.0, rms = 0.0;
+  for (std::size_t k = 0; k < a.scalars.size(); ++k) {
+    ASSERT_EQ(a.earth_b[k], b.earth_b[k]);
+    const Vec3 extra = ref.at(a.scalars[k].t.seconds(), a.earth_b[k]);
+    worst = std::max(worst, (b.aircraft_b[k] - a.aircraft_b[k] - extra).norm());
+    const double scalar = b.scalars[k].value_nT - a.scalars[k].value_nT;
+    worst = std::max(worst, std::abs(scalar - a.earth_b[k].normalized().dot(extra)));
+    EXPECT_EQ(a.terms[k].noise_nT, b.terms[k].noise_nT);
+    rms += scalar * scalar;
+  }
+  rms = std::sqrt(rms / static_cast<double>(a.scalars.size()));
+  std::printf("aircraft_extra: %.3f nT RMS on the scalar over 600 s, %d load switches\n", rms, ref.switches());
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_GT(rms, 0.3);
+}
+
+}  // namespace magvis::sim

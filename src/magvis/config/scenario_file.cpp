@@ -192,6 +192,20 @@ const Fields<sim::ScalarMagOptions>& scalarMagFields() {
   return f;
 }
 
+const Fields<sim::AircraftExtraOptions>& aircraftExtraFields() {
+  using S = sim::AircraftExtraOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"permanent_drift_nT_per_h", &S::permanent_drift_nT_per_h, kAny, 3},
+      {"load_step_nT", &S::load_step_nT, kAny, 3},
+      {"load_on_mean_s", &S::load_on_mean_s, kPositive},
+      {"load_off_mean_s", &S::load_off_mean_s, kPositive},
+      {"induced_quadratic", &S::induced_quadratic, kAny, 9},
+      {"seed", &S::seed},
+  };
+  return f;
+}
+
 const Fields<sim::FluxgateOptions>& fluxgateFields() {
   using S = sim::FluxgateOptions;
   static const Fields<S> f{{"noise_nT", &S::noise_nT, kNonNegative}, {"bias_nT", &S::bias_nT, kAny, 3}};
@@ -315,6 +329,7 @@ sim::Scenario ScenarioReader::read(const YAML::Node& root) {
   keys.push_back({"imu", [&](const YAML::Node& v, const std::string& p) { readImu(v, p, s.imu); }});
   keys.push_back({"map", [&](const YAML::Node& v, const std::string& p) { readMap(v, p, s.map); }});
   section("scalar_mag", s.scalar_mag, scalarMagFields());
+  section("aircraft_extra", s.aircraft_extra, aircraftExtraFields());
   section("fluxgate", s.fluxgate, fluxgateFields());
   section("baro", s.baro, baroFields());
   section("terrain", s.terrain, terrainFields());
@@ -558,6 +573,7 @@ std::string scenarioToYaml(const sim::Scenario& s) {
   writeFields(out, "    ", s.map.survey, surveyFields());
 
   writeSection(out, "", "scalar_mag", s.scalar_mag, scalarMagFields());
+  writeSection(out, "", "aircraft_extra", s.aircraft_extra, aircraftExtraFields());
   writeSection(out, "", "fluxgate", s.fluxgate, fluxgateFields());
   writeSection(out, "", "baro", s.baro, baroFields());
   writeSection(out, "", "terrain", s.terrain, terrainFields());

@@ -27,6 +27,8 @@ enum Stream : std::uint64_t {
   kStreamBaroNoise = 6,
   kStreamFix = 7,
   kStreamCamera = 8,
+  // 9: the survey's errors (sim/magnetic_world.cpp)
+  kStreamAircraftExtra = 10,
 };
 
 std::string fmt(double v, int prec = 6) {
@@ -122,7 +124,9 @@ struct Simulation::Impl {
         rng_flux(streamSeed(sc.seed, kStreamFluxNoise)),
         rng_baro(streamSeed(sc.seed, kStreamBaroNoise)),
         rng_fix(streamSeed(sc.seed, kStreamFix)),
-        flux_bias(sc.fluxgate.bias_nT[0], sc.fluxgate.bias_nT[1], sc.fluxgate.bias_nT[2]) {}
+        flux_bias(sc.fluxgate.bias_nT[0], sc.fluxgate.bias_nT[1], sc.fluxgate.bias_nT[2]),
+        extra(sc.aircraft_extra,
+              sc.aircraft_extra.seed != 0 ? sc.aircraft_extra.seed : streamSeed(sc.seed, kStreamAircraftExtra)) {}
 
   const Scenario& s;
   const SimulationWorld& w;
@@ -136,6 +140,7 @@ struct Simulation::Impl {
   std::mt19937_64 rng_scalar, rng_flux, rng_baro, rng_fix;
   std::normal_distribution<double> n01{0.0, 1.0};
   Vec3 flux_bias;
+  AircraftExtraField extra;
   SimulationSummary sum;
   ImuSample ideal;  // the last ideal increments (truth of the IMU)
   std::int64_t k = 0;
@@ -164,7 +169,8 @@ struct Simulation::Impl {
       const mag::MainFieldValue B = w.main_field.at(s.year, tr.lla);
       const Vec3 B_b = mag::toBody(B.B_n_nT, C_n_b);
       const Vec3 Bdot_b = -synth.w_nb_b().cross(B_b);  // the main field is fixed in NED over a flight
-      const Vec3 B_ac = w.aircraft.field(B_b, Bdot_b);
+      Vec3 B_ac = w.aircraft.field(B_b, Bdot_b);
+      if (s.aircraft_extra.enabled) B_ac += extra.at(tr.t.seconds(), B_b);
       const mag::StackSample a = w.maps->at(tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m);
       if (!a.valid)
         return Error{"the flight leaves the anomaly map (" + w.map_source + ") at t = " + fmt(tr.t.seconds()) +

@@ -121,6 +121,22 @@ struct ScalarMagOptions {
   std::vector<double> aircraft_eddy_s{6e-4, -4e-4, 3e-4, -5e-4, 8e-4, -2e-4, 4e-4, -3e-4, 5e-4};
 };
 
+/// Aircraft field terms that Tolles-Lawson does not model (the world is not
+/// the model): a permanent moment that drifts over the flight, a load that
+/// switches on and off (a current-driven step), and an induced response
+/// quadratic in the body field. Both magnetometers see them. Off by default.
+struct AircraftExtraOptions {
+  bool enabled = false;
+  std::vector<double> permanent_drift_nT_per_h{1.5, -1.0, 2.0};  ///< body axes [nT/h]
+  std::vector<double> load_step_nT{2.0, -1.5, 3.0};              ///< body field of the load when on [nT]
+  double load_on_mean_s = 120.0;                                 ///< mean time on (exponential) [s]
+  double load_off_mean_s = 300.0;                                ///< mean time off [s]
+  /// Quadratic induced response: body field Q · (B ∘ B) / 50 000 nT, Q
+  /// row-major [nT/nT] (B ∘ B the element-wise square of the body field).
+  std::vector<double> induced_quadratic{2e-5, 0.0, -1e-5, 0.0, -2e-5, 1e-5, 1e-5, 0.0, 3e-5};
+  std::uint64_t seed = 0;  ///< 0: the scenario's stream; else this seed for the load's switching
+};
+
 struct FluxgateOptions {
   double noise_nT = 1.0;                        ///< white noise per axis 1σ [nT]
   std::vector<double> bias_nT{5.0, -3.0, 2.0};  ///< constant bias per axis [nT]
@@ -188,6 +204,7 @@ struct Scenario {
   ImuOptions imu;
   MapOptions map;
   ScalarMagOptions scalar_mag;
+  AircraftExtraOptions aircraft_extra;
   FluxgateOptions fluxgate;
   BaroOptions baro;
   TerrainOptions terrain;

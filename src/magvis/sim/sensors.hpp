@@ -10,11 +10,18 @@
 // its rate [nT/s]):  B_ac = p + I B + E Ḃ.  A scalar magnetometer sees its
 // projection on the Earth field, ĉ·B_ac (ĉ = B/|B|), which is exactly the
 // Tolles-Lawson model with the coefficients tlCoefficientsOf() returns.
+//
+// Terms outside that model (AircraftExtraField, scenario aircraft_extra): a
+// permanent moment drifting linearly in time d·t, a load whose body field s
+// switches on and off (on and off times exponential with their means, from
+// off at t = 0), and a quadratic induced response Q (B ∘ B) / 50 000 nT:
+//   B_extra(t) = d t / 3600 + [load on] s + Q (B ∘ B) / 50 000.
 #include <cstdint>
 #include <random>
 
 #include "magvis/core/eigen.hpp"
 #include "magvis/mag/tolles_lawson.hpp"
+#include "magvis/sim/scenario.hpp"
 
 namespace magvis::sim {
 
@@ -39,6 +46,24 @@ struct AircraftFieldModel {
   Vec3 field(const Vec3& B_b_nT, const Vec3& Bdot_b_nT_per_s) const {
     return permanent_nT + induced * B_b_nT + eddy_s * Bdot_b_nT_per_s;
   }
+};
+
+class AircraftExtraField {
+ public:
+  AircraftExtraField(const AircraftExtraOptions& o, std::uint64_t seed);
+  /// The extra body field [nT] at time t [s] (non-decreasing from call to
+  /// call) for the Earth's field in body axes B_b [nT].
+  Vec3 at(double t_s, const Vec3& B_b_nT);
+  bool loadOn() const { return on_; }
+  int switches() const { return switches_; }
+
+ private:
+  Vec3 drift_, step_;
+  Mat3 Q_;
+  double on_mean_, off_mean_, next_;
+  bool on_ = false;
+  int switches_ = 0;
+  std::mt19937_64 rng_;
 };
 
 /// Tolles-Lawson coefficients (permanent + induced + eddy, 18, MagNav.jl order)
