@@ -452,6 +452,16 @@ add_dependencies(app_calibrate_level_test magvis)
 target_compile_definitions(app_calibrate_level_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
   MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# magvis map grid: a 3 km survey of a plane field (awk), lines offset by 0, 2 and 4 nT: the
+# levelling explains the crossings, the grid is written with its 1σ.
+add_test(NAME app_map_grid_levels_and_grids
+  COMMAND sh -c "awk 'BEGIN { print \"line,lat,lon,alt,f\"; for (k = 0; k < 8; ++k) for (y = 0; y <= 3000; y += 20) { x = 100 + 400 * k; printf \"%d,%.10f,%.10f,300,%.6f\\n\", 1001 + k, 39 + y / 111000, -95.5 + x / 86300, 0.01 * x + 0.02 * y + 2 * (k % 3) } for (t = 0; t < 2; ++t) for (x = 0; x <= 3000; x += 20) { y = 300 + 2000 * t; printf \"%d,%.10f,%.10f,300,%.6f\\n\", 2001 + t, 39 + y / 111000, -95.5 + x / 86300, 0.01 * x + 0.02 * y } }' > ${MAP_CLI_DIR}/lines.csv && $<TARGET_FILE:magvis> map grid ${MAP_CLI_DIR}/lines.csv -o ${MAP_CLI_DIR}/lines_map.h5 --field f --cell 100 && $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/lines_map.h5")
+set_tests_properties(app_map_grid_levels_and_grids PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "levelling +16 crossings, difference RMS [0-9.]+ nT before, 0\\.00[0-9] nT after.*wrote .*lines_map\\.h5: 31 x 31 cells of 100\\.[0-9]+ m north, 100\\.[0-9]+ m east at 300\\.0 m.*sigma")
+add_test(NAME app_map_grid_names_a_missing_field
+  COMMAND sh -c "printf 'line,lat,lon,alt\\n1,39,-95,300\\n' > ${MAP_CLI_DIR}/nofield.csv; $<TARGET_FILE:magvis> map grid ${MAP_CLI_DIR}/nofield.csv -o ${MAP_CLI_DIR}/x.h5 2>&1")
+set_tests_properties(app_map_grid_names_a_missing_field PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "nofield\\.csv: no column 'mag_1_igrf' \\(the field to grid; choose another with --field\\)")
 endif()  # MAGVIS_BUILD_APPS
 
 # session: runs wired as a library.
@@ -504,15 +514,3 @@ set_tests_properties(net.fuzz_datagram PROPERTIES LABELS slow TIMEOUT 1800)
 if(MAGVIS_FUZZ)
   add_subdirectory(fuzz)
 endif()
-
-
-# magvis map grid: a 3 km survey of a plane field (awk), lines offset by 0, 2 and 4 nT: the
-# levelling explains the crossings, the grid is written with its 1σ.
-add_test(NAME app_map_grid_levels_and_grids
-  COMMAND sh -c "awk 'BEGIN { print \"line,lat,lon,alt,f\"; for (k = 0; k < 8; ++k) for (y = 0; y <= 3000; y += 20) { x = 100 + 400 * k; printf \"%d,%.10f,%.10f,300,%.6f\\n\", 1001 + k, 39 + y / 111000, -95.5 + x / 86300, 0.01 * x + 0.02 * y + 2 * (k % 3) } for (t = 0; t < 2; ++t) for (x = 0; x <= 3000; x += 20) { y = 300 + 2000 * t; printf \"%d,%.10f,%.10f,300,%.6f\\n\", 2001 + t, 39 + y / 111000, -95.5 + x / 86300, 0.01 * x + 0.02 * y } }' > ${MAP_CLI_DIR}/lines.csv && $<TARGET_FILE:magvis> map grid ${MAP_CLI_DIR}/lines.csv -o ${MAP_CLI_DIR}/lines_map.h5 --field f --cell 100 && $<TARGET_FILE:magvis> map info ${MAP_CLI_DIR}/lines_map.h5")
-set_tests_properties(app_map_grid_levels_and_grids PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "levelling +16 crossings, difference RMS [0-9.]+ nT before, 0\\.00[0-9] nT after.*wrote .*lines_map\\.h5: 31 x 31 cells of 100\\.[0-9]+ m north, 100\\.[0-9]+ m east at 300\\.0 m.*sigma")
-add_test(NAME app_map_grid_names_a_missing_field
-  COMMAND sh -c "printf 'line,lat,lon,alt\\n1,39,-95,300\\n' > ${MAP_CLI_DIR}/nofield.csv; $<TARGET_FILE:magvis> map grid ${MAP_CLI_DIR}/nofield.csv -o ${MAP_CLI_DIR}/x.h5 2>&1")
-set_tests_properties(app_map_grid_names_a_missing_field PROPERTIES LABELS unit
-  PASS_REGULAR_EXPRESSION "nofield\\.csv: no column 'mag_1_igrf' \\(the field to grid; choose another with --field\\)")
