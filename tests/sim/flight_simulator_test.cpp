@@ -49,7 +49,7 @@ struct Recorder : SimulationSink {
   std::vector<VectorMagSample> vectors;
   std::vector<Vec3> earth_b, aircraft_b;
   std::vector<BaroSample> baros;
-  std::vector<double> baro_bias;
+  std::vector<double> baro_bias, baro_h;
   std::vector<PositionFix> fixes;
   std::vector<TruthSample> fix_truth;
   std::vector<std::pair<Time, FixOutageReason>> outages;
@@ -69,8 +69,9 @@ struct Recorder : SimulationSink {
     earth_b.push_back(e);
     aircraft_b.push_back(a);
   }
-  void baro(const BaroSample& b, double, double bias) override {
+  void baro(const BaroSample& b, double h, double bias) override {
     baros.push_back(b);
+    baro_h.push_back(h);
     baro_bias.push_back(bias);
   }
   void fix(const PositionFix& f) override { fixes.push_back(f); }
@@ -341,6 +342,72 @@ TEST(AircraftExtra, SimulatedFlightsDifferByTheExtraFieldAlone) {
   std::printf("aircraft_extra: %.3f nT RMS on the scalar over 600 s, %d load switches\n", rms, ref.switches());
   EXPECT_LT(worst, 1e-6);
   EXPECT_GT(rms, 0.3);
+}
+
+}  // namespace magvis::sim
+
+namespace magvis::sim {
+
+// GIVEN the default scenario flown 300 s with clocks off the IMU ticks
+// THEN every magnetometer and barometer stamp lies offset + jitter after its
+//      tick (within [0, 0.9 period)), the scalar and the fluxgate share the
+//      stamp, and the values are the truth at the stamp: the anomaly the map
+//      gives at the truth interpolated between the ticks around it, the
+//      barometer's true height likewise.
+TEST(Clocks, SamplesOffTheTicksCarryTheTruthAtTheirOwnTime) {
+  Scenario s = defaultScenario();
+  s.duration_s = 300.0;
+  s.trajectory.rate_Hz = 100.0;
+  s.truth_rate_Hz = 100.0;
+  s.camera.enabled = false;
+  s.clocks.enabled = true;
+  World w = makeWorld(s);
+  Recorder r;
+  ASSERT_TRUE(simulate(w.scenario, w.world, r));
+  ASSERT_GT(r.scalars.size(), 2900u);
+  ASSERT_EQ(r.scalars.size(), r.vectors.size());
+  const double T = 0.01;  // IMU period
+  double sum = 0.0, ss = 0.0, worst_value = 0.0, worst_h = 0.0;
+  // The truth row at or before t, by index (rows every T from t = 0).
+  auto around = [&](Time t, double* f) {
+    const double x = t.seconds() / T;
+    const auto i = static_cast<std::size_t>(std::floor(x));
+    *f = x - static_cast<double>(i);
+    return i;
+  };
+  for (std::size_t k = 0; k < r.scalars.size(); ++k) {
+    ASSERT_EQ(r.scalars[k].t, r.vectors[k].t);
+    const double t = r.scalars[k].t.seconds();
+    const double tick = std::round(t * 10.0) / 10.0;
+    const double d = t - (t >= tick ? tick : tick - 0.1);
+    ASSERT_GE(d, 0.0);
+    ASSERT_LT(d, 0.09);
+    sum += d;
+    ss += d * d;
+    double f = 0.0;
+    const std::size_t i = around(r.scalars[k].t, &f);
+    if (i + 1 >= r.truths.size()) continue;
+    const TruthSample& a = r.truths[i];
+    const TruthSample& b = r.truths[i + 1];
+    const double lat = a.lat_rad + f * (b.lat_rad - a.lat_rad), lon = a.lon_rad + f * (b.lon_rad - a.lon_rad);
+    const double h = a.h_m + f * (b.h_m - a.h_m);
+    worst_value = std::max(worst_value, std::abs(r.terms[k].anomaly_nT - w.world.maps->at(lat, lon, h).map.value_nT));
+  }
+  for (std::size_t k = 0; k < r.baros.size(); ++k) {
+    double f = 0.0;
+    const std::size_t i = around(r.baros[k].t, &f);
+    if (i + 1 >= r.truths.size()) continue;
+    const double h = r.truths[i].h_m + f * (r.truths[i + 1].h_m - r.truths[i].h_m);
+    worst_h = std::max(worst_h, std::abs(r.baro_h[k] - h));
+  }
+  const double n = static_cast<double>(r.scalars.size());
+  const double mean = sum / n, sd = std::sqrt(ss / n - mean * mean);
+  std::printf("magnetometer delay after its tick: mean %.5f s, sd %.5f s; worst anomaly %.2e nT, height %.2e m\n", mean,
+              sd, worst_value, worst_h);
+  EXPECT_NEAR(mean, s.clocks.mag_offset_s, 1e-4);
+  EXPECT_NEAR(sd, s.clocks.mag_jitter_s, 1e-4);
+  EXPECT_LT(worst_value, 1e-6);
+  EXPECT_LT(worst_h, 1e-6);
 }
 
 }  // namespace magvis::sim

@@ -206,6 +206,19 @@ const Fields<sim::AircraftExtraOptions>& aircraftExtraFields() {
   return f;
 }
 
+const Fields<sim::ClockOptions>& clockFields() {
+  using S = sim::ClockOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"mag_offset_s", &S::mag_offset_s, kNonNegative},
+      {"mag_jitter_s", &S::mag_jitter_s, kNonNegative},
+      {"baro_offset_s", &S::baro_offset_s, kNonNegative},
+      {"baro_jitter_s", &S::baro_jitter_s, kNonNegative},
+      {"seed", &S::seed},
+  };
+  return f;
+}
+
 const Fields<sim::FluxgateOptions>& fluxgateFields() {
   using S = sim::FluxgateOptions;
   static const Fields<S> f{{"noise_nT", &S::noise_nT, kNonNegative}, {"bias_nT", &S::bias_nT, kAny, 3}};
@@ -330,6 +343,7 @@ sim::Scenario ScenarioReader::read(const YAML::Node& root) {
   keys.push_back({"map", [&](const YAML::Node& v, const std::string& p) { readMap(v, p, s.map); }});
   section("scalar_mag", s.scalar_mag, scalarMagFields());
   section("aircraft_extra", s.aircraft_extra, aircraftExtraFields());
+  section("clocks", s.clocks, clockFields());
   section("fluxgate", s.fluxgate, fluxgateFields());
   section("baro", s.baro, baroFields());
   section("terrain", s.terrain, terrainFields());
@@ -574,6 +588,7 @@ std::string scenarioToYaml(const sim::Scenario& s) {
 
   writeSection(out, "", "scalar_mag", s.scalar_mag, scalarMagFields());
   writeSection(out, "", "aircraft_extra", s.aircraft_extra, aircraftExtraFields());
+  writeSection(out, "", "clocks", s.clocks, clockFields());
   writeSection(out, "", "fluxgate", s.fluxgate, fluxgateFields());
   writeSection(out, "", "baro", s.baro, baroFields());
   writeSection(out, "", "terrain", s.terrain, terrainFields());

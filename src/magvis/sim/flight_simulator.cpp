@@ -4,6 +4,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -29,6 +30,7 @@ enum Stream : std::uint64_t {
   kStreamCamera = 8,
   // 9: the survey's errors (sim/magnetic_world.cpp)
   kStreamAircraftExtra = 10,
+  kStreamClocks = 11,
 };
 
 std::string fmt(double v, int prec = 6) {
@@ -141,16 +143,87 @@ struct Simulation::Impl {
   std::normal_distribution<double> n01{0.0, 1.0};
   Vec3 flux_bias;
   AircraftExtraField extra;
+  std::mt19937_64 rng_clock;
+  ins::NavState prev_truth;               // the truth at the previous tick (clocks)
+  std::optional<Time> mag_due, baro_due;  // samples taken between ticks, not yet emitted
+  bool mag_due_first = false, baro_due_first = false;
   SimulationSummary sum;
   ImuSample ideal;  // the last ideal increments (truth of the IMU)
   std::int64_t k = 0;
   bool started = false, ended = false;
 
+  // The sample delay after its tick (clocks.enabled; else 0): offset plus
+  // jitter, within [0, 0.9 period).
+  double clockDelay(double offset_s, double jitter_s, double period_s) {
+    if (!s.clocks.enabled) return 0.0;
+    return std::clamp(offset_s + jitter_s * n01(rng_clock), 0.0, 0.9 * period_s);
+  }
+
+  // The truth at time t between the previous tick and this one.
+  ins::NavState interpolated(Time t) const {
+    const ins::NavState& b = synth.truth();
+    const double span = (b.t - prev_truth.t).seconds();
+    const double f = span > 0.0 ? std::clamp((t - prev_truth.t).seconds() / span, 0.0, 1.0) : 1.0;
+    ins::NavState x = b;
+    x.t = t;
+    x.lla.lat_rad = prev_truth.lla.lat_rad + f * (b.lla.lat_rad - prev_truth.lla.lat_rad);
+    x.lla.lon_rad = prev_truth.lla.lon_rad + f * (b.lla.lon_rad - prev_truth.lla.lon_rad);
+    x.lla.h_m = prev_truth.lla.h_m + f * (b.lla.h_m - prev_truth.lla.h_m);
+    x.v_eb_n = prev_truth.v_eb_n + f * (b.v_eb_n - prev_truth.v_eb_n);
+    x.q_n_b = prev_truth.q_n_b.slerp(f, b.q_n_b);
+    return x;
+  }
+
+  void emitBaro(SimulationSink& sink, const ins::NavState& tr, bool first) {
+    const double bias = first ? baro_bias.value() : baro_bias.step(dt_baro);
+    sink.baro(BaroSample{tr.t, tr.lla.h_m + bias + s.baro.noise_m * n01(rng_baro)}, tr.lla.h_m, bias);
+    ++sum.baro;
+  }
+
+  // The scalar and vector magnetometers' samples at the truth `tr` (their
+  // stamp tr.t); `first`: the first sample (the temporal variation's start).
+  Result<void> emitMag(SimulationSink& sink, const ins::NavState& tr, bool first) {
+    const Mat3 C_n_b = tr.q_n_b.toRotationMatrix();
+    const mag::MainFieldValue B = w.main_field.at(s.year, tr.lla);
+    const Vec3 B_b = mag::toBody(B.B_n_nT, C_n_b);
+    const Vec3 Bdot_b = -synth.w_nb_b().cross(B_b);  // the main field is fixed in NED over a flight
+    Vec3 B_ac = w.aircraft.field(B_b, Bdot_b);
+    if (s.aircraft_extra.enabled) B_ac += extra.at(tr.t.seconds(), B_b);
+    const mag::StackSample a = w.maps->at(tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m);
+    if (!a.valid)
+      return Error{"the flight leaves the anomaly map (" + w.map_source + ") at t = " + fmt(tr.t.seconds()) +
+                   " s, lat " + fmt(tr.lla.lat_rad * c::kRadToDeg, 9) + " deg, lon " +
+                   fmt(tr.lla.lon_rad * c::kRadToDeg, 9) + " deg, " + fmt(tr.lla.h_m) +
+                   " m: enlarge the map or move the flight plan"};
+    ScalarMagTerms terms;
+    terms.main_nT = B.total_nT;
+    terms.anomaly_nT = a.map.value_nT;
+    if (w.crustal_truth) {
+      terms.anomaly_nT = w.crustal_truth->at(tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m);
+      if (!std::isfinite(terms.anomaly_nT))
+        return Error{"the flight leaves the crustal truth (" + w.map_source + ") at t = " + fmt(tr.t.seconds()) +
+                     " s, " + fmt(tr.lla.h_m) + " m"};
+    }
+    terms.temporal_nT = first ? temporal.value() : temporal.step(dt_mag);
+    const double ph = s.scalar_mag.diurnal_phase_deg * c::kDegToRad;
+    terms.diurnal_nT = s.scalar_mag.diurnal_amplitude_nT *
+                       std::sin(2.0 * c::kPi * tr.t.seconds() / s.scalar_mag.diurnal_period_s + ph);
+    terms.aircraft_nT = B_b.normalized().dot(B_ac);
+    terms.noise_nT = s.scalar_mag.noise_nT * n01(rng_scalar);
+    const double value = terms.main_nT + terms.anomaly_nT + terms.temporal_nT + terms.diurnal_nT + terms.aircraft_nT +
+                         terms.noise_nT;
+    sink.scalarMag(ScalarMagSample{tr.t, value, 1}, terms);
+    const Vec3 noise(n01(rng_flux), n01(rng_flux), n01(rng_flux));
+    sink.vectorMag(VectorMagSample{tr.t, B_b + B_ac + flux_bias + s.fluxgate.noise_nT * noise, 1}, B_b, B_ac);
+    ++sum.scalar_mag;
+    ++sum.vector_mag;
+    return {};
+  }
+
   // The samples of tick k (after the IMU sample that ends at it).
   Result<void> emitAt(SimulationSink& sink) {
     const ins::NavState& tr = synth.truth();
     const Vec3 euler = synth.truthEuler();
-    const Mat3 C_n_b = tr.q_n_b.toRotationMatrix();
     if (k % n_truth == 0) {
       TruthSample ts{tr.t, tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m, tr.v_eb_n, tr.q_n_b, Vec3::Zero(), Vec3::Zero()};
       if (k > 0) {
@@ -160,45 +233,33 @@ struct Simulation::Impl {
       sink.truth(ts, euler, free_ins.state(), synth.legIndex());
       ++sum.truth;
     }
+    // Aids due between the previous tick and this one (clocks.enabled):
+    // their values at their own times, between the two ticks.
+    if (mag_due && tr.t >= *mag_due) {
+      if (auto r = emitMag(sink, interpolated(*mag_due), mag_due_first); !r) return r;
+      mag_due.reset();
+    }
+    if (baro_due && tr.t >= *baro_due) {
+      emitBaro(sink, interpolated(*baro_due), baro_due_first);
+      baro_due.reset();
+    }
     if (k % n_baro == 0) {
-      const double bias = k == 0 ? baro_bias.value() : baro_bias.step(dt_baro);
-      sink.baro(BaroSample{tr.t, tr.lla.h_m + bias + s.baro.noise_m * n01(rng_baro)}, tr.lla.h_m, bias);
-      ++sum.baro;
+      const double d = clockDelay(s.clocks.baro_offset_s, s.clocks.baro_jitter_s, dt_baro);
+      if (d == 0.0) {
+        emitBaro(sink, tr, k == 0);
+      } else {
+        baro_due = tr.t + Time::fromSeconds(d);
+        baro_due_first = k == 0;
+      }
     }
     if (k % n_mag == 0) {
-      const mag::MainFieldValue B = w.main_field.at(s.year, tr.lla);
-      const Vec3 B_b = mag::toBody(B.B_n_nT, C_n_b);
-      const Vec3 Bdot_b = -synth.w_nb_b().cross(B_b);  // the main field is fixed in NED over a flight
-      Vec3 B_ac = w.aircraft.field(B_b, Bdot_b);
-      if (s.aircraft_extra.enabled) B_ac += extra.at(tr.t.seconds(), B_b);
-      const mag::StackSample a = w.maps->at(tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m);
-      if (!a.valid)
-        return Error{"the flight leaves the anomaly map (" + w.map_source + ") at t = " + fmt(tr.t.seconds()) +
-                     " s, lat " + fmt(tr.lla.lat_rad * c::kRadToDeg, 9) + " deg, lon " +
-                     fmt(tr.lla.lon_rad * c::kRadToDeg, 9) + " deg, " + fmt(tr.lla.h_m) +
-                     " m: enlarge the map or move the flight plan"};
-      ScalarMagTerms terms;
-      terms.main_nT = B.total_nT;
-      terms.anomaly_nT = a.map.value_nT;
-      if (w.crustal_truth) {
-        terms.anomaly_nT = w.crustal_truth->at(tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m);
-        if (!std::isfinite(terms.anomaly_nT))
-          return Error{"the flight leaves the crustal truth (" + w.map_source + ") at t = " + fmt(tr.t.seconds()) +
-                       " s, " + fmt(tr.lla.h_m) + " m"};
+      const double d = clockDelay(s.clocks.mag_offset_s, s.clocks.mag_jitter_s, dt_mag);
+      if (d == 0.0) {
+        if (auto r = emitMag(sink, tr, k == 0); !r) return r;
+      } else {
+        mag_due = tr.t + Time::fromSeconds(d);
+        mag_due_first = k == 0;
       }
-      terms.temporal_nT = k == 0 ? temporal.value() : temporal.step(dt_mag);
-      const double ph = s.scalar_mag.diurnal_phase_deg * c::kDegToRad;
-      terms.diurnal_nT = s.scalar_mag.diurnal_amplitude_nT *
-                         std::sin(2.0 * c::kPi * tr.t.seconds() / s.scalar_mag.diurnal_period_s + ph);
-      terms.aircraft_nT = B_b.normalized().dot(B_ac);
-      terms.noise_nT = s.scalar_mag.noise_nT * n01(rng_scalar);
-      const double value = terms.main_nT + terms.anomaly_nT + terms.temporal_nT + terms.diurnal_nT + terms.aircraft_nT +
-                           terms.noise_nT;
-      sink.scalarMag(ScalarMagSample{tr.t, value, 1}, terms);
-      const Vec3 noise(n01(rng_flux), n01(rng_flux), n01(rng_flux));
-      sink.vectorMag(VectorMagSample{tr.t, B_b + B_ac + flux_bias + s.fluxgate.noise_nT * noise, 1}, B_b, B_ac);
-      ++sum.scalar_mag;
-      ++sum.vector_mag;
     }
     if (s.position_fix.enabled && k % n_fix == 0) {
       const TerrainClass tc = w.terrain->at(tr.lla.lat_rad, tr.lla.lon_rad);
@@ -300,6 +361,7 @@ Result<bool> Simulation::step(SimulationSink& sink) {
     m.sum.duration_s = m.synth.elapsed_s();
     return false;
   }
+  m.prev_truth = m.synth.truth();
   m.ideal = m.synth.next();
   const ImuSample measured = m.imu_err.corrupt(m.ideal);
   ++m.k;

@@ -137,6 +137,21 @@ struct AircraftExtraOptions {
   std::uint64_t seed = 0;  ///< 0: the scenario's stream; else this seed for the load's switching
 };
 
+/// The magnetometers' and the barometer's clocks off the IMU ticks: each
+/// sample is taken offset + jitter after the IMU tick it is due at (scalar
+/// and vector magnetometer share one clock), its value the truth at that
+/// time (interpolated between the two IMU ticks around it), its stamp that
+/// time. offset + jitter is kept within [0, 0.9 × the sensor's period):
+/// samples stay in order. Off by default (samples on the ticks).
+struct ClockOptions {
+  bool enabled = false;
+  double mag_offset_s = 0.0123;  ///< [s]
+  double mag_jitter_s = 0.0005;  ///< 1σ [s]
+  double baro_offset_s = 0.037;  ///< [s]
+  double baro_jitter_s = 0.002;  ///< 1σ [s]
+  std::uint64_t seed = 0;        ///< 0: the scenario's stream
+};
+
 struct FluxgateOptions {
   double noise_nT = 1.0;                        ///< white noise per axis 1σ [nT]
   std::vector<double> bias_nT{5.0, -3.0, 2.0};  ///< constant bias per axis [nT]
@@ -205,6 +220,7 @@ struct Scenario {
   MapOptions map;
   ScalarMagOptions scalar_mag;
   AircraftExtraOptions aircraft_extra;
+  ClockOptions clocks;
   FluxgateOptions fluxgate;
   BaroOptions baro;
   TerrainOptions terrain;
