@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <optional>
+
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -171,6 +174,26 @@ TEST(MapErrorModel, RAndTheBiasIncrementOverDistance) {
   // Height differences do not count as distance along the map.
   const geo::Lla up{a.lat_rad, a.lon_rad, 900.0};
   EXPECT_NEAR(mapErrorModel(o, 0.5, up, a).bias_increment_nT2, 0.0, 1e-12);
+
+  // Applied: off by default (nothing changes), on it sets R and grows P_bb only.
+  filter::Eskf kf(filter::StateMat::Identity());
+  std::optional<geo::Lla> last = a;
+  double R = 0.16;
+  applyMapErrorModel(o, 0.5, b, last, R, kf);
+  EXPECT_EQ(R, 0.16);
+  EXPECT_EQ(kf.P(), filter::StateMat::Identity());
+  o.use_map_sigma = true;
+  applyMapErrorModel(o, 0.5, b, last, R, kf);
+  EXPECT_NEAR(R, 0.05, 1e-15);
+  filter::StateMat expected = filter::StateMat::Identity();
+  expected(filter::st::kMagBias.idx, filter::st::kMagBias.idx) += e.bias_increment_nT2;
+  EXPECT_TRUE(kf.P().isApprox(expected, 1e-15));
+  ASSERT_TRUE(last);
+  EXPECT_EQ(last->lat_rad, b.lat_rad);
+  // A map without a 1σ (NaN) leaves R as it was.
+  R = 0.16;
+  applyMapErrorModel(o, std::numeric_limits<double>::quiet_NaN(), a, last, R, kf);
+  EXPECT_EQ(R, 0.16);
 }
 
 }  // namespace magvis::engine

@@ -39,18 +39,8 @@ void Crlb::magnetometer() {
   double map_sigma = 0.0;
   auto m = filter::scalarMagMeasurement(0.0, p, 0.0, *maps_, o_.mag_noise_nT, &map_sigma);
   if (!m.valid) return;
-  if (o_.use_map_sigma && std::isfinite(map_sigma)) {
-    // The map's error as the navigator models it (mapErrorModel): the bound
-    // includes what the map does not know.
-    const MapErrorModel e = mapErrorModel(o_, map_sigma, p, last_map_point_);
-    last_map_point_ = p;
-    m.R(0, 0) = e.R_nT2;
-    if (e.bias_increment_nT2 > 0.0) {
-      filter::StateMat P = kf_.P();
-      P(filter::st::kMagBias.idx, filter::st::kMagBias.idx) += e.bias_increment_nT2;
-      kf_.setP(P);
-    }
-  }
+  // The map's error as the navigator models it: the bound includes what the map does not know.
+  applyMapErrorModel(o_, map_sigma, p, last_map_point_, m.R(0, 0), kf_);
   (void)kf_.update<1>(Vec<1>::Zero(), m.H, m.R, 0.0);
 }
 

@@ -231,6 +231,15 @@ MapErrorModel mapErrorModel(const NavigatorOptions& o, double map_sigma_nT, cons
   return e;
 }
 
+void applyMapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
+                        std::optional<geo::Lla>& last, double& R_nT2, filter::Eskf& kf) {
+  if (!o.use_map_sigma || !std::isfinite(map_sigma_nT)) return;
+  const MapErrorModel e = mapErrorModel(o, map_sigma_nT, p, last);
+  last = p;
+  R_nT2 = e.R_nT2;
+  if (e.bias_increment_nT2 > 0.0) kf.addVariance(st::kMagBias.idx, e.bias_increment_nT2);
+}
+
 filter::UpdateReport Navigator::updateScalarMag(Time t, double compensated_nT) {
   propagate();
   double dt = 0.0;
@@ -241,16 +250,7 @@ filter::UpdateReport Navigator::updateScalarMag(Time t, double compensated_nT) {
   auto m = filter::scalarMagMeasurement(anomaly, p, magBias(), *maps_, o_.mag_noise_nT, &map_sigma);
   last_off_map_ = !m.valid;
   if (!m.valid) return filter::UpdateReport{};
-  if (o_.use_map_sigma && std::isfinite(map_sigma)) {
-    const MapErrorModel e = mapErrorModel(o_, map_sigma, p, last_map_point_);
-    last_map_point_ = p;
-    m.R(0, 0) = e.R_nT2;
-    if (e.bias_increment_nT2 > 0.0) {
-      filter::StateMat P = kf_.P();
-      P(st::kMagBias.idx, st::kMagBias.idx) += e.bias_increment_nT2;
-      kf_.setP(P);
-    }
-  }
+  applyMapErrorModel(o_, map_sigma, p, last_map_point_, m.R(0, 0), kf_);
   carryBack(m.H, dt);
   const auto r = kf_.update<1>(m.innovation, m.H, m.R, o_.gate_probability);
   if (r.accepted) applyCorrection();

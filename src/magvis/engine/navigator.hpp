@@ -123,6 +123,11 @@ struct MapErrorModel {
 };
 MapErrorModel mapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
                             const std::optional<geo::Lla>& last);
+/// With o.use_map_sigma and a map 1σ here: R ← the model's R, the bias
+/// variance of `kf` grows by the model's increment, and `last` becomes p.
+/// Otherwise nothing changes.
+void applyMapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
+                        std::optional<geo::Lla>& last, double& R_nT2, filter::Eskf& kf);
 
 class Navigator {
  public:

@@ -77,6 +77,8 @@ class Eskf {
   void resetErrors() { x_.setZero(); }
   /// Replaces P (initialization, or a user reset); symmetrized.
   void setP(const StateMat& P) { P_ = 0.5 * (P + P.transpose()); }
+  /// P_ii += q: process noise of one state between predictions (P stays symmetric).
+  void addVariance(int i, double q) { P_(i, i) += q; }
 
   /// P ← Φ P Φᵀ + Q_d; also x ← Φ x (zero in closed loop between updates).
   void predict(const StateMat& Phi, const StateMat& Qd);
