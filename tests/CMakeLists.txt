@@ -60,7 +60,8 @@ magvis_test(filter_magnav_ekf_test SOURCES filter/magnav_ekf_test.cpp
   DEPS magvis::filter magvis::io magvis_test_support)
 target_link_options(filter_magnav_ekf_test PRIVATE -Wl,--wrap=malloc)
 magvis_test(filter_eskf_test SOURCES filter/eskf_test.cpp DEPS magvis::filter)
-magvis_test(filter_measurements_test SOURCES filter/measurements_test.cpp DEPS magvis::filter magvis::mag)
+magvis_test(filter_measurements_test SOURCES filter/measurements_test.cpp DEPS magvis::filter magvis::mag
+  magvis_test_support)
 magvis_test(eval_metrics_test SOURCES eval/metrics_test.cpp DEPS magvis::eval)
 magvis_test(engine_navigator_test SOURCES engine/navigator_test.cpp DEPS magvis::engine magvis::sim magvis::io magvis::config
   magvis_test_support LABELS integration)
@@ -469,6 +470,9 @@ magvis_test(session_vision_aid_test SOURCES session/vision_aid_test.cpp DEPS mag
 magvis_test(session_map_tools_test SOURCES session/map_tools_test.cpp DEPS magvis::session)
 magvis_test(session_session_test SOURCES session/session_test.cpp DEPS magvis::session magvis::config LABELS integration)
 target_compile_definitions(session_session_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+magvis_test(session_run_flight_diurnal_test SOURCES session/run_flight_diurnal_test.cpp
+  DEPS magvis::session magvis::config LABELS integration)
+target_compile_definitions(session_run_flight_diurnal_test PRIVATE MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The Monte Carlo over two seeds as a smoke test; the 20-seed acceptance is slow.
 magvis_test(session_monte_carlo_smoke_test SOURCES session/monte_carlo_test.cpp DEPS magvis::session magvis::config
   LABELS heavy)

@@ -78,6 +78,7 @@ void run(const RunArgs& a) {
          " runs on flat files with an INS solution (ins_lat, …); this file is not one");
   session::FlightRunOptions o = a.flight;
   o.out = a.out;
+  o.diurnal = a.flat.diurnal;
   if (!a.calibrate.empty()) {
     auto span = session::parseSegment(a.calibrate);
     if (!span) fail("--calibrate '" + a.calibrate + "': expected t0:t1 [s]");
@@ -148,14 +149,18 @@ void addRun(CLI::App& app) {
                   "Flat files: core field to remove: auto (dataset igrf if present, else wmm), wmm, none (the data\n"
                   "are an anomaly), or a dataset name")
       ->capture_default_str();
-  cmd->add_option("--diurnal", a->flat.diurnal, "Flat files: a measured temporal-variation dataset to subtract");
+  cmd->add_option("--diurnal", a->flat.diurnal,
+                  "Subtract a measured temporal variation from the scalar magnetometer. Flat files: the dataset\n"
+                  "(e.g. diurnal). magvis-flight files: base_station, the file's /base_station record (a ground\n"
+                  "magnetometer, scenario section base_station), less its median, interpolated to each reading");
   cmd->add_option("--year", a->flat.year, "Flat files: decimal year for the WMM (with --core wmm)");
   cmd->add_option("--imu-grade", a->flat.imu_grade,
                   "Flat files: grade of the recorded INS for the error model: navigation (default), tactical,\n"
                   "consumer, perfect");
-  cmd->add_option("--mag-noise", a->flat.mag_noise_nT,
-                  "Flat files: magnetometer measurement 1-sigma incl. map error [nT] (default: the filter's 0.4 nT;\n"
-                  "MagNav.jl's 1 nT with --mode magnav)");
+  cmd->add_option(
+      "--mag-noise", a->flat.mag_noise_nT,
+      "Flat files: magnetometer measurement 1-sigma incl. map error [nT] (default 0.4 nT, or the --config file's;\n"
+      "MagNav.jl's 1 nT with --mode magnav)");
   cmd->callback([a] { run(*a); });
 }
 

@@ -18,6 +18,7 @@
 // through --wrap=malloc on this executable), to show the navigator makes none
 // per sample.
 #include "support/alloc_hook_malloc.hpp"
+#include "support/map_fixtures.hpp"
 
 namespace magvis::engine {
 
@@ -194,6 +195,114 @@ TEST(MapErrorModel, RAndTheBiasIncrementOverDistance) {
   R = 0.16;
   applyMapErrorModel(o, std::numeric_limits<double>::quiet_NaN(), a, last, R, kf);
   EXPECT_EQ(R, 0.16);
+}
+
+namespace {
+
+/// A navigator at rest on the parabola map of the tests below (the anomaly
+/// given directly, no main field), with a 100 m position 1σ.
+struct Bench {
+  std::shared_ptr<const mag::MapStack> maps;
+  ins::NavState start;
+  NavigatorOptions o;
+};
+
+Bench bench(const std::function<double(double, double)>& f) {
+  Bench b;
+  b.maps = std::make_shared<const mag::MapStack>(test::functionStack(f));
+  b.start.lla = test::centrePlus(*b.maps, 0.0, 0.0);
+  b.start.q_n_b = Quat::Identity();
+  b.o.mag_is_anomaly = true;
+  b.o.mag_linearization = MagLinearization::kLocal;  // the tangent plane: what the iterations refine
+  b.o.init_pos_sigma_m = 100.0;
+  b.o.mag_bias_sigma_nT = 0.01;
+  b.o.mag_noise_nT = 0.01;
+  b.o.gate_probability = 0.0;
+  b.o.baro_bias_sigma_m = 1e-3;
+  b.o.baro_noise_m = 0.01;
+  return b;
+}
+
+/// The navigator of `b` with its height pinned by one barometer update (1 cm),
+/// so that only the horizontal position enters the magnetometer's update.
+std::unique_ptr<Navigator> pinned(const Bench& b) {
+  auto nav = std::make_unique<Navigator>(b.start, b.o, b.maps,
+                                         std::make_shared<mag::MainField>(mag::MainField::dipoleFallback()));
+  BaroSample s;
+  s.t = b.start.t;
+  s.alt_m = b.start.lla.h_m;
+  EXPECT_TRUE(nav->updateBaro(s).accepted);
+  return nav;
+}
+
+}  // namespace
+
+// GIVEN a magnetic bias set to −200 nT (a compensation level)
+// WHEN 600 s (one τ of its Gauss-Markov model) pass without a magnetometer update
+// THEN the estimate is still −200 nT: a level is a constant, only the
+// Gauss-Markov part decays (it used to decay to −200/e = −73.6 nT, 0.3 nT/s at
+// first, which the filter could only follow by moving along the map).
+TEST(Navigator, AMagneticLevelDoesNotDecay) {
+  Bench b = bench([](double n, double) { return 0.01 * n; });
+  b.o.mag_bias_tau_s = 600.0;
+  Navigator nav(b.start, b.o, b.maps, std::make_shared<mag::MainField>(mag::MainField::dipoleFallback()));
+  nav.setMagBias(-200.0);
+  ImuSample s;
+  s.dt = Time::fromSeconds(0.01);
+  s.dv_b = Vec3(0.0, 0.0, -9.80 * 0.01);
+  for (int k = 1; k <= 60000; ++k) {
+    s.t = Time::fromSeconds(0.01 * k);
+    nav.imu(s);
+    if (k % 100 == 0) {
+      BaroSample bs;
+      bs.t = s.t;
+      bs.alt_m = 300.0;
+      nav.updateBaro(bs);
+    }
+  }
+  EXPECT_EQ(nav.magBias(), -200.0);
+}
+
+// GIVEN the map f = 0.1 N + 5e-4 N² [nT, N in m] on 25 m cells, the estimate
+// at N = 0 with 100 m 1σ and the truth at N = 100 m (f = 15 nT), a
+// measurement of 0.01 nT noise
+// WHEN one scalar update is made as an EKF and as an iterated EKF
+// THEN the EKF, on the first cell's slope 0.1125 nT/m, moves
+// 15/0.1125 = 133.3 m; the iterated update lands on the truth (its fixed point
+// solves f(N) = 15 up to the prior's pull, 2e-7 of the measurement's weight).
+TEST(Navigator, TheIteratedUpdateFollowsTheMapsCurvature) {
+  auto f = [](double n, double) { return 0.1 * n + 5e-4 * n * n; };
+  double north[2];
+  for (int it : {1, 8}) {
+    Bench b = bench(f);
+    b.o.mag_update_iterations = it;
+    auto nav = pinned(b);
+    const auto r = nav->updateScalarMag(b.start.t, f(100.0, 0.0));
+    ASSERT_TRUE(r.accepted);
+    north[it == 1 ? 0 : 1] = geo::llaToNed(nav->state().lla, b.start.lla).x();
+  }
+  std::printf("one update from N = 0 towards the truth at 100 m: EKF %.2f m, iterated %.2f m\n", north[0], north[1]);
+  EXPECT_NEAR(north[0], 133.3, 0.5);
+  EXPECT_NEAR(north[1], 100.0, 0.1);
+}
+
+// GIVEN the same parabola and the iterated update
+// WHEN the first linearization's innovation is outside the χ² gate
+// THEN the update is refused with the gate's report, as the EKF refuses it.
+TEST(Navigator, TheIteratedUpdateIsGatedOnItsFirstLinearization) {
+  auto f = [](double n, double) { return 0.1 * n + 5e-4 * n * n; };
+  for (int it : {1, 8}) {
+    Bench b = bench(f);
+    b.o.mag_update_iterations = it;
+    b.o.gate_probability = 0.999;
+    auto nav = pinned(b);
+    // √S = 0.1125 nT/m · 100 m = 11.25 nT: 60 nT is 5.3 σ (NIS 28.4 > 10.8).
+    const auto r = nav->updateScalarMag(b.start.t, 60.0);
+    EXPECT_FALSE(r.accepted) << it;
+    EXPECT_EQ(r.reason, filter::RejectReason::kGate) << it;
+    EXPECT_NEAR(r.nis, 3600.0 / (0.1125 * 0.1125 * 1e4), 0.05) << it;
+    EXPECT_EQ(nav->state().lla.lat_rad, b.start.lla.lat_rad) << it;
+  }
 }
 
 }  // namespace magvis::engine

@@ -17,6 +17,7 @@
 #include <functional>
 
 #include "magvis/mag/synthetic_map.hpp"
+#include "support/map_fixtures.hpp"
 
 namespace magvis::filter {
 namespace {
@@ -78,7 +79,7 @@ double expectJacobianNear(const Mat<M, st::kDim>& H, const Mat<M, st::kDim>& Hn,
   return worst;
 }
 
-/// A 6 × 6 km synthetic map at 300 m, continued to 500 m.
+/// A 6 × 6 km synthetic map at 300 m, continued to 500 m, linear in altitude.
 const mag::MapStack& stack() {
   static const mag::MapStack s = [] {
     mag::SyntheticMapOptions o;
@@ -87,7 +88,9 @@ const mag::MapStack& stack() {
     o.seed = 5;
     auto base = mag::synthesizeMap(o);
     EXPECT_TRUE(base) << base.error().message;
-    auto levels = mag::MapStack::build(*base, {300.0, 500.0});
+    // Linear between the levels (no vertical derivatives): the interpolant
+    // whose exact derivatives the Jacobian test below reasons with.
+    auto levels = mag::MapStack::build(*base, {300.0, 500.0}, {}, /*vertical_derivatives=*/false);
     EXPECT_TRUE(levels) << levels.error().message;
     return *levels;
   }();
@@ -184,6 +187,89 @@ TEST(ScalarMagMeasurement, OffTheMapIsInvalidWithoutAJacobian) {
   EXPECT_FALSE(m.valid);
   EXPECT_EQ(m.H.cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ(m.innovation[0], 0.0);
+}
+
+// --- statistically linearized scalar ---------------------------------------
+
+using test::centrePlus;
+using test::functionStack;
+
+// GIVEN a map that is a plane (bilinear interpolation is exact on it)
+// WHEN the measurement is linearized over a position spread of 60 × 90 m 1σ
+// THEN it is the local measurement: the same H and innovation, no misfit.
+TEST(ScalarMagMeasurementStatistical, OnAPlaneItIsTheLocalMeasurement) {
+  const mag::MapStack s = functionStack([](double n, double e) { return 20.0 + 0.03 * n - 0.05 * e; });
+  const geo::Lla p = centrePlus(s, 130.0, -240.0);
+  Mat2 P;
+  P << 3600.0, 1200.0, 1200.0, 8100.0;
+  double misfit = -1.0;
+  const auto a = scalarMagMeasurement(31.0, p, 2.0, s, 0.1);
+  const auto b = scalarMagMeasurementStatistical(31.0, p, 2.0, s, 0.1, P, nullptr, &misfit);
+  ASSERT_TRUE(a.valid);
+  ASSERT_TRUE(b.valid);
+  // The slopes of the formula (to the map's metres per radian at its centre
+  // against its corner: 1e-3 relative), and the local H's to round-off.
+  EXPECT_NEAR(b.H(0, 0), 0.03, 3e-5);
+  EXPECT_NEAR(b.H(0, 1), -0.05, 5e-5);
+  EXPECT_NEAR(b.H(0, 0), a.H(0, 0), 1e-6);
+  EXPECT_NEAR(b.H(0, 1), a.H(0, 1), 1e-6);
+  EXPECT_EQ(b.H(0, 2), a.H(0, 2));
+  // The formula is a plane in grid nodes; in metres the map's longitude
+  // spacing shrinks northwards by tan L · Δlat (6e-4 over the map), which
+  // bends it by 1e-5 nT over the spread.
+  EXPECT_NEAR(b.innovation[0], a.innovation[0], 1e-4);
+  EXPECT_NEAR(misfit, 0.0, 1e-8);
+  EXPECT_NEAR(b.R(0, 0), 0.01 + misfit, 1e-15);
+}
+
+// GIVEN a map curved along north, f = k N² (k = 1e-3 nT/m²), and a position
+// estimate N̂ = 150 m with 1σ 200 m north (10 m east)
+// WHEN the measurement is linearized statistically
+// THEN it is what the Gaussian gives: prediction E f = k (N̂² + σ²), slope
+// E f' = 2 k N̂, misfit Var f − slope² σ² = 2 k² σ⁴ — where the EKF's tangent
+// plane predicts k N̂² and no misfit. Tolerances 0.5 %: the bilinear
+// interpolation of a parabola on 25 m cells is k h²/4 = 0.16 nT high between
+// nodes, against the 40 nT of k σ².
+TEST(ScalarMagMeasurementStatistical, OnAParabolaItIsTheGaussianExpectation) {
+  constexpr double k = 1e-3, n0 = 150.0, sn = 200.0;
+  const mag::MapStack s = functionStack([](double n, double) { return k * n * n; });
+  const geo::Lla p = centrePlus(s, n0, 0.0);
+  Mat2 P;
+  P << sn * sn, 0.0, 0.0, 100.0;
+  double misfit = 0.0;
+  const auto local = scalarMagMeasurement(0.0, p, 0.0, s, 0.1);
+  const auto m = scalarMagMeasurementStatistical(0.0, p, 0.0, s, 0.1, P, nullptr, &misfit);
+  ASSERT_TRUE(m.valid);
+  const double mean = k * (n0 * n0 + sn * sn), slope = 2.0 * k * n0, var = 2.0 * k * k * sn * sn * sn * sn;
+  std::printf("parabola: prediction %.3f nT (Gaussian %.3f, tangent %.3f), slope %.5f nT/m (%.5f), misfit %.1f nT^2 "
+              "(%.1f)\n",
+              -m.innovation[0], mean, -local.innovation[0], m.H(0, 0), slope, misfit, var);
+  EXPECT_NEAR(-m.innovation[0], mean, 0.005 * mean);
+  EXPECT_NEAR(m.H(0, 0), slope, 0.005 * slope);
+  EXPECT_NEAR(m.H(0, 1), 0.0, 1e-9);
+  EXPECT_NEAR(misfit, var, 0.005 * var);
+  EXPECT_NEAR(m.R(0, 0), 0.01 + misfit, 1e-9 * var);
+  // The tangent plane: the prediction without k σ².
+  EXPECT_NEAR(-local.innovation[0], k * n0 * n0, 0.2);
+}
+
+// A spread that reaches off the map makes the measurement invalid; a
+// covariance that is not positive definite falls back to the local one.
+TEST(ScalarMagMeasurementStatistical, OffTheMapOrWithoutASpread) {
+  const mag::MapStack s = functionStack([](double n, double e) { return 0.01 * n + 0.02 * e; });
+  Mat2 P = Mat2::Identity() * 400.0 * 400.0;
+  EXPECT_TRUE(scalarMagMeasurementStatistical(0.0, centrePlus(s, 0.0, 0.0), 0.0, s, 0.1, P).valid);
+  // 4.5 km north of the centre: the 2.86 σ point (1.1 km) leaves the 5 km half-map.
+  EXPECT_FALSE(scalarMagMeasurementStatistical(0.0, centrePlus(s, 4500.0, 0.0), 0.0, s, 0.1, P).valid);
+  EXPECT_TRUE(scalarMagMeasurement(0.0, centrePlus(s, 4500.0, 0.0), 0.0, s, 0.1).valid);
+  P << 1.0, 2.0, 2.0, 1.0;  // indefinite
+  double misfit = -1.0;
+  const auto m = scalarMagMeasurementStatistical(5.0, centrePlus(s, 10.0, 0.0), 0.0, s, 0.1, P, nullptr, &misfit);
+  const auto l = scalarMagMeasurement(5.0, centrePlus(s, 10.0, 0.0), 0.0, s, 0.1);
+  ASSERT_TRUE(m.valid);
+  EXPECT_EQ(m.H, l.H);
+  EXPECT_EQ(m.innovation, l.innovation);
+  EXPECT_EQ(misfit, 0.0);
 }
 
 // --- position fixes --------------------------------------------------------

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -568,6 +569,69 @@ TEST_F(FlightReaderTest, TheMapsSigmaRoundTrips) {
   ASSERT_TRUE(back) << back.error().message;
   ASSERT_TRUE(back->hasSigma());
   EXPECT_EQ(back->grid().sigma_nT, m->grid().sigma_nT);
+}
+
+// The base station record: readings back in order with their median as the
+// datum and their median spacing; the variation interpolated between
+// readings, the end readings held for one period beyond the ends, nothing
+// farther or across a long gap; a file without one has none.
+TEST_F(FlightReaderTest, ABaseStationRecordReadsAndInterpolates) {
+  const std::string p = path("base.h5");
+  {
+    auto f = H5File::open(p, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f) << f.error().message;
+    ASSERT_TRUE(f->write(kBaseStation, H5Array{{5, 3},
+                                               {0.0, 100.0, 0.0, 1.0, 102.0, 0.0, 2.0, 101.0, 0.0,  //
+                                                3.0, 104.0, 0.0, 20.0, 110.0, 0.0}}));
+  }
+  auto r = readBaseStation(p);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_TRUE(*r);
+  const BaseStationRecord& b = **r;
+  EXPECT_EQ(b.t_s.size(), 5u);
+  EXPECT_EQ(b.datum_nT, 102.0);
+  EXPECT_EQ(b.period_s, 1.0);
+  EXPECT_NEAR(*baseStationVariation(b, 0.5, 10.0), 101.0 - 102.0, 1e-12);
+  EXPECT_NEAR(*baseStationVariation(b, 2.25, 10.0), 101.75 - 102.0, 1e-12);
+  EXPECT_NEAR(*baseStationVariation(b, -0.9, 10.0), -2.0, 1e-12);  // held: 0.9 s before the first reading
+  EXPECT_FALSE(baseStationVariation(b, -1.1, 10.0));
+  EXPECT_FALSE(baseStationVariation(b, 10.0, 10.0));  // inside the 17 s gap
+  EXPECT_NEAR(*baseStationVariation(b, 10.0, 20.0), 104.0 + 7.0 / 17.0 * 6.0 - 102.0, 1e-12);
+  EXPECT_NEAR(*baseStationVariation(b, 20.5, 20.0), 8.0, 1e-12);
+  EXPECT_FALSE(baseStationVariation(b, std::nan(""), 10.0));
+
+  const std::string none = path("none.h5");
+  { ASSERT_TRUE(H5File::open(none, H5File::Mode::kTruncate)); }
+  auto n = readBaseStation(none);
+  ASSERT_TRUE(n) << n.error().message;
+  EXPECT_FALSE(*n);
+}
+
+TEST_F(FlightReaderTest, RefusesABaseStationRecordNamingFileRowAndColumn) {
+  struct Bad {
+    H5Array a;
+    const char* says;
+  };
+  const Bad cases[] = {
+      {H5Array{{2, 2}, {0.0, 1.0, 0.0, std::nan("")}}, "row 1, value_nT = nan: not finite"},
+      {H5Array{{2, 2}, {0.0, 1.0, HUGE_VAL, 2.0}}, "row 1, t_s = inf: not finite"},
+      {H5Array{{3, 2}, {0.0, 1.0, 1.0, 2.0, 1.0, 3.0}}, "row 2, t_s = 1.000000 is not after the row before"},
+      {H5Array{{1, 2}, {0.0, 1.0}}, "1 reading(s); at least 2"},
+      {H5Array{{4}, {0.0, 1.0, 2.0, 3.0}}, "expected rows of t_s, value_nT"},
+  };
+  int k = 0;
+  for (const Bad& c : cases) {
+    const std::string p = path("bad" + std::to_string(k++) + ".h5");
+    {
+      auto f = H5File::open(p, H5File::Mode::kTruncate);
+      ASSERT_TRUE(f);
+      ASSERT_TRUE(f->write(kBaseStation, c.a));
+    }
+    auto r = readBaseStation(p);
+    ASSERT_FALSE(r) << c.says;
+    EXPECT_NE(r.error().message.find(p + ": /base_station"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find(c.says), std::string::npos) << r.error().message;
+  }
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -90,6 +91,44 @@ TEST(Continuation, PaddingBeatsPeriodicOnAPointSource) {
   const double e_per = rmsInterior(*periodic, truth, n, n / 10);
   EXPECT_LT(e_pad, 0.01 * peak);
   EXPECT_LT(e_pad, e_per);
+}
+
+// GIVEN a point source at depth d = 1500 m under a 128² grid of 100 m cells
+// WHEN its vertical derivative is continued up by 0 and by 500 m
+// THEN it is the analytic ∂/∂z (up) of the field of a source at depth
+//      D = d + dz, (r² − 2D²)/(r² + D²)^{5/2}, within 1 % of its peak in the
+//      interior; and the fast path (ContinuationWorkspace, with the padding
+//      of at least 2 cells a derivative takes at dz = 0) equals the reference.
+TEST(Continuation, VerticalDerivativeOfAPointSource) {
+  const int n = 128;
+  const double dx = 100.0, d = 1500.0;
+  const auto v = pointSource(n, dx, d);
+  ContinuationOptions o;
+  o.vertical_derivative = true;
+  for (double dz : {0.0, 500.0}) {
+    const double D = d + dz;
+    std::vector<double> truth(v.size());
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const double x = (j - n / 2) * dx, y = (i - n / 2) * dx, r2 = x * x + y * y;
+        truth[static_cast<std::size_t>(i * n + j)] = 1e9 * (r2 - 2.0 * D * D) / std::pow(r2 + D * D, 2.5);
+      }
+    const auto got = continueGrid(v, n, n, dx, dx, dz, o);
+    ASSERT_TRUE(got) << got.error().message;
+    const double peak = std::abs(truth[static_cast<std::size_t>((n / 2) * n + n / 2)]);
+    const double e = rmsInterior(*got, truth, n, n / 10);
+    std::printf("vertical derivative at dz %g m: RMS error %.3g of the peak %.4g nT/m\n", dz, e / peak, peak);
+    EXPECT_LT(e, 0.01 * peak) << dz;
+    EXPECT_EQ(paddedSize(n, n, dx, dx, dz, o).ny,
+              nextSevenSmooth(n + 2 * static_cast<int>(std::ceil(10.0 * std::max(dz, 200.0) / dx))));
+    auto w = ContinuationWorkspace::create(n, n, dx, dx, dz, o);
+    ASSERT_TRUE(w) << w.error().message;
+    std::copy(v.begin(), v.end(), w->values());
+    ASSERT_TRUE(w->run());
+    double worst = 0.0;
+    for (std::size_t k = 0; k < v.size(); ++k) worst = std::max(worst, std::abs(w->values()[k] - (*got)[k]));
+    EXPECT_LT(worst, 1e-9 * peak) << dz;
+  }
 }
 
 TEST(Continuation, DownwardNeedsRegularizationAndUndoesUpward) {

@@ -69,6 +69,8 @@ struct Recorder : SimulationSink {
     earth_b.push_back(e);
     aircraft_b.push_back(a);
   }
+  std::vector<BaseStationSample> bases;
+  void baseStation(const BaseStationSample& b) override { bases.push_back(b); }
   void baro(const BaroSample& b, double h, double bias) override {
     baros.push_back(b);
     baro_h.push_back(h);
@@ -408,6 +410,58 @@ TEST(Clocks, SamplesOffTheTicksCarryTheTruthAtTheirOwnTime) {
   EXPECT_NEAR(sd, s.clocks.mag_jitter_s, 1e-4);
   EXPECT_LT(worst_value, 1e-6);
   EXPECT_LT(worst_h, 1e-6);
+}
+
+// GIVEN the default scenario for 20 minutes with the base station on (1 Hz,
+//       site ratio 0.95, site difference 0.5 nT over 1800 s, noise 0.1 nT)
+// WHEN it is simulated
+// THEN there is one reading per second, each with the magnetometer sample of
+//      its time; reading − main field at the station − recorded variation is
+//      the white noise (sd 0.1 nT ± 10 %); the recorded variation less
+//      0.95 × (temporal + diurnal) at the aircraft is the site difference (a
+//      slow process within 4 σ); a scenario without the station has none, and
+//      its magnetometer samples are unchanged by the station (own streams).
+TEST(BaseStation, RecordsTheVariationAtItsSite) {
+  Scenario s = defaultScenario();
+  s.duration_s = 1200.0;
+  s.trajectory.rate_Hz = 100.0;
+  s.truth_rate_Hz = 10.0;
+  s.camera.enabled = false;
+  Recorder off;
+  {
+    World w = makeWorld(s);
+    ASSERT_TRUE(simulate(w.scenario, w.world, off));
+  }
+  EXPECT_TRUE(off.bases.empty());
+  s.base_station.enabled = true;
+  World w = makeWorld(s);
+  Recorder r;
+  ASSERT_TRUE(simulate(w.scenario, w.world, r));
+  ASSERT_EQ(r.scalars.size(), off.scalars.size());
+  for (std::size_t k = 0; k < r.scalars.size(); ++k) ASSERT_EQ(r.scalars[k].value_nT, off.scalars[k].value_nT) << k;
+  ASSERT_NEAR(static_cast<double>(r.bases.size()), 1200.0, 1.0);
+  const BaseStationOptions& b = s.base_station;
+  const geo::Lla start{s.trajectory.start_lat_deg * constants::kDegToRad,
+                       s.trajectory.start_lon_deg * constants::kDegToRad, 0.0};
+  geo::Lla site = geo::nedToLla(Vec3(b.north_m, b.east_m, 0.0), start);
+  site.h_m = b.alt_m;
+  double n_ss = 0.0, worst_site = 0.0;
+  std::size_t j = 0;
+  for (const BaseStationSample& x : r.bases) {
+    while (j < r.scalars.size() && r.scalars[j].t < x.t) ++j;
+    ASSERT_LT(j, r.scalars.size());
+    ASSERT_EQ(r.scalars[j].t, x.t);
+    const double noise = x.value_nT - w.world.main_field.at(s.year, site).total_nT - x.variation_nT;
+    n_ss += noise * noise;
+    const double site_diff = x.variation_nT - b.site_ratio * (r.terms[j].temporal_nT + r.terms[j].diurnal_nT);
+    worst_site = std::max(worst_site, std::abs(site_diff));
+  }
+  const double noise_sd = std::sqrt(n_ss / static_cast<double>(r.bases.size()));
+  std::printf("base station: %zu readings, noise sd %.4f nT, largest site difference %.3f nT\n", r.bases.size(),
+              noise_sd, worst_site);
+  EXPECT_NEAR(noise_sd, b.noise_nT, 0.1 * b.noise_nT);
+  EXPECT_GT(worst_site, 0.0);
+  EXPECT_LT(worst_site, 4.0 * b.site_sigma_nT);
 }
 
 }  // namespace magvis::sim

@@ -219,6 +219,23 @@ const Fields<sim::ClockOptions>& clockFields() {
   return f;
 }
 
+const Fields<sim::BaseStationOptions>& baseStationFields() {
+  using S = sim::BaseStationOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"north_m", &S::north_m, kAny},
+      {"east_m", &S::east_m, kAny},
+      {"alt_m", &S::alt_m, kAny},
+      {"rate_Hz", &S::rate_Hz, kPositive},
+      {"noise_nT", &S::noise_nT, kNonNegative},
+      {"site_ratio", &S::site_ratio, kNonNegative},
+      {"site_sigma_nT", &S::site_sigma_nT, kNonNegative},
+      {"site_tau_s", &S::site_tau_s, kPositive},
+      {"seed", &S::seed},
+  };
+  return f;
+}
+
 const Fields<sim::FluxgateOptions>& fluxgateFields() {
   using S = sim::FluxgateOptions;
   static const Fields<S> f{{"noise_nT", &S::noise_nT, kNonNegative}, {"bias_nT", &S::bias_nT, kAny, 3}};
@@ -344,6 +361,7 @@ sim::Scenario ScenarioReader::read(const YAML::Node& root) {
   section("scalar_mag", s.scalar_mag, scalarMagFields());
   section("aircraft_extra", s.aircraft_extra, aircraftExtraFields());
   section("clocks", s.clocks, clockFields());
+  section("base_station", s.base_station, baseStationFields());
   section("fluxgate", s.fluxgate, fluxgateFields());
   section("baro", s.baro, baroFields());
   section("terrain", s.terrain, terrainFields());
@@ -492,6 +510,13 @@ void ScenarioReader::checkScenario(const sim::Scenario& s) {
     }
   }
 
+  if (s.base_station.enabled && r_.good("base_station.rate_Hz") && r_.good("scalar_mag.rate_Hz") &&
+      s.base_station.rate_Hz > s.scalar_mag.rate_Hz) {
+    r_.problem("base_station.rate_Hz", "must be at most scalar_mag.rate_Hz (got " +
+                                           shortNumber(s.base_station.rate_Hz) + " > " +
+                                           shortNumber(s.scalar_mag.rate_Hz) + ")");
+  }
+
   const auto& m = s.map.synthetic;
   for (const auto& [key, extent] :
        {std::pair{"extent_north_m", m.extent_north_m}, std::pair{"extent_east_m", m.extent_east_m}}) {
@@ -589,6 +614,7 @@ std::string scenarioToYaml(const sim::Scenario& s) {
   writeSection(out, "", "scalar_mag", s.scalar_mag, scalarMagFields());
   writeSection(out, "", "aircraft_extra", s.aircraft_extra, aircraftExtraFields());
   writeSection(out, "", "clocks", s.clocks, clockFields());
+  writeSection(out, "", "base_station", s.base_station, baseStationFields());
   writeSection(out, "", "fluxgate", s.fluxgate, fluxgateFields());
   writeSection(out, "", "baro", s.baro, baroFields());
   writeSection(out, "", "terrain", s.terrain, terrainFields());

@@ -58,6 +58,11 @@ const Fields<engine::NavigatorOptions>& filterFields() {
       {"mag_sensor_noise_nT", &S::mag_sensor_noise_nT, upTo(1e5)},
       {"map_unresolved_nT", &S::map_unresolved_nT, upTo(1e5)},
       {"map_error_length_m", &S::map_error_length_m, upTo(1e7)},
+      {"mag_update_iterations", &S::mag_update_iterations, closed(1.0, 20.0)},
+      {"mag_vertical_gradient", &S::mag_vertical_gradient},
+      choice<S, engine::MagLinearization>(
+          "mag_linearization", &S::mag_linearization,
+          {{engine::MagLinearization::kLocal, "local"}, {engine::MagLinearization::kStatistical, "statistical"}}),
       {"baro_bias_sigma_m", &S::baro_bias_sigma_m, upTo(1e4)},
       {"baro_bias_tau_s", &S::baro_bias_tau_s, kTau_s},
       {"baro_noise_m", &S::baro_noise_m, upTo(1e4)},

@@ -39,6 +39,7 @@ void Crlb::magnetometer() {
   double map_sigma = 0.0;
   auto m = filter::scalarMagMeasurement(0.0, p, 0.0, *maps_, o_.mag_noise_nT, &map_sigma);
   if (!m.valid) return;
+  if (!o_.mag_vertical_gradient) m.H(0, st::kPos.idx + 2) = 0.0;
   // The map's error as the navigator models it: the bound includes what the map does not know.
   applyMapErrorModel(o_, map_sigma, p, last_map_point_, m.R(0, 0), kf_);
   (void)kf_.update<1>(Vec<1>::Zero(), m.H, m.R, 0.0);

@@ -231,13 +231,14 @@ MapErrorModel mapErrorModel(const NavigatorOptions& o, double map_sigma_nT, cons
   return e;
 }
 
-void applyMapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
+bool applyMapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
                         std::optional<geo::Lla>& last, double& R_nT2, filter::Eskf& kf) {
-  if (!o.use_map_sigma || !std::isfinite(map_sigma_nT)) return;
+  if (!o.use_map_sigma || !std::isfinite(map_sigma_nT)) return false;
   const MapErrorModel e = mapErrorModel(o, map_sigma_nT, p, last);
   last = p;
   R_nT2 = e.R_nT2;
   if (e.bias_increment_nT2 > 0.0) kf.addVariance(st::kMagBias.idx, e.bias_increment_nT2);
+  return true;
 }
 
 filter::UpdateReport Navigator::updateScalarMag(Time t, double compensated_nT) {
@@ -246,15 +247,62 @@ filter::UpdateReport Navigator::updateScalarMag(Time t, double compensated_nT) {
   const geo::Lla p = predictedAt(t, &dt).lla;
   const double anomaly = o_.mag_is_anomaly ? compensated_nT : compensated_nT - field_->at(o_.year, p).total_nT;
   last_anomaly_ = anomaly;
-  double map_sigma = 0.0;
-  auto m = filter::scalarMagMeasurement(anomaly, p, magBias(), *maps_, o_.mag_noise_nT, &map_sigma);
+  double map_sigma = 0.0, misfit = 0.0;
+  auto m = o_.mag_linearization == MagLinearization::kStatistical
+               ? filter::scalarMagMeasurementStatistical(anomaly, p, magBias(), *maps_, o_.mag_noise_nT,
+                                                         kf_.P().block<2, 2>(st::kPos.idx, st::kPos.idx), &map_sigma,
+                                                         &misfit)
+               : filter::scalarMagMeasurement(anomaly, p, magBias(), *maps_, o_.mag_noise_nT, &map_sigma);
   last_off_map_ = !m.valid;
   if (!m.valid) return filter::UpdateReport{};
-  applyMapErrorModel(o_, map_sigma, p, last_map_point_, m.R(0, 0), kf_);
+  if (!o_.mag_vertical_gradient) m.H(0, st::kPos.idx + 2) = 0.0;
+  if (applyMapErrorModel(o_, map_sigma, p, last_map_point_, m.R(0, 0), kf_)) m.R(0, 0) += misfit;
   carryBack(m.H, dt);
-  const auto r = kf_.update<1>(m.innovation, m.H, m.R, o_.gate_probability);
+  // Iterated: refused by the gate on the first linearization, the EKF
+  // update below refuses it again with its report; accepted, it takes the
+  // last linearization without a second gate.
+  const bool iterated = o_.mag_update_iterations > 1 && iterateScalarMag(anomaly, p, dt, m);
+  const auto r = kf_.update<1>(m.innovation, m.H, m.R, iterated ? 0.0 : o_.gate_probability);
   if (r.accepted) applyCorrection();
   return r;
+}
+
+bool Navigator::iterateScalarMag(double anomaly_nT, const geo::Lla& p, double dt, filter::Measurement<1>& m) {
+  // The iterated EKF for one scalar (Bell & Cathey 1993): with the prior x̄
+  // and the linearization point x̄ + η_i, η_{i+1} = K_i (ν_i + H_i η_i), K_i
+  // from H_i, ν_i = z − h(x̄ + η_i). The last step is the EKF update with
+  // H_N and the innovation ν_N + H_N η_N, which kf_.update then applies.
+  const filter::StateMat& P = kf_.P();
+  const double R = m.R(0, 0);
+  const double S0 = m.H.dot(P * m.H.transpose()) + R;
+  if (!(S0 > 0.0)) return false;
+  if (o_.gate_probability > 0.0 && o_.gate_probability < 1.0) {
+    if (!(gate_prob_ == o_.gate_probability)) {
+      gate_ = filter::chiSquareQuantile(1, o_.gate_probability);
+      gate_prob_ = o_.gate_probability;
+    }
+    if (!(m.innovation[0] * m.innovation[0] / S0 <= gate_)) return false;
+  }
+  Vec<st::kDim> eta = Vec<st::kDim>::Zero();
+  for (int it = 1; it < o_.mag_update_iterations; ++it) {
+    const Vec<st::kDim> PHt = P * m.H.transpose();
+    const double S = m.H.dot(PHt) + R;
+    const Vec<st::kDim> next = PHt * ((m.innovation[0] + m.H.dot(eta)) / S);
+    const double step = (next - eta).segment<3>(st::kPos.idx).norm();
+    // The position at the measurement's time moves by δp + δv·dt.
+    const Vec3 dp = next.segment<3>(st::kPos.idx) + next.segment<3>(st::kVel.idx) * dt;
+    filter::Measurement<1> mi = filter::scalarMagMeasurement(anomaly_nT, geo::nedToLla(dp, p),
+                                                             magBias() + next[st::kMagBias.idx], *maps_, std::sqrt(R));
+    if (!mi.valid) break;  // off the map there: keep the last linearization
+    if (!o_.mag_vertical_gradient) mi.H(0, st::kPos.idx + 2) = 0.0;
+    carryBack(mi.H, dt);
+    eta = next;
+    m.H = mi.H;
+    m.innovation[0] = mi.innovation[0];
+    if (step < 0.01) break;
+  }
+  m.innovation[0] += m.H.dot(eta);
+  return true;
 }
 
 filter::UpdateReport Navigator::updatePositionFix(const PositionFix& f) {

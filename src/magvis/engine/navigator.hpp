@@ -27,6 +27,7 @@
 
 #include "magvis/core/time.hpp"
 #include "magvis/filter/eskf.hpp"
+#include "magvis/filter/measurements.hpp"
 #include "magvis/ins/imu_errors.hpp"
 #include "magvis/ins/pinson.hpp"
 #include "magvis/ins/strapdown.hpp"
@@ -38,6 +39,10 @@ namespace magvis::engine {
 
 enum class CovariancePropagation { kAccumulated, kEveryImu };
 enum class Loop { kClosed, kOpen };
+/// How the scalar measurement is linearized on the map: at the estimate (the
+/// EKF's tangent plane) or statistically over the position uncertainty
+/// (filter::scalarMagMeasurementStatistical).
+enum class MagLinearization { kLocal, kStatistical };
 
 struct NavigatorOptions {
   ins::ImuErrorModel imu = ins::navigation();  ///< IMU grade the filter assumes
@@ -45,15 +50,21 @@ struct NavigatorOptions {
   double init_vel_sigma_m_s = 0.05;            ///< [m/s]
   double init_tilt_sigma_rad = 1e-4;           ///< roll/pitch tilt 1σ [rad]
   double init_heading_sigma_rad = 1e-3;        ///< heading 1σ [rad]
-  double mag_bias_sigma_nT = 10.0;             ///< magnetic bias FOGM 1σ [nT]
-  double mag_bias_tau_s = 600.0;               ///< [s]
-  /// Scalar measurement 1σ [nT]: sensor noise, compensation residual, map
-  /// error and the linearization error of the map at the position σ. 0.4 nT
-  /// is the value for which the default scenario (sensor 0.05 nT,
-  /// compensation residual ≈ 0.1 nT) is consistent over 20 seeds: average
-  /// NEES 7.51 inside its 95 % bounds 7.24 … 10.95; 1 nT gave 6.59 (too
-  /// conservative), 0.5 nT 7.06.
-  double mag_noise_nT = 0.4;
+  /// Magnetic bias FOGM 1σ [nT]: what the compensated scalar's offset does
+  /// besides its level (temporal variation, the compensation's heading
+  /// error between lines). 4 nT over 600 s on the default scenario (3 nT of
+  /// temporal FOGM, 10 nT of diurnal, a ±0.9 nT heading error of the
+  /// in-flight fit): NIS 0.90 … 0.93 over seeds 1 … 5; 3 nT let the filter
+  /// lock onto a wrong match there, 10 nT gave NIS 0.3 (docs/mag.md).
+  double mag_bias_sigma_nT = 4.0;
+  double mag_bias_tau_s = 600.0;  ///< [s]
+  /// Scalar measurement 1σ [nT]: what is white from sample to sample, the
+  /// compensated sensor (0.05 nT of noise and the fluxgate's through the
+  /// compensation: ≈ 0.1 nT in the default scenario's innovations). The
+  /// map's curvature over the position σ enters R by the statistical
+  /// linearization (mag_linearization) instead of a larger σ here; with the
+  /// local linearization 0.4 nT was needed (it hid that error).
+  double mag_noise_nT = 0.1;
   /// use_map_sigma: a map that carries its own 1σ (a survey's grid,
   /// mag/gridding.hpp) is used by its error model instead of mag_noise_nT:
   ///  - the measurement's R is what is white from sample to sample: the
@@ -73,12 +84,25 @@ struct NavigatorOptions {
   double mag_sensor_noise_nT = 0.1;   ///< [nT]
   double map_unresolved_nT = 0.1;     ///< [nT]
   double map_error_length_m = 400.0;  ///< [m]
-  double baro_bias_sigma_m = 5.0;     ///< barometer bias FOGM 1σ [m]
-  double baro_bias_tau_s = 1800.0;    ///< [s]
-  double baro_noise_m = 1.0;          ///< [m]
-  double gate_probability = 0.999;    ///< χ² gate (0: none)
-  double year = 2026.5;               ///< decimal year for the main field
-  bool mag_is_anomaly = false;        ///< the scalar input has the core field removed already
+  /// Scalar updates as an iterated EKF (Gauss-Newton on the map, Bell &
+  /// Cathey 1993): the map is re-linearized at the updated position up to
+  /// this many times in all (1: the EKF), until the position moves less than
+  /// 1 cm. The χ² gate tests the first linearization.
+  int mag_update_iterations = 1;
+  MagLinearization mag_linearization = MagLinearization::kStatistical;
+  /// The map stack's vertical gradient in the scalar measurement's H (the
+  /// height column). Off, the magnetometer informs the horizontal position
+  /// and the bias only and the height is the barometer's, as in MagNav.jl's
+  /// filter: the map's vertical gradient is a derivative of its shortest
+  /// wavelengths (known less well than its values), and a compensation or
+  /// temporal error the bias has not followed yet moves the height by it.
+  bool mag_vertical_gradient = false;
+  double baro_bias_sigma_m = 5.0;   ///< barometer bias FOGM 1σ [m]
+  double baro_bias_tau_s = 1800.0;  ///< [s]
+  double baro_noise_m = 1.0;        ///< [m]
+  double gate_probability = 0.999;  ///< χ² gate (0: none)
+  double year = 2026.5;             ///< decimal year for the main field
+  bool mag_is_anomaly = false;      ///< the scalar input has the core field removed already
   CovariancePropagation propagation = CovariancePropagation::kAccumulated;
   /// Across an IMU gap the last sample's rates are held (bridge()), and the
   /// covariance grows by what holding them may miss: this acceleration and
@@ -125,8 +149,8 @@ MapErrorModel mapErrorModel(const NavigatorOptions& o, double map_sigma_nT, cons
                             const std::optional<geo::Lla>& last);
 /// With o.use_map_sigma and a map 1σ here: R ← the model's R, the bias
 /// variance of `kf` grows by the model's increment, and `last` becomes p.
-/// Otherwise nothing changes.
-void applyMapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
+/// Otherwise nothing changes. Returns whether R was replaced.
+bool applyMapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
                         std::optional<geo::Lla>& last, double& R_nT2, filter::Eskf& kf);
 
 class Navigator {
@@ -168,15 +192,22 @@ class Navigator {
   filter::StateVec sigma() const;
   const filter::StateMat& P() const { return kf_.P(); }
   /// Sets the magnetic bias estimate (e.g. the compensation level from an
-  /// in-flight calibration); its uncertainty stays as it is.
-  void setMagBias(double b_nT) { b_mag_ = b_nT; }
+  /// in-flight calibration); its uncertainty stays as it is. The value is a
+  /// constant level: the Gauss-Markov part of the bias, which decays towards
+  /// it, restarts at 0. (A level of −200 nT decaying with τ = 600 s would
+  /// move the prediction by 0.3 nT/s, which the filter could only follow by
+  /// moving the position along the map's gradient.)
+  void setMagBias(double b_nT) {
+    mag_level_ = b_nT;
+    b_mag_ = 0.0;
+  }
   Vec3 accelBias() const {
     return b_a_ + (openLoop() ? Vec3(kf_.x().segment<3>(filter::st::kAccBias.idx)) : Vec3::Zero());
   }
   Vec3 gyroBias() const {
     return b_g_ + (openLoop() ? Vec3(kf_.x().segment<3>(filter::st::kGyroBias.idx)) : Vec3::Zero());
   }
-  double magBias() const { return b_mag_ + (openLoop() ? kf_.x()[filter::st::kMagBias.idx] : 0.0); }
+  double magBias() const { return mag_level_ + b_mag_ + (openLoop() ? kf_.x()[filter::st::kMagBias.idx] : 0.0); }
   double baroBias() const { return b_baro_ + (openLoop() ? kf_.x()[filter::st::kBaroBias.idx] : 0.0); }
   /// The anomaly the magnetometer sees per the last update (z), and the map at p̂.
   double lastAnomaly() const { return last_anomaly_; }
@@ -185,6 +216,10 @@ class Navigator {
   bool lastReacquired() const { return last_reacquired_; }
 
  private:
+  /// The iterated scalar update (mag_update_iterations > 1): false when the
+  /// first linearization fails the gate; otherwise m holds the last H and the
+  /// innovation for the final EKF step.
+  bool iterateScalarMag(double anomaly_nT, const geo::Lla& p, double dt, filter::Measurement<1>& m);
   void propagate();
   void inject();
   /// After an accepted update: inject and reset (closed loop) or correct the external INS (open loop).
@@ -203,6 +238,7 @@ class Navigator {
   ins::PinsonNoise noise_;
   Vec3 b_a_ = Vec3::Zero(), b_g_ = Vec3::Zero();
   double b_mag_ = 0.0, b_baro_ = 0.0;
+  double mag_level_ = 0.0;  // the constant part of the magnetic bias (setMagBias)
   Vec3 f_n_sum_ = Vec3::Zero();
   double dt_sum_ = 0.0;
   double last_anomaly_ = 0.0;
@@ -223,6 +259,7 @@ class Navigator {
   std::array<GatedFix, kMaxGatedFixes> gated_{};
   int n_gated_ = 0;
   bool last_reacquired_ = false;
+  double gate_prob_ = -1.0, gate_ = 0.0;  // the scalar χ² gate, cached
 };
 
 }  // namespace magvis::engine

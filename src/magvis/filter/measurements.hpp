@@ -32,6 +32,21 @@ struct Measurement {
 Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p_hat, double mag_bias_nT,
                                     const mag::MapStack& maps, double sigma_nT, double* map_sigma_nT = nullptr);
 
+/// The same measurement statistically linearized over the horizontal
+/// position uncertainty (the stochastic linearization of terrain-aided
+/// navigation, SITAN: Hostetler & Andreas 1983): the map is read at the 5 × 5
+/// Gauss-Hermite points of N(p̂, P_NE), and a plane is fitted to them with the
+/// quadrature weights. Its slope is H's horizontal part, its value at p̂ the
+/// prediction (so the innovation carries the map's curvature), and the
+/// weighted misfit of the plane is added to R: the part of the map an EKF's
+/// tangent plane cannot represent over where the aircraft may be. With P_NE
+/// small against the map's cells this is the local measurement again.
+/// Invalid when any point is off the map. `linearization_var_nT2`, when
+/// given, receives the misfit added to R.
+Measurement<1> scalarMagMeasurementStatistical(double anomaly_nT, const geo::Lla& p_hat, double mag_bias_nT,
+                                               const mag::MapStack& maps, double sigma_nT, const Mat2& P_ne_m2,
+                                               double* map_sigma_nT = nullptr, double* linearization_var_nT2 = nullptr);
+
 /// A position fix (lat, lon, h) with its NED covariance; positionFixMeasurement2
 /// is the horizontal-only fix (N, E).
 Measurement<3> positionFixMeasurement(const geo::Lla& fix, const Mat3& cov_ned_m2, const geo::Lla& p_hat);

@@ -1,5 +1,6 @@
 #include "magvis/io/flight_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -39,6 +40,58 @@ Result<void> writeFlightMap(H5File& f, const mag::Map& map, const std::string& s
         !r)
       return r;
   return f.writeStringAttribute("/map", "source", source);
+}
+
+Result<std::optional<BaseStationRecord>> readBaseStation(const std::string& path) {
+  auto f = H5File::open(path);
+  if (!f) return f.error();
+  if (!f->has(kBaseStation)) return std::optional<BaseStationRecord>{};
+  auto a = f->read(kBaseStation);
+  if (!a) return a.error();
+  const std::string where = path + ": " + kBaseStation;
+  if (a->dims.size() != 2 || a->dims[1] < 2)
+    return Error{where + ": expected rows of t_s, value_nT (a 2-D dataset of at least 2 columns)"};
+  const std::size_t n = a->dims[0], c = a->dims[1];
+  if (n < 2) return Error{where + ": " + std::to_string(n) + " reading(s); at least 2 are needed to interpolate"};
+  BaseStationRecord r;
+  r.t_s.resize(n);
+  r.value_nT.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    r.t_s[i] = a->data[i * c];
+    r.value_nT[i] = a->data[i * c + 1];
+    if (!std::isfinite(r.t_s[i]))
+      return Error{where + ": row " + std::to_string(i) + ", t_s = " + std::to_string(r.t_s[i]) + ": not finite"};
+    if (!std::isfinite(r.value_nT[i]))
+      return Error{where + ": row " + std::to_string(i) + ", value_nT = " + std::to_string(r.value_nT[i]) +
+                   ": not finite"};
+    if (i > 0 && !(r.t_s[i] > r.t_s[i - 1]))
+      return Error{where + ": row " + std::to_string(i) + ", t_s = " + std::to_string(r.t_s[i]) +
+                   " is not after the row before (" + std::to_string(r.t_s[i - 1]) + ")"};
+  }
+  std::vector<double> v = r.value_nT;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2), v.end());
+  r.datum_nT = v[n / 2];
+  std::vector<double> dt(n - 1);
+  for (std::size_t i = 1; i < n; ++i) dt[i - 1] = r.t_s[i] - r.t_s[i - 1];
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  r.period_s = dt[dt.size() / 2];
+  return std::optional<BaseStationRecord>(std::move(r));
+}
+
+std::optional<double> baseStationVariation(const BaseStationRecord& r, double t, double max_gap_s) {
+  if (r.t_s.size() < 2 || !std::isfinite(t)) return std::nullopt;
+  if (t < r.t_s.front() || t > r.t_s.back()) {
+    const bool before = t < r.t_s.front();
+    if (std::abs(t - (before ? r.t_s.front() : r.t_s.back())) > r.period_s) return std::nullopt;
+    return (before ? r.value_nT.front() : r.value_nT.back()) - r.datum_nT;
+  }
+  const auto it = std::upper_bound(r.t_s.begin(), r.t_s.end(), t);
+  const std::size_t j = it == r.t_s.end() ? r.t_s.size() - 1 : static_cast<std::size_t>(it - r.t_s.begin());
+  const std::size_t i = j - 1;
+  const double span = r.t_s[j] - r.t_s[i];
+  if (span > max_gap_s) return std::nullopt;
+  const double f = (t - r.t_s[i]) / span;
+  return r.value_nT[i] + f * (r.value_nT[j] - r.value_nT[i]) - r.datum_nT;
 }
 
 Result<FlatColumns> readMagnetometerColumns(const std::string& path, const std::string& flux,

@@ -16,6 +16,8 @@
 //   /position_fix   t_s available_s lat_rad lon_rad h_m var_n_m2 var_e_m2 var_d_m2
 //   /position_fix_has_height  has_height (1: 3-D fix, 0: N, E only), one row per /position_fix row
 //   /position_fix_outage  t_s reason (0 water, 1 forest, 2 cloud)
+//   /base_station   t_s value_nT variation_nT (a magnetic base station's total field, and for evaluation
+//                   the temporal variation it recorded; only with the scenario's base_station.enabled)
 //   /truth          t_s lat_rad lon_rad h_m vn ve vd qw qx qy qz roll pitch yaw leg
 //                   f_x f_y f_z w_x w_y w_z (specific force, angular rate: interval means)
 //                   ins_lat_rad ins_lon_rad ins_h_m ins_vn ins_ve ins_vd ins_roll ins_pitch ins_yaw
@@ -26,6 +28,7 @@
 //   /scenario       the effective scenario (YAML text, every default filled in)
 // Root attributes: format, version. No wall-clock time is stored: the file is a
 // function of the scenario only, and the same scenario gives the same bytes.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +42,26 @@ namespace magvis::io {
 constexpr const char* kFlightFormat = "magvis-flight";  ///< the root attribute "format"
 constexpr double kFlightVersion = 1.0;                  ///< the root attribute "version"
 constexpr const char* kFixHasHeight = "/position_fix_has_height";
+
+constexpr const char* kBaseStation = "/base_station";
+
+/// A base station's record: times [s] and readings [nT], in time order.
+struct BaseStationRecord {
+  std::vector<double> t_s, value_nT;
+  double datum_nT = 0.0;  ///< the median reading: subtracted with the readings
+  double period_s = 0.0;  ///< the median spacing of the readings
+};
+
+/// The /base_station record of a magvis-flight file (nullopt: the file has
+/// none). Every time and reading finite and the times increasing, or an error
+/// naming the file, the row and the column.
+Result<std::optional<BaseStationRecord>> readBaseStation(const std::string& path);
+
+/// The temporal variation the record gives at t: the reading interpolated
+/// linearly in time, less the datum; within one period (period_s) beyond
+/// either end, the end reading. nullopt farther outside the record, or across
+/// a gap of more than `max_gap_s` between two readings.
+std::optional<double> baseStationVariation(const BaseStationRecord& r, double t_s, double max_gap_s);
 
 /// Writes /map (map, xx, yy, alt, mask) and its "source" attribute.
 Result<void> writeFlightMap(H5File& f, const mag::Map& map, const std::string& source);

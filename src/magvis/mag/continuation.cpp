@@ -159,7 +159,7 @@ Result<std::vector<double>> continueGrid(const std::vector<double>& values, int 
 
   applyRadialFilter(work, Ny, Nx, dx, dy, [&](double k) {
     const double e = std::exp(-k * dz);
-    return dz >= 0.0 ? e : e / (1.0 + o.alpha_m2 * k * k * e);
+    return (dz >= 0.0 ? e : e / (1.0 + o.alpha_m2 * k * k * e)) * (o.vertical_derivative ? -k : 1.0);
   });
 
   std::vector<double> out(values.size());
@@ -169,6 +169,13 @@ Result<std::vector<double>> continueGrid(const std::vector<double>& values, int 
                                                        static_cast<std::size_t>(j)];
   return out;
 }
+
+namespace {
+// The |Δz| the padding is made for: a vertical derivative at least 2 cells.
+double padDistance(double dx, double dy, double dz, const ContinuationOptions& o) {
+  return o.vertical_derivative ? std::max(std::abs(dz), 2.0 * std::max(dx, dy)) : std::abs(dz);
+}
+}  // namespace
 
 Result<PaddedSize> checkedPaddedSize(int ny, int nx, double dx, double dy, double dz, const ContinuationOptions& o) {
   char b[320];
@@ -185,7 +192,8 @@ Result<PaddedSize> checkedPaddedSize(int ny, int nx, double dx, double dy, doubl
   }
   if (!o.pad) return PaddedSize{ny, nx};
   // In floating point first: the padding is pad_factor·|dz|/spacing cells a side.
-  const double py = std::ceil(o.pad_factor * std::abs(dz) / dy), px = std::ceil(o.pad_factor * std::abs(dz) / dx);
+  const double pz = padDistance(dx, dy, dz, o);
+  const double py = std::ceil(o.pad_factor * pz / dy), px = std::ceil(o.pad_factor * pz / dx);
   const double fny = ny + 2.0 * py, fnx = nx + 2.0 * px;
   if (!(fny * fnx <= kMaxContinuationCells)) {
     std::snprintf(b, sizeof b,
@@ -199,8 +207,9 @@ Result<PaddedSize> checkedPaddedSize(int ny, int nx, double dx, double dy, doubl
 
 PaddedSize paddedSize(int ny, int nx, double dx, double dy, double dz, const ContinuationOptions& o) {
   if (!o.pad) return {ny, nx};
-  const int px = static_cast<int>(std::ceil(o.pad_factor * std::abs(dz) / dx));
-  const int py = static_cast<int>(std::ceil(o.pad_factor * std::abs(dz) / dy));
+  const double pz = padDistance(dx, dy, dz, o);
+  const int px = static_cast<int>(std::ceil(o.pad_factor * pz / dx));
+  const int py = static_cast<int>(std::ceil(o.pad_factor * pz / dy));
   return {nextSevenSmooth(ny + 2 * py), nextSevenSmooth(nx + 2 * px)};
 }
 
@@ -237,6 +246,7 @@ Result<ContinuationWorkspace> ContinuationWorkspace::create(int ny, int nx, doub
   w.dy_ = dy;
   w.dz_ = dz;
   w.alpha_ = o.alpha_m2;
+  w.derivative_ = o.vertical_derivative;
   const std::size_t cells = static_cast<std::size_t>(w.Ny_) * static_cast<std::size_t>(w.Nx_);
   w.threads_ = o.threads > 0 ? o.threads : continuationThreads(cells);
   // Aligned for FFTW's SIMD; a large buffer to whole 2 MiB pages, with huge
@@ -276,6 +286,7 @@ ContinuationWorkspace& ContinuationWorkspace::operator=(ContinuationWorkspace&& 
     dy_ = o.dy_;
     dz_ = o.dz_;
     alpha_ = o.alpha_;
+    derivative_ = o.derivative_;
     data_ = std::exchange(o.data_, nullptr);
     fwd_ = std::exchange(o.fwd_, nullptr);
     inv_ = std::exchange(o.inv_, nullptr);
@@ -346,7 +357,7 @@ Result<void> ContinuationWorkspace::run() {
       for (std::size_t j = 0; j < Nh; ++j) {
         const double k = std::sqrt(kx2[j] + ky2);
         const double e = std::exp(-k * dz);
-        h[j] = (dz >= 0.0 ? e : e / (1.0 + alpha * k * k * e)) * norm;
+        h[j] = (dz >= 0.0 ? e : e / (1.0 + alpha * k * k * e)) * (derivative_ ? -k : 1.0) * norm;
       }
       auto apply = [&](int r) {
         fftw_complex* row = spec + static_cast<std::size_t>(r) * Nh;

@@ -45,6 +45,11 @@ struct ContinuationOptions {
   /// continued values within about pad_factor·|Δz| of a hole carry the fill's
   /// influence (a smooth harmonic-like extension, no step at the edge).
   bool fill_masked = false;
+  /// The vertical derivative (up) of the continued field instead of the
+  /// field [nT/m]: the filter times −|k| (∂/∂z e^{−|k| z} = −|k| e^{−|k| z}).
+  /// Padded at least as for |Δz| = 2 cells, so that a derivative at Δz = 0
+  /// does not see the grid's periodic wrap.
+  bool vertical_derivative = false;
 };
 
 /// The grid's values with its holes (masked or NaN cells) filled, layer by
@@ -146,6 +151,7 @@ class ContinuationWorkspace {
   void release() noexcept;
   int ny_ = 0, nx_ = 0, Ny_ = 0, Nx_ = 0, threads_ = 1;
   double dx_ = 0.0, dy_ = 0.0, dz_ = 0.0, alpha_ = 0.0;
+  bool derivative_ = false;
   double* data_ = nullptr;  // Ny_ × 2(Nx_/2+1), std::aligned_alloc'd to 2 MiB
   fftw_plan_s* fwd_ = nullptr;
   fftw_plan_s* inv_ = nullptr;

@@ -6,7 +6,8 @@
 
 namespace magvis::mag {
 
-Result<MapStack> MapStack::build(const Map& base, std::vector<double> alts, const ContinuationOptions& o) {
+Result<MapStack> MapStack::build(const Map& base, std::vector<double> alts, const ContinuationOptions& o,
+                                 bool vertical_derivatives) {
   std::sort(alts.begin(), alts.end());
   alts.erase(std::unique(alts.begin(), alts.end()), alts.end());
   if (alts.size() < 2) return Error{"map stack: needs at least two distinct altitudes"};
@@ -30,6 +31,15 @@ Result<MapStack> MapStack::build(const Map& base, std::vector<double> alts, cons
     }
     s.levels_.push_back(std::move(*m));
   }
+  if (vertical_derivatives) {
+    ContinuationOptions od = o;
+    od.vertical_derivative = true;
+    for (double a : alts) {
+      auto d = continueMap(base, a - base.grid().alt_m, od);
+      if (!d) return Error{"map stack: vertical derivative at " + std::to_string(a) + " m: " + d.error().message};
+      s.dup_.push_back(std::move(*d));
+    }
+  }
   return s;
 }
 
@@ -46,6 +56,30 @@ StackSample MapStack::at(double lat, double lon, double alt, Interpolation metho
   const double dz = b.grid().alt_m - a.grid().alt_m;
   const double w = (alt - a.grid().alt_m) / dz;
   auto mix = [w](double x, double y) { return x + w * (y - x); };
+  if (!dup_.empty()) {
+    const MapSample da = dup_[k].at(lat, lon, method), db = dup_[k + 1].at(lat, lon, method);
+    if (!da.valid || !db.valid) return out;
+    // Cubic Hermite basis on [0, 1] and its derivative.
+    const double t = w, t2 = t * t, t3 = t2 * t;
+    const double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + t) * dz, h01 = -2 * t3 + 3 * t2, h11 = (t3 - t2) * dz;
+    const double g00 = (6 * t2 - 6 * t) / dz, g10 = 3 * t2 - 4 * t + 1, g01 = (-6 * t2 + 6 * t) / dz,
+                 g11 = 3 * t2 - 2 * t;
+    auto herm = [&](double va, double dva, double vb, double dvb) {
+      return h00 * va + h10 * dva + h01 * vb + h11 * dvb;
+    };
+    out.map.value_nT = herm(sa.value_nT, da.value_nT, sb.value_nT, db.value_nT);
+    out.map.d_dlat_nT_per_rad = herm(sa.d_dlat_nT_per_rad, da.d_dlat_nT_per_rad, sb.d_dlat_nT_per_rad,
+                                     db.d_dlat_nT_per_rad);
+    out.map.d_dlon_nT_per_rad = herm(sa.d_dlon_nT_per_rad, da.d_dlon_nT_per_rad, sb.d_dlon_nT_per_rad,
+                                     db.d_dlon_nT_per_rad);
+    out.map.dN_nT_per_m = herm(sa.dN_nT_per_m, da.dN_nT_per_m, sb.dN_nT_per_m, db.dN_nT_per_m);
+    out.map.dE_nT_per_m = herm(sa.dE_nT_per_m, da.dE_nT_per_m, sb.dE_nT_per_m, db.dE_nT_per_m);
+    out.map.sigma_nT = mix(sa.sigma_nT, sb.sigma_nT);
+    out.map.valid = true;
+    out.dUp_nT_per_m = g00 * sa.value_nT + g10 * da.value_nT + g01 * sb.value_nT + g11 * db.value_nT;
+    out.valid = true;
+    return out;
+  }
   out.map.value_nT = mix(sa.value_nT, sb.value_nT);
   out.map.d_dlat_nT_per_rad = mix(sa.d_dlat_nT_per_rad, sb.d_dlat_nT_per_rad);
   out.map.d_dlon_nT_per_rad = mix(sa.d_dlon_nT_per_rad, sb.d_dlon_nT_per_rad);

@@ -89,6 +89,11 @@ Result<std::unique_ptr<FlightFileWriter>> FlightFileWriter::create(const std::st
   }
   if (auto r = h.writeStringAttribute("/position_fix_outage", "reasons", "0 water, 1 forest, 2 cloud"); !r)
     return r.error();
+  if (s.base_station.enabled) {
+    auto b = stream(h, io::kBaseStation, {"t_s", "value_nT", "variation_nT"});
+    if (!b) return b.error();
+    out->base_ = std::move(*b);
+  }
   return out;
 }
 
@@ -99,14 +104,14 @@ void FlightFileWriter::put(H5RowWriter& w, std::initializer_list<double> row) {
 
 Result<void> FlightFileWriter::finish(const std::string& interrupted) {
   if (!file_) return Error{partial_.path() + ": finished twice"};
-  for (auto* w : {&imu_, &truth_, &scalar_, &vector_, &baro_, &fix_, &fix_has_height_, &outage_})
+  for (auto* w : {&imu_, &truth_, &scalar_, &vector_, &baro_, &fix_, &fix_has_height_, &outage_, &base_})
     if (*w && status_)
       if (auto r = (*w)->flush(); !r) status_ = r;
   if (status_ && !interrupted.empty()) {
     if (auto r = file_->writeScalarAttribute("/", "complete", 0.0); !r) status_ = r;
     if (auto r = file_->writeStringAttribute("/", "interrupted", interrupted); !r && status_) status_ = r;
   }
-  for (auto* w : {&imu_, &truth_, &scalar_, &vector_, &baro_, &fix_, &fix_has_height_, &outage_}) w->reset();
+  for (auto* w : {&imu_, &truth_, &scalar_, &vector_, &baro_, &fix_, &fix_has_height_, &outage_, &base_}) w->reset();
   file_.reset();  // the last object of the file: closes it
   if (!status_) return status_;
   if (!interrupted.empty()) {
@@ -132,6 +137,10 @@ void FlightFileWriter::truth(const TruthSample& t, const Vec3& e, const ins::Nav
                 t.f_ib_b.x(),  t.f_ib_b.y(),  t.f_ib_b.z(),  t.w_ib_b.x(), t.w_ib_b.y(),
                 t.w_ib_b.z(),  i.lla.lat_rad, i.lla.lon_rad, i.lla.h_m,    i.v_eb_n.x(),
                 i.v_eb_n.y(),  i.v_eb_n.z(),  ie.x(),        ie.y(),       ie.z()});
+}
+
+void FlightFileWriter::baseStation(const sim::BaseStationSample& b) {
+  if (base_) put(*base_, {b.t.seconds(), b.value_nT, b.variation_nT});
 }
 
 void FlightFileWriter::scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms& m) {
@@ -270,6 +279,11 @@ void SinkPair::vectorMag(const VectorMagSample& s, const Vec3& e, const Vec3& a)
 void SinkPair::baro(const BaroSample& s, double t, double b) {
   if (a_) a_->baro(s, t, b);
   if (b_) b_->baro(s, t, b);
+}
+
+void SinkPair::baseStation(const sim::BaseStationSample& b) {
+  if (a_) a_->baseStation(b);
+  if (b_) b_->baseStation(b);
 }
 void SinkPair::fix(const PositionFix& f) {
   if (a_) a_->fix(f);

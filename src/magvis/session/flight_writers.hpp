@@ -38,6 +38,7 @@ class FlightFileWriter : public sim::SimulationSink {
   void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms& terms) override;
   void vectorMag(const VectorMagSample& s, const Vec3& earth_b_nT, const Vec3& aircraft_b_nT) override;
   void baro(const BaroSample& s, double true_alt_m, double bias_m) override;
+  void baseStation(const sim::BaseStationSample& b) override;
   void fix(const PositionFix& f) override;
   void fixOutage(Time t, sim::FixOutageReason r) override;
 
@@ -48,6 +49,7 @@ class FlightFileWriter : public sim::SimulationSink {
   std::optional<io::H5File> file_;
   std::string written_;
   std::unique_ptr<io::H5RowWriter> imu_, truth_, scalar_, vector_, baro_, fix_, fix_has_height_, outage_;
+  std::unique_ptr<io::H5RowWriter> base_;  // /base_station, with base_station.enabled only
   Result<void> status_;
 };
 
@@ -97,6 +99,7 @@ class SinkPair : public sim::SimulationSink {
   void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms& terms) override;
   void vectorMag(const VectorMagSample& s, const Vec3& e, const Vec3& a) override;
   void baro(const BaroSample& s, double t, double b) override;
+  void baseStation(const sim::BaseStationSample& b) override;
   void fix(const PositionFix& f) override;
   void fixOutage(Time t, sim::FixOutageReason r) override;
 

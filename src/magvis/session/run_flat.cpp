@@ -36,6 +36,8 @@
 
 namespace magvis::session {
 
+constexpr double kFlatMagNoise_nT = 0.4;  // the open-loop magnetometer 1σ on flat files [nT]
+
 namespace {
 
 filter::magnav::NavPoint navPoint(const InsSolutionSample& e) {
@@ -161,6 +163,12 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
   if (a.mode == "open") {
     engine::EngineOptions o;
     o.navigator.imu = ins::navigation();
+    // Flat files (recorded flights, MagNav.jl/SGL): a compensation and a map
+    // of unknown quality, and an external INS the error model only
+    // approximates: 0.4 nT unless the configuration or --mag-noise says
+    // otherwise (on the exported default flight, open loop: 17.2 m at 0.4 nT,
+    // 37.6 m at the closed loop's 0.1 nT).
+    o.navigator.mag_noise_nT = kFlatMagNoise_nT;
     if (!a.config.empty())
       if (auto r = config::readFilterConfig(a.config, o.navigator); !r) return Error{r.error().message};
     o.navigator.loop = engine::Loop::kOpen;

@@ -145,6 +145,19 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
   if (!session_or) return session_or.error();
   Session& session = **session_or;
 
+  std::optional<io::BaseStationRecord> base;
+  if (!o.diurnal.empty()) {
+    if (o.diurnal != "base_station")
+      return Error{o.flight + ": --diurnal '" + o.diurnal +
+                   "': on a magvis-flight file it takes base_station (the file's /base_station record)"};
+    auto b = io::readBaseStation(o.flight);
+    if (!b) return b.error();
+    if (!*b)
+      return Error{o.flight + ": --diurnal base_station: the file has no /base_station record (simulate it with the "
+                              "scenario's base_station.enabled)"};
+    base = std::move(**b);
+  }
+  constexpr double kBaseMaxGap_s = 10.0;
   auto reader = io::FlightReader::open(o.flight);
   if (!reader) return reader.error();
   const std::size_t total = f.imu_rows + f.truth_rows + f.baro_rows + f.scalar_rows + f.vector_rows + f.fix_rows;
@@ -188,7 +201,19 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
     } else if (const auto* b = std::get_if<BaroSample>(sample)) {
       session.baro(*b);
     } else if (const auto* sm = std::get_if<ScalarMagSample>(sample)) {
-      session.scalarMag(*sm);
+      if (base) {
+        const auto v = io::baseStationVariation(*base, sm->t.seconds(), kBaseMaxGap_s);
+        if (!v)
+          return Error{o.flight + ": --diurnal base_station: the record (" + format("%.3f", base->t_s.front()) +
+                       " to " + format("%.3f", base->t_s.back()) +
+                       " s) does not cover the magnetometer reading at t = " + sm->t.toString() +
+                       " (or has a gap of more than 10 s there)"};
+        ScalarMagSample corrected = *sm;
+        corrected.value_nT -= *v;
+        session.scalarMag(corrected);
+      } else {
+        session.scalarMag(*sm);
+      }
     } else if (const auto* v = std::get_if<VectorMagSample>(sample)) {
       if (auto s = session.vectorMag(*v); !s) return Error{o.flight + ": " + s.error().message};
     } else if (const auto* x = std::get_if<PositionFix>(sample)) {
@@ -215,6 +240,10 @@ Result<RunResult> runFlight(const FlightRunOptions& o) {
   res->map_source = setup->map_source;
   res->main_field = setup->field->description();
   res->compensation = compensation;
+  if (base)
+    res->labels.emplace_back("diurnal", "base station (" + o.flight +
+                                            " /base_station): " + std::to_string(base->t_s.size()) +
+                                            " readings subtracted, datum " + format("%.2f", base->datum_nT) + " nT");
   if (res->tolles_lawson) {
     std::ostringstream d;
     d << compensation << ": improvement ratio " << res->tolles_lawson->fit.improvement_ratio << ", level "
@@ -231,6 +260,8 @@ std::string flightText(const RunResult& r) {
   out += format("map           %s\n", r.map_source.c_str());
   out += format("main field    %s\n", r.main_field.c_str());
   out += format("compensation  %s\n", r.compensation.c_str());
+  for (const auto& [k, v] : r.labels)
+    if (k == "diurnal") out += format("diurnal       %s\n", v.c_str());
   out += format("processed in  %.2f s (%.0fx real time; %.2f s in the navigator's engine, %.0fx real time)\n", r.wall_s,
                 r.duration_s / r.wall_s, m.engine_s, r.duration_s / m.engine_s);
   out += accountingText(m.accounting);

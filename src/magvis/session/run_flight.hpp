@@ -29,6 +29,11 @@ struct FlightRunOptions {
   double mag_from_s = 0.0;
   bool no_fixes = false, no_mag = false, no_baro = false;
   bool vision = false;
+  /// "base_station": the file's /base_station record (its variation, less its
+  /// median) is subtracted from every scalar magnetometer reading, as a
+  /// survey removes the temporal variation; empty: none. A reading the record
+  /// does not cover (outside it, or a gap of more than 10 s) is an error.
+  std::string diurnal;
   double vision_latency_s = -1.0;  ///< exposure to fix in the engine [s]; < 0: the flight scenario's camera.latency_s
   vision::FixOptions vision_options;
   std::function<void(double)> progress;  ///< fraction of the samples done

@@ -31,6 +31,7 @@ enum Stream : std::uint64_t {
   // 9: the survey's errors (sim/magnetic_world.cpp)
   kStreamAircraftExtra = 10,
   kStreamClocks = 11,
+  kStreamBaseStation = 12,  // the site difference; its noise on streamSeed of that seed, 1
 };
 
 std::string fmt(double v, int prec = 6) {
@@ -128,7 +129,14 @@ struct Simulation::Impl {
         rng_fix(streamSeed(sc.seed, kStreamFix)),
         flux_bias(sc.fluxgate.bias_nT[0], sc.fluxgate.bias_nT[1], sc.fluxgate.bias_nT[2]),
         extra(sc.aircraft_extra,
-              sc.aircraft_extra.seed != 0 ? sc.aircraft_extra.seed : streamSeed(sc.seed, kStreamAircraftExtra)) {}
+              sc.aircraft_extra.seed != 0 ? sc.aircraft_extra.seed : streamSeed(sc.seed, kStreamAircraftExtra)),
+        rng_clock(sc.clocks.seed != 0 ? sc.clocks.seed : streamSeed(sc.seed, kStreamClocks)),
+        base_site(sc.base_station.site_sigma_nT, sc.base_station.site_tau_s, baseSeed(sc)),
+        rng_base(streamSeed(baseSeed(sc), 1)) {}
+
+  static std::uint64_t baseSeed(const Scenario& sc) {
+    return sc.base_station.seed != 0 ? sc.base_station.seed : streamSeed(sc.seed, kStreamBaseStation);
+  }
 
   const Scenario& s;
   const SimulationWorld& w;
@@ -144,8 +152,12 @@ struct Simulation::Impl {
   Vec3 flux_bias;
   AircraftExtraField extra;
   std::mt19937_64 rng_clock;
-  ins::NavState prev_truth;               // the truth at the previous tick (clocks)
-  std::optional<Time> mag_due, baro_due;  // samples taken between ticks, not yet emitted
+  Fogm base_site;                                       // the base station's site difference
+  std::mt19937_64 rng_base;                             // its noise
+  std::normal_distribution<double> n01_base{0.0, 1.0};  // its own: a distribution caches draws
+  std::optional<double> base_last_s;                    // the time of its last reading
+  ins::NavState prev_truth;                             // the truth at the previous tick (clocks)
+  std::optional<Time> mag_due, baro_due;                // samples taken between ticks, not yet emitted
   bool mag_due_first = false, baro_due_first = false;
   SimulationSummary sum;
   ImuSample ideal;  // the last ideal increments (truth of the IMU)
@@ -213,11 +225,37 @@ struct Simulation::Impl {
     const double value = terms.main_nT + terms.anomaly_nT + terms.temporal_nT + terms.diurnal_nT + terms.aircraft_nT +
                          terms.noise_nT;
     sink.scalarMag(ScalarMagSample{tr.t, value, 1}, terms);
+    emitBaseStation(sink, tr.t, terms.temporal_nT + terms.diurnal_nT);
     const Vec3 noise(n01(rng_flux), n01(rng_flux), n01(rng_flux));
     sink.vectorMag(VectorMagSample{tr.t, B_b + B_ac + flux_bias + s.fluxgate.noise_nT * noise, 1}, B_b, B_ac);
     ++sum.scalar_mag;
     ++sum.vector_mag;
     return {};
+  }
+
+  // A base station reading with the magnetometer sample at t, once per base
+  // period (the first magnetometer sample at or after each base tick).
+  void emitBaseStation(SimulationSink& sink, Time t, double variation_nT) {
+    const BaseStationOptions& b = s.base_station;
+    if (!b.enabled) return;
+    const double ts = t.seconds(), period = 1.0 / b.rate_Hz;
+    if (base_last_s && std::floor(ts / period) == std::floor(*base_last_s / period)) return;
+    const double site = base_last_s ? base_site.step(ts - *base_last_s) : base_site.value();
+    base_last_s = ts;
+    if (!base_lla) base_lla = geo::nedToLla(Vec3(b.north_m, b.east_m, 0.0), route0());
+    geo::Lla at = *base_lla;
+    at.h_m = b.alt_m;
+    BaseStationSample r;
+    r.t = t;
+    r.variation_nT = b.site_ratio * variation_nT + site;
+    r.value_nT = w.main_field.at(s.year, at).total_nT + r.variation_nT + b.noise_nT * n01_base(rng_base);
+    sink.baseStation(r);
+    ++sum.base_station;
+  }
+  std::optional<geo::Lla> base_lla;
+  // The flight's start (the origin of the plan's north/east offsets).
+  geo::Lla route0() const {
+    return geo::Lla{to.start_lat_deg * c::kDegToRad, to.start_lon_deg * c::kDegToRad, to.start_alt_m};
   }
 
   // The samples of tick k (after the IMU sample that ends at it).

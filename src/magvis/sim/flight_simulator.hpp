@@ -50,6 +50,16 @@ struct ScalarMagTerms {
   double noise_nT = 0.0;     ///< white noise
 };
 
+/// A base station reading (BaseStationOptions): the total field at the
+/// station; `variation_nT` is what it recorded of the temporal variation
+/// (site_ratio × the aircraft's + the site difference), without main field
+/// and noise (truth, for evaluation).
+struct BaseStationSample {
+  Time t;
+  double value_nT = 0.0;
+  double variation_nT = 0.0;
+};
+
 enum class FixOutageReason { kWater, kForest, kCloud };
 const char* toString(FixOutageReason r);
 
@@ -66,6 +76,9 @@ class SimulationSink {
   virtual void scalarMag(const ScalarMagSample& /*s*/, const ScalarMagTerms& /*terms*/) {}
   virtual void vectorMag(const VectorMagSample& /*s*/, const Vec3& /*earth_b_nT*/, const Vec3& /*aircraft_b_nT*/) {}
   virtual void baro(const BaroSample& /*s*/, double /*true_alt_m*/, double /*bias_m*/) {}
+  /// A base station reading (base_station.enabled), with the magnetometer
+  /// sample of the same time.
+  virtual void baseStation(const BaseStationSample& /*b*/) {}
   virtual void fix(const PositionFix& /*f*/) {}
   virtual void fixOutage(Time /*t*/, FixOutageReason /*r*/) {}
   /// A camera exposure (camera enabled) at the true state; frame `index`
@@ -102,6 +115,7 @@ Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& anomaly_ma
 struct SimulationSummary {
   double duration_s = 0.0;
   std::uint64_t imu = 0, truth = 0, scalar_mag = 0, vector_mag = 0, baro = 0, fixes = 0, camera_frames = 0;
+  std::uint64_t base_station = 0;
   std::uint64_t outage_water = 0, outage_forest = 0, outage_cloud = 0;
   /// Time span [s] flown on each plan item (first and last IMU time on its
   /// legs); NaN for items not reached.

@@ -152,6 +152,26 @@ struct ClockOptions {
   std::uint64_t seed = 0;        ///< 0: the scenario's stream
 };
 
+/// A magnetic base station: a ground magnetometer some tens of km from the
+/// flight that records the temporal variation as it is at its site. Its
+/// reading is the main field at its position, plus site_ratio × (the
+/// temporal FOGM + the diurnal) the aircraft sees, plus a site difference of
+/// its own (a FOGM: the variation is not the same tens of km away), plus
+/// white noise. Written to the flight file as /base_station; `magvis run
+/// --diurnal base_station` subtracts it as a survey does. Off by default.
+struct BaseStationOptions {
+  bool enabled = false;
+  double north_m = 30000.0;    ///< position north of the flight's start [m]
+  double east_m = 20000.0;     ///< east of it [m]
+  double alt_m = 300.0;        ///< height above the ellipsoid [m]
+  double rate_Hz = 1.0;        ///< samples per second [Hz] (at most the scalar magnetometer's rate)
+  double noise_nT = 0.1;       ///< white noise 1σ [nT]
+  double site_ratio = 0.95;    ///< the variation at the site over the one at the aircraft [-]
+  double site_sigma_nT = 0.5;  ///< site difference FOGM 1σ [nT]
+  double site_tau_s = 1800.0;  ///< its time constant [s]
+  std::uint64_t seed = 0;      ///< 0: the scenario's stream
+};
+
 struct FluxgateOptions {
   double noise_nT = 1.0;                        ///< white noise per axis 1σ [nT]
   std::vector<double> bias_nT{5.0, -3.0, 2.0};  ///< constant bias per axis [nT]
@@ -221,6 +241,7 @@ struct Scenario {
   ScalarMagOptions scalar_mag;
   AircraftExtraOptions aircraft_extra;
   ClockOptions clocks;
+  BaseStationOptions base_station;
   FluxgateOptions fluxgate;
   BaroOptions baro;
   TerrainOptions terrain;
