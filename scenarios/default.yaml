@@ -1,4 +1,16 @@
-# The embedded default scenario (magvis demo, magvis simulate): about an hour
+# The embedded default scenario (magvis demo, magvis simulate), in a world
+# that is not the filter's model:
+#  - the magnetometer measures a 25 m crustal field continued in 3-D, and
+#    the navigation map is what an aeromagnetic survey of it makes (lines
+#    400 m apart, ties 4 km, with line offsets, heading error, a temporal
+#    residual and noise), levelled and gridded to 100 m with its per-cell
+#    1 sigma (`magvis map grid`);
+#  - a base station 36 km away records the temporal variation
+#    (`magvis run --diurnal base_station`).
+# scenarios/ideal.yaml is the same flight in the filter's own world. Terms
+# of the world that stay off here: `clocks` (samples off the IMU ticks) and
+# `aircraft_extra` (aircraft field outside Tolles-Lawson); docs/mag.md.
+# The flight: about an hour
 # over a 30 x 30 km synthetic anomaly map with quiet and active regions.
 #  1. take-off position known (GNSS at start), climb to 3 km;
 #  2. a Tolles-Lawson calibration box at 3 km (pitch, roll, yaw manoeuvres on
@@ -42,6 +54,17 @@ map:
     alt_m: 300
     rms_nT: 100
     seed: 1
+  truth_spacing_m: 25
+  survey:
+    enabled: true
+    line_spacing_m: 400
+    tie_spacing_m: 4000
+    alt_m: 300
+    noise_nT: 0.1
+    heading_error_nT: 1.5
+    temporal_residual_nT: 1.0
+    line_offset_nT: 3.0
+    cell_m: 100
 scalar_mag:
   rate_Hz: 10
   noise_nT: 0.05
@@ -70,3 +93,5 @@ camera:                       # downward camera over procedural reference imager
   lever_arm_m: [1.0, 0.0, 0.5]
   reference_gsd_m: 1.0
 truth_rate_Hz: 400            # the truth at the IMU rate (about 440 MB per hour of flight; 10 for small files)
+base_station:
+  enabled: true

@@ -54,11 +54,11 @@ std::pair<std::string, VecX>* column(io::FlatColumns& f, const std::string& name
 
 class RunFlatTest : public ::testing::Test {
  protected:
-  // 1200 s of the default scenario (climb, box at 3 km, descent, survey at 300 m), once.
+  // 1200 s of the ideal scenario (climb, box at 3 km, descent, survey at 300 m; the map is the truth), once.
   static void SetUpTestSuite() {
     dir_ = (fs::temp_directory_path() / ("magvis_run_flat_" + std::to_string(::getpid()))).string();
     fs::create_directories(dir_);
-    const auto r = runMagvis("simulate '" MAGVIS_SOURCE_DIR "/scenarios/default.yaml' -q --duration 1200 -o '" + dir_ +
+    const auto r = runMagvis("simulate '" MAGVIS_SOURCE_DIR "/scenarios/ideal.yaml' -q --duration 1200 -o '" + dir_ +
                              "/flight.h5' --magnav '" + dir_ + "/magnav.h5'");
     ASSERT_EQ(r.status, 0) << r.output;
   }

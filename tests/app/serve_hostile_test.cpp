@@ -82,7 +82,7 @@ double seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-// A 2 s flight of the default scenario (800 IMU, 21 of each 10 Hz stream, 3
+// A 2 s flight of the ideal scenario (800 IMU, 21 of each 10 Hz stream, 3
 // fixes) and its stream recorded as fast as possible in an LCM log, shared
 // by the tests.
 class ServeHostile : public ::testing::Test {
@@ -90,7 +90,7 @@ class ServeHostile : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = "/tmp/magvis_serve_hostile_" + std::to_string(::getpid());
     ::mkdir(dir_.c_str(), 0755);
-    auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight() + "' --duration 2 -q");
+    auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/ideal.yaml -o '" + flight() + "' --duration 2 -q");
     ASSERT_EQ(sim.status, 0) << sim.output;
     auto rec = runMagvis("replay '" + flight() + "' --record '" + log() + "' --speed 0");
     ASSERT_EQ(rec.status, 0) << rec.output;
@@ -289,7 +289,7 @@ TEST_F(ServeHostile, AMaxAltThatWouldTakeYearsIsRefusedWithTheEstimate) {
             std::string::npos)
       << a.output;
   EXPECT_NE(a.output.find("would be 99999 levels"), std::string::npos) << a.output;
-  EXPECT_NE(a.output.find("the highest height within it is 14100 m"), std::string::npos) << a.output;
+  EXPECT_NE(a.output.find("the highest height within it is 10900 m"), std::string::npos) << a.output;
   const auto b = runMagvis(live + "-4", "timeout 20");
   EXPECT_EQ(b.status, 2) << b.output;
   EXPECT_NE(b.output.find("--max-alt -4: expected a height ≥ 0 m"), std::string::npos) << b.output;

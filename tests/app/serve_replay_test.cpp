@@ -83,7 +83,7 @@ class ServeReplay : public ::testing::Test {
   std::string dir_;
 };
 
-// GIVEN a 60 s simulated flight of the default scenario (400 Hz IMU, 10 Hz
+// GIVEN a 60 s simulated flight of the ideal scenario (400 Hz IMU, 10 Hz
 // scalar and vector magnetometer and barometer, 1 Hz position fixes that
 // become available 0.3 s after their exposure)
 // WHEN `magvis replay --speed 1` streams it to `magvis serve` over
@@ -94,7 +94,7 @@ class ServeReplay : public ::testing::Test {
 // their exposure time) equal `magvis run` of the file, bit for bit.
 TEST_F(ServeReplay, SixtySecondsOverLoopbackLoseNothingAndEqualTheOfflineRun) {
   const std::string flight = dir_ + "/flight.h5";
-  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration 60 -q");
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/ideal.yaml -o '" + flight + "' --duration 60 -q");
   ASSERT_EQ(sim.status, 0) << sim.output;
   auto run = runMagvis("run '" + flight + "' -o '" + dir_ + "/run'");
   ASSERT_EQ(run.status, 0) << run.output;
@@ -177,7 +177,7 @@ TEST_F(ServeReplay, SixtySecondsOverLoopbackLoseNothingAndEqualTheOfflineRun) {
 // solutions equal `magvis run` of the same 10 s, bit for bit.
 TEST_F(ServeReplay, ARecordedLogServedFromFileEqualsTheOfflineRun) {
   const std::string flight = dir_ + "/flight.h5", log = dir_ + "/sent.lcm";
-  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration 10 -q");
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/ideal.yaml -o '" + flight + "' --duration 10 -q");
   ASSERT_EQ(sim.status, 0) << sim.output;
   auto rec = runMagvis("replay '" + flight + "' --record '" + log + "' --speed 0 --duration 8");
   ASSERT_EQ(rec.status, 0) << rec.output;
@@ -192,8 +192,7 @@ TEST_F(ServeReplay, ARecordedLogServedFromFileEqualsTheOfflineRun) {
   EXPECT_EQ(statValue(j, "in", "imu"), 3200.0) << j;
   EXPECT_EQ(statValue(j, "lost", "imu"), 0.0);
   // The offline run of the same 8 s: the flight cut to them.
-  auto cut = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + dir_ +
-                       "/cut.h5' --duration 8 -q");
+  auto cut = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/ideal.yaml -o '" + dir_ + "/cut.h5' --duration 8 -q");
   ASSERT_EQ(cut.status, 0) << cut.output;
   auto run = runMagvis("run '" + dir_ + "/cut.h5' -o '" + dir_ + "/run'");
   ASSERT_EQ(run.status, 0) << run.output;
@@ -208,7 +207,7 @@ TEST_F(ServeReplay, ARecordedLogServedFromFileEqualsTheOfflineRun) {
 // and serve keeps running until SIGTERM, when it writes its statistics.
 TEST_F(ServeReplay, MalformedDatagramsAreCountedAndServeKeepsRunning) {
   const std::string flight = dir_ + "/flight.h5";
-  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration 2 -q");
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/ideal.yaml -o '" + flight + "' --duration 2 -q");
   ASSERT_EQ(sim.status, 0) << sim.output;
   const std::string ready = dir_ + "/ready.txt", stats = dir_ + "/stats.json";
   test::Command serve;
@@ -273,7 +272,7 @@ TEST_F(ServeReplay, MalformedDatagramsAreCountedAndServeKeepsRunning) {
 // taken cannot be seen).
 TEST_F(ServeReplay, AnOverloadedServerCountsWhatItLost) {
   const std::string flight = dir_ + "/flight.h5";
-  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration 20 -q");
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/ideal.yaml -o '" + flight + "' --duration 20 -q");
   ASSERT_EQ(sim.status, 0) << sim.output;
   const std::string ready = dir_ + "/ready.txt", stats = dir_ + "/stats.json";
   test::Command serve;
@@ -316,7 +315,7 @@ TEST_F(ServeReplay, AnOverloadedServerCountsWhatItLost) {
 // the final position is that of `magvis run` of the file within 0.5 m.
 TEST_F(ServeReplay, WithoutAFlightFileTheEngineStartsFromTheGivenState) {
   const std::string flight = dir_ + "/flight.h5";
-  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/default.yaml -o '" + flight + "' --duration 20 -q");
+  auto sim = runMagvis("simulate " MAGVIS_SOURCE_DIR "/scenarios/ideal.yaml -o '" + flight + "' --duration 20 -q");
   ASSERT_EQ(sim.status, 0) << sim.output;
   auto run = runMagvis("run '" + flight + "' -o '" + dir_ + "/run'");
   ASSERT_EQ(run.status, 0) << run.output;

@@ -21,20 +21,25 @@ mag::Map defaultMap() {
 }
 
 // The estimate against the sizes continueGrid transforms, level by level
-// (ceil of the padding, 7-smooth), for the default stack: 32 levels to 3400 m.
+// (ceil of the padding, 7-smooth), for the default stack: 32 levels to 3400 m,
+// each continued twice (value and vertical derivative; the base level's
+// derivative on the grid padded by 2 cells).
 TEST(MapStackCost, MatchesTheGridsTheContinuationTransforms) {
   const mag::Map map = defaultMap();
   const MapStackCost c = mapStackCost(map, 3300.0);
   EXPECT_EQ(c.levels, 32.0);
   const mag::ContinuationOptions o;
-  double cells = 0.0;
+  mag::ContinuationOptions d;
+  d.vertical_derivative = true;
+  const mag::PaddedSize base = mag::paddedSize(map.grid().ny, map.grid().nx, map.dxMetres(), map.dyMetres(), 0.0, d);
+  double cells = static_cast<double>(base.nx) * base.ny;
   for (int k = 1; k < 32; ++k) {
     const double dz = 100.0 * k;
     const int nx = mag::nextSevenSmooth(map.grid().nx +
                                         2 * static_cast<int>(std::ceil(o.pad_factor * dz / map.dxMetres())));
     const int ny = mag::nextSevenSmooth(map.grid().ny +
                                         2 * static_cast<int>(std::ceil(o.pad_factor * dz / map.dyMetres())));
-    cells += static_cast<double>(nx) * ny;
+    cells += 2.0 * static_cast<double>(nx) * ny;
   }
   EXPECT_NEAR(c.cells / cells, 1.0, 0.1) << c.cells << " estimated, " << cells << " transformed";
   EXPECT_TRUE(c.withinBudget());

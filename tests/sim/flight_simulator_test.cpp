@@ -427,6 +427,7 @@ TEST(BaseStation, RecordsTheVariationAtItsSite) {
   s.trajectory.rate_Hz = 100.0;
   s.truth_rate_Hz = 10.0;
   s.camera.enabled = false;
+  s.base_station.enabled = false;
   Recorder off;
   {
     World w = makeWorld(s);

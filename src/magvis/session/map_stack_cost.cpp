@@ -26,9 +26,15 @@ MapStackCost mapStackCost(const mag::Map& map, double max_alt_m, const mag::Cont
   const double m = c.levels - 1.0;
   c.largest_nx = nx + bx * m;
   c.largest_ny = ny + by * m;
-  c.cells = m * nx * ny + (nx * by + ny * bx) * m * (m + 1.0) / 2.0 + bx * by * m * (m + 1.0) * (2.0 * m + 1.0) / 6.0;
-  // The padded real grid and its half spectrum (complex), and every level kept.
-  c.peak_bytes = 16.0 * c.largest_nx * c.largest_ny + 16.0 * c.levels * nx * ny;
+  const double once = m * nx * ny + (nx * by + ny * bx) * m * (m + 1.0) / 2.0 +
+                      bx * by * m * (m + 1.0) * (2.0 * m + 1.0) / 6.0;
+  // Each level is continued twice, its value and its vertical derivative
+  // (mag/map_stack.hpp), and the base level's derivative once more (on the
+  // grid itself, to the padding's few cells).
+  c.cells = 2.0 * once + nx * ny;
+  // The padded real grid and its half spectrum (complex), and every level and
+  // its derivative kept.
+  c.peak_bytes = 16.0 * c.largest_nx * c.largest_ny + 32.0 * c.levels * nx * ny;
   c.seconds = c.cells / kMapStackCellsPerSecond;
   return c;
 }

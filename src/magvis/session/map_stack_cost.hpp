@@ -13,7 +13,7 @@ namespace magvis::session {
 
 /// What building a run's map stack costs (mapStackFor, flight_setup.hpp: 100 m
 /// levels from the map's altitude to 200 m above the highest height flown,
-/// each continued from the base map by FFT on a grid padded by
+/// each continued from the base map by FFT, value and vertical derivative, on a grid padded by
 /// pad_factor·Δz/spacing cells on each side). The padded grid grows with the
 /// square of the height range, so a height such as 1e7 m is years of work;
 /// this estimate (closed form, any height) lets a caller refuse it first.
@@ -21,7 +21,7 @@ struct MapStackCost {
   double levels = 0.0;      ///< levels of the stack
   double largest_nx = 0.0;  ///< the padded grid of the highest level [cells]
   double largest_ny = 0.0;
-  double cells = 0.0;       ///< padded cells transformed, summed over the levels
+  double cells = 0.0;       ///< padded cells transformed, summed over the levels and their derivatives
   double peak_bytes = 0.0;  ///< the largest padded grid and its spectrum, plus the levels kept
   double seconds = 0.0;     ///< at kMapStackCellsPerSecond
   bool withinBudget() const;

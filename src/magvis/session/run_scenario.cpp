@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <random>
 
@@ -49,7 +50,21 @@ class ScenarioSink : public sim::SimulationSink {
     session_.truth(t);
   }
   void baro(const BaroSample& b, double, double) override { session_.baro(b); }
-  void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms&) override { session_.scalarMag(s); }
+  // With a base station the scalar loses its latest reading less the first
+  // (a live system has no later reading to interpolate to; the simulator
+  // gives the reading of a time before that time's magnetometer sample).
+  void baseStation(const sim::BaseStationSample& b) override {
+    if (!base_first_) base_first_ = b.value_nT;
+    base_latest_ = b.value_nT;
+    ++base_readings_;
+  }
+  void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms&) override {
+    if (!base_latest_) return session_.scalarMag(s);
+    ScalarMagSample c = s;
+    c.value_nT -= *base_latest_ - *base_first_;
+    session_.scalarMag(c);
+  }
+  std::uint64_t baseReadings() const { return base_readings_; }
   void vectorMag(const VectorMagSample& v, const Vec3&, const Vec3&) override { keep(session_.vectorMag(v)); }
   void fix(const PositionFix& f) override { session_.fix(f); }
   void cameraExposure(const CameraFrameInfo& f, const ins::NavState& truth) override { session_.camera(f, truth); }
@@ -63,6 +78,8 @@ class ScenarioSink : public sim::SimulationSink {
   Session& session_;
   std::size_t box_item_ = kNone;
   Result<void> status_;
+  std::optional<double> base_first_, base_latest_;
+  std::uint64_t base_readings_ = 0;
 };
 
 }  // namespace
@@ -163,6 +180,10 @@ Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& 
   r->map_source = mw->source;
   r->main_field = world->main_field.description();
   r->compensation = "fitted in flight on the calibration box";
+  if (sink.baseReadings() > 0)
+    r->labels.emplace_back("diurnal", "base station: " + std::to_string(sink.baseReadings()) +
+                                          " readings, each subtracted from the magnetometer until the next (less "
+                                          "the first)");
   return r;
 }
 
@@ -194,6 +215,8 @@ std::string scenarioText(const RunResult& r) {
       "magvis demo: %s, seed %llu, %.0f s of flight (IMU %.0f Hz) in %.1f s of computing (%.0fx real time)\n",
       r.source.c_str(), static_cast<unsigned long long>(r.seed), r.duration_s, r.imu_rate_Hz, r.wall_s,
       r.duration_s / r.wall_s);
+  for (const auto& [k, v] : r.labels)
+    if (k == "diurnal") out += "diurnal: " + v + "\n";
   if (r.tolles_lawson) {
     const mag::TlFit& fit = r.tolles_lawson->fit;
     out += format(

@@ -224,8 +224,8 @@ struct Simulation::Impl {
     terms.noise_nT = s.scalar_mag.noise_nT * n01(rng_scalar);
     const double value = terms.main_nT + terms.anomaly_nT + terms.temporal_nT + terms.diurnal_nT + terms.aircraft_nT +
                          terms.noise_nT;
-    sink.scalarMag(ScalarMagSample{tr.t, value, 1}, terms);
     emitBaseStation(sink, tr.t, terms.temporal_nT + terms.diurnal_nT);
+    sink.scalarMag(ScalarMagSample{tr.t, value, 1}, terms);
     const Vec3 noise(n01(rng_flux), n01(rng_flux), n01(rng_flux));
     sink.vectorMag(VectorMagSample{tr.t, B_b + B_ac + flux_bias + s.fluxgate.noise_nT * noise, 1}, B_b, B_ac);
     ++sum.scalar_mag;

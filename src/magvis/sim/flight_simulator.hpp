@@ -76,8 +76,8 @@ class SimulationSink {
   virtual void scalarMag(const ScalarMagSample& /*s*/, const ScalarMagTerms& /*terms*/) {}
   virtual void vectorMag(const VectorMagSample& /*s*/, const Vec3& /*earth_b_nT*/, const Vec3& /*aircraft_b_nT*/) {}
   virtual void baro(const BaroSample& /*s*/, double /*true_alt_m*/, double /*bias_m*/) {}
-  /// A base station reading (base_station.enabled), with the magnetometer
-  /// sample of the same time.
+  /// A base station reading (base_station.enabled), just before the
+  /// magnetometer sample of the same time.
   virtual void baseStation(const BaseStationSample& /*b*/) {}
   virtual void fix(const PositionFix& /*f*/) {}
   virtual void fixOutage(Time /*t*/, FixOutageReason /*r*/) {}

@@ -1,8 +1,7 @@
-# The default scenario in a world that is not the map: the magnetometer
-# measures a 25 m crustal field continued in 3-D, and the navigation map is
-# what an aeromagnetic survey of it makes (lines 400 m apart, ties 4 km,
-# with line offsets, heading error, a temporal residual and noise), levelled
-# and gridded to 100 m with its per-cell 1 sigma (`magvis map grid`).
+# The ideal world (model conformance): the magnetometer measures the
+# navigation map itself, on the IMU ticks, with an aircraft field that is
+# exactly a Tolles-Lawson field and no base station. The filter's models
+# are the world's here; scenarios/default.yaml is the honest world.
 # Otherwise the embedded default scenario: about an hour
 # over a 30 x 30 km synthetic anomaly map with quiet and active regions.
 #  1. take-off position known (GNSS at start), climb to 3 km;
@@ -13,7 +12,7 @@
 #     under cloud).
 # Positions are north/east offsets [m] from the start; the map's south-west
 # corner is 2.2 km south and 2.6 km west of it.
-name: survey
+name: ideal
 seed: 1
 year: 2026.5
 main_field:
@@ -47,17 +46,6 @@ map:
     alt_m: 300
     rms_nT: 100
     seed: 1
-  truth_spacing_m: 25
-  survey:
-    enabled: true
-    line_spacing_m: 400
-    tie_spacing_m: 4000
-    alt_m: 300
-    noise_nT: 0.1
-    heading_error_nT: 1.5
-    temporal_residual_nT: 1.0
-    line_offset_nT: 3.0
-    cell_m: 100
 scalar_mag:
   rate_Hz: 10
   noise_nT: 0.05
