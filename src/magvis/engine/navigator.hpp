@@ -52,10 +52,11 @@ struct NavigatorOptions {
   double init_heading_sigma_rad = 1e-3;        ///< heading 1σ [rad]
   /// Magnetic bias FOGM 1σ [nT]: what the compensated scalar's offset does
   /// besides its level (temporal variation, the compensation's heading
-  /// error between lines). 4 nT over 600 s on the default scenario (3 nT of
+  /// error between lines). 4 nT over 600 s on scenarios/ideal.yaml (3 nT of
   /// temporal FOGM, 10 nT of diurnal, a ±0.9 nT heading error of the
-  /// in-flight fit): NIS 0.90 … 0.93 over seeds 1 … 5; 3 nT let the filter
-  /// lock onto a wrong match there, 10 nT gave NIS 0.3 (docs/mag.md).
+  /// in-flight fit): NIS 0.90 … 0.93 over seeds 1 … 5; on seed 1 (the
+  /// vertical gradient still in H) 3 nT gave NIS 1.30 and NEES 12.9, 5 nT
+  /// NIS 0.70, 10 nT NIS 0.29 (docs/mag.md).
   double mag_bias_sigma_nT = 4.0;
   double mag_bias_tau_s = 600.0;  ///< [s]
   /// Scalar measurement 1σ [nT]: what is white from sample to sample, the
