@@ -166,7 +166,7 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
     // Flat files (recorded flights, MagNav.jl/SGL): a compensation and a map
     // of unknown quality, and an external INS the error model only
     // approximates: 0.4 nT unless the configuration or --mag-noise says
-    // otherwise (on the exported default flight, open loop: 17.2 m at 0.4 nT,
+    // otherwise (1200 s of the ideal flight exported, open loop: 17.2 m at 0.4 nT,
     // 37.6 m at the closed loop's 0.1 nT).
     o.navigator.mag_noise_nT = kFlatMagNoise_nT;
     if (!a.config.empty())
