@@ -25,6 +25,17 @@ Scenario defaultScenario() {
   return *s;
 }
 
+// The default scenario's first `duration_s`, IMU at 100 Hz, the truth at
+// `truth_rate_Hz`, no camera.
+Scenario shortFlight(double duration_s, double truth_rate_Hz) {
+  Scenario s = defaultScenario();
+  s.duration_s = duration_s;
+  s.trajectory.rate_Hz = 100.0;
+  s.truth_rate_Hz = truth_rate_Hz;
+  s.camera.enabled = false;
+  return s;
+}
+
 struct World {
   Scenario scenario;
   mag::Map map;
@@ -357,11 +368,7 @@ namespace magvis::sim {
 //      gives at the truth interpolated between the ticks around it, the
 //      barometer's true height likewise.
 TEST(Clocks, SamplesOffTheTicksCarryTheTruthAtTheirOwnTime) {
-  Scenario s = defaultScenario();
-  s.duration_s = 300.0;
-  s.trajectory.rate_Hz = 100.0;
-  s.truth_rate_Hz = 100.0;
-  s.camera.enabled = false;
+  Scenario s = shortFlight(300.0, 100.0);
   s.clocks.enabled = true;
   World w = makeWorld(s);
   Recorder r;
@@ -422,11 +429,7 @@ TEST(Clocks, SamplesOffTheTicksCarryTheTruthAtTheirOwnTime) {
 //      slow process within 4 σ); a scenario without the station has none, and
 //      its magnetometer samples are unchanged by the station (own streams).
 TEST(BaseStation, RecordsTheVariationAtItsSite) {
-  Scenario s = defaultScenario();
-  s.duration_s = 1200.0;
-  s.trajectory.rate_Hz = 100.0;
-  s.truth_rate_Hz = 10.0;
-  s.camera.enabled = false;
+  Scenario s = shortFlight(1200.0, 10.0);
   s.base_station.enabled = false;
   Recorder off;
   {

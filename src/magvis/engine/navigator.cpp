@@ -276,13 +276,9 @@ bool Navigator::iterateScalarMag(double anomaly_nT, const geo::Lla& p, double dt
   const double R = m.R(0, 0);
   const double S0 = m.H.dot(P * m.H.transpose()) + R;
   if (!(S0 > 0.0)) return false;
-  if (o_.gate_probability > 0.0 && o_.gate_probability < 1.0) {
-    if (!(gate_prob_ == o_.gate_probability)) {
-      gate_ = filter::chiSquareQuantile(1, o_.gate_probability);
-      gate_prob_ = o_.gate_probability;
-    }
-    if (!(m.innovation[0] * m.innovation[0] / S0 <= gate_)) return false;
-  }
+  if (o_.gate_probability > 0.0 && o_.gate_probability < 1.0 &&
+      !(m.innovation[0] * m.innovation[0] / S0 <= filter::chiSquareQuantile(1, o_.gate_probability)))
+    return false;
   Vec<st::kDim> eta = Vec<st::kDim>::Zero();
   for (int it = 1; it < o_.mag_update_iterations; ++it) {
     const Vec<st::kDim> PHt = P * m.H.transpose();

@@ -260,7 +260,6 @@ class Navigator {
   std::array<GatedFix, kMaxGatedFixes> gated_{};
   int n_gated_ = 0;
   bool last_reacquired_ = false;
-  double gate_prob_ = -1.0, gate_ = 0.0;  // the scalar χ² gate, cached
 };
 
 }  // namespace magvis::engine
