@@ -252,14 +252,16 @@ hostile_run(app_run_refuses_a_zero_initial_quaternion zero_quat_truth
 add_test(NAME app_run_and_serve_navigate_a_map_with_a_hole
   COMMAND sh -c "D=${HOSTILE_DIR}/hole; rm -rf $D; mkdir -p $D; ${HOSTILE_FIXTURE} map_hole $D/f.h5 || exit 1; $<TARGET_FILE:magvis> run $D/f.h5 -o $D/out 2>&1; echo run exit $?; echo non-finite states: `cut -d, -f1-21 $D/out/solution.csv | grep -ci nan`; $<TARGET_FILE:magvis> replay $D/f.h5 --record $D/f.lcm --speed 0 >/dev/null && $<TARGET_FILE:magvis> serve --in file://$D/f.lcm --flight $D/f.h5 2>&1; echo serve exit $?")
 set_tests_properties(app_run_and_serve_navigate_a_map_with_a_hole PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "map hole: [1-9][0-9]* cells.*imu +fused 8000\nscalar_mag +fused 0, chi2_gate [0-9]+, off_map [1-9][0-9]*\n.*run exit 0\nnon-finite states: 0\n.*imu +fused 8000\nscalar_mag +fused 0, chi2_gate [0-9]+, off_map [1-9][0-9]*\n.*serve exit 0")
+  PASS_REGULAR_EXPRESSION "map hole: [1-9][0-9]* cells.*imu +fused 8000\nscalar_mag +fused [0-9]+, chi2_gate [0-9]+, off_map [1-9][0-9]*\n.*run exit 0\nnon-finite states: 0\n.*imu +fused 8000\nscalar_mag +fused [0-9]+, chi2_gate [0-9]+, off_map [1-9][0-9]*\n.*serve exit 0")
 
 # A western flight (-95.45 deg) on its map given in 0..360 deg longitudes: the
 # queries are taken into the map's convention, so the run's magnetometer
 # innovations are those of the same flight on its -180..180 map, to the
-# printed digit (each sample was off the map before).
+# printed digit (each sample was off the map before). Without bias steps
+# (mag_step_count 0) every reading is gated (no compensation): the state
+# stays that of the INS and the innovations compare to the bit.
 add_test(NAME app_run_navigates_a_western_flight_on_a_0_360_map
-  COMMAND sh -c "D=${HOSTILE_DIR}/lon360; rm -rf $D; mkdir -p $D; ${HOSTILE_FIXTURE} clean $D/a.h5 >/dev/null && ${HOSTILE_FIXTURE} map_0_360 $D/b.h5 || exit 1; $<TARGET_FILE:magvis> run $D/a.h5 -o $D/a >/dev/null 2>&1 && $<TARGET_FILE:magvis> run $D/b.h5 -o $D/b 2>&1; echo exit $?; cmp $D/a/innovations.csv $D/b/innovations.csv && echo same innovations; wc -l < $D/b/innovations.csv")
+  COMMAND sh -c "D=${HOSTILE_DIR}/lon360; rm -rf $D; mkdir -p $D; ${HOSTILE_FIXTURE} clean $D/a.h5 >/dev/null && ${HOSTILE_FIXTURE} map_0_360 $D/b.h5 || exit 1; printf 'filter:\\n  mag_step_count: 0\\n' > $D/c.yaml; $<TARGET_FILE:magvis> run $D/a.h5 --config $D/c.yaml -o $D/a >/dev/null 2>&1 && $<TARGET_FILE:magvis> run $D/b.h5 --config $D/c.yaml -o $D/b 2>&1; echo exit $?; cmp $D/a/innovations.csv $D/b/innovations.csv && echo same innovations; wc -l < $D/b/innovations.csv")
 set_tests_properties(app_run_navigates_a_western_flight_on_a_0_360_map PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "map longitudes 264\\.[0-9]+ \\.\\. 264\\.[0-9]+ deg.*scalar_mag +fused 0, chi2_gate 201\n.*exit 0\nsame innovations\n202\n")
 

@@ -146,8 +146,10 @@ void addDemo(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-report", a->no_report, "Do not render the plots");
   cmd->add_option("--mag-noise", a->mag_noise_nT,
-                  "Magnetometer measurement 1-sigma the filter (and the CRLB) assume, incl. map and linearization\n"
-                  "error [nT] (default: the navigator's, 0.4 nT)")
+                  format("Magnetometer measurement 1-sigma the filter (and the CRLB) assume: what is white from\n"
+                         "sample to sample [nT] (default: the navigator's, %g nT; the map's error and the bias are\n"
+                         "states of their own, docs/mag.md)",
+                         engine::NavigatorOptions{}.mag_noise_nT))
       ->check(CLI::PositiveNumber);
   cmd->add_option("--fixes", a->fixes,
                   "Position fixes after the GNSS loss: vision (the camera frames through the vision pipeline),\n"

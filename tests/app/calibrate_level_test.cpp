@@ -75,15 +75,27 @@ TEST(CalibrateLevel, IsMeasuredOverTheMapAndSeedsTheMagnetometerBias) {
     EXPECT_NE(run.output.find("(level "), std::string::npos) << run.output;
   }
 
-  // The same coefficients without the level: the bias starts at 0 and the
-  // gate refuses nearly everything (the defect), and the report says so.
+  // The same coefficients without the level: the bias starts at 0 and,
+  // without bias steps (filter.mag_step_count 0), the gate refuses nearly
+  // everything (the defect), and the report says so. With them (the default)
+  // the first readings are taken as a step of the bias and the rest is fused.
   tl->level.reset();
   ASSERT_TRUE(magvis::config::writeTlCoefficients(dir + "/tl0.yaml", *tl));
-  auto run0 = runMagvis("run '" + flight + "' --tl '" + dir + "/tl0.yaml' -o '" + dir + "/tl0_run'");
+  {
+    std::ofstream cfg(dir + "/no_steps.yaml");
+    cfg << "filter:\n  mag_step_count: 0\n";
+  }
+  auto run0 = runMagvis("run '" + flight + "' --tl '" + dir + "/tl0.yaml' --config '" + dir + "/no_steps.yaml' -o '" +
+                        dir + "/tl0_run'");
   ASSERT_EQ(run0.status, 0) << run0.output;
   const ScalarCounts c0 = scalarCounts(run0.output);
   EXPECT_GT(c0.gated, 10 * std::max(c0.fused, 1L)) << run0.output;
   EXPECT_NE(run0.output.find("no level: the magnetometer bias starts at 0 nT"), std::string::npos) << run0.output;
+  auto run1 = runMagvis("run '" + flight + "' --tl '" + dir + "/tl0.yaml' -o '" + dir + "/tl1_run'");
+  ASSERT_EQ(run1.status, 0) << run1.output;
+  const ScalarCounts c1 = scalarCounts(run1.output);
+  EXPECT_LT(c1.gated, c1.fused / 100) << run1.output;
+  EXPECT_NE(run1.output.find("bias steps"), std::string::npos) << run1.output;
 
   std::error_code ec;
   fs::remove_all(dir, ec);

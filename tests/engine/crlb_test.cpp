@@ -230,5 +230,35 @@ TEST(Crlb, AHorizontalFixAfterPropagationIsTheTwoDimensionalUpdate) {
   EXPECT_LT(d.P()(2, 2), 0.5 * c.P()(2, 2));
 }
 
+// GIVEN the attitude-driven part of the magnetic bias (σ = 2 nT per half turn)
+// WHEN the stationary truth turns by 90° of heading over one truth interval
+// THEN the bias variance grows by σ² · (π/2)/π = 2 nT² beyond what the
+//      Gauss-Markov bias alone gives; level and unturned it does not grow.
+TEST(Crlb, TheBiasVarianceGrowsWithTheAngleTurned) {
+  NavigatorOptions o = everyImu();
+  o.mag_bias_attitude_sigma_nT = 2.0;
+  EXPECT_NEAR(
+      attitudeBiasVariance(o, Mat3::Identity(), Eigen::AngleAxisd(0.5 * constants::kPi, Vec3::UnitZ()).matrix()), 2.0,
+      1e-12);
+  EXPECT_NEAR(attitudeBiasVariance(o, Eigen::AngleAxisd(0.3, Vec3::UnitX()).matrix(), Mat3::Identity()),
+              4.0 * 0.3 / constants::kPi, 1e-12);
+  NavigatorOptions off = o;
+  off.mag_bias_attitude_sigma_nT = 0.0;
+  EXPECT_EQ(attitudeBiasVariance(off, Mat3::Identity(), Eigen::AngleAxisd(1.0, Vec3::UnitZ()).matrix()), 0.0);
+
+  const int b = st::kMagBias.idx;
+  auto after = [&](const NavigatorOptions& opt, double turn_rad) {
+    Crlb c(opt, maps());
+    TruthSample t = stationary();
+    c.truth(t, kDt);
+    t.q_n_b = Quat(Eigen::AngleAxisd(turn_rad, Vec3::UnitZ()));
+    c.truth(t, kDt);
+    return c.P()(b, b);
+  };
+  const double plain = after(off, 0.5 * constants::kPi);
+  EXPECT_NEAR(after(o, 0.5 * constants::kPi) - plain, 2.0, 1e-9);
+  EXPECT_NEAR(after(o, 0.0), plain, 1e-12);
+}
+
 }  // namespace
 }  // namespace magvis::engine

@@ -152,48 +152,58 @@ TEST(Navigator, PositionFixesGiveMetreLevelAccuracy) {
   EXPECT_LT(r.nees_pos, 6.0);
 }
 
-// GIVEN the map error model (NavigatorOptions::use_map_sigma)
-// WHEN two updates lie Δs apart on a map of 1σ σ_map
-// THEN R is the sensor's and the unresolved field's variance, and the bias
-//      covariance grows by σ_map² (1 − e^(−2Δs/L)): the increment of a
-//      Gauss-Markov process over distance.
-TEST(MapErrorModel, RAndTheBiasIncrementOverDistance) {
+// GIVEN the map error state (NavigatorOptions::map_error_sigma_nT, _length_m)
+// WHEN the error model is discretized over dt at a velocity v
+// THEN the map error is a Gauss-Markov process over the horizontal distance
+//      |v_h|·dt: Φ = e^(−Δs/L), Q = σ² (1 − Φ²); a climb or a stationary
+//      aircraft does not change it; the map's 1σ replaces σ when given; and
+//      with use_map_sigma R is the sensor's and the unresolved field's.
+TEST(MapErrorModel, AGaussMarkovProcessOverTheDistanceFlown) {
   NavigatorOptions o;
+  o.map_error_sigma_nT = 0.3;
+  o.map_error_length_m = 400.0;
+  const ins::PinsonNoise n = filterNoise(o);
+  ins::PinsonPoint p;
+  p.lat_rad = 0.68;
+  p.h_m = 300.0;
+  p.f_ib_n = Vec3(0.0, 0.0, -9.8);
+  p.C_n_b = Mat3::Identity();
+  const int k = filter::st::kMapError.idx;
+  p.v_eb_n = Vec3(30.0, 40.0, -5.0);  // 50 m/s horizontally
+  auto d = errorStateDiscrete(p, n, o, 2.0);
+  const double phi = std::exp(-100.0 / 400.0);
+  EXPECT_NEAR(d.Phi(k, k), phi, 1e-15);
+  EXPECT_NEAR(d.Qd(k, k), 0.09 * (1.0 - phi * phi), 1e-15);
+  // Its own state only: no coupling with the others.
+  EXPECT_EQ(d.Phi.row(k).sum(), d.Phi(k, k));
+  EXPECT_EQ(d.Phi.col(k).sum(), d.Phi(k, k));
+  EXPECT_EQ(d.Qd.row(k).sum(), d.Qd(k, k));
+  // The map's 1σ at the point instead of the option's.
+  d = errorStateDiscrete(p, n, o, 2.0, 0.5);
+  EXPECT_NEAR(d.Qd(k, k), 0.25 * (1.0 - phi * phi), 1e-15);
+  // A vertical climb, or an aircraft that stands, stays over the same map error.
+  p.v_eb_n = Vec3(0.0, 0.0, -5.0);
+  d = errorStateDiscrete(p, n, o, 2.0);
+  EXPECT_EQ(d.Phi(k, k), 1.0);
+  EXPECT_EQ(d.Qd(k, k), 0.0);
+  // Far apart the map errors are independent: the whole variance.
+  p.v_eb_n = Vec3(100.0, 0.0, 0.0);
+  d = errorStateDiscrete(p, n, o, 200.0);
+  EXPECT_LT(d.Phi(k, k), 1e-20);
+  EXPECT_NEAR(d.Qd(k, k), 0.09, 1e-15);
+  EXPECT_NEAR(initialCovariance(o)(k, k), 0.09, 1e-15);
+
+  // R: off by default (unchanged), on it is the white part, a map without a 1σ leaves it.
   o.mag_sensor_noise_nT = 0.1;
   o.map_unresolved_nT = 0.2;
-  o.map_error_length_m = 400.0;
-  const geo::Lla a{0.68, -1.66, 300.0};
-  const geo::Lla b = geo::nedToLla(Vec3(300.0, 400.0, 0.0), a);  // 500 m away
-  const MapErrorModel first = mapErrorModel(o, 0.5, a, std::nullopt);
-  EXPECT_NEAR(first.R_nT2, 0.05, 1e-15);
-  EXPECT_EQ(first.bias_increment_nT2, 0.0);
-  const MapErrorModel e = mapErrorModel(o, 0.5, b, a);
-  EXPECT_NEAR(e.bias_increment_nT2, 0.25 * (1.0 - std::exp(-2.0 * 500.0 / 400.0)), 1e-9);
-  // Far apart the map errors are independent: the increment is the whole variance.
-  const geo::Lla far = geo::nedToLla(Vec3(20000.0, 0.0, 0.0), a);
-  EXPECT_NEAR(mapErrorModel(o, 0.5, far, a).bias_increment_nT2, 0.25, 1e-12);
-  // Height differences do not count as distance along the map.
-  const geo::Lla up{a.lat_rad, a.lon_rad, 900.0};
-  EXPECT_NEAR(mapErrorModel(o, 0.5, up, a).bias_increment_nT2, 0.0, 1e-12);
-
-  // Applied: off by default (nothing changes), on it sets R and grows P_bb only.
-  filter::Eskf kf(filter::StateMat::Identity());
-  std::optional<geo::Lla> last = a;
   double R = 0.16;
-  applyMapErrorModel(o, 0.5, b, last, R, kf);
+  EXPECT_FALSE(mapSigmaR(o, 0.5, R));
   EXPECT_EQ(R, 0.16);
-  EXPECT_EQ(kf.P(), filter::StateMat::Identity());
   o.use_map_sigma = true;
-  applyMapErrorModel(o, 0.5, b, last, R, kf);
+  EXPECT_TRUE(mapSigmaR(o, 0.5, R));
   EXPECT_NEAR(R, 0.05, 1e-15);
-  filter::StateMat expected = filter::StateMat::Identity();
-  expected(filter::st::kMagBias.idx, filter::st::kMagBias.idx) += e.bias_increment_nT2;
-  EXPECT_TRUE(kf.P().isApprox(expected, 1e-15));
-  ASSERT_TRUE(last);
-  EXPECT_EQ(last->lat_rad, b.lat_rad);
-  // A map without a 1σ (NaN) leaves R as it was.
   R = 0.16;
-  applyMapErrorModel(o, std::numeric_limits<double>::quiet_NaN(), a, last, R, kf);
+  EXPECT_FALSE(mapSigmaR(o, std::numeric_limits<double>::quiet_NaN(), R));
   EXPECT_EQ(R, 0.16);
 }
 
@@ -216,6 +226,8 @@ Bench bench(const std::function<double(double, double)>& f) {
   b.o.mag_linearization = MagLinearization::kLocal;  // the tangent plane: what the iterations refine
   b.o.init_pos_sigma_m = 100.0;
   b.o.mag_bias_sigma_nT = 0.01;
+  b.o.mag_bias_attitude_sigma_nT = 0.0;
+  b.o.map_error_sigma_nT = 0.0;
   b.o.mag_noise_nT = 0.01;
   b.o.gate_probability = 0.0;
   b.o.baro_bias_sigma_m = 1e-3;
@@ -267,8 +279,8 @@ TEST(Navigator, AMagneticLevelDoesNotDecay) {
 // at N = 0 with 100 m 1σ and the truth at N = 100 m (f = 15 nT), a
 // measurement of 0.01 nT noise
 // WHEN one scalar update is made as an EKF and as an iterated EKF
-// THEN the EKF, on the first cell's slope 0.1125 nT/m, moves
-// 15/0.1125 = 133.3 m; the iterated update lands on the truth (its fixed point
+// THEN the EKF, on the map's slope at N = 0 (0.1 nT/m, the bicubic map's
+// exactly), moves 15/0.1 = 150 m; the iterated update lands on the truth (its fixed point
 // solves f(N) = 15 up to the prior's pull, 2e-7 of the measurement's weight).
 TEST(Navigator, TheIteratedUpdateFollowsTheMapsCurvature) {
   auto f = [](double n, double) { return 0.1 * n + 5e-4 * n * n; };
@@ -282,7 +294,7 @@ TEST(Navigator, TheIteratedUpdateFollowsTheMapsCurvature) {
     north[it == 1 ? 0 : 1] = geo::llaToNed(nav->state().lla, b.start.lla).x();
   }
   std::printf("one update from N = 0 towards the truth at 100 m: EKF %.2f m, iterated %.2f m\n", north[0], north[1]);
-  EXPECT_NEAR(north[0], 133.3, 0.5);
+  EXPECT_NEAR(north[0], 150.0, 0.5);
   EXPECT_NEAR(north[1], 100.0, 0.1);
 }
 
@@ -296,13 +308,63 @@ TEST(Navigator, TheIteratedUpdateIsGatedOnItsFirstLinearization) {
     b.o.mag_update_iterations = it;
     b.o.gate_probability = 0.999;
     auto nav = pinned(b);
-    // √S = 0.1125 nT/m · 100 m = 11.25 nT: 60 nT is 5.3 σ (NIS 28.4 > 10.8).
+    // √S = 0.1 nT/m · 100 m = 10 nT: 60 nT is 6 σ (NIS 36 > 10.8).
     const auto r = nav->updateScalarMag(b.start.t, 60.0);
     EXPECT_FALSE(r.accepted) << it;
     EXPECT_EQ(r.reason, filter::RejectReason::kGate) << it;
-    EXPECT_NEAR(r.nis, 3600.0 / (0.1125 * 0.1125 * 1e4), 0.05) << it;
+    EXPECT_NEAR(r.nis, 3600.0 / (0.1 * 0.1 * 1e4), 0.05) << it;
     EXPECT_EQ(nav->state().lla.lat_rad, b.start.lla.lat_rad) << it;
   }
+}
+
+// GIVEN a flat map read 0.5 nT low where the aircraft stands, a magnetic bias
+//      known to 0.01 nT and a map error of 0.3 nT 1σ
+// WHEN the magnetometer reads 0.5 nT over and over
+// THEN the map error state takes the offset (its prior variance 900 times
+//      the bias's), the next prediction includes it, and its 1σ shrinks.
+TEST(Navigator, TheMapErrorStateTakesAnOffsetTheBiasCannot) {
+  Bench b = bench([](double, double) { return 0.0; });
+  b.o.map_error_sigma_nT = 0.3;
+  auto nav = pinned(b);
+  filter::UpdateReport r;
+  for (int k = 0; k < 50; ++k) r = nav->updateScalarMag(b.start.t, 0.5);
+  ASSERT_TRUE(r.accepted);
+  std::printf("map error %.5f nT (1 sigma %.5f), bias %.5f nT, last innovation %.2e nT\n", nav->mapError(),
+              nav->sigma()[filter::st::kMapError.idx], nav->magBias(), r.innovation[0]);
+  // Split by the prior variances 0.09 : 1e-4 (0.1 % to the bias).
+  EXPECT_NEAR(nav->mapError(), 0.5 * 0.09 / (0.09 + 1e-4), 1e-3);
+  EXPECT_NEAR(nav->magBias(), 0.5 * 1e-4 / (0.09 + 1e-4), 1e-3);
+  EXPECT_LT(std::abs(r.innovation[0]), 1e-3);
+  EXPECT_LT(nav->sigma()[filter::st::kMapError.idx], 0.02);
+}
+
+// GIVEN a flat map, a magnetic bias known to 0.01 nT and the χ² gate on
+// WHEN the magnetometer steps by 2 nT (a load switched on) and stays there
+// THEN the first readings are refused, the third (mag_step_count 3) is taken
+//      as a step of the bias, fused, and the bias follows it; with the count 0
+//      the step is refused throughout; readings that do not agree with one
+//      level (±2 nT alternating) are never taken for a step.
+TEST(Navigator, AStepOfTheBiasIsTakenAfterConsecutiveGatedReadingsAgree) {
+  auto run = [](int count, const std::vector<double>& z, std::vector<bool>* accepted) {
+    Bench b = bench([](double, double) { return 0.0; });
+    b.o.gate_probability = 0.999;
+    b.o.mag_step_count = count;
+    auto nav = pinned(b);
+    for (double v : z) accepted->push_back(nav->updateScalarMag(b.start.t, v).accepted);
+    return std::pair{nav->magBias(), nav->magSteps()};
+  };
+  const std::vector<double> step{0.0, 0.0, 2.0, 2.0, 2.0, 2.0, 2.0};
+  std::vector<bool> a;
+  const auto [bias, steps] = run(3, step, &a);
+  EXPECT_EQ(a, (std::vector<bool>{true, true, false, false, true, true, true}));
+  EXPECT_EQ(steps, 1u);
+  EXPECT_NEAR(bias, 2.0, 0.01);
+  std::vector<bool> off;
+  EXPECT_EQ(run(0, step, &off).second, 0u);
+  EXPECT_EQ(off, (std::vector<bool>{true, true, false, false, false, false, false}));
+  std::vector<bool> alt;
+  EXPECT_EQ(run(3, {0.0, 2.0, -2.0, 2.0, -2.0, 2.0}, &alt).second, 0u);
+  EXPECT_EQ(alt, (std::vector<bool>{true, false, false, false, false, false}));
 }
 
 }  // namespace magvis::engine

@@ -190,7 +190,7 @@ TEST(Eskf, GateRejectsOutliersAndLeavesTheStateAlone) {
   EXPECT_EQ(np.reason, RejectReason::kNotPositive);
 }
 
-// A linear-Gaussian system (random walk in 17 states, noisy 3-D and 1-D
+// A linear-Gaussian system (random walk in all 18 states, noisy 3-D and 1-D
 // measurements of parts of it): over 200 seeded runs the mean NEES lies inside
 // its 95 % χ² bounds and the mean NIS equals the measurement dimension.
 TEST(Eskf, ConsistentOnALinearGaussianSystem) {
@@ -230,12 +230,11 @@ TEST(Eskf, ConsistentOnALinearGaussianSystem) {
   nees /= runs;
   nis3 /= runs * steps;
   nis1 /= runs * steps;
-  // 95 % bounds of the mean of `runs` χ²(17) values: 17 ± 1.96 √(2·17/runs).
-  const double half = 1.96 * std::sqrt(2.0 * 17.0 / runs);
-  std::printf("NEES %.3f (95 %% bounds %.3f .. %.3f), NIS 3-D %.3f, 1-D %.3f\n", nees, 17 - half, 17 + half, nis3,
-              nis1);
-  EXPECT_GT(nees, 17.0 - half);
-  EXPECT_LT(nees, 17.0 + half);
+  // 95 % bounds of the mean of `runs` χ²(n) values: n ± 1.96 √(2n/runs).
+  const double n = st::kDim, half = 1.96 * std::sqrt(2.0 * n / runs);
+  std::printf("NEES %.3f (95 %% bounds %.3f .. %.3f), NIS 3-D %.3f, 1-D %.3f\n", nees, n - half, n + half, nis3, nis1);
+  EXPECT_GT(nees, n - half);
+  EXPECT_LT(nees, n + half);
   EXPECT_NEAR(nis3, 3.0, 3 * 1.96 * std::sqrt(6.0 / (runs * steps)));
   EXPECT_NEAR(nis1, 1.0, 3 * 1.96 * std::sqrt(2.0 / (runs * steps)));
 }

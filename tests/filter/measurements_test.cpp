@@ -35,18 +35,19 @@ Nominal perturbed(const Nominal& x, const StateVec& dx) {
   y.p.lat_rad += dx[st::kPos.idx + 0] / geo::metresPerRadianLat(x.p.lat_rad, x.p.h_m);
   y.p.lon_rad += dx[st::kPos.idx + 1] / geo::metresPerRadianLon(x.p.lat_rad, x.p.h_m);
   y.p.h_m -= dx[st::kPos.idx + 2];
-  y.mag_bias_nT += dx[st::kMagBias.idx];
+  y.mag_bias_nT += dx[st::kMagBias.idx] + dx[st::kMapError.idx];  // both add to the prediction
   y.baro_bias_m += dx[st::kBaroBias.idx];
   return y;
 }
 
-/// Central-difference step per error state: 1 m of position (inside one 100 m
-/// map cell and between two stack levels, where the bilinear interpolant is
-/// linear along each axis), 1 nT / 1 m of the sensor biases, small steps for
-/// the states the models do not read.
+/// Central-difference step per error state: 5 cm of position (inside one
+/// 100 m map cell and between two stack levels; the bicubic interpolant's
+/// truncation term F'''·h²/6 is then below 1e-9 nT/m, and the stack is linear
+/// between its levels), 1 nT / 1 m of the sensor biases and the map error,
+/// small steps for the states the models do not read.
 double step(int k) {
-  if (k < st::kPos.idx + 3) return 1.0;
-  if (k == st::kMagBias.idx || k == st::kBaroBias.idx) return 1.0;
+  if (k < st::kPos.idx + 3) return 0.05;
+  if (k == st::kMagBias.idx || k == st::kBaroBias.idx || k == st::kMapError.idx) return 1.0;
   return 1e-3;
 }
 
@@ -125,8 +126,9 @@ TEST(ScalarMagMeasurement, JacobianEqualsCentralDifference) {
   ASSERT_GT(std::abs(m.H(0, st::kPos.idx + 1)), 1e-3);
   ASSERT_GT(std::abs(m.H(0, st::kPos.idx + 2)), 1e-4);
   const Mat<1, st::kDim> Hn = numericalH<1>(predictedMag, x);
-  // 1e-6 relative, 1e-9 nT per unit absolute: the interpolant is linear along
-  // each axis inside the cell and between the levels, so what remains is
+  // 1e-6 relative, 1e-9 nT per unit absolute: with the small step the
+  // interpolant is linear to 1e-9 nT/m inside the cell and exactly linear
+  // between the levels, so what remains is
   // round-off and the interpolated metres-per-radian of a map (≈ 1e-10
   // relative at 100 m cells) — plus, in the north and east columns, one known
   // model term: the stack mixes the two levels' gradients per metre, each
@@ -134,8 +136,8 @@ TEST(ScalarMagMeasurement, JacobianEqualsCentralDifference) {
   // by a metre at the query altitude. To first order in Δz/R that departs from
   // ∂h/∂δp by ε = w(1 − w) Δz (g_a − g_b) / (R + h), w the weight of the upper
   // level, g_a, g_b the levels' gradients per metre; allowed: 1.5 |ε|.
-  const mag::MapSample a = stack().levels().front().at(x.p.lat_rad, x.p.lon_rad);
-  const mag::MapSample b = stack().levels().back().at(x.p.lat_rad, x.p.lon_rad);
+  const mag::MapSample a = stack().levels().front().at(x.p.lat_rad, x.p.lon_rad, mag::Interpolation::kBicubic);
+  const mag::MapSample b = stack().levels().back().at(x.p.lat_rad, x.p.lon_rad, mag::Interpolation::kBicubic);
   const double dz = 200.0, w = (x.p.h_m - 300.0) / dz;
   Mat<1, st::kDim> extra = Mat<1, st::kDim>::Zero();
   const double eps_n = w * (1.0 - w) * dz * (a.dN_nT_per_m - b.dN_nT_per_m) /
@@ -160,7 +162,7 @@ TEST(ScalarMagMeasurement, JacobianEqualsCentralDifference) {
 
 TEST(ScalarMagMeasurement, InnovationIsMeasuredMinusPredicted) {
   const Nominal x = nominalOnMap();
-  const mag::StackSample s = stack().at(x.p.lat_rad, x.p.lon_rad, x.p.h_m);
+  const mag::StackSample s = stack().at(x.p.lat_rad, x.p.lon_rad, x.p.h_m, mag::Interpolation::kBicubic);
   ASSERT_TRUE(s.valid);
   // z 7.5 nT above the prediction map(p̂) + b̂: ν = +7.5 nT.
   const double z = s.map.value_nT + x.mag_bias_nT + 7.5;
@@ -168,10 +170,12 @@ TEST(ScalarMagMeasurement, InnovationIsMeasuredMinusPredicted) {
   ASSERT_TRUE(m.valid);
   EXPECT_NEAR(m.innovation[0], 7.5, 1e-9);
   // The measurement the truth x̂ ⊕ δx would give: ν ≈ H δx (exact to second
-  // order in δx; 1e-6 nT for these metre-size errors inside one cell).
+  // order in δx: the map's curvature, ~1e-4 nT/m², leaves ~1e-6 nT for these
+  // decimetre errors inside one cell).
   StateVec dx = StateVec::Zero();
-  dx.segment<3>(st::kPos.idx) = Vec3(2.0, -1.5, 0.8);
-  dx[st::kMagBias.idx] = 0.3;
+  dx.segment<3>(st::kPos.idx) = Vec3(0.2, -0.15, 0.08);
+  dx[st::kMagBias.idx] = 0.03;
+  dx[st::kMapError.idx] = -0.01;
   const Nominal truth = perturbed(x, dx);
   const auto mt = scalarMagMeasurement(0.0, truth.p, truth.mag_bias_nT, stack(), kSigmaNt);
   const auto m2 = scalarMagMeasurement(-mt.innovation[0], x.p, x.mag_bias_nT, stack(), kSigmaNt);

@@ -45,7 +45,7 @@ TEST(Codec, PayloadSizesAreTheLcmLayout) {
   EXPECT_EQ(payloadSize(MessageType::baro), 28u + 8);
   EXPECT_EQ(payloadSize(MessageType::position_fix), 28u + 8 + 3 * 8 + 9 * 8 + 1 + 4 + 8);
   EXPECT_EQ(payloadSize(MessageType::camera_frame), 28u + 8 + 3 * 4 + 8);
-  EXPECT_EQ(payloadSize(MessageType::solution), 28u + 3 * 8 + 3 * 8 + 4 * 8 + 17 * 8 + 4 + 8 + 45 * 8);
+  EXPECT_EQ(payloadSize(MessageType::solution), 28u + 3 * 8 + 3 * 8 + 4 * 8 + 18 * 8 + 4 + 8 + 45 * 8);
 }
 
 TEST(Codec, EveryTypeRoundTripsBitExactlyIncludingNonFinite) {
@@ -122,8 +122,8 @@ TEST(Codec, EveryTruncationOfEveryTypeIsRefusedAsTruncated) {
       EXPECT_EQ(dg.error().kind, DecodeErrorKind::truncated);
     }
   }
-  // sum of all payload sizes: 84 + 40 + 56 + 36 + 145 + 56 + 616 (the solution: 256 + 45 × 8 of cov_nav)
-  EXPECT_EQ(refused, 1033);
+  // sum of all payload sizes: 84 + 40 + 56 + 36 + 145 + 56 + 624 (the solution: 264 + 45 × 8 of cov_nav)
+  EXPECT_EQ(refused, 1041);
   // The message names the channel, the length and the expected length.
   const auto p = encodePayload(BaroSample{}, 0, 0);
   const auto d = decodePayload("MAGVIS_BARO", p.data(), 20);

@@ -111,7 +111,7 @@ TEST(LcmLog, ATruncatedTailReportsWhatWasReadAndAnError) {
   const std::string path = tempPath("truncated.lcm");
   const Written w = writeLog(path, 14);
   const auto full = std::filesystem::file_size(path);
-  // Cut inside the last event (a solution: 28 + 15 + 616 bytes), 100 bytes short.
+  // Cut inside the last event (a solution: 28 + 15 + 624 bytes), 100 bytes short.
   std::filesystem::resize_file(path, full - 100);
   auto reader = LogReader::open(path);
   ASSERT_TRUE(reader.ok());
@@ -128,7 +128,7 @@ TEST(LcmLog, ATruncatedTailReportsWhatWasReadAndAnError) {
   }
   EXPECT_EQ(good, 13);
   EXPECT_EQ(reader->eventsRead(), 13);
-  const std::uintmax_t last = 28 + 15 + 616;
+  const std::uintmax_t last = 28 + 15 + 624;
   const std::string want = path + ": truncated or corrupt after 13 events: the last " + std::to_string(last - 100) +
                            " bytes (from offset " + std::to_string(full - last) + ") are not a whole event";
   EXPECT_EQ(error, want);

@@ -87,10 +87,16 @@ TEST(MonteCarloStatistics, CountsDivergencesByCause) {
 #ifdef MAGVIS_MONTE_CARLO_SLOW
 // GIVEN the default scenario flown with 20 seeds (1 h, IMU 100 Hz)
 // THEN mag only: DRMS ≤ 1.25 × CRLB DRMS and ≤ 1/10 of the free INS; the
-// average NEES over the runs lies inside its 95 % χ² bounds; mag + fixes DRMS ≤ 5 m.
+// average NEES over the runs lies inside its 95 % χ² bounds; the NIS of the
+// magnetometer updates the gate let through lies in [0.7, 1.3]; mag + fixes
+// DRMS ≤ 5 m.
 TEST(MonteCarlo, TwentySeedsMeetTheAcceptance) {
   const MonteCarloResult mc = fly(20, 0.0);
   const MonteCarloLane& m = lane(mc, "mag_only");
+  std::printf("mag only: DRMS %.2f m, CRLB %.2f m, ANEES %.2f (%.2f .. %.2f), NIS %.3f (accepted %.3f)\n", m.drms_m,
+              m.crlb_drms_m, m.anees, mc.anees_lo, mc.anees_hi, m.nis_mean, m.nis_accepted_mean);
+  EXPECT_GE(m.nis_accepted_mean, 0.7);
+  EXPECT_LE(m.nis_accepted_mean, 1.3);
   EXPECT_LE(m.drms_m, 1.25 * m.crlb_drms_m);
   EXPECT_LE(m.drms_m, lane(mc, "ins_only").drms_m / 10.0);
   EXPECT_LE(lane(mc, "mag_fixes").drms_m, 5.0);

@@ -400,7 +400,9 @@ TEST(Clocks, SamplesOffTheTicksCarryTheTruthAtTheirOwnTime) {
     const TruthSample& b = r.truths[i + 1];
     const double lat = a.lat_rad + f * (b.lat_rad - a.lat_rad), lon = a.lon_rad + f * (b.lon_rad - a.lon_rad);
     const double h = a.h_m + f * (b.h_m - a.h_m);
-    worst_value = std::max(worst_value, std::abs(r.terms[k].anomaly_nT - w.world.maps->at(lat, lon, h).map.value_nT));
+    worst_value = std::max(
+        worst_value,
+        std::abs(r.terms[k].anomaly_nT - w.world.maps->at(lat, lon, h, mag::Interpolation::kBicubic).map.value_nT));
   }
   for (std::size_t k = 0; k < r.baros.size(); ++k) {
     double f = 0.0;

@@ -13,7 +13,7 @@ LevelOffset levelOffset(const VecX& compensated_nT, const std::vector<geo::Lla>&
   for (Eigen::Index i = 0; i < compensated_nT.size() && static_cast<std::size_t>(i) < positions.size(); ++i) {
     const geo::Lla& p = positions[static_cast<std::size_t>(i)];
     const double h = std::clamp(p.h_m, lv.front().grid().alt_m, lv.back().grid().alt_m);
-    const mag::StackSample m = maps.at(p.lat_rad, p.lon_rad, h);
+    const mag::StackSample m = maps.at(p.lat_rad, p.lon_rad, h, mag::Interpolation::kBicubic);
     if (!m.valid || !std::isfinite(compensated_nT[i])) continue;
     residual.push_back(compensated_nT[i] - field.at(year, p).total_nT - m.map.value_nT);
   }

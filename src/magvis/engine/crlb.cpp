@@ -10,7 +10,11 @@ namespace magvis::engine {
 namespace st = filter::st;
 
 Crlb::Crlb(const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps)
-    : o_(o), maps_(std::move(maps)), kf_(initialCovariance(o)), noise_(filterNoise(o)) {}
+    : o_(o),
+      maps_(std::move(maps)),
+      kf_(initialCovariance(o)),
+      noise_(filterNoise(o)),
+      map_sigma_nT_(o.map_error_sigma_nT) {}
 
 void Crlb::truth(const TruthSample& t, double dt_s) {
   truth_ = t;
@@ -27,8 +31,10 @@ void Crlb::propagate() {
   p.v_eb_n = truth_.v_eb_n;
   p.f_ib_n = f_n_sum_ / dt_sum_;
   p.C_n_b = truth_.q_n_b.toRotationMatrix();
-  const auto d = errorStateDiscrete(p, noise_, o_, dt_sum_);
+  const auto d = errorStateDiscrete(p, noise_, o_, dt_sum_, map_sigma_nT_);
   kf_.predict(d.Phi, d.Qd);
+  if (last_C_n_b_) kf_.addVariance(st::kMagBias.idx, attitudeBiasVariance(o_, *last_C_n_b_, p.C_n_b));
+  last_C_n_b_ = p.C_n_b;
   f_n_sum_.setZero();
   dt_sum_ = 0.0;
 }
@@ -40,8 +46,9 @@ void Crlb::magnetometer() {
   auto m = filter::scalarMagMeasurement(0.0, p, 0.0, *maps_, o_.mag_noise_nT, &map_sigma);
   if (!m.valid) return;
   if (!o_.mag_vertical_gradient) m.H(0, st::kPos.idx + 2) = 0.0;
-  // The map's error as the navigator models it: the bound includes what the map does not know.
-  applyMapErrorModel(o_, map_sigma, p, last_map_point_, m.R(0, 0), kf_);
+  // The map's error as the navigator models it (its state, and with
+  // use_map_sigma the map's 1σ): the bound includes what the map does not know.
+  if (mapSigmaR(o_, map_sigma, m.R(0, 0))) map_sigma_nT_ = map_sigma;
   (void)kf_.update<1>(Vec<1>::Zero(), m.H, m.R, 0.0);
 }
 

@@ -42,10 +42,11 @@ class Crlb {
   std::shared_ptr<const mag::MapStack> maps_;
   filter::Eskf kf_;
   ins::PinsonNoise noise_;
+  std::optional<Mat3> last_C_n_b_;  // the attitude at the last propagation
   TruthSample truth_;
   Vec3 f_n_sum_ = Vec3::Zero();
   double dt_sum_ = 0.0;
-  std::optional<geo::Lla> last_map_point_;
+  double map_sigma_nT_ = 0.0;  // the map error's 1σ here (use_map_sigma: the map's)
 };
 
 }  // namespace magvis::engine

@@ -526,7 +526,9 @@ void Engine::fuseMag(const ScalarMagSample& s, double compensated_nT) {
     cur_.nav.setMagBias(*cur_.mag_bias_seed);
     cur_.mag_bias_seed.reset();
   }
+  const std::uint64_t steps = cur_.nav.magSteps();
   cur_.last_mag = cur_.nav.updateScalarMag(s.t, compensated_nT);
+  cur_.acc.mag_bias_steps += cur_.nav.magSteps() - steps;
   if (cur_.nav.lastOffMap()) {
     cur_.health |= bit(HealthFlag::kOffMap);
     settleAid(Sensor::kScalarMag, s.sensor, s.t, Outcome::kOffMap);

@@ -124,6 +124,7 @@ struct Accounting {
   /// position fixes fused by a re-acquisition after consecutive gated ones
   /// (NavigatorOptions::fix_reacquire_count)
   std::uint64_t fix_reacquisitions = 0;
+  std::uint64_t mag_bias_steps = 0;  ///< scalar updates fused as a bias step (NavigatorOptions::mag_step_count)
   std::uint64_t count(Sensor s, Outcome o) const {
     return counts[static_cast<std::size_t>(s)][static_cast<std::size_t>(o)];
   }

@@ -7,6 +7,7 @@
 #include <Eigen/QR>
 
 #include "magvis/core/assert.hpp"
+#include "magvis/core/constants.hpp"
 #include "magvis/filter/measurements.hpp"
 #include "magvis/geo/attitude.hpp"
 #include "magvis/geo/wgs84.hpp"
@@ -25,7 +26,7 @@ filter::StateMat initialCovariance(const NavigatorOptions& o) {
       Vec3::Constant(o.init_vel_sigma_m_s * o.init_vel_sigma_m_s), o.init_tilt_sigma_rad * o.init_tilt_sigma_rad,
       o.init_tilt_sigma_rad * o.init_tilt_sigma_rad, o.init_heading_sigma_rad * o.init_heading_sigma_rad,
       Vec3::Constant(ab), Vec3::Constant(gb), o.mag_bias_sigma_nT * o.mag_bias_sigma_nT,
-      o.baro_bias_sigma_m * o.baro_bias_sigma_m;
+      o.baro_bias_sigma_m * o.baro_bias_sigma_m, o.map_error_sigma_nT * o.map_error_sigma_nT;
   return d.asDiagonal();
 }
 
@@ -38,7 +39,7 @@ ins::PinsonNoise filterNoise(const NavigatorOptions& o) {
 }
 
 ins::Discrete<st::kDim> errorStateDiscrete(const ins::PinsonPoint& p, const ins::PinsonNoise& n,
-                                           const NavigatorOptions& o, double dt) {
+                                           const NavigatorOptions& o, double dt, double map_sigma_nT) {
   const auto d15 = ins::pinsonDiscrete(p, n, dt, ins::Discretization::kTrapezoidal);
   ins::Discrete<st::kDim> d;
   d.Phi.setIdentity();
@@ -50,7 +51,20 @@ ins::Discrete<st::kDim> errorStateDiscrete(const ins::PinsonPoint& p, const ins:
   d.Phi(st::kBaroBias.idx, st::kBaroBias.idx) = ab;
   d.Qd(st::kMagBias.idx, st::kMagBias.idx) = o.mag_bias_sigma_nT * o.mag_bias_sigma_nT * (1.0 - am * am);
   d.Qd(st::kBaroBias.idx, st::kBaroBias.idx) = o.baro_bias_sigma_m * o.baro_bias_sigma_m * (1.0 - ab * ab);
+  // The map error over the distance flown: the increments of a Gauss-Markov
+  // process in distance (a stationary aircraft sees the same map error).
+  const double sm = std::isnan(map_sigma_nT) ? o.map_error_sigma_nT : map_sigma_nT;
+  const double ds = std::hypot(p.v_eb_n.x(), p.v_eb_n.y()) * dt;
+  const double aw = o.map_error_length_m > 0.0 ? std::exp(-ds / o.map_error_length_m) : 0.0;
+  d.Phi(st::kMapError.idx, st::kMapError.idx) = aw;
+  d.Qd(st::kMapError.idx, st::kMapError.idx) = sm * sm * (1.0 - aw * aw);
   return d;
+}
+
+double attitudeBiasVariance(const NavigatorOptions& o, const Mat3& C_prev, const Mat3& C_now) {
+  if (!(o.mag_bias_attitude_sigma_nT > 0.0)) return 0.0;
+  const double theta = Eigen::AngleAxisd(C_prev.transpose() * C_now).angle();
+  return o.mag_bias_attitude_sigma_nT * o.mag_bias_attitude_sigma_nT * theta / constants::kPi;
 }
 
 Navigator::Navigator(const ins::NavState& initial, const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps,
@@ -60,7 +74,8 @@ Navigator::Navigator(const ins::NavState& initial, const NavigatorOptions& o, st
       field_(std::move(main_field)),
       ins_(initial),
       kf_(initialCovariance(o)),
-      noise_(filterNoise(o)) {}
+      noise_(filterNoise(o)),
+      map_sigma_nT_(o.map_error_sigma_nT) {}
 
 void Navigator::imu(const ImuSample& s) {
   MAGVIS_ASSERT(!openLoop(), "imu() needs Loop::kClosed");
@@ -109,11 +124,14 @@ void Navigator::propagate() {
   p.v_eb_n = x.v_eb_n;
   p.f_ib_n = f_n_sum_ / dt_sum_;
   p.C_n_b = x.C_n_b();
-  const auto d = errorStateDiscrete(p, noise_, o_, dt_sum_);
+  const auto d = errorStateDiscrete(p, noise_, o_, dt_sum_, map_sigma_nT_);
   kf_.predict(d.Phi, d.Qd);
-  // The bias estimates decay with their Gauss-Markov model.
+  if (last_C_n_b_) kf_.addVariance(st::kMagBias.idx, attitudeBiasVariance(o_, *last_C_n_b_, p.C_n_b));
+  last_C_n_b_ = p.C_n_b;
+  // The bias and map-error estimates decay with their Gauss-Markov models.
   b_mag_ *= d.Phi(st::kMagBias.idx, st::kMagBias.idx);
   b_baro_ *= d.Phi(st::kBaroBias.idx, st::kBaroBias.idx);
+  b_map_ *= d.Phi(st::kMapError.idx, st::kMapError.idx);
   f_n_sum_.setZero();
   dt_sum_ = 0.0;
 }
@@ -150,10 +168,13 @@ void Navigator::externalIns(const InsSolutionSample& e) {
     p.v_eb_n = ext_->v_eb_n;
     p.f_ib_n = ext_->f_ib_n;
     p.C_n_b = ext_->q_n_b.toRotationMatrix();
-    const auto d = errorStateDiscrete(p, noise_, o_, dt);
+    const auto d = errorStateDiscrete(p, noise_, o_, dt, map_sigma_nT_);
     kf_.predict(d.Phi, d.Qd);
+    if (last_C_n_b_) kf_.addVariance(st::kMagBias.idx, attitudeBiasVariance(o_, *last_C_n_b_, p.C_n_b));
+    last_C_n_b_ = p.C_n_b;
     b_mag_ *= d.Phi(st::kMagBias.idx, st::kMagBias.idx);
     b_baro_ *= d.Phi(st::kBaroBias.idx, st::kBaroBias.idx);
+    b_map_ *= d.Phi(st::kMapError.idx, st::kMapError.idx);
   }
   ext_ = e;
   corrected_ = applyErrors(toNavState(e), kf_.x());
@@ -174,6 +195,7 @@ void Navigator::inject() {
   b_g_ += dx.segment<3>(st::kGyroBias.idx);
   b_mag_ += dx[st::kMagBias.idx];
   b_baro_ += dx[st::kBaroBias.idx];
+  b_map_ += dx[st::kMapError.idx];
   kf_.resetErrors();
 }
 
@@ -219,25 +241,9 @@ void carryBack(Mat<M, st::kDim>& H, double dt) {
 }
 }  // namespace
 
-MapErrorModel mapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
-                            const std::optional<geo::Lla>& last) {
-  MapErrorModel e;
-  e.R_nT2 = o.mag_sensor_noise_nT * o.mag_sensor_noise_nT + o.map_unresolved_nT * o.map_unresolved_nT;
-  if (last && o.map_error_length_m > 0.0) {
-    const Vec3 d = geo::llaToNed(p, *last);
-    const double ds = std::hypot(d.x(), d.y());
-    e.bias_increment_nT2 = map_sigma_nT * map_sigma_nT * (1.0 - std::exp(-2.0 * ds / o.map_error_length_m));
-  }
-  return e;
-}
-
-bool applyMapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
-                        std::optional<geo::Lla>& last, double& R_nT2, filter::Eskf& kf) {
+bool mapSigmaR(const NavigatorOptions& o, double map_sigma_nT, double& R_nT2) {
   if (!o.use_map_sigma || !std::isfinite(map_sigma_nT)) return false;
-  const MapErrorModel e = mapErrorModel(o, map_sigma_nT, p, last);
-  last = p;
-  R_nT2 = e.R_nT2;
-  if (e.bias_increment_nT2 > 0.0) kf.addVariance(st::kMagBias.idx, e.bias_increment_nT2);
+  R_nT2 = o.mag_sensor_noise_nT * o.mag_sensor_noise_nT + o.map_unresolved_nT * o.map_unresolved_nT;
   return true;
 }
 
@@ -249,21 +255,54 @@ filter::UpdateReport Navigator::updateScalarMag(Time t, double compensated_nT) {
   last_anomaly_ = anomaly;
   double map_sigma = 0.0, misfit = 0.0;
   auto m = o_.mag_linearization == MagLinearization::kStatistical
-               ? filter::scalarMagMeasurementStatistical(anomaly, p, magBias(), *maps_, o_.mag_noise_nT,
+               ? filter::scalarMagMeasurementStatistical(anomaly, p, magBias() + mapError(), *maps_, o_.mag_noise_nT,
                                                          kf_.P().block<2, 2>(st::kPos.idx, st::kPos.idx), &map_sigma,
                                                          &misfit)
-               : filter::scalarMagMeasurement(anomaly, p, magBias(), *maps_, o_.mag_noise_nT, &map_sigma);
+               : filter::scalarMagMeasurement(anomaly, p, magBias() + mapError(), *maps_, o_.mag_noise_nT, &map_sigma);
   last_off_map_ = !m.valid;
   if (!m.valid) return filter::UpdateReport{};
   if (!o_.mag_vertical_gradient) m.H(0, st::kPos.idx + 2) = 0.0;
-  if (applyMapErrorModel(o_, map_sigma, p, last_map_point_, m.R(0, 0), kf_)) m.R(0, 0) += misfit;
+  if (mapSigmaR(o_, map_sigma, m.R(0, 0))) {
+    // The map's 1σ here is the map error's from now on (its variance moves
+    // towards it as the aircraft flies on).
+    m.R(0, 0) += misfit;
+    map_sigma_nT_ = map_sigma;
+  }
   carryBack(m.H, dt);
   // Iterated: refused by the gate on the first linearization, the EKF
   // update below refuses it again with its report; accepted, it takes the
   // last linearization without a second gate.
   const bool iterated = o_.mag_update_iterations > 1 && iterateScalarMag(anomaly, p, dt, m);
   const auto r = kf_.update<1>(m.innovation, m.H, m.R, iterated ? 0.0 : o_.gate_probability);
-  if (r.accepted) applyCorrection();
+  if (!r.accepted) return magStep(m, r);
+  n_gated_mag_ = 0;
+  applyCorrection();
+  return r;
+}
+
+filter::UpdateReport Navigator::magStep(const filter::Measurement<1>& m, const filter::UpdateReport& refused) {
+  const int k = std::min(o_.mag_step_count, kMaxGatedMag);
+  if (refused.reason != filter::RejectReason::kGate || k <= 0) return refused;
+  if (n_gated_mag_ == kMaxGatedMag) {
+    std::copy(gated_mag_.begin() + 1, gated_mag_.end(), gated_mag_.begin());
+    --n_gated_mag_;
+  }
+  gated_mag_[static_cast<std::size_t>(n_gated_mag_++)] = m.innovation[0];
+  const int need = std::max(k, 3);
+  if (n_gated_mag_ < need) return refused;
+  const double* last = &gated_mag_[static_cast<std::size_t>(n_gated_mag_ - need)];
+  double mean = 0.0;
+  for (int i = 0; i < need; ++i) mean += last[i] / need;
+  const double bound = 3.0 * std::sqrt(m.R(0, 0)) + 0.05 * std::abs(mean);
+  for (int i = 0; i < need; ++i)
+    if (!(std::abs(last[i] - mean) <= bound)) return refused;  // not one level: an outlier run, a turn
+  // The bias stepped: its variance grows by the step, and the reading is fused (gated still, on the grown P).
+  kf_.addVariance(st::kMagBias.idx, mean * mean);
+  const auto r = kf_.update<1>(m.innovation, m.H, m.R, o_.gate_probability);
+  if (!r.accepted) return r;
+  n_gated_mag_ = 0;
+  ++mag_steps_;
+  applyCorrection();
   return r;
 }
 
@@ -287,8 +326,9 @@ bool Navigator::iterateScalarMag(double anomaly_nT, const geo::Lla& p, double dt
     const double step = (next - eta).segment<3>(st::kPos.idx).norm();
     // The position at the measurement's time moves by δp + δv·dt.
     const Vec3 dp = next.segment<3>(st::kPos.idx) + next.segment<3>(st::kVel.idx) * dt;
-    filter::Measurement<1> mi = filter::scalarMagMeasurement(anomaly_nT, geo::nedToLla(dp, p),
-                                                             magBias() + next[st::kMagBias.idx], *maps_, std::sqrt(R));
+    filter::Measurement<1> mi = filter::scalarMagMeasurement(
+        anomaly_nT, geo::nedToLla(dp, p), magBias() + mapError() + next[st::kMagBias.idx] + next[st::kMapError.idx],
+        *maps_, std::sqrt(R));
     if (!mi.valid) break;  // off the map there: keep the last linearization
     if (!o_.mag_vertical_gradient) mi.H(0, st::kPos.idx + 2) = 0.0;
     carryBack(mi.H, dt);

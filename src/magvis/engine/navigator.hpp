@@ -22,6 +22,7 @@
 // (the public SGL data, MagNav.jl's examples) are navigated.
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 
@@ -50,41 +51,53 @@ struct NavigatorOptions {
   double init_vel_sigma_m_s = 0.05;            ///< [m/s]
   double init_tilt_sigma_rad = 1e-4;           ///< roll/pitch tilt 1σ [rad]
   double init_heading_sigma_rad = 1e-3;        ///< heading 1σ [rad]
+  /// The magnetometer's error model (docs/mag.md, "The filter in that
+  /// world"). The defaults were chosen on scenarios/default.yaml (the survey
+  /// map, the base station subtracted), seeds 1 … 5: DRMS 10.0 m against a
+  /// CRLB of 9.3 m, NEES 9.7 (9 degrees of freedom), magnetometer NIS 0.79
+  /// over the accepted updates.
+  ///
   /// Magnetic bias FOGM 1σ [nT]: what the compensated scalar's offset does
-  /// besides its level (temporal variation, the compensation's heading
-  /// error between lines). 4 nT over 600 s on scenarios/ideal.yaml (3 nT of
-  /// temporal FOGM, 10 nT of diurnal, a ±0.9 nT heading error of the
-  /// in-flight fit): NIS 0.90 … 0.93 over seeds 1 … 5; on seed 1 (the
-  /// vertical gradient still in H) 3 nT gave NIS 1.30 and NEES 12.9, 5 nT
-  /// NIS 0.70, 10 nT NIS 0.29 (docs/mag.md).
-  double mag_bias_sigma_nT = 4.0;
+  /// in time besides its level (the temporal variation the base station
+  /// leaves, or all of it without one: then 3 … 4 nT).
+  double mag_bias_sigma_nT = 2.0;
   double mag_bias_tau_s = 600.0;  ///< [s]
+  /// The part of the magnetic bias that follows the attitude: a
+  /// compensation's residual is a function of the aircraft's attitude (the
+  /// in-flight fit's heading error, ±1 nT between northbound and southbound
+  /// lines in the default scenario; terms outside its model), so it changes
+  /// when the aircraft turns and not on a straight line. Its variance grows
+  /// by σ² · θ/π for a rotation θ of the attitude between two propagations
+  /// (a random walk in the angle turned: σ per half turn). 0: off. Without
+  /// it (and a 4 nT bias to follow the turns) the default scenario gave
+  /// DRMS 13.3 m, NIS 0.40 over the accepted updates.
+  double mag_bias_attitude_sigma_nT = 2.5;
   /// Scalar measurement 1σ [nT]: what is white from sample to sample, the
   /// compensated sensor (0.05 nT of noise and the fluxgate's through the
-  /// compensation: ≈ 0.1 nT in the default scenario's innovations). The
-  /// map's curvature over the position σ enters R by the statistical
-  /// linearization (mag_linearization) instead of a larger σ here; with the
-  /// local linearization 0.4 nT was needed (it hid that error).
-  double mag_noise_nT = 0.1;
-  /// use_map_sigma: a map that carries its own 1σ (a survey's grid,
-  /// mag/gridding.hpp) is used by its error model instead of mag_noise_nT:
-  ///  - the measurement's R is what is white from sample to sample: the
-  ///    compensated sensor (mag_sensor_noise_nT) and the field finer than the
-  ///    map resolves (map_unresolved_nT);
-  ///  - the map's error, correlated along the track, enters the magnetic
-  ///    bias: between two scalar updates a distance Δs apart, P_bb grows by
-  ///    σ_map² (1 − e^(−2Δs/L)), σ_map the map's 1σ at the point and L =
-  ///    map_error_length_m (the increments of a Gauss-Markov process over
-  ///    distance of variance σ_map² and correlation length L).
-  /// Off by default: on the survey world (scenarios/survey.yaml, seed 1) it
-  /// made the filter less consistent than mag_noise_nT (docs/mag.md), the
-  /// map error being small there (0.28 nT along the track) and the
-  /// inconsistency the filter's own (a small R is inconsistent on the ideal
-  /// world too).
-  bool use_map_sigma = false;
-  double mag_sensor_noise_nT = 0.1;   ///< [nT]
-  double map_unresolved_nT = 0.1;     ///< [nT]
+  /// compensation). The map's curvature over the position σ enters R by the
+  /// statistical linearization (mag_linearization) instead of a larger σ
+  /// here.
+  double mag_noise_nT = 0.07;
+  /// The map's error where the aircraft is (state kMapError): what the map
+  /// does not know of the field along the track (a survey's interpolation
+  /// between its lines, levelling residuals, wavelengths shorter than its
+  /// cells), a first-order Gauss-Markov process over the distance flown of
+  /// 1σ map_error_sigma_nT and correlation length map_error_length_m. The
+  /// magnetic bias, a process in time, cannot stand for it: it changes as
+  /// fast as the aircraft moves over the map; nor can a white R, as a
+  /// correlated error does not average out over the updates. 0: the map is
+  /// exact. 0.1 nT over 400 m on the default scenario: NEES 9.7 against 10.2
+  /// without it.
+  double map_error_sigma_nT = 0.1;
   double map_error_length_m = 400.0;  ///< [m]
+  /// use_map_sigma: a map that carries its own 1σ (a survey's grid,
+  /// mag/gridding.hpp) gives the map error's 1σ at each point instead of
+  /// map_error_sigma_nT, and the measurement's R is what is white from sample
+  /// to sample: the compensated sensor (mag_sensor_noise_nT) and the field
+  /// finer than the map resolves (map_unresolved_nT).
+  bool use_map_sigma = false;
+  double mag_sensor_noise_nT = 0.1;  ///< [nT]
+  double map_unresolved_nT = 0.1;    ///< [nT]
   /// Scalar updates as an iterated EKF (Gauss-Newton on the map, Bell &
   /// Cathey 1993): the map is re-linearized at the updated position up to
   /// this many times in all (1: the EKF), until the position moves less than
@@ -120,6 +133,16 @@ struct NavigatorOptions {
   /// fixes' gate (after an outage and a stretch without fixes) refused every
   /// later one.
   int fix_reacquire_count = 5;
+  /// A step of the magnetic bias (a load switched on board, a level the
+  /// compensation does not know): after this many consecutive scalar updates
+  /// refused by the χ² gate (3 … 64; 0: never) whose innovations agree with
+  /// a constant (each within 3√R + 5 % of it of their mean), the bias is taken
+  /// to have stepped by their mean: its variance grows by the mean's square
+  /// and the last reading is fused. Without it a 3 nT step was refused for
+  /// up to 70 s: on scenarios/default.yaml with its aircraft terms on
+  /// (seeds 1 … 5) DRMS 13.5 m and NIS 7.2, with it (3) 10.3 m and NIS 1.9;
+  /// without the load steps it never triggered there (docs/mag.md).
+  int mag_step_count = 3;
   Loop loop = Loop::kClosed;  ///< kOpen: on an external INS solution
 };
 
@@ -134,25 +157,25 @@ filter::StateMat initialCovariance(const NavigatorOptions& o);
 /// σ, so the biases stay observable and P positive.
 ins::PinsonNoise filterNoise(const NavigatorOptions& o);
 
-/// Φ and Q_d of the 17-state error model over dt [s], linearized at p: the
-/// Pinson 15 (trapezoidal discretization) and the two FOGM biases (exact).
+/// Φ and Q_d of the 18-state error model over dt [s], linearized at p: the
+/// Pinson 15 (trapezoidal discretization), the two FOGM biases (exact), and
+/// the map error, Gauss-Markov over the distance |v_h|·dt flown (exact), of
+/// 1σ map_sigma_nT (NaN: o.map_error_sigma_nT).
 ins::Discrete<filter::st::kDim> errorStateDiscrete(const ins::PinsonPoint& p, const ins::PinsonNoise& n,
-                                                   const NavigatorOptions& o, double dt_s);
+                                                   const NavigatorOptions& o, double dt_s,
+                                                   double map_sigma_nT = std::numeric_limits<double>::quiet_NaN());
 
-/// The magnetometer's measurement model at a point of a map with a 1σ
-/// (NavigatorOptions::use_map_sigma): R and the bias covariance increment
-/// since `last` (none: 0). Shared by the navigator and its bound (Crlb).
-struct MapErrorModel {
-  double R_nT2 = 0.0;
-  double bias_increment_nT2 = 0.0;
-};
-MapErrorModel mapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
-                            const std::optional<geo::Lla>& last);
-/// With o.use_map_sigma and a map 1σ here: R ← the model's R, the bias
-/// variance of `kf` grows by the model's increment, and `last` becomes p.
-/// Otherwise nothing changes. Returns whether R was replaced.
-bool applyMapErrorModel(const NavigatorOptions& o, double map_sigma_nT, const geo::Lla& p,
-                        std::optional<geo::Lla>& last, double& R_nT2, filter::Eskf& kf);
+/// The magnetic bias variance the attitude's change from C_prev to C_now
+/// adds (NavigatorOptions::mag_bias_attitude_sigma_nT) [nT²]. Shared by the
+/// navigator and its bound (Crlb).
+double attitudeBiasVariance(const NavigatorOptions& o, const Mat3& C_prev, const Mat3& C_now);
+
+/// The magnetometer's map error model at a point of a map with a 1σ
+/// (NavigatorOptions::use_map_sigma): with the option and a finite map 1σ
+/// there, R ← the white part (sensor and unresolved field) and true;
+/// otherwise nothing changes and false. Shared by the navigator and its bound
+/// (Crlb), which then take the map's 1σ as the map error's.
+bool mapSigmaR(const NavigatorOptions& o, double map_sigma_nT, double& R_nT2);
 
 class Navigator {
  public:
@@ -209,12 +232,16 @@ class Navigator {
     return b_g_ + (openLoop() ? Vec3(kf_.x().segment<3>(filter::st::kGyroBias.idx)) : Vec3::Zero());
   }
   double magBias() const { return mag_level_ + b_mag_ + (openLoop() ? kf_.x()[filter::st::kMagBias.idx] : 0.0); }
+  /// The map error's estimate where the aircraft is [nT] (state kMapError).
+  double mapError() const { return b_map_ + (openLoop() ? kf_.x()[filter::st::kMapError.idx] : 0.0); }
   double baroBias() const { return b_baro_ + (openLoop() ? kf_.x()[filter::st::kBaroBias.idx] : 0.0); }
   /// The anomaly the magnetometer sees per the last update (z), and the map at p̂.
   double lastAnomaly() const { return last_anomaly_; }
   bool lastOffMap() const { return last_off_map_; }
   /// The last position fix was fused by a re-acquisition (fix_reacquire_count).
   bool lastReacquired() const { return last_reacquired_; }
+  /// Bias steps taken by the scalar updates (mag_step_count).
+  std::uint64_t magSteps() const { return mag_steps_; }
 
  private:
   /// The iterated scalar update (mag_update_iterations > 1): false when the
@@ -238,16 +265,17 @@ class Navigator {
   filter::Eskf kf_;
   ins::PinsonNoise noise_;
   Vec3 b_a_ = Vec3::Zero(), b_g_ = Vec3::Zero();
-  double b_mag_ = 0.0, b_baro_ = 0.0;
-  double mag_level_ = 0.0;  // the constant part of the magnetic bias (setMagBias)
+  double b_mag_ = 0.0, b_baro_ = 0.0, b_map_ = 0.0;
+  double map_sigma_nT_ = 0.0;  // the map error's 1σ here (use_map_sigma: the map's)
+  double mag_level_ = 0.0;     // the constant part of the magnetic bias (setMagBias)
   Vec3 f_n_sum_ = Vec3::Zero();
   double dt_sum_ = 0.0;
   double last_anomaly_ = 0.0;
   bool last_off_map_ = false;
-  std::optional<geo::Lla> last_map_point_;  // where the map error was last accounted for
-  std::optional<ImuSample> last_imu_;       // closed loop: the last integrated sample
-  std::optional<InsSolutionSample> ext_;    // open loop: the last external INS sample
-  ins::NavState corrected_;                 // open loop: ext_ corrected by x
+  std::optional<ImuSample> last_imu_;     // closed loop: the last integrated sample
+  std::optional<Mat3> last_C_n_b_;        // the attitude at the last propagation
+  std::optional<InsSolutionSample> ext_;  // open loop: the last external INS sample
+  ins::NavState corrected_;               // open loop: ext_ corrected by x
   // The consecutive fixes refused by the gate (oldest first): time, N-E-D
   // innovation, the largest variance of the fix's covariance.
   struct GatedFix {
@@ -259,7 +287,15 @@ class Navigator {
   static constexpr int kMaxGatedFixes = 16;
   std::array<GatedFix, kMaxGatedFixes> gated_{};
   int n_gated_ = 0;
+  // The consecutive scalar innovations refused by the gate (mag_step_count).
+  static constexpr int kMaxGatedMag = 64;
+  std::array<double, kMaxGatedMag> gated_mag_{};
+  int n_gated_mag_ = 0;
   bool last_reacquired_ = false;
+  std::uint64_t mag_steps_ = 0;
+  /// After a scalar update refused by the gate: records it, and takes a bias
+  /// step (mag_step_count) if the last ones agree. Returns the update's report.
+  filter::UpdateReport magStep(const filter::Measurement<1>& m, const filter::UpdateReport& refused);
 };
 
 }  // namespace magvis::engine

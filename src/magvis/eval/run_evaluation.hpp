@@ -19,7 +19,8 @@ struct RunEvaluation {
   explicit RunEvaluation(int nees_dof = 9) : nees(nees_dof) {}
   HorizontalErrors errors;
   ChiSquareMean nees;
-  ChiSquareMean nis{1};  ///< magnetometer updates
+  ChiSquareMean nis{1};           ///< magnetometer updates that reached the filter (gated ones too)
+  ChiSquareMean nis_accepted{1};  ///< those the χ² gate let through
   /// Adds the error of `estimate` against `truth` and its NEES with the
   /// covariance P of δp, δv, ψ (ins/error_state.hpp order); returns the NEES.
   double add(const TruthSample& truth, const ins::NavState& estimate, const Mat<9, 9>& P);

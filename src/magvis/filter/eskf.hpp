@@ -3,12 +3,15 @@
 //
 // State layout (compile time): the 15 Pinson INS error states of
 // ins/error_state.hpp (same order, units, and the sign truth = estimate +
-// error), then one FOGM magnetic bias [nT] and one barometer bias [m]:
+// error), then one FOGM magnetic bias [nT], one barometer bias [m] and the
+// map's error at the aircraft [nT]:
 //
 //  idx   block      meaning
 //  0-14  (ins::es)  δp N,E,D [m], δv N,E,D [m/s], ψ [rad], δb_a [m/s²], δb_g [rad/s]
 //  15    kMagBias   δb_mag: scalar-magnetometer bias (temporal variation, map level) [nT]
 //  16    kBaroBias  δb_baro: barometer bias [m]
+//  17    kMapError  δm: the map's error where the aircraft is, a Gauss-Markov
+//                   process over the distance flown [nT] (engine/navigator.hpp)
 //
 // predict:  P ← Φ P Φᵀ + Q_d                          (Groves 2013 eq. 3.15)
 // update:   ν = z − h(x̂),  S = H P Hᵀ + R (factored by LLT, never inverted),
@@ -52,7 +55,8 @@ constexpr Block kAccBias = ins::es::kAccBias;
 constexpr Block kGyroBias = ins::es::kGyroBias;
 constexpr Block kMagBias{15, 1};
 constexpr Block kBaroBias{16, 1};
-constexpr int kDim = 17;
+constexpr Block kMapError{17, 1};
+constexpr int kDim = 18;
 }  // namespace st
 
 using StateVec = Vec<st::kDim>;

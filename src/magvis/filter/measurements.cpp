@@ -16,7 +16,7 @@ Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p, double
   // the vertical gradient still enters H.
   const auto& lv = maps.levels();
   const double h = std::clamp(p.h_m, lv.front().grid().alt_m, lv.back().grid().alt_m);
-  const mag::StackSample s = maps.at(p.lat_rad, p.lon_rad, h);
+  const mag::StackSample s = maps.at(p.lat_rad, p.lon_rad, h, mag::Interpolation::kBicubic);
   // Off the map, in a hole of it, or (never expected) a value that is not a number: no update.
   if (!s.valid || !std::isfinite(s.map.value_nT) || !std::isfinite(s.map.dN_nT_per_m) ||
       !std::isfinite(s.map.dE_nT_per_m) || !std::isfinite(s.dUp_nT_per_m))
@@ -26,6 +26,7 @@ Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p, double
   m.H(0, st::kPos.idx + 1) = s.map.dE_nT_per_m;
   m.H(0, st::kPos.idx + 2) = -s.dUp_nT_per_m;
   m.H(0, st::kMagBias.idx) = 1.0;
+  m.H(0, st::kMapError.idx) = 1.0;
   m.R(0, 0) = sigma_nT * sigma_nT;
   m.valid = true;
   if (map_sigma_nT) *map_sigma_nT = s.map.sigma_nT;
@@ -54,7 +55,7 @@ Measurement<1> scalarMagMeasurementStatistical(double anomaly_nT, const geo::Lla
     for (int j = 0; j < 5; ++j) {
       const Vec2 d = L * Vec2(z[i], z[j]);
       const geo::Lla q = geo::nedToLla(Vec3(d.x(), d.y(), 0.0), p);
-      const mag::StackSample s = maps.at(q.lat_rad, q.lon_rad, h);
+      const mag::StackSample s = maps.at(q.lat_rad, q.lon_rad, h, mag::Interpolation::kBicubic);
       if (!s.valid || !std::isfinite(s.map.value_nT)) {
         m.valid = false;
         return m;

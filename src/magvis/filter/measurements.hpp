@@ -6,8 +6,9 @@
 //
 // Scalar magnetometer (seed §2.1 / ARCHITECTURE §4):
 //   z = compensated scalar − |B_main(p̂)|  (the anomaly),
-//   h = map(p) + b_mag,  H = [∂map/∂N, ∂map/∂E, −∂map/∂Up | 0 … | 1 (mag bias) | 0]
-//   (δp_D is down, the map stack's vertical gradient is up).
+//   h = map(p) + b_mag + m,  H = [∂map/∂N, ∂map/∂E, −∂map/∂Up | 0 … | 1 (mag bias) | 0 | 1 (map error)]
+//   (δp_D is down, the map stack's vertical gradient is up; m the map's error
+//   where the aircraft is).
 // Position fix: z − ĥ = the N, E, D offset of the fix from p̂; H = [I₃ 0 …]; R = its covariance.
 // Barometer: h = height + b_baro; δh = −δp_D, so H = [0 0 −1 … | 1 (baro bias)].
 #include "magvis/core/eigen.hpp"
@@ -26,7 +27,11 @@ struct Measurement {
 };
 
 /// The scalar anomaly measurement at the estimated position p̂ with the current
-/// magnetic-bias estimate. Invalid off the map; heights outside the stack's
+/// magnetic-bias estimate (the bias and the map-error estimates together).
+/// The map is read bicubically (mag/map.hpp): a bilinear map's gradient is
+/// constant across a cell and jumps at its edges, and those jumps, taken for
+/// the field's own, made the filter and its bound (Crlb) overconfident along
+/// the track (docs/mag.md). Invalid off the map; heights outside the stack's
 /// levels read the nearest level. `map_sigma_nT`, when given, receives the
 /// map's own 1σ there (NaN when the map carries none).
 Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p_hat, double mag_bias_nT,

@@ -11,9 +11,9 @@
 namespace magvis {
 
 /// Number of the filter's error states (filter/eskf.hpp: the 15 Pinson INS
-/// error states, the magnetic bias, the barometer bias); filter::st::kDim is
-/// checked against it at compile time.
-constexpr int kFilterStates = 17;
+/// error states, the magnetic bias, the barometer bias, the map error);
+/// filter::st::kDim is checked against it at compile time.
+constexpr int kFilterStates = 18;
 /// Position, velocity and tilt errors (δp, δv, ψ): the first 9 error states.
 constexpr int kNavErrorStates = 9;
 

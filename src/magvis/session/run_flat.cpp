@@ -189,7 +189,10 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
     e.onFinal([&out](const engine::Solution& x) { out.solution(x); });
     e.onFinalUpdate([&out, &res](const engine::AidReport& r) {
       out.update(r);
-      if (r.sensor == engine::Sensor::kScalarMag && r.reachedFilter()) res.ev.nis.add(r.update.nis);
+      if (r.sensor == engine::Sensor::kScalarMag && r.reachedFilter()) {
+        res.ev.nis.add(r.update.nis);
+        if (r.update.accepted) res.ev.nis_accepted.add(r.update.nis);
+      }
     });
     std::optional<engine::Crlb> crlb;
     if (full_truth) crlb.emplace(o.navigator, maps);
@@ -288,6 +291,7 @@ Result<RunResult> runFlatFlight(const FlatRunOptions& a) {
         r.nis = kf.residual() * kf.residual() / kf.innovationVariance();
         out.update(engine::AidReport{Sensor::kScalarMag, 1, s.t, Outcome::kFused, r});
         res.ev.nis.add(r.nis);
+        res.ev.nis_accepted.add(r.nis);
       } else {
         count(res.acc, Sensor::kScalarMag, Outcome::kOffMap);
       }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <nlohmann/json.hpp>
 
@@ -82,14 +83,16 @@ json summaryJson(const RunResult& r) {
 }
 
 std::string summaryText(const RunResult& r) {
-  std::string out = format("%-12s %9s %9s %9s %9s %9s %9s %10s %9s %9s\n", "aiding", "DRMS m", "CEP50 m", "CEP95 m",
-                           "max m", "final m", "CRLB m", "NEES(9)", "mag NIS", "live m");
+  std::string out = format("%-12s %9s %9s %9s %9s %9s %9s %10s %14s %9s\n", "aiding", "DRMS m", "CEP50 m", "CEP95 m",
+                           "max m", "final m", "CRLB m", "NEES(9)", "NIS all/acc.", "live m");
   const auto opt = [](double v) { return std::isfinite(v) ? format("%.1f", v) : std::string("-"); };
   for (const LaneResult& l : r.lanes)
-    out += format("%-12s %9.1f %9.1f %9.1f %9.1f %9.1f %9s %10.2f %9s %9.1f\n", l.name.c_str(), l.eval.errors.drms(),
-                  l.eval.errors.cep(50), l.eval.errors.cep(95), l.eval.errors.max(), l.eval.errors.final(),
-                  opt(l.crlb_drms_m).c_str(), l.eval.nees.mean(),
-                  l.eval.nis.count() ? format("%.2f", l.eval.nis.mean()).c_str() : "-", l.live.drms());
+    out += format(
+        "%-12s %9.1f %9.1f %9.1f %9.1f %9.1f %9s %10.2f %14s %9.1f\n", l.name.c_str(), l.eval.errors.drms(),
+        l.eval.errors.cep(50), l.eval.errors.cep(95), l.eval.errors.max(), l.eval.errors.final(),
+        opt(l.crlb_drms_m).c_str(), l.eval.nees.mean(),
+        l.eval.nis.count() ? format("%.2f / %.2f", l.eval.nis.mean(), l.eval.nis_accepted.mean()).c_str() : "-",
+        l.live.drms());
   return out;
 }
 
@@ -104,7 +107,8 @@ MonteCarloResult monteCarloStatistics(std::vector<RunResult> runs) {
     MonteCarloLane ml;
     ml.name = m.runs.front().lanes[k].name;
     ml.key = m.runs.front().lanes[k].key;
-    double drms2 = 0.0, crlb2 = 0.0;
+    double drms2 = 0.0, crlb2 = 0.0, nis = 0.0, nis_acc = 0.0;
+    std::size_t n_nis = 0, n_nis_acc = 0;
     std::vector<const std::vector<double>*> nees;
     for (const RunResult& r : m.runs) {
       const LaneResult& l = r.lanes[k];
@@ -112,6 +116,10 @@ MonteCarloResult monteCarloStatistics(std::vector<RunResult> runs) {
       drms2 += l.eval.errors.drms() * l.eval.errors.drms();
       crlb2 += l.crlb_drms_m * l.crlb_drms_m;
       ml.drms_per_seed_m.push_back(l.eval.errors.drms());
+      nis += l.eval.nis.mean() * static_cast<double>(l.eval.nis.count());
+      n_nis += l.eval.nis.count();
+      nis_acc += l.eval.nis_accepted.mean() * static_cast<double>(l.eval.nis_accepted.count());
+      n_nis_acc += l.eval.nis_accepted.count();
       nees.push_back(&l.nees);
       const double nees_max = l.nees.empty() ? 0.0 : *std::max_element(l.nees.begin(), l.nees.end());
       ml.nees_mean_per_seed.push_back(l.eval.nees.mean());
@@ -124,6 +132,9 @@ MonteCarloResult monteCarloStatistics(std::vector<RunResult> runs) {
     }
     ml.drms_m = std::sqrt(drms2 / M);
     ml.crlb_drms_m = std::sqrt(crlb2 / M);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    ml.nis_mean = n_nis ? nis / static_cast<double>(n_nis) : nan;
+    ml.nis_accepted_mean = n_nis_acc ? nis_acc / static_cast<double>(n_nis_acc) : nan;
     const eval::AneesStatistics a = eval::aneesStatistics(nees, dof);
     m.anees_lo = a.lo;
     m.anees_hi = a.hi;
@@ -154,6 +165,8 @@ json monteCarloJson(const MonteCarloResult& m) {
                 {"anees_fraction_inside", jsonNumber(l.fraction_inside)},
                 {"epochs", l.epochs},
                 {"over_water_max_err_m", jsonNumber(l.over_water_max_err_m)},
+                {"nis_mean", jsonNumber(l.nis_mean)},
+                {"nis_accepted_mean", jsonNumber(l.nis_accepted_mean)},
                 {"drms_per_seed_m", d},
                 {"nees_mean_per_seed", numbers(l.nees_mean_per_seed)},
                 {"nees_max_per_seed", numbers(l.nees_max_per_seed)},
@@ -170,13 +183,15 @@ json monteCarloJson(const MonteCarloResult& m) {
 
 std::string monteCarloText(const MonteCarloResult& m) {
   std::string out = format("Monte Carlo over %zu seeds (after the GNSS loss):\n", m.runs.size());
-  out += format("%-12s %10s %10s %11s %10s %16s\n", "aiding", "DRMS m", "CRLB m", "DRMS/CRLB", "ANEES",
-                "epochs in 95 %");
+  out += format("%-12s %10s %10s %11s %10s %16s %20s\n", "aiding", "DRMS m", "CRLB m", "DRMS/CRLB", "ANEES",
+                "epochs in 95 %", "mag NIS all / acc.");
   for (const MonteCarloLane& l : m.lanes) {
     const bool crlb = std::isfinite(l.crlb_drms_m);
-    out += format("%-12s %10.1f %10s %11s %10.2f %15.1f%%\n", l.name.c_str(), l.drms_m,
+    const auto opt = [](double v) { return std::isfinite(v) ? format("%.2f", v) : std::string("-"); };
+    out += format("%-12s %10.1f %10s %11s %10.2f %15.1f%% %20s\n", l.name.c_str(), l.drms_m,
                   crlb ? format("%.4g", l.crlb_drms_m).c_str() : "-",
-                  crlb ? format("%.4g", l.drms_m / l.crlb_drms_m).c_str() : "-", l.anees, 100.0 * l.fraction_inside);
+                  crlb ? format("%.4g", l.drms_m / l.crlb_drms_m).c_str() : "-", l.anees, 100.0 * l.fraction_inside,
+                  (opt(l.nis_mean) + " / " + opt(l.nis_accepted_mean)).c_str());
   }
   out += format("ANEES 95 %% interval for %zu runs: %.2f .. %.2f\n", m.runs.size(), m.anees_lo, m.anees_hi);
   out += format("\n%-12s %27s %27s %27s %12s\n", "per run", "DRMS m p50 / p95 / max", "mean NEES p50 / p95 / max",

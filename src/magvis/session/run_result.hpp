@@ -86,6 +86,9 @@ struct MonteCarloLane {
   double fraction_inside = 0.0;  ///< epochs whose ANEES lies inside the interval
   std::size_t epochs = 0;        ///< common to all runs
   double over_water_max_err_m = 0.0;
+  /// Magnetometer NIS over the updates of all runs: those that reached the
+  /// filter (the gated ones too), and those the gate let through; NaN without any.
+  double nis_mean = 0.0, nis_accepted_mean = 0.0;
   std::vector<double> drms_per_seed_m;
   std::vector<double> nees_mean_per_seed, nees_max_per_seed;  ///< each run's mean and largest epoch NEES
   /// Runs that diverged: one epoch's NEES above MonteCarloResult::nees_divergence

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <deque>
+#include <functional>
 #include <optional>
 #include <cmath>
 #include <random>
@@ -31,54 +33,120 @@ constexpr std::size_t kNone = static_cast<std::size_t>(-1);
 // The simulator's samples into the session, with the schedule of the flight
 // plan: calibrating while the aircraft flies the calibration box, GNSS lost
 // as it leaves it.
+//
+// With a base station the flight runs up to one base-station period behind:
+// a magnetometer reading waits for the first base reading at or after its
+// time, and every sample after it waits with it, so the session sees the
+// streams in the simulator's order. The reading then loses the base station
+// interpolated to its time, less the first reading (as `magvis run --diurnal
+// base_station` does on a file). Holding the
+// latest reading instead steps the correction at each new reading (the
+// temporal variation of a second and the base noise, ~0.2 nT), and the χ²
+// gate refused 3.6 % of the magnetometer updates on the default scenario
+// (docs/mag.md). After the last reading the latest is held.
 class ScenarioSink : public sim::SimulationSink {
  public:
-  ScenarioSink(const sim::Scenario& s, const sim::SimulationWorld& w, Session& session) : w_(w), session_(session) {
+  ScenarioSink(const sim::Scenario& s, const sim::SimulationWorld& w, Session& session)
+      : w_(w), session_(session), lag_(s.base_station.enabled) {
     for (std::size_t i = 0; i < s.trajectory.items.size(); ++i)
       if (s.trajectory.items[i].type == sim::PlanItemType::kCalibrationBox) {
         box_item_ = i;
         break;
       }
   }
-  void imu(const ImuSample& m) override { keep(session_.imu(m)); }
-  void truth(const TruthSample& t, const Vec3&, const ins::NavState&, std::size_t leg) override {
-    const std::size_t item = w_.route.legs[std::min(leg, w_.route.legs.size() - 1)].item;
-    if (box_item_ != kNone) {
-      keep(session_.setCalibrating(item == box_item_ && !session_.lost(), t.t));
-      if (!session_.lost() && item > box_item_) session_.loseGnss(t.t);
-    }
-    session_.truth(t);
+  void imu(const ImuSample& m) override {
+    later([this, m] { keep(session_.imu(m)); });
   }
-  void baro(const BaroSample& b, double, double) override { session_.baro(b); }
-  // With a base station the scalar loses its latest reading less the first
-  // (a live system has no later reading to interpolate to; the simulator
-  // gives the reading of a time before that time's magnetometer sample).
+  void truth(const TruthSample& t, const Vec3&, const ins::NavState&, std::size_t leg) override {
+    later([this, t, leg] {
+      const std::size_t item = w_.route.legs[std::min(leg, w_.route.legs.size() - 1)].item;
+      if (box_item_ != kNone) {
+        keep(session_.setCalibrating(item == box_item_ && !session_.lost(), t.t));
+        if (!session_.lost() && item > box_item_) session_.loseGnss(t.t);
+      }
+      session_.truth(t);
+    });
+  }
+  void baro(const BaroSample& b, double, double) override {
+    later([this, b] { session_.baro(b); });
+  }
   void baseStation(const sim::BaseStationSample& b) override {
-    if (!base_first_) base_first_ = b.value_nT;
-    base_latest_ = b.value_nT;
+    if (!first_) first_ = b;
     ++base_readings_;
+    readings_.push_back(b);
+    drain();
   }
   void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms&) override {
-    if (!base_latest_) return session_.scalarMag(s);
-    ScalarMagSample c = s;
-    c.value_nT -= *base_latest_ - *base_first_;
-    session_.scalarMag(c);
+    if (!lag_) return session_.scalarMag(s);
+    pending_.push_back(Pending{{}, s});
+    drain();
   }
+  /// The samples still waiting at the end of the flight, the latest reading held.
+  void flush() { drain(true); }
   std::uint64_t baseReadings() const { return base_readings_; }
-  void vectorMag(const VectorMagSample& v, const Vec3&, const Vec3&) override { keep(session_.vectorMag(v)); }
-  void fix(const PositionFix& f) override { session_.fix(f); }
-  void cameraExposure(const CameraFrameInfo& f, const ins::NavState& truth) override { session_.camera(f, truth); }
+  void vectorMag(const VectorMagSample& v, const Vec3&, const Vec3&) override {
+    later([this, v] { keep(session_.vectorMag(v)); });
+  }
+  void fix(const PositionFix& f) override {
+    later([this, f] { session_.fix(f); });
+  }
+  void cameraExposure(const CameraFrameInfo& f, const ins::NavState& truth) override {
+    later([this, f, truth] { session_.camera(f, truth); });
+  }
   const Result<void>& status() const { return status_; }
 
  private:
+  struct Pending {
+    std::function<void()> run;
+    std::optional<ScalarMagSample> scalar;  // corrected when a reading at or after its time is known
+  };
+  // Now without a base station or when nothing waits; otherwise in its turn.
+  template <class F>
+  void later(F&& f) {
+    if (!lag_ || pending_.empty()) return f();
+    pending_.push_back(Pending{std::forward<F>(f), std::nullopt});
+  }
+  // The waiting samples in their order, up to the first magnetometer reading
+  // no base reading at or after its time covers yet (all of them at the end).
+  void drain(bool end = false) {
+    while (!pending_.empty()) {
+      Pending& e = pending_.front();
+      if (e.scalar) {
+        if (!end && (readings_.empty() || readings_.back().t < e.scalar->t)) return;
+        scalarNow(*e.scalar);
+      } else {
+        e.run();
+      }
+      pending_.pop_front();
+    }
+  }
+  // The reading less the base station interpolated to its time (held beyond
+  // the readings), less the first reading.
+  void scalarNow(const ScalarMagSample& s) {
+    ScalarMagSample c = s;
+    if (!readings_.empty()) {
+      while (readings_.size() > 1 && readings_[1].t <= s.t) readings_.pop_front();
+      const sim::BaseStationSample& r0 = readings_.front();
+      double base = r0.value_nT;
+      if (readings_.size() > 1 && r0.t < s.t) {
+        const sim::BaseStationSample& r1 = readings_[1];
+        base += (s.t - r0.t).seconds() / (r1.t - r0.t).seconds() * (r1.value_nT - r0.value_nT);
+      }
+      c.value_nT -= base - first_->value_nT;
+    }
+    session_.scalarMag(c);
+  }
   void keep(Result<void> r) {
     if (status_ && !r) status_ = std::move(r);
   }
   const sim::SimulationWorld& w_;
   Session& session_;
+  const bool lag_;
   std::size_t box_item_ = kNone;
   Result<void> status_;
-  std::optional<double> base_first_, base_latest_;
+  std::deque<Pending> pending_;
+  std::deque<sim::BaseStationSample> readings_;  // from the one before the oldest waiting reading
+  std::optional<sim::BaseStationSample> first_;
   std::uint64_t base_readings_ = 0;
 };
 
@@ -167,6 +235,7 @@ Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& 
   ScenarioSink sink(flown, *world, **session);
   auto sum = sim::simulate(flown, *world, sink, o.progress, o.stop);
   if (!sum) return sum.error();
+  sink.flush();
   if (!sink.status()) return sink.status().error();
   if (!sum->stopped && !(*session)->lost())
     return Error{"the flight ended before the calibration box was completed: no GNSS-denied part to evaluate"};
@@ -182,8 +251,8 @@ Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& 
   r->compensation = "fitted in flight on the calibration box";
   if (sink.baseReadings() > 0)
     r->labels.emplace_back("diurnal", "base station: " + std::to_string(sink.baseReadings()) +
-                                          " readings, each subtracted from the magnetometer until the next (less "
-                                          "the first)");
+                                          " readings, interpolated to each magnetometer reading (less the first; "
+                                          "the flight one reading behind)");
   return r;
 }
 

@@ -112,7 +112,10 @@ struct Session::Lane {
       if (a.sensor == engine::Sensor::kPositionFix) dropFixesUpTo(a);
       return;
     }
-    if (a.sensor == engine::Sensor::kScalarMag && evaluated(a.t)) result.eval.nis.add(a.update.nis);
+    if (a.sensor == engine::Sensor::kScalarMag && evaluated(a.t)) {
+      result.eval.nis.add(a.update.nis);
+      if (a.update.accepted) result.eval.nis_accepted.add(a.update.nis);
+    }
     if (!crlb) return;
     switch (a.sensor) {
       case engine::Sensor::kScalarMag: crlb->magnetometer(); break;

@@ -34,6 +34,7 @@ nlohmann::ordered_json accountingJson(const engine::Accounting& a) {
   j["imu_gaps"] = {{"count", a.imu_gaps}, {"seconds", jsonNumber(a.imu_gap_s)}};
   j["imu_clock_jumps"] = a.imu_clock_jumps;
   j["fix_reacquisitions"] = a.fix_reacquisitions;
+  j["mag_bias_steps"] = a.mag_bias_steps;
   j["delayed"] = {{"replays", a.replays}, {"replayed", a.replayed}, {"history_overflows", a.history_overflows}};
   return j;
 }
@@ -50,7 +51,10 @@ nlohmann::ordered_json evaluationJson(const eval::RunEvaluation& e) {
           {"nees_dof", e.nees.dof()},
           {"nees_bounds", {jsonNumber(nb.first), jsonNumber(nb.second)}},
           {"nis_mean", e.nis.count() ? jsonNumber(e.nis.mean()) : nlohmann::ordered_json(nullptr)},
-          {"nis_bounds", {jsonNumber(ib.first), jsonNumber(ib.second)}}};
+          {"nis_bounds", {jsonNumber(ib.first), jsonNumber(ib.second)}},
+          {"nis_accepted_mean",
+           e.nis_accepted.count() ? jsonNumber(e.nis_accepted.mean()) : nlohmann::ordered_json(nullptr)},
+          {"nis_gated", e.nis.count() - e.nis_accepted.count()}};
 }
 
 std::string accountingText(const engine::Accounting& acc) {
@@ -77,6 +81,9 @@ std::string accountingText(const engine::Accounting& acc) {
   if (acc.fix_reacquisitions)
     out += format("%-13s %llu: position fixes fused after consecutive gated ones agreed with each other\n",
                   "reacquired", static_cast<unsigned long long>(acc.fix_reacquisitions));
+  if (acc.mag_bias_steps)
+    out += format("%-13s %llu: magnetometer readings fused as a step of the bias after consecutive gated ones agreed\n",
+                  "bias steps", static_cast<unsigned long long>(acc.mag_bias_steps));
   return out;
 }
 

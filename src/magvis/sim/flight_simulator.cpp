@@ -201,7 +201,9 @@ struct Simulation::Impl {
     const Vec3 Bdot_b = -synth.w_nb_b().cross(B_b);  // the main field is fixed in NED over a flight
     Vec3 B_ac = w.aircraft.field(B_b, Bdot_b);
     if (s.aircraft_extra.enabled) B_ac += extra.at(tr.t.seconds(), B_b);
-    const mag::StackSample a = w.maps->at(tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m);
+    // The ideal world's field is the map stack read as the navigator reads it
+    // (bicubic, filter/measurements.hpp).
+    const mag::StackSample a = w.maps->at(tr.lla.lat_rad, tr.lla.lon_rad, tr.lla.h_m, mag::Interpolation::kBicubic);
     if (!a.valid)
       return Error{"the flight leaves the anomaly map (" + w.map_source + ") at t = " + fmt(tr.t.seconds()) +
                    " s, lat " + fmt(tr.lla.lat_rad * c::kRadToDeg, 9) + " deg, lon " +
