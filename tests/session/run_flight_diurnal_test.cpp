@@ -108,8 +108,8 @@ TEST_F(RunDiurnal, RefusesAFlightWithoutARecordOrAnotherName) {
 // THEN the mag-only DRMS after the GNSS loss is at least 10 % lower with the
 //      station (13.50 m → 11.04 m), the χ² gate refuses under 0.5 % of the
 //      magnetometer updates (4 of 7818; holding the latest reading instead
-//      stepped the correction each second: 3.6 % refused over the hour), and
-//      the result says how the station was used.
+//      steps the correction each second: 106 of 7818 refused here, at 10.26 m),
+//      and the result says how the station was used.
 TEST(RunScenarioDiurnal, TheBaseStationIsInterpolatedToEachReading) {
   sim::Scenario s = defaultAt100Hz();
   s.duration_s = 1500.0;

@@ -115,6 +115,17 @@ void Navigator::bridge(Time t) {
   kf_.predict(filter::StateMat::Identity(), Q);
 }
 
+void Navigator::predictErrors(const ins::PinsonPoint& p, double dt) {
+  const auto d = errorStateDiscrete(p, noise_, o_, dt, map_sigma_nT_);
+  kf_.predict(d.Phi, d.Qd);
+  if (last_C_n_b_) kf_.addVariance(st::kMagBias.idx, attitudeBiasVariance(o_, *last_C_n_b_, p.C_n_b));
+  last_C_n_b_ = p.C_n_b;
+  // The bias and map-error estimates decay with their Gauss-Markov models.
+  b_mag_ *= d.Phi(st::kMagBias.idx, st::kMagBias.idx);
+  b_baro_ *= d.Phi(st::kBaroBias.idx, st::kBaroBias.idx);
+  b_map_ *= d.Phi(st::kMapError.idx, st::kMapError.idx);
+}
+
 void Navigator::propagate() {
   if (dt_sum_ <= 0.0) return;
   const ins::NavState& x = ins_.state();
@@ -124,14 +135,7 @@ void Navigator::propagate() {
   p.v_eb_n = x.v_eb_n;
   p.f_ib_n = f_n_sum_ / dt_sum_;
   p.C_n_b = x.C_n_b();
-  const auto d = errorStateDiscrete(p, noise_, o_, dt_sum_, map_sigma_nT_);
-  kf_.predict(d.Phi, d.Qd);
-  if (last_C_n_b_) kf_.addVariance(st::kMagBias.idx, attitudeBiasVariance(o_, *last_C_n_b_, p.C_n_b));
-  last_C_n_b_ = p.C_n_b;
-  // The bias and map-error estimates decay with their Gauss-Markov models.
-  b_mag_ *= d.Phi(st::kMagBias.idx, st::kMagBias.idx);
-  b_baro_ *= d.Phi(st::kBaroBias.idx, st::kBaroBias.idx);
-  b_map_ *= d.Phi(st::kMapError.idx, st::kMapError.idx);
+  predictErrors(p, dt_sum_);
   f_n_sum_.setZero();
   dt_sum_ = 0.0;
 }
@@ -168,13 +172,7 @@ void Navigator::externalIns(const InsSolutionSample& e) {
     p.v_eb_n = ext_->v_eb_n;
     p.f_ib_n = ext_->f_ib_n;
     p.C_n_b = ext_->q_n_b.toRotationMatrix();
-    const auto d = errorStateDiscrete(p, noise_, o_, dt, map_sigma_nT_);
-    kf_.predict(d.Phi, d.Qd);
-    if (last_C_n_b_) kf_.addVariance(st::kMagBias.idx, attitudeBiasVariance(o_, *last_C_n_b_, p.C_n_b));
-    last_C_n_b_ = p.C_n_b;
-    b_mag_ *= d.Phi(st::kMagBias.idx, st::kMagBias.idx);
-    b_baro_ *= d.Phi(st::kBaroBias.idx, st::kBaroBias.idx);
-    b_map_ *= d.Phi(st::kMapError.idx, st::kMapError.idx);
+    predictErrors(p, dt);
   }
   ext_ = e;
   corrected_ = applyErrors(toNavState(e), kf_.x());

@@ -249,6 +249,8 @@ class Navigator {
   /// innovation for the final EKF step.
   bool iterateScalarMag(double anomaly_nT, const geo::Lla& p, double dt, filter::Measurement<1>& m);
   void propagate();
+  /// P and the bias estimates over dt, the error model linearized at p (closed and open loop alike).
+  void predictErrors(const ins::PinsonPoint& p, double dt);
   void inject();
   /// After an accepted update: inject and reset (closed loop) or correct the external INS (open loop).
   void applyCorrection();

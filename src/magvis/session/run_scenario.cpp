@@ -8,10 +8,12 @@
 #include <chrono>
 #include <deque>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <cmath>
 #include <random>
 
+#include "magvis/io/flight_file.hpp"
 #include "magvis/io/map_grid_csv.hpp"
 #include "magvis/ins/nav_error.hpp"
 #include "magvis/mag/synthetic_map.hpp"
@@ -39,10 +41,10 @@ constexpr std::size_t kNone = static_cast<std::size_t>(-1);
 // time, and every sample after it waits with it, so the session sees the
 // streams in the simulator's order. The reading then loses the base station
 // interpolated to its time, less the first reading (as `magvis run --diurnal
-// base_station` does on a file). Holding the
-// latest reading instead steps the correction at each new reading (the
-// temporal variation of a second and the base noise, ~0.2 nT), and the χ²
-// gate refused 3.6 % of the magnetometer updates on the default scenario
+// base_station` does on a file, io::baseStationVariation). Holding the latest
+// reading instead steps the correction at each new reading (the temporal
+// variation of a second and the base noise, ~0.2 nT), and the χ² gate
+// refused 3.6 % of the magnetometer updates on the default scenario
 // (docs/mag.md). After the last reading the latest is held.
 class ScenarioSink : public sim::SimulationSink {
  public:
@@ -71,9 +73,12 @@ class ScenarioSink : public sim::SimulationSink {
     later([this, b] { session_.baro(b); });
   }
   void baseStation(const sim::BaseStationSample& b) override {
-    if (!first_) first_ = b;
-    ++base_readings_;
-    readings_.push_back(b);
+    if (base_.t_s.empty()) {
+      base_.datum_nT = b.value_nT;  // the first reading
+      base_.period_s = kInf;        // the ends held
+    }
+    base_.t_s.push_back(b.t.seconds());
+    base_.value_nT.push_back(b.value_nT);
     drain();
   }
   void scalarMag(const ScalarMagSample& s, const sim::ScalarMagTerms&) override {
@@ -83,7 +88,7 @@ class ScenarioSink : public sim::SimulationSink {
   }
   /// The samples still waiting at the end of the flight, the latest reading held.
   void flush() { drain(true); }
-  std::uint64_t baseReadings() const { return base_readings_; }
+  std::uint64_t baseReadings() const { return base_.t_s.size(); }
   void vectorMag(const VectorMagSample& v, const Vec3&, const Vec3&) override {
     later([this, v] { keep(session_.vectorMag(v)); });
   }
@@ -112,7 +117,7 @@ class ScenarioSink : public sim::SimulationSink {
     while (!pending_.empty()) {
       Pending& e = pending_.front();
       if (e.scalar) {
-        if (!end && (readings_.empty() || readings_.back().t < e.scalar->t)) return;
+        if (!end && (base_.t_s.empty() || base_.t_s.back() < e.scalar->t.seconds())) return;
         scalarNow(*e.scalar);
       } else {
         e.run();
@@ -120,22 +125,16 @@ class ScenarioSink : public sim::SimulationSink {
       pending_.pop_front();
     }
   }
-  // The reading less the base station interpolated to its time (held beyond
-  // the readings), less the first reading.
+  // The reading less the base station interpolated to its time, less the
+  // first reading (held beyond the last reading; with one reading, 0).
   void scalarNow(const ScalarMagSample& s) {
     ScalarMagSample c = s;
-    if (!readings_.empty()) {
-      while (readings_.size() > 1 && readings_[1].t <= s.t) readings_.pop_front();
-      const sim::BaseStationSample& r0 = readings_.front();
-      double base = r0.value_nT;
-      if (readings_.size() > 1 && r0.t < s.t) {
-        const sim::BaseStationSample& r1 = readings_[1];
-        base += (s.t - r0.t).seconds() / (r1.t - r0.t).seconds() * (r1.value_nT - r0.value_nT);
-      }
-      c.value_nT -= base - first_->value_nT;
-    }
+    if (!base_.t_s.empty())
+      c.value_nT -= io::baseStationVariation(base_, s.t.seconds(), kInf)
+                        .value_or(base_.value_nT.back() - base_.datum_nT);
     session_.scalarMag(c);
   }
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
   void keep(Result<void> r) {
     if (status_ && !r) status_ = std::move(r);
   }
@@ -145,9 +144,7 @@ class ScenarioSink : public sim::SimulationSink {
   std::size_t box_item_ = kNone;
   Result<void> status_;
   std::deque<Pending> pending_;
-  std::deque<sim::BaseStationSample> readings_;  // from the one before the oldest waiting reading
-  std::optional<sim::BaseStationSample> first_;
-  std::uint64_t base_readings_ = 0;
+  io::BaseStationRecord base_;  // the readings so far; datum the first, period ∞ (the ends held)
 };
 
 }  // namespace
