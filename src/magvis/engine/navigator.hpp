@@ -53,7 +53,7 @@ struct NavigatorOptions {
   double init_heading_sigma_rad = 1e-3;        ///< heading 1σ [rad]
   /// The magnetometer's error model (docs/mag.md, "The filter in that
   /// world"). The defaults were chosen on scenarios/default.yaml (the survey
-  /// map, the base station subtracted), seeds 1 … 5: DRMS 10.0 m against a
+  /// map, the base station subtracted) with its clocks on, seeds 1 … 5: DRMS 10.0 m against a
   /// CRLB of 9.3 m, NEES 9.7 (9 degrees of freedom), magnetometer NIS 0.79
   /// over the accepted updates.
   ///
@@ -86,8 +86,8 @@ struct NavigatorOptions {
   /// magnetic bias, a process in time, cannot stand for it: it changes as
   /// fast as the aircraft moves over the map; nor can a white R, as a
   /// correlated error does not average out over the updates. 0: the map is
-  /// exact. 0.1 nT over 400 m on the default scenario: NEES 9.7 against 10.2
-  /// without it.
+  /// exact. 0.1 nT over 400 m on the default scenario (seeds 1 … 5): NEES 9.1
+  /// against 9.7 without it.
   double map_error_sigma_nT = 0.1;
   double map_error_length_m = 400.0;  ///< [m]
   /// use_map_sigma: a map that carries its own 1σ (a survey's grid,
