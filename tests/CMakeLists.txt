@@ -21,6 +21,7 @@ magvis_test(mag_map_test SOURCES mag/map_test.cpp
 magvis_test(mag_continuation_test SOURCES mag/continuation_test.cpp
   DEPS magvis::mag magvis::io magvis_test_support)
 magvis_test(mag_map_stack_test SOURCES mag/map_stack_test.cpp DEPS magvis::mag)
+magvis_test(mag_map_error_test SOURCES mag/map_error_test.cpp DEPS magvis::mag)
 magvis_test(mag_synthetic_map_test SOURCES mag/synthetic_map_test.cpp DEPS magvis::mag)
 magvis_test(mag_gridding_test SOURCES mag/gridding_test.cpp DEPS magvis::mag magvis_test_support)
 magvis_test(mag_butterworth_test SOURCES mag/butterworth_test.cpp DEPS magvis::mag)

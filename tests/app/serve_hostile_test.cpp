@@ -289,7 +289,7 @@ TEST_F(ServeHostile, AMaxAltThatWouldTakeYearsIsRefusedWithTheEstimate) {
             std::string::npos)
       << a.output;
   EXPECT_NE(a.output.find("would be 99999 levels"), std::string::npos) << a.output;
-  EXPECT_NE(a.output.find("the highest height within it is 10900 m"), std::string::npos) << a.output;
+  EXPECT_NE(a.output.find("the highest height within it is 10800 m"), std::string::npos) << a.output;
   const auto b = runMagvis(live + "-4", "timeout 20");
   EXPECT_EQ(b.status, 2) << b.output;
   EXPECT_NE(b.output.find("--max-alt -4: expected a height ≥ 0 m"), std::string::npos) << b.output;

@@ -193,18 +193,17 @@ TEST(MapErrorModel, AGaussMarkovProcessOverTheDistanceFlown) {
   EXPECT_NEAR(d.Qd(k, k), 0.09, 1e-15);
   EXPECT_NEAR(initialCovariance(o)(k, k), 0.09, 1e-15);
 
-  // R: off by default (unchanged), on it is the white part, a map without a 1σ leaves it.
-  o.mag_sensor_noise_nT = 0.1;
-  o.map_unresolved_nT = 0.2;
-  double R = 0.16;
-  EXPECT_FALSE(mapSigmaR(o, 0.5, R));
-  EXPECT_EQ(R, 0.16);
-  o.use_map_sigma = true;
-  EXPECT_TRUE(mapSigmaR(o, 0.5, R));
-  EXPECT_NEAR(R, 0.05, 1e-15);
-  R = 0.16;
-  EXPECT_FALSE(mapSigmaR(o, std::numeric_limits<double>::quiet_NaN(), R));
-  EXPECT_EQ(R, 0.16);
+  // The map's own 1σ: on by default, continued by g(Δz) above the map; off,
+  // or a map without a 1σ there, the state's constant; the continuation's
+  // 1σ in quadrature with either.
+  const mag::ContinuedErrorTable g(o.map_error_length_m, 3000.0);
+  EXPECT_EQ(mapErrorSigma(o, g, 0.5, 0.0, 0.0), 0.5);
+  EXPECT_NEAR(mapErrorSigma(o, g, 0.5, 300.0, 0.0), 0.5 * mag::continuedErrorFactor(300.0, o.map_error_length_m), 1e-4);
+  EXPECT_LT(mapErrorSigma(o, g, 0.5, 300.0, 0.0), 0.5);
+  EXPECT_NEAR(mapErrorSigma(o, g, 0.3, 0.0, 0.4), 0.5, 1e-15);
+  EXPECT_EQ(mapErrorSigma(o, g, std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0), o.map_error_sigma_nT);
+  o.use_map_sigma = false;
+  EXPECT_EQ(mapErrorSigma(o, g, 0.5, 0.0, 0.0), o.map_error_sigma_nT);
 }
 
 namespace {

@@ -157,7 +157,41 @@ TEST(ScalarMagMeasurement, JacobianEqualsCentralDifference) {
   // Without that term the model is exact to round-off: the vertical column.
   EXPECT_NEAR(Hn(0, st::kPos.idx + 2), m.H(0, st::kPos.idx + 2), 1e-9 * std::abs(m.H(0, st::kPos.idx + 2)));
   EXPECT_EQ(m.H(0, st::kMagBias.idx), 1.0);
-  EXPECT_EQ(m.R(0, 0), kSigmaNt * kSigmaNt);
+  // R: the sensor's and the field finer than the map's cells at that height.
+  const double u = stack().at(x.p.lat_rad, x.p.lon_rad, x.p.h_m).unresolved_nT;
+  EXPECT_GT(u, 0.0);
+  EXPECT_NEAR(m.R(0, 0), kSigmaNt * kSigmaNt + u * u, 1e-15);
+}
+
+// GIVEN a 1 km plane wave of 50 nT at 300 m, the lowest level of its stack
+//       (continued exactly: F(z) = F(300) e^{−k (z − 300)})
+// WHEN it is read 20 m below that level
+// THEN the value is continued down to first order (5.6 nT closer to the field
+//      there than the level's own), what remains is the second-order term
+//      (within 15 %), and R holds that term (within 5 %).
+TEST(ScalarMagMeasurement, BelowTheLowestLevelTheFieldIsContinuedDown) {
+  const double k = 2.0 * M_PI / 1000.0, A = 50.0;
+  const mag::MapStack s = test::functionStack([&](double n, double) { return A * std::cos(k * n); });
+  geo::Lla p = test::centrePlus(s, 0.0, 0.0);
+  const double level = s.at(p.lat_rad, p.lon_rad, 300.0, mag::Interpolation::kBicubic).map.value_nT;
+  ASSERT_NEAR(level, A, 0.05);
+  p.h_m = 280.0;
+  const auto m = scalarMagMeasurement(0.0, p, 0.0, s, kSigmaNt);
+  ASSERT_TRUE(m.valid);
+  const double read = -m.innovation[0], exact = A * std::exp(20.0 * k);
+  const double second = 0.5 * k * k * A * 20.0 * 20.0;  // ½ ∂²F/∂z² Δz²
+  std::printf("below the lowest level: level %.3f, read %.3f, field %.3f nT, second-order term %.3f nT, R term %.3f\n",
+              level, read, exact, second, std::sqrt(m.R(0, 0) - kSigmaNt * kSigmaNt));
+  EXPECT_NEAR(read, A * (1.0 + 20.0 * k), 0.05);
+  // (with the third-order term, 0.02 nT, and the stack's derivative, 0.4 % off)
+  EXPECT_NEAR(exact - read, second, 0.15 * second);
+  const double u = s.at(p.lat_rad, p.lon_rad, 300.0).unresolved_nT;
+  EXPECT_NEAR(std::sqrt(m.R(0, 0) - kSigmaNt * kSigmaNt - u * u), second, 0.05 * second);
+  EXPECT_NEAR(m.H(0, st::kPos.idx + 2), A * k, 0.01 * A * k);  // −∂F/∂up: the field grows downwards
+  // At the level R has no such term.
+  p.h_m = 300.0;
+  const auto at = scalarMagMeasurement(0.0, p, 0.0, s, kSigmaNt);
+  EXPECT_NEAR(at.R(0, 0), kSigmaNt * kSigmaNt + u * u, 1e-12);
 }
 
 TEST(ScalarMagMeasurement, InnovationIsMeasuredMinusPredicted) {
@@ -223,7 +257,7 @@ TEST(ScalarMagMeasurementStatistical, OnAPlaneItIsTheLocalMeasurement) {
   // bends it by 1e-5 nT over the spread.
   EXPECT_NEAR(b.innovation[0], a.innovation[0], 1e-4);
   EXPECT_NEAR(misfit, 0.0, 1e-8);
-  EXPECT_NEAR(b.R(0, 0), 0.01 + misfit, 1e-15);
+  EXPECT_NEAR(b.R(0, 0), a.R(0, 0) + misfit, 1e-15);  // a.R: the sensor and the unresolved field
 }
 
 // GIVEN a map curved along north, f = k N² (k = 1e-3 nT/m²), and a position

@@ -146,3 +146,81 @@ TEST(MapStack, TheHermiteStackIsOneSmoothFunction) {
 }
 
 }  // namespace magvis::mag
+
+namespace magvis::mag {
+
+// GIVEN a 20 km synthetic field at 300 m and, as the map, its central 10 km
+// WHEN both are continued 500 m up (the large field's centre standing for the
+//      truth there, its sources beyond the map's edges included)
+// THEN the stack's continuation 1σ is 0 at the map's altitude, and 500 m up
+//      its RMS is within a factor 1.75 of the truth's difference from the
+//      level (about its mean), over the whole map, within 1 km of its edges
+//      and farther inside, where both are smaller (measured: 4.3 against
+//      3.3 nT, 6.7 against 5.2 nT, 2.0 against 1.2 nT: conservative here;
+//      on the default scenario's survey, 0.25 against 0.30 nT along the
+//      track, docs/mag.md).
+TEST(MapStack, TheContinuationSigmaIsTheLevelsErrorBeyondTheMapsEdges) {
+  SyntheticMapOptions o;
+  o.extent_north_m = o.extent_east_m = 20000.0;
+  o.seed = 11;
+  auto big = synthesizeMap(o);
+  ASSERT_TRUE(big) << big.error().message;
+  const MapGrid& gb = big->grid();
+  const int off = gb.ny / 4, n = gb.ny / 2;
+  MapGrid g = gb;
+  g.ny = g.nx = n;
+  g.lat0_rad = gb.lat0_rad + off * gb.dlat_rad;
+  g.lon0_rad = gb.lon0_rad + off * gb.dlon_rad;
+  g.values_nT.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0.0);
+  g.mask.clear();
+  g.sigma_nT.clear();
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      g.values_nT[static_cast<std::size_t>(i * n + j)] = gb.values_nT[static_cast<std::size_t>((i + off) * gb.nx +
+                                                                                               (j + off))];
+  auto small = Map::create(std::move(g), "central 10 km");
+  ASSERT_TRUE(small) << small.error().message;
+  auto stack = MapStack::build(*small, {300.0, 800.0});
+  ASSERT_TRUE(stack) << stack.error().message;
+  ASSERT_EQ(stack->continuationSigma().size(), 2u);
+  for (double v : stack->continuationSigma()[0].grid().values_nT) ASSERT_EQ(v, 0.0);
+  auto truth = continueMap(*big, 500.0);
+  ASSERT_TRUE(truth) << truth.error().message;
+  const std::vector<double>& level = stack->levels()[1].grid().values_nT;
+  const std::vector<double>& sigma = stack->continuationSigma()[1].grid().values_nT;
+  auto cell = [n](int i, int j) { return static_cast<std::size_t>(i * n + j); };
+  std::vector<double> e(level.size());
+  double mean = 0.0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      e[cell(i, j)] = truth->grid().values_nT[static_cast<std::size_t>((i + off) * gb.nx + (j + off))] -
+                      level[cell(i, j)];
+      mean += e[cell(i, j)] / static_cast<double>(e.size());
+    }
+  const int edge = 10;  // cells: 1 km
+  for (int part = 0; part < 3; ++part) {
+    double se = 0.0, ss = 0.0, cells = 0.0;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const bool near = std::min(std::min(i, j), std::min(n - 1 - i, n - 1 - j)) < edge;
+        if ((part == 1 && !near) || (part == 2 && near)) continue;
+        se += (e[cell(i, j)] - mean) * (e[cell(i, j)] - mean);
+        ss += sigma[cell(i, j)] * sigma[cell(i, j)];
+        cells += 1.0;
+      }
+    const double err = std::sqrt(se / cells), sig = std::sqrt(ss / cells);
+    std::printf("continued 500 m, %s: the level's error about its mean %.3f nT, the stack's 1σ %.3f nT\n",
+                part == 0   ? "whole map"
+                : part == 1 ? "within 1 km of the edges"
+                            : "inside",
+                err, sig);
+    EXPECT_GT(sig, err / 1.75) << part;
+    EXPECT_LT(sig, err * 1.75) << part;
+  }
+  const double lat = small->grid().lat0_rad + 40.5 * small->grid().dlat_rad;
+  const double lon = small->grid().lon0_rad + 50.5 * small->grid().dlon_rad;
+  EXPECT_NEAR(stack->at(lat, lon, 550.0).continuation_nT, 0.5 * stack->continuationSigma()[1].at(lat, lon).value_nT,
+              1e-12);
+}
+
+}  // namespace magvis::mag

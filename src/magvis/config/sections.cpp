@@ -57,8 +57,6 @@ const Fields<engine::NavigatorOptions>& filterFields() {
       {"mag_noise_nT", &S::mag_noise_nT, upTo(1e5)},
       {"map_error_sigma_nT", &S::map_error_sigma_nT, closed(0.0, 1e5)},
       {"use_map_sigma", &S::use_map_sigma},
-      {"mag_sensor_noise_nT", &S::mag_sensor_noise_nT, upTo(1e5)},
-      {"map_unresolved_nT", &S::map_unresolved_nT, upTo(1e5)},
       {"map_error_length_m", &S::map_error_length_m, upTo(1e7)},
       {"mag_update_iterations", &S::mag_update_iterations, closed(1.0, 20.0)},
       {"mag_step_count", &S::mag_step_count, closed(0.0, 64.0)},

@@ -14,7 +14,8 @@ Crlb::Crlb(const NavigatorOptions& o, std::shared_ptr<const mag::MapStack> maps)
       maps_(std::move(maps)),
       kf_(initialCovariance(o)),
       noise_(filterNoise(o)),
-      map_sigma_nT_(o.map_error_sigma_nT) {}
+      map_sigma_nT_(o.map_error_sigma_nT),
+      map_sigma_factor_(continuedErrorTable(o, maps_.get())) {}
 
 void Crlb::truth(const TruthSample& t, double dt_s) {
   truth_ = t;
@@ -42,13 +43,14 @@ void Crlb::propagate() {
 void Crlb::magnetometer() {
   propagate();
   const geo::Lla p{truth_.lat_rad, truth_.lon_rad, truth_.h_m};
-  double map_sigma = 0.0;
-  auto m = filter::scalarMagMeasurement(0.0, p, 0.0, *maps_, o_.mag_noise_nT, &map_sigma);
+  filter::MapErrorAt here;
+  auto m = filter::scalarMagMeasurement(0.0, p, 0.0, *maps_, o_.mag_noise_nT, &here);
   if (!m.valid) return;
   if (!o_.mag_vertical_gradient) m.H(0, st::kPos.idx + 2) = 0.0;
   // The map's error as the navigator models it (its state, and with
   // use_map_sigma the map's 1σ): the bound includes what the map does not know.
-  if (mapSigmaR(o_, map_sigma, m.R(0, 0))) map_sigma_nT_ = map_sigma;
+  map_sigma_nT_ = mapErrorSigma(o_, map_sigma_factor_, here.map_sigma_nT, p.h_m - maps_->baseAltitude(),
+                                here.continuation_nT);
   (void)kf_.update<1>(Vec<1>::Zero(), m.H, m.R, 0.0);
 }
 

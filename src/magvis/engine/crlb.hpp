@@ -46,7 +46,8 @@ class Crlb {
   TruthSample truth_;
   Vec3 f_n_sum_ = Vec3::Zero();
   double dt_sum_ = 0.0;
-  double map_sigma_nT_ = 0.0;  // the map error's 1σ here (use_map_sigma: the map's)
+  double map_sigma_nT_ = 0.0;                  // the map error's 1σ here (use_map_sigma: the map's)
+  mag::ContinuedErrorTable map_sigma_factor_;  // its attenuation with the height above the map
 };
 
 }  // namespace magvis::engine

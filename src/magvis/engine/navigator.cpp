@@ -75,7 +75,8 @@ Navigator::Navigator(const ins::NavState& initial, const NavigatorOptions& o, st
       ins_(initial),
       kf_(initialCovariance(o)),
       noise_(filterNoise(o)),
-      map_sigma_nT_(o.map_error_sigma_nT) {}
+      map_sigma_nT_(o.map_error_sigma_nT),
+      map_sigma_factor_(continuedErrorTable(o, maps_.get())) {}
 
 void Navigator::imu(const ImuSample& s) {
   MAGVIS_ASSERT(!openLoop(), "imu() needs Loop::kClosed");
@@ -239,10 +240,15 @@ void carryBack(Mat<M, st::kDim>& H, double dt) {
 }
 }  // namespace
 
-bool mapSigmaR(const NavigatorOptions& o, double map_sigma_nT, double& R_nT2) {
-  if (!o.use_map_sigma || !std::isfinite(map_sigma_nT)) return false;
-  R_nT2 = o.mag_sensor_noise_nT * o.mag_sensor_noise_nT + o.map_unresolved_nT * o.map_unresolved_nT;
-  return true;
+double mapErrorSigma(const NavigatorOptions& o, const mag::ContinuedErrorTable& g, double map_sigma_nT, double dz,
+                     double continuation_nT) {
+  const double own = o.use_map_sigma && std::isfinite(map_sigma_nT) ? map_sigma_nT * g.at(dz) : o.map_error_sigma_nT;
+  return std::hypot(own, continuation_nT);
+}
+
+mag::ContinuedErrorTable continuedErrorTable(const NavigatorOptions& o, const mag::MapStack* maps) {
+  if (!maps || maps->levels().empty()) return {};
+  return mag::ContinuedErrorTable(o.map_error_length_m, maps->levels().back().grid().alt_m - maps->baseAltitude());
 }
 
 filter::UpdateReport Navigator::updateScalarMag(Time t, double compensated_nT) {
@@ -251,21 +257,18 @@ filter::UpdateReport Navigator::updateScalarMag(Time t, double compensated_nT) {
   const geo::Lla p = predictedAt(t, &dt).lla;
   const double anomaly = o_.mag_is_anomaly ? compensated_nT : compensated_nT - field_->at(o_.year, p).total_nT;
   last_anomaly_ = anomaly;
-  double map_sigma = 0.0, misfit = 0.0;
+  filter::MapErrorAt here;
   auto m = o_.mag_linearization == MagLinearization::kStatistical
                ? filter::scalarMagMeasurementStatistical(anomaly, p, magBias() + mapError(), *maps_, o_.mag_noise_nT,
-                                                         kf_.P().block<2, 2>(st::kPos.idx, st::kPos.idx), &map_sigma,
-                                                         &misfit)
-               : filter::scalarMagMeasurement(anomaly, p, magBias() + mapError(), *maps_, o_.mag_noise_nT, &map_sigma);
+                                                         kf_.P().block<2, 2>(st::kPos.idx, st::kPos.idx), &here)
+               : filter::scalarMagMeasurement(anomaly, p, magBias() + mapError(), *maps_, o_.mag_noise_nT, &here);
   last_off_map_ = !m.valid;
   if (!m.valid) return filter::UpdateReport{};
   if (!o_.mag_vertical_gradient) m.H(0, st::kPos.idx + 2) = 0.0;
-  if (mapSigmaR(o_, map_sigma, m.R(0, 0))) {
-    // The map's 1σ here is the map error's from now on (its variance moves
-    // towards it as the aircraft flies on).
-    m.R(0, 0) += misfit;
-    map_sigma_nT_ = map_sigma;
-  }
+  // The map's 1σ here is the map error's from now on (its variance moves
+  // towards it as the aircraft flies on).
+  map_sigma_nT_ = mapErrorSigma(o_, map_sigma_factor_, here.map_sigma_nT, p.h_m - maps_->baseAltitude(),
+                                here.continuation_nT);
   carryBack(m.H, dt);
   // Iterated: refused by the gate on the first linearization, the EKF
   // update below refuses it again with its report; accepted, it takes the

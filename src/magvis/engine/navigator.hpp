@@ -76,8 +76,11 @@ struct NavigatorOptions {
   /// compensated sensor (0.05 nT of noise and the fluxgate's through the
   /// compensation). The map's curvature over the position σ enters R by the
   /// statistical linearization (mag_linearization) instead of a larger σ
-  /// here.
-  double mag_noise_nT = 0.07;
+  /// here, and the map's own terms by their models (use_map_sigma). Seeds
+  /// 1 … 5 of the default scenario, NIS over all / the accepted updates:
+  /// 1.38 / 0.98 at 0.05 nT, 1.18 / 0.81 at 0.06, 1.04 / 0.70 at 0.07 (NEES
+  /// 10.1 at each).
+  double mag_noise_nT = 0.06;
   /// The map's error where the aircraft is (state kMapError): what the map
   /// does not know of the field along the track (a survey's interpolation
   /// between its lines, levelling residuals, wavelengths shorter than its
@@ -89,15 +92,19 @@ struct NavigatorOptions {
   /// exact. 0.1 nT over 400 m on the default scenario (seeds 1 … 5): NEES 9.1
   /// against 9.7 without it.
   double map_error_sigma_nT = 0.1;
-  double map_error_length_m = 400.0;  ///< [m]
+  /// [m] The survey map of the default scenario: its error's along-track
+  /// autocorrelation is 0.78 at 400 m, 0.61 at 800 m, 0.53 at 2 km.
+  double map_error_length_m = 1500.0;
   /// use_map_sigma: a map that carries its own 1σ (a survey's grid,
   /// mag/gridding.hpp) gives the map error's 1σ at each point instead of
-  /// map_error_sigma_nT, and the measurement's R is what is white from sample
-  /// to sample: the compensated sensor (mag_sensor_noise_nT) and the field
-  /// finer than the map resolves (map_unresolved_nT).
-  bool use_map_sigma = false;
-  double mag_sensor_noise_nT = 0.1;  ///< [nT]
-  double map_unresolved_nT = 0.1;    ///< [nT]
+  /// map_error_sigma_nT, continued to the height read (mag/map_error.hpp: a
+  /// map error of correlation length map_error_length_m, attenuated by the
+  /// continuation as the field is). Maps without a 1σ keep
+  /// map_error_sigma_nT. R is in both cases mag_noise_nT, the field finer than
+  /// the map's cells at that height (mag/map_error.hpp UnresolvedPower), the
+  /// second-order term of a reading below the map's lowest level
+  /// (filter/measurements.hpp) and the statistical linearization's misfit.
+  bool use_map_sigma = true;
   /// Scalar updates as an iterated EKF (Gauss-Newton on the map, Bell &
   /// Cathey 1993): the map is re-linearized at the updated position up to
   /// this many times in all (1: the EKF), until the position moves less than
@@ -105,12 +112,13 @@ struct NavigatorOptions {
   int mag_update_iterations = 1;
   MagLinearization mag_linearization = MagLinearization::kStatistical;
   /// The map stack's vertical gradient in the scalar measurement's H (the
-  /// height column). Off, the magnetometer informs the horizontal position
-  /// and the bias only and the height is the barometer's, as in MagNav.jl's
-  /// filter: the map's vertical gradient is a derivative of its shortest
-  /// wavelengths (known less well than its values), and a compensation or
-  /// temporal error the bias has not followed yet moves the height by it.
-  bool mag_vertical_gradient = false;
+  /// height column): a height error δh reads the map ∂F/∂z·δh off (0.06 nT/m
+  /// × 4 m on the default scenario, as much as the survey map's own error),
+  /// and the filter must know it. Off, the magnetometer informs the
+  /// horizontal position and the bias only, as in MagNav.jl's filter, and
+  /// that error is in no model: seeds 1 … 5 of the default scenario, NEES
+  /// 14.4 off against 10.0 on (DRMS 11.6 against 10.1 m).
+  bool mag_vertical_gradient = true;
   double baro_bias_sigma_m = 5.0;   ///< barometer bias FOGM 1σ [m]
   double baro_bias_tau_s = 1800.0;  ///< [s]
   double baro_noise_m = 1.0;        ///< [m]
@@ -170,12 +178,17 @@ ins::Discrete<filter::st::kDim> errorStateDiscrete(const ins::PinsonPoint& p, co
 /// navigator and its bound (Crlb).
 double attitudeBiasVariance(const NavigatorOptions& o, const Mat3& C_prev, const Mat3& C_now);
 
-/// The magnetometer's map error model at a point of a map with a 1σ
-/// (NavigatorOptions::use_map_sigma): with the option and a finite map 1σ
-/// there, R ← the white part (sensor and unresolved field) and true;
-/// otherwise nothing changes and false. Shared by the navigator and its bound
-/// (Crlb), which then take the map's 1σ as the map error's.
-bool mapSigmaR(const NavigatorOptions& o, double map_sigma_nT, double& R_nT2);
+/// The map error's 1σ at a reading: the map's own 1σ there (map_sigma_nT
+/// finite, NavigatorOptions::use_map_sigma) times g, the factor by which the
+/// continuation to the height read attenuates it (mag/map_error.hpp
+/// ContinuedErrorTable at the height above the map), or else
+/// map_error_sigma_nT; and with it, in quadrature, the continuation's own 1σ
+/// at that height (mag/map_stack.hpp StackSample::continuation_nT). Shared
+/// by the navigator and its bound (Crlb).
+double mapErrorSigma(const NavigatorOptions& o, const mag::ContinuedErrorTable& g, double map_sigma_nT,
+                     double dz_above_map_m, double continuation_nT);
+/// That table for a stack's heights above its map (empty without a stack).
+mag::ContinuedErrorTable continuedErrorTable(const NavigatorOptions& o, const mag::MapStack* maps);
 
 class Navigator {
  public:
@@ -268,8 +281,9 @@ class Navigator {
   ins::PinsonNoise noise_;
   Vec3 b_a_ = Vec3::Zero(), b_g_ = Vec3::Zero();
   double b_mag_ = 0.0, b_baro_ = 0.0, b_map_ = 0.0;
-  double map_sigma_nT_ = 0.0;  // the map error's 1σ here (use_map_sigma: the map's)
-  double mag_level_ = 0.0;     // the constant part of the magnetic bias (setMagBias)
+  double map_sigma_nT_ = 0.0;                  // the map error's 1σ here (use_map_sigma: the map's)
+  mag::ContinuedErrorTable map_sigma_factor_;  // its attenuation with the height above the map
+  double mag_level_ = 0.0;                     // the constant part of the magnetic bias (setMagBias)
   Vec3 f_n_sum_ = Vec3::Zero();
   double dt_sum_ = 0.0;
   double last_anomaly_ = 0.0;

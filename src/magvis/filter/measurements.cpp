@@ -8,35 +8,46 @@
 namespace magvis::filter {
 
 Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p, double mag_bias_nT, const mag::MapStack& maps,
-                                    double sigma_nT, double* map_sigma_nT) {
+                                    double sigma_nT, MapErrorAt* map_error) {
   Measurement<1> m;
-  if (map_sigma_nT) *map_sigma_nT = std::numeric_limits<double>::quiet_NaN();
-  // A flight at (or just below) the lowest level, or above the highest, reads
-  // the nearest level: the height error is metres, the levels 100 m apart, and
-  // the vertical gradient still enters H.
+  if (map_error) *map_error = MapErrorAt{};
+  // Above the highest level the highest is read (the stack reaches 100 m
+  // above the highest height flown). Below the lowest the field is continued
+  // down to first order, F(z₀) + ∂F/∂z (h − z₀), the height H takes, and
+  // the second-order term it leaves, ½ ∂²F/∂z² (h − z₀)², is in R.
   const auto& lv = maps.levels();
-  const double h = std::clamp(p.h_m, lv.front().grid().alt_m, lv.back().grid().alt_m);
+  const double z0 = lv.front().grid().alt_m;
+  const double h = std::clamp(p.h_m, z0, lv.back().grid().alt_m);
   const mag::StackSample s = maps.at(p.lat_rad, p.lon_rad, h, mag::Interpolation::kBicubic);
   // Off the map, in a hole of it, or (never expected) a value that is not a number: no update.
   if (!s.valid || !std::isfinite(s.map.value_nT) || !std::isfinite(s.map.dN_nT_per_m) ||
       !std::isfinite(s.map.dE_nT_per_m) || !std::isfinite(s.dUp_nT_per_m))
     return m;
-  m.innovation[0] = anomaly_nT - (s.map.value_nT + mag_bias_nT);
+  const double below = std::min(p.h_m - z0, 0.0);
+  double extrapolation_nT = 0.0;
+  if (below < 0.0) {
+    const double dz = std::min(10.0, lv[1].grid().alt_m - z0);
+    const mag::StackSample s1 = maps.at(p.lat_rad, p.lon_rad, z0 + dz, mag::Interpolation::kBicubic);
+    if (s1.valid && std::isfinite(s1.dUp_nT_per_m))
+      extrapolation_nT = 0.5 * (s1.dUp_nT_per_m - s.dUp_nT_per_m) / dz * below * below;
+  }
+  const double value_nT = s.map.value_nT + s.dUp_nT_per_m * below;
+  m.innovation[0] = anomaly_nT - (value_nT + mag_bias_nT);
   m.H(0, st::kPos.idx + 0) = s.map.dN_nT_per_m;
   m.H(0, st::kPos.idx + 1) = s.map.dE_nT_per_m;
   m.H(0, st::kPos.idx + 2) = -s.dUp_nT_per_m;
   m.H(0, st::kMagBias.idx) = 1.0;
   m.H(0, st::kMapError.idx) = 1.0;
-  m.R(0, 0) = sigma_nT * sigma_nT;
+  m.R(0, 0) = sigma_nT * sigma_nT + s.unresolved_nT * s.unresolved_nT + extrapolation_nT * extrapolation_nT;
   m.valid = true;
-  if (map_sigma_nT) *map_sigma_nT = s.map.sigma_nT;
+  if (map_error) *map_error = MapErrorAt{s.map.sigma_nT, s.continuation_nT};
   return m;
 }
 
 Measurement<1> scalarMagMeasurementStatistical(double anomaly_nT, const geo::Lla& p, double mag_bias_nT,
                                                const mag::MapStack& maps, double sigma_nT, const Mat2& P_ne,
-                                               double* map_sigma_nT, double* linearization_var_nT2) {
-  Measurement<1> m = scalarMagMeasurement(anomaly_nT, p, mag_bias_nT, maps, sigma_nT, map_sigma_nT);
+                                               MapErrorAt* map_error, double* linearization_var_nT2) {
+  Measurement<1> m = scalarMagMeasurement(anomaly_nT, p, mag_bias_nT, maps, sigma_nT, map_error);
   if (linearization_var_nT2) *linearization_var_nT2 = 0.0;
   if (!m.valid) return m;
   const Eigen::LLT<Mat2> llt(P_ne);
@@ -48,6 +59,8 @@ Measurement<1> scalarMagMeasurementStatistical(double anomaly_nT, const geo::Lla
                            0.011257411327721};
   const auto& lv = maps.levels();
   const double h = std::clamp(p.h_m, lv.front().grid().alt_m, lv.back().grid().alt_m);
+  // Below the lowest level, the same first-order continuation at every point.
+  const double down_nT = -m.H(0, st::kPos.idx + 2) * std::min(p.h_m - lv.front().grid().alt_m, 0.0);
   double v[5][5];
   double mean = 0.0;
   Vec2 b = Vec2::Zero();  // the plane's slope in the whitened coordinates
@@ -75,7 +88,7 @@ Measurement<1> scalarMagMeasurementStatistical(double anomaly_nT, const geo::Lla
     }
   // δ = L ζ: the slope in metres is L⁻ᵀ b.
   const Vec2 g = L.transpose().triangularView<Eigen::Upper>().solve(b);
-  m.innovation[0] = anomaly_nT - (mean + mag_bias_nT);
+  m.innovation[0] = anomaly_nT - (mean + down_nT + mag_bias_nT);
   m.H(0, st::kPos.idx + 0) = g.x();
   m.H(0, st::kPos.idx + 1) = g.y();
   m.R(0, 0) += misfit;

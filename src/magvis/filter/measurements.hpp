@@ -11,6 +11,8 @@
 //   where the aircraft is).
 // Position fix: z − ĥ = the N, E, D offset of the fix from p̂; H = [I₃ 0 …]; R = its covariance.
 // Barometer: h = height + b_baro; δh = −δp_D, so H = [0 0 −1 … | 1 (baro bias)].
+#include <limits>
+
 #include "magvis/core/eigen.hpp"
 #include "magvis/filter/eskf.hpp"
 #include "magvis/geo/wgs84.hpp"
@@ -31,11 +33,18 @@ struct Measurement {
 /// The map is read bicubically (mag/map.hpp): a bilinear map's gradient is
 /// constant across a cell and jumps at its edges, and those jumps, taken for
 /// the field's own, made the filter and its bound (Crlb) overconfident along
-/// the track (docs/mag.md). Invalid off the map; heights outside the stack's
-/// levels read the nearest level. `map_sigma_nT`, when given, receives the
-/// map's own 1σ there (NaN when the map carries none).
+/// the track (docs/mag.md). Invalid off the map. Above the highest level the
+/// highest is read; below the lowest, the field is continued down to first
+/// order with its vertical gradient, and the second-order term left is in R
+/// with the sensor's σ and the field finer than the map's cells there
+/// (mag/map_error.hpp). `map_error`, when given, receives what the map-error
+/// state needs there.
+struct MapErrorAt {
+  double map_sigma_nT = std::numeric_limits<double>::quiet_NaN();  ///< the map's own 1σ (NaN: none)
+  double continuation_nT = 0.0;  ///< the continuation's 1σ at the height read (mag/map_stack.hpp)
+};
 Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p_hat, double mag_bias_nT,
-                                    const mag::MapStack& maps, double sigma_nT, double* map_sigma_nT = nullptr);
+                                    const mag::MapStack& maps, double sigma_nT, MapErrorAt* map_error = nullptr);
 
 /// The same measurement statistically linearized over the horizontal
 /// position uncertainty (the stochastic linearization of terrain-aided
@@ -50,7 +59,8 @@ Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p_hat, do
 /// given, receives the misfit added to R.
 Measurement<1> scalarMagMeasurementStatistical(double anomaly_nT, const geo::Lla& p_hat, double mag_bias_nT,
                                                const mag::MapStack& maps, double sigma_nT, const Mat2& P_ne_m2,
-                                               double* map_sigma_nT = nullptr, double* linearization_var_nT2 = nullptr);
+                                               MapErrorAt* map_error = nullptr,
+                                               double* linearization_var_nT2 = nullptr);
 
 /// A position fix (lat, lon, h) with its NED covariance; positionFixMeasurement2
 /// is the horizontal-only fix (N, E).

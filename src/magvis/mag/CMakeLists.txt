@@ -1,4 +1,4 @@
-magvis_module(mag SOURCES main_field.cpp map.cpp continuation.cpp map_stack.cpp synthetic_map.cpp butterworth.cpp gridding.cpp
+magvis_module(mag SOURCES main_field.cpp map.cpp continuation.cpp map_error.cpp map_stack.cpp synthetic_map.cpp butterworth.cpp gridding.cpp
   tolles_lawson.cpp
   DEPS magvis::geo
   EXTERNAL ${MAGVIS_FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3)

@@ -137,6 +137,64 @@ void applyRadialFilter(std::vector<double>& v, int Ny, int Nx, double dx, double
   std::copy(buf.get(), buf.get() + nreal, v.begin());
 }
 
+Result<RadialSpectrum> radialSpectrum(const std::vector<double>& values, int ny, int nx, double dx, double dy) {
+  if (ny < 4 || nx < 4 || values.size() != static_cast<std::size_t>(ny) * static_cast<std::size_t>(nx))
+    return Error{"spectrum: grid of " + std::to_string(values.size()) + " values is not ny×nx = " + std::to_string(ny) +
+                 "×" + std::to_string(nx) + " with ny, nx ≥ 4"};
+  if (!(dx > 0.0) || !(dy > 0.0)) return Error{"spectrum: grid spacing must be positive"};
+  double mean = 0.0;
+  for (double x : values) {
+    if (!std::isfinite(x)) return Error{"spectrum: grid has non-finite values"};
+    mean += x / static_cast<double>(values.size());
+  }
+  const int nh = nx / 2 + 1;
+  const std::size_t nreal = values.size(), ncplx = static_cast<std::size_t>(ny) * static_cast<std::size_t>(nh);
+  std::unique_ptr<double, FftwFree> buf(static_cast<double*>(fftw_malloc(sizeof(double) * nreal)));
+  std::unique_ptr<fftw_complex, FftwFree> spec(static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * ncplx)));
+  fftw_plan fwd = nullptr;
+  {
+    const std::lock_guard<std::mutex> lock(plannerMutex());
+    fwd = fftw_plan_dft_r2c_2d(ny, nx, buf.get(), spec.get(), FFTW_ESTIMATE);
+  }
+  auto hann = [](int i, int n) { return 0.5 - 0.5 * std::cos(2.0 * constants::kPi * (i + 0.5) / n); };
+  double w2 = 0.0;
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nx; ++j) {
+      const double w = hann(i, ny) * hann(j, nx);
+      const std::size_t c = static_cast<std::size_t>(i) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(j);
+      buf.get()[c] = (values[c] - mean) * w;
+      w2 += w * w;
+    }
+  fftw_execute(fwd);
+  fftw_destroy_plan(fwd);
+  const std::vector<double> kx = angularFftFreq(nx, dx), ky = angularFftFreq(ny, dy);
+  const double dkx = 2.0 * constants::kPi / (nx * dx), dky = 2.0 * constants::kPi / (ny * dy);
+  // Parseval: Σ|f w|² = Σ_k |F_k|² / N, and the variance is Σ|f w|² / Σw².
+  const double norm = 1.0 / (static_cast<double>(nreal) * w2 * dkx * dky);
+  RadialSpectrum r;
+  r.nyquist_rad_m = constants::kPi / std::max(dx, dy);
+  const double dk = std::max(dkx, dky);
+  const auto bins = static_cast<std::size_t>(std::floor(r.nyquist_rad_m / dk));
+  std::vector<double> sum(bins, 0.0);
+  r.count.assign(bins, 0);
+  // The half plane of the real transform holds each |k| once or twice, as the full plane does.
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nh; ++j) {
+      const auto b = static_cast<std::size_t>(
+          std::hypot(kx[static_cast<std::size_t>(j)], ky[static_cast<std::size_t>(i)]) / dk);
+      if (b >= bins) continue;
+      const fftw_complex&
+          c = spec.get()[static_cast<std::size_t>(i) * static_cast<std::size_t>(nh) + static_cast<std::size_t>(j)];
+      sum[b] += (c[0] * c[0] + c[1] * c[1]) * norm;
+      ++r.count[b];
+    }
+  for (std::size_t b = 0; b < bins; ++b) {
+    r.k_rad_m.push_back((static_cast<double>(b) + 0.5) * dk);
+    r.density_nT2_m2.push_back(r.count[b] > 0 ? sum[b] / r.count[b] : 0.0);
+  }
+  return r;
+}
+
 Result<std::vector<double>> continueGrid(const std::vector<double>& values, int ny, int nx, double dx, double dy,
                                          double dz, const ContinuationOptions& o) {
   if (ny < 2 || nx < 2 || values.size() != static_cast<std::size_t>(ny) * static_cast<std::size_t>(nx)) {

@@ -58,6 +58,20 @@ struct ContinuationOptions {
 /// cell, 0 per hole. An error if no cell is valid.
 Result<std::vector<double>> fillHoles(const MapGrid& grid, std::vector<std::uint8_t>* valid);
 
+/// The radially averaged power spectral density of an ny×nx grid (no NaN),
+/// by one FFT of the mean-removed values under a 2-D Hann taper: bin b holds
+/// the wavenumbers |k| in [b, b+1)·dk, dk = the coarser axis' 2π/(n·spacing),
+/// up to the grid's Nyquist π/max(dx, dy). density_nT2_m2 is the variance per
+/// unit of wavenumber area [nT² m²] (Σ density·dkx·dky over the plane = the
+/// grid's variance).
+struct RadialSpectrum {
+  std::vector<double> k_rad_m;         ///< bin centres [rad/m]
+  std::vector<double> density_nT2_m2;  ///< mean density in the bin
+  std::vector<int> count;              ///< wavenumbers in the bin
+  double nyquist_rad_m = 0.0;          ///< π/max(dx, dy)
+};
+Result<RadialSpectrum> radialSpectrum(const std::vector<double>& values, int ny, int nx, double dx_m, double dy_m);
+
 /// The automatic thread count: 1 for FFT grids below 512² cells (threads cost
 /// more than they save there), else the hardware threads, at most 8.
 int continuationThreads(std::size_t fft_cells);

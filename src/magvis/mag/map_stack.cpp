@@ -6,28 +6,108 @@
 
 namespace magvis::mag {
 
+namespace {
+// The continuation 1σ grid of a level (mag/map_stack.hpp): ½ (a − b) about
+// its mean over the cells valid in both, as an RMS over a window of
+// radius_cells around each cell (a summed-area table); masked where either is.
+Result<Map> halfSpread(const Map& a, const Map& b, int radius_cells) {
+  const MapGrid &ga = a.grid(), &gb = b.grid();
+  const int ny = ga.ny, nx = ga.nx;
+  const std::size_t n = ga.values_nT.size();
+  std::vector<double> d(n, 0.0);
+  std::vector<std::uint8_t> ok(n, 0);
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if ((!ga.mask.empty() && !ga.mask[i]) || (!gb.mask.empty() && !gb.mask[i])) continue;
+    const double x = ga.values_nT[i] - gb.values_nT[i];
+    if (!std::isfinite(x)) continue;
+    d[i] = x;
+    ok[i] = 1;
+    sum += x;
+    ++count;
+  }
+  const double mean = count > 0 ? sum / static_cast<double>(count) : 0.0;
+  // Summed-area tables of (½(d − mean))² and of the valid cells, (ny+1)(nx+1).
+  const auto W = static_cast<std::size_t>(nx) + 1;
+  std::vector<double> s2((static_cast<std::size_t>(ny) + 1) * W, 0.0), sc(s2.size(), 0.0);
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nx; ++j) {
+      const std::size_t c = static_cast<std::size_t>(i) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(j);
+      const double h = ok[c] ? 0.5 * (d[c] - mean) : 0.0;
+      const std::size_t q = (static_cast<std::size_t>(i) + 1) * W + static_cast<std::size_t>(j) + 1;
+      s2[q] = h * h + s2[q - 1] + s2[q - W] - s2[q - W - 1];
+      sc[q] = ok[c] + sc[q - 1] + sc[q - W] - sc[q - W - 1];
+    }
+  MapGrid g = ga;
+  g.sigma_nT.clear();
+  g.mask.assign(n, 0);
+  g.info = "continuation 1σ";
+  auto box = [&](const std::vector<double>& t, int i0, int j0, int i1, int j1) {
+    const auto at = [&](int i, int j) { return t[static_cast<std::size_t>(i) * W + static_cast<std::size_t>(j)]; };
+    return at(i1, j1) - at(i0, j1) - at(i1, j0) + at(i0, j0);
+  };
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nx; ++j) {
+      const std::size_t c = static_cast<std::size_t>(i) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(j);
+      const int i0 = std::max(0, i - radius_cells), i1 = std::min(ny, i + radius_cells + 1);
+      const int j0 = std::max(0, j - radius_cells), j1 = std::min(nx, j + radius_cells + 1);
+      const double cells = box(sc, i0, j0, i1, j1);
+      g.values_nT[c] = cells > 0.0 ? std::sqrt(std::max(0.0, box(s2, i0, j0, i1, j1) / cells)) : 0.0;
+      g.mask[c] = ok[c];
+    }
+  return Map::create(std::move(g), "continuation 1σ");
+}
+}  // namespace
+
 Result<MapStack> MapStack::build(const Map& base, std::vector<double> alts, const ContinuationOptions& o,
-                                 bool vertical_derivatives) {
+                                 bool vertical_derivatives, bool error_terms) {
   std::sort(alts.begin(), alts.end());
   alts.erase(std::unique(alts.begin(), alts.end()), alts.end());
   if (alts.size() < 2) return Error{"map stack: needs at least two distinct altitudes"};
   MapStack s;
+  s.base_alt_m_ = base.grid().alt_m;
+  if (error_terms) {
+    auto u = fitUnresolvedPower(base);
+    if (!u) return Error{"map stack: " + u.error().message};
+    s.unresolved_ = *u;
+  }
   for (double a : alts) {
     const double dz = a - base.grid().alt_m;
     if (dz == 0.0) {
       s.levels_.push_back(base);
+      if (!error_terms) continue;
+      MapGrid zero = base.grid();
+      std::fill(zero.values_nT.begin(), zero.values_nT.end(), 0.0);
+      zero.sigma_nT.clear();
+      auto z = Map::create(std::move(zero), "continuation 1σ");
+      if (!z) return Error{"map stack: " + z.error().message};
+      s.continuation_.push_back(std::move(*z));
       continue;
     }
     auto m = continueMap(base, dz, o);
     if (!m) return Error{"map stack: level " + std::to_string(a) + " m: " + m.error().message};
     if (base.hasSigma() && !m->hasSigma()) {
       // The base's 1σ at every level: continuing up attenuates the map's
-      // errors as it does the field, so this is an upper bound above it.
+      // errors as it does the field, so this is an upper bound above it
+      // (the navigator scales it by mag/map_error.hpp's continuedErrorFactor).
       MapGrid g = m->grid();
       g.sigma_nT = base.grid().sigma_nT;
       auto with = Map::create(std::move(g), "map stack");
       if (!with) return Error{"map stack: level " + std::to_string(a) + " m: " + with.error().message};
       m = std::move(with);
+    }
+    if (error_terms) {
+      ContinuationOptions other = o;
+      other.pad = true;
+      other.pad_factor = o.pad ? 0.1 * o.pad_factor : 1.0;
+      auto alt = continueMap(base, dz, other);
+      if (!alt) return Error{"map stack: level " + std::to_string(a) + " m: " + alt.error().message};
+      const GridSpacing sp = spacingMetres(m->grid());
+      const int radius = std::max(2, static_cast<int>(std::lround(std::abs(dz) / std::max(sp.dx_m, sp.dy_m))));
+      auto spread = halfSpread(*m, *alt, radius);
+      if (!spread) return Error{"map stack: level " + std::to_string(a) + " m: " + spread.error().message};
+      s.continuation_.push_back(std::move(*spread));
     }
     s.levels_.push_back(std::move(*m));
   }
@@ -55,6 +135,12 @@ StackSample MapStack::at(double lat, double lon, double alt, Interpolation metho
   if (!sa.valid || !sb.valid) return out;
   const double dz = b.grid().alt_m - a.grid().alt_m;
   const double w = (alt - a.grid().alt_m) / dz;
+  out.unresolved_nT = unresolved_.sigmaNT(alt - base_alt_m_);
+  if (!continuation_.empty()) {
+    const MapSample ca = continuation_[k].at(lat, lon), cb = continuation_[k + 1].at(lat, lon);
+    const double va = ca.valid ? ca.value_nT : 0.0, vb = cb.valid ? cb.value_nT : 0.0;
+    out.continuation_nT = va + w * (vb - va);
+  }
   auto mix = [w](double x, double y) { return x + w * (y - x); };
   if (!dup_.empty()) {
     const MapSample da = dup_[k].at(lat, lon, method), db = dup_[k + 1].at(lat, lon, method);

@@ -19,17 +19,33 @@
 // gradient their difference quotient.
 //
 // A base map with a per-cell 1σ gives its 1σ to every level (an upper bound
-// above it), interpolated linearly in altitude.
+// above it: mag/map_error.hpp continues it), interpolated linearly in
+// altitude. Every query also gives the power the base map's cells cannot
+// hold, continued to its altitude (mag/map_error.hpp UnresolvedPower), and
+// the continuation's own error at that altitude: a map ends at its edges,
+// and the field continued from it depends on what is taken to lie beyond
+// them (the padding, mag/continuation.hpp). Each level is continued a second
+// time with a padding a tenth as wide (or, unpadded, with one of a tenth of
+// the default), and the continuation 1σ at a cell is half the two levels'
+// difference about its mean over the map, as an RMS over a window of |Δz|
+// (at least 2 cells) around the cell: large near the edges, small inside,
+// 0 at the base (the mean, a level offset over the whole map, is the
+// magnetic bias's to take). Measured: tests/mag/map_stack_test.cpp (a 10 km
+// map cut from a 20 km field) and docs/mag.md (the default scenario's
+// survey 500 m up).
 #include <vector>
 
 #include "magvis/mag/continuation.hpp"
 #include "magvis/mag/map.hpp"
+#include "magvis/mag/map_error.hpp"
 
 namespace magvis::mag {
 
 struct StackSample {
-  MapSample map;              ///< value and horizontal gradient at the query altitude
-  double dUp_nT_per_m = 0.0;  ///< ∂value/∂altitude [nT/m]
+  MapSample map;                 ///< value and horizontal gradient at the query altitude
+  double dUp_nT_per_m = 0.0;     ///< ∂value/∂altitude [nT/m]
+  double unresolved_nT = 0.0;    ///< 1σ of the field finer than the base map's cells, here [nT]
+  double continuation_nT = 0.0;  ///< 1σ of the continuation to this altitude [nT]
   bool valid = false;
 };
 
@@ -38,8 +54,12 @@ class MapStack {
   /// Continues `base` to each of `altitudes_m` (ascending after sorting; the
   /// base altitude itself may be among them; below it needs options.alpha_m2 > 0).
   /// At least two distinct levels.
+  /// error_terms: the continuation 1σ of every level (one more continuation
+  /// each) and the unresolved power; without, both are 0 (a stack only for
+  /// its values: `magvis map upward`, the simulator's ideal truth).
   static Result<MapStack> build(const Map& base, std::vector<double> altitudes_m,
-                                const ContinuationOptions& options = {}, bool vertical_derivatives = true);
+                                const ContinuationOptions& options = {}, bool vertical_derivatives = true,
+                                bool error_terms = true);
 
   /// valid = false outside the altitude span or where the maps are invalid.
   StackSample at(double lat_rad, double lon_rad, double alt_m, Interpolation method = Interpolation::kBilinear) const;
@@ -47,10 +67,19 @@ class MapStack {
   const std::vector<Map>& levels() const { return levels_; }
   /// The vertical derivative (up) of each level [nT/m]; empty when built without.
   const std::vector<Map>& verticalDerivatives() const { return dup_; }
+  /// The altitude of the map the levels were continued from [m].
+  double baseAltitude() const { return base_alt_m_; }
+  /// The base map's spectrum beyond its cells (fitted by build).
+  const UnresolvedPower& unresolved() const { return unresolved_; }
+  /// Each level's continuation 1σ grid [nT] (0 at the base's altitude).
+  const std::vector<Map>& continuationSigma() const { return continuation_; }
 
  private:
   std::vector<Map> levels_;
   std::vector<Map> dup_;
+  double base_alt_m_ = 0.0;
+  UnresolvedPower unresolved_;
+  std::vector<Map> continuation_;
 };
 
 }  // namespace magvis::mag

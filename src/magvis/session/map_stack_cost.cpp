@@ -21,20 +21,26 @@ MapStackCost mapStackCost(const mag::Map& map, double max_alt_m, const mag::Cont
   // Level k (Δz = 100 k m) is transformed on (nx + bx k) x (ny + by k) cells;
   // the base level (k = 0) is not transformed. Σ over k = 1..m in closed form.
   const double nx = g.nx, ny = g.ny;
-  const double pad = o.pad ? o.pad_factor : 0.0;
-  const double bx = 2.0 * pad * 100.0 / map.dxMetres(), by = 2.0 * pad * 100.0 / map.dyMetres();
   const double m = c.levels - 1.0;
-  c.largest_nx = nx + bx * m;
-  c.largest_ny = ny + by * m;
-  const double once = m * nx * ny + (nx * by + ny * bx) * m * (m + 1.0) / 2.0 +
-                      bx * by * m * (m + 1.0) * (2.0 * m + 1.0) / 6.0;
+  // Σ over the levels of one continuation each with padding factor `pad`.
+  auto work = [&](double pad, double& big_nx, double& big_ny) {
+    const double bx = 2.0 * pad * 100.0 / map.dxMetres(), by = 2.0 * pad * 100.0 / map.dyMetres();
+    big_nx = nx + bx * m;
+    big_ny = ny + by * m;
+    return m * nx * ny + (nx * by + ny * bx) * m * (m + 1.0) / 2.0 + bx * by * m * (m + 1.0) * (2.0 * m + 1.0) / 6.0;
+  };
+  const double pad = o.pad ? o.pad_factor : 0.0;
+  const double once = work(pad, c.largest_nx, c.largest_ny);
+  double unused_nx = 0.0, unused_ny = 0.0;
+  const double other = work(o.pad ? 0.1 * o.pad_factor : 1.0, unused_nx, unused_ny);
   // Each level is continued twice, its value and its vertical derivative
-  // (mag/map_stack.hpp), and the base level's derivative once more (on the
-  // grid itself, to the padding's few cells).
-  c.cells = 2.0 * once + nx * ny;
-  // The padded real grid and its half spectrum (complex), and every level and
-  // its derivative kept.
-  c.peak_bytes = 16.0 * c.largest_nx * c.largest_ny + 32.0 * c.levels * nx * ny;
+  // (mag/map_stack.hpp), once more with a narrower padding for its
+  // continuation 1σ, and the base level's derivative once more (on the grid
+  // itself, to the padding's few cells).
+  c.cells = 2.0 * once + other + nx * ny;
+  // The padded real grid and its half spectrum (complex), and every level,
+  // its derivative and its continuation 1σ (with a mask byte) kept.
+  c.peak_bytes = 16.0 * c.largest_nx * c.largest_ny + 41.0 * c.levels * nx * ny;
   c.seconds = c.cells / kMapStackCellsPerSecond;
   return c;
 }

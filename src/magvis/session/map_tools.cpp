@@ -123,7 +123,7 @@ Result<std::vector<MapFileWritten>> continueMapFile(const UpwardRequest& r,
   }
   std::vector<double> alts = r.levels_m;
   alts.push_back(base->grid().alt_m);
-  auto stack = mag::MapStack::build(*base, alts, r.options, /*vertical_derivatives=*/false);
+  auto stack = mag::MapStack::build(*base, alts, r.options, /*vertical_derivatives=*/false, /*error_terms=*/false);
   if (!stack) return Error{r.in + ": " + stack.error().message};
   for (const mag::Map& m : stack->levels()) {
     bool asked = false;
