@@ -35,11 +35,11 @@ namespace magvis::mag {
 
 /// The map's spectrum beyond its Nyquist, from the fit above.
 struct UnresolvedPower {
-  double log_A = 0.0;       ///< ln A, A [nT² m²]
-  double b_m = 0.0;         ///< slope [m], at least min_b_m
-  double min_b_m = 0.0;     ///< one cell [m]
-  double k_nyquist = 0.0;   ///< [rad/m]
-  bool valid = false;       ///< false: no fit (σ_u = 0)
+  double log_A = 0.0;      ///< ln A, A [nT² m²]
+  double b_m = 0.0;        ///< slope [m], at least min_b_m
+  double min_b_m = 0.0;    ///< one cell [m]
+  double k_nyquist = 0.0;  ///< [rad/m]
+  bool valid = false;      ///< false: no fit (σ_u = 0)
   /// σ_u [nT] at dz [m] above the map (below it, dz < 0, the slope is
   /// b + 2dz, at least one cell).
   double sigmaNT(double dz_m) const;
