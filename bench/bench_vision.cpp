@@ -3,11 +3,15 @@
 // tests, 1 m GSD, frame at 600 m over the terrain):
 //   BM_FixEstimate    : FixEstimator::estimate, the whole per-frame pipeline
 //   BM_OrbDetectOnly  : baseline, ORB detect + describe of the same frame
-// Report the ratio estimate / ORB (the machines are shared and noisy).
+//   BM_AreaFix        : locateByCorrelation (vision/area_fix.hpp), the
+//                       orthorectification and the orientation correlation
+// Report the ratios estimate / ORB and area fix / ORB (the machines are
+// shared and noisy).
 #include <benchmark/benchmark.h>
 
 #include <opencv2/features2d.hpp>
 
+#include "magvis/vision/area_fix.hpp"
 #include "magvis/vision/fix_estimator.hpp"
 #include "vision/vision_fixture.hpp"
 
@@ -65,6 +69,19 @@ void BM_OrbDetectOnly(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_OrbDetectOnly)->Unit(benchmark::kMillisecond);
+
+void BM_AreaFix(benchmark::State& state) {
+  Setup& s = setup();
+  AreaFix r;
+  for (auto _ : state) {
+    r = locateByCorrelation(s.frame, s.site.renderer->camera(), s.prior, *s.site.imagery);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["found"] = r.found ? 1.0 : 0.0;
+  state.counters["step_px"] = r.step_px;
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_AreaFix)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

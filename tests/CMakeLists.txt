@@ -501,6 +501,7 @@ magvis_test(session_map_stack_cost_test SOURCES session/map_stack_cost_test.cpp 
 magvis_test(vision_camera_test SOURCES vision/camera_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_georef_test SOURCES vision/georef_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_reference_test SOURCES vision/reference_test.cpp DEPS magvis::vision PREFIX vision.)
+magvis_test(vision_correlator_test SOURCES vision/correlator_test.cpp DEPS magvis::vision PREFIX vision.)
 magvis_test(vision_gdal_imagery_test SOURCES vision/gdal_imagery_test.cpp DEPS magvis::vision magvis_test_support
   PREFIX vision.)
 magvis_test(vision_landmarks_test SOURCES vision/landmarks_test.cpp DEPS magvis::vision PREFIX vision.)

@@ -218,8 +218,8 @@ void ProceduralImagery::generate(int r0, int c0, int rows, int cols, std::uint8_
   roadsNear(c0 * g, r0 * g, (c0 + cols) * g, (r0 + rows) * g, b.roads);
   const std::uint64_t s_band = salted(o_.seed, kSaltBand), s_cols = salted(o_.seed, kSaltBandCols),
                       s_bound = salted(o_.seed, kSaltBoundary), s_parcel = salted(o_.seed, kSaltParcel),
-                      s_tex = salted(o_.seed, kSaltTexture), s_spot = salted(o_.seed, kSaltSpot),
-                      s_pix = salted(o_.seed, kSaltPixel), s_lot = salted(o_.seed, kSaltLot),
+                      s_tex = salted(o_.seed ^ o_.epoch.seed, kSaltTexture), s_spot = salted(o_.seed, kSaltSpot),
+                      s_pix = salted(o_.seed ^ o_.epoch.seed, kSaltPixel), s_lot = salted(o_.seed, kSaltLot),
                       s_forest = salted(o_.seed, kSaltForest), s_water = salted(o_.seed, kSaltWater);
   auto bandEdge = [&](std::int64_t k) {
     return (static_cast<double>(k) + 0.4 * (noise::unit(noise::hash(s_band, k, 0)) - 0.5)) * kBand_m;
@@ -312,6 +312,10 @@ void ProceduralImagery::generate(int r0, int c0, int rows, int cols, std::uint8_
           track_left = noise::unit(noise::hash(s_bound, k, m)) < 0.2f;
           track_right = noise::unit(noise::hash(s_bound, k, m + 1)) < 0.2f;
           ph = noise::hash(s_parcel, k, m_cached);
+          // Another epoch re-draws a share of the parcels (re-planted, bare, re-divided rows).
+          if (o_.epoch.seed != 0 &&
+              noise::unit(noise::hash(salted(o_.epoch.seed, kSaltParcel), k, m_cached)) < o_.epoch.parcel_change)
+            ph = noise::hash(salted(o_.seed ^ o_.epoch.seed, kSaltParcel), k, m_cached);
           const float u1 = noise::unit(ph), u2 = noise::unit(noise::mix(ph)), u3 = noise::unit(noise::mix(ph + 1)),
                       u4 = noise::unit(noise::mix(ph + 2)), u5 = noise::unit(noise::mix(ph + 3));
           p_tone = 70.0f + 120.0f * u1;
@@ -377,6 +381,12 @@ void ProceduralImagery::generate(int r0, int c0, int rows, int cols, std::uint8_
         const double d = std::hypot(col - marker_px_[mi].x(), row - marker_px_[mi].y());
         const double cover = std::clamp(r_px + 0.5 - d, 0.0, 1.0);
         if (cover > 0.0) v = static_cast<float>((1.0 - cover) * v + cover * o_.markers[mi].tone);
+      }
+      if (o_.epoch.seed != 0) {
+        float w = clampf(v / 255.0f, 0.0f, 1.0f);
+        if (o_.epoch.gamma != 1.0) w = std::pow(w, static_cast<float>(o_.epoch.gamma));
+        if (o_.epoch.invert) w = 1.0f - w;
+        v = 255.0f * w;
       }
       o[cc] = static_cast<std::uint8_t>(clampf(v + 0.5f, 0.0f, 255.0f));
     }

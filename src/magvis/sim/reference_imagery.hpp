@@ -37,6 +37,19 @@ struct GroundMarker {
   double tone = 255.0;                  ///< grey level inside [0..255]
 };
 
+/// Another epoch of the same land (the world a camera sees a season or a
+/// year after the reference was taken; docs/vision.md). seed 0: the
+/// reference's own epoch. Each parcel is re-drawn (tone, crop or bare, row
+/// direction and period, texture) with probability parcel_change; the fine
+/// texture and pixel noise are the epoch's own; the grey levels pass through
+/// another response curve, 255 (v/255)^gamma, inverted when `invert`.
+struct ImageryEpoch {
+  std::uint64_t seed = 0;
+  double parcel_change = 0.3;  ///< share of parcels re-drawn [-]
+  double gamma = 1.0;          ///< response curve exponent [-]
+  bool invert = false;         ///< bright where the reference is dark
+};
+
 struct ReferenceImageryOptions {
   double gsd_m = 1.0;        ///< ground sample distance [m/pixel]
   int tile_px = 512;         ///< tile size [pixels]
@@ -44,6 +57,7 @@ struct ReferenceImageryOptions {
   std::uint64_t seed = 11;
   int cache_tiles = 512;              ///< generated tiles kept (least recently used dropped) [-]
   std::vector<GroundMarker> markers;  ///< painted over everything else
+  ImageryEpoch epoch;                 ///< the reference's own by default
 };
 
 class ProceduralImagery : public vision::ReferenceImagery {
