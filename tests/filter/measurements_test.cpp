@@ -158,7 +158,7 @@ TEST(ScalarMagMeasurement, JacobianEqualsCentralDifference) {
   EXPECT_NEAR(Hn(0, st::kPos.idx + 2), m.H(0, st::kPos.idx + 2), 1e-9 * std::abs(m.H(0, st::kPos.idx + 2)));
   EXPECT_EQ(m.H(0, st::kMagBias.idx), 1.0);
   // R: the sensor's and the field finer than the map's cells at that height.
-  const double u = stack().at(x.p.lat_rad, x.p.lon_rad, x.p.h_m).unresolved_nT;
+  const double u = stack().errorAt(x.p.lat_rad, x.p.lon_rad, x.p.h_m).unresolved_nT;
   EXPECT_GT(u, 0.0);
   EXPECT_NEAR(m.R(0, 0), kSigmaNt * kSigmaNt + u * u, 1e-15);
 }
@@ -185,7 +185,7 @@ TEST(ScalarMagMeasurement, BelowTheLowestLevelTheFieldIsContinuedDown) {
   EXPECT_NEAR(read, A * (1.0 + 20.0 * k), 0.05);
   // (with the third-order term, 0.02 nT, and the stack's derivative, 0.4 % off)
   EXPECT_NEAR(exact - read, second, 0.15 * second);
-  const double u = s.at(p.lat_rad, p.lon_rad, 300.0).unresolved_nT;
+  const double u = s.errorAt(p.lat_rad, p.lon_rad, 300.0).unresolved_nT;
   EXPECT_NEAR(std::sqrt(m.R(0, 0) - kSigmaNt * kSigmaNt - u * u), second, 0.05 * second);
   EXPECT_NEAR(m.H(0, st::kPos.idx + 2), A * k, 0.01 * A * k);  // −∂F/∂up: the field grows downwards
   // At the level R has no such term.

@@ -129,7 +129,7 @@ TEST(MapError, TheUnresolvedPowerIsTheFieldBeyondTheCells) {
   ASSERT_TRUE(stack) << stack.error().message;
   const double lat = map.grid().lat0_rad + 60.5 * map.grid().dlat_rad,
                lon = map.grid().lon0_rad + 60.5 * map.grid().dlon_rad;
-  EXPECT_DOUBLE_EQ(stack->at(lat, lon, 350.0).unresolved_nT, u->sigmaNT(50.0));
+  EXPECT_DOUBLE_EQ(stack->errorAt(lat, lon, 350.0).unresolved_nT, u->sigmaNT(50.0));
   EXPECT_DOUBLE_EQ(stack->baseAltitude(), 300.0);
 }
 

@@ -219,8 +219,8 @@ TEST(MapStack, TheContinuationSigmaIsTheLevelsErrorBeyondTheMapsEdges) {
   }
   const double lat = small->grid().lat0_rad + 40.5 * small->grid().dlat_rad;
   const double lon = small->grid().lon0_rad + 50.5 * small->grid().dlon_rad;
-  EXPECT_NEAR(stack->at(lat, lon, 550.0).continuation_nT, 0.5 * stack->continuationSigma()[1].at(lat, lon).value_nT,
-              1e-12);
+  EXPECT_NEAR(stack->errorAt(lat, lon, 550.0).continuation_nT,
+              0.5 * stack->continuationSigma()[1].at(lat, lon).value_nT, 1e-12);
 }
 
 }  // namespace magvis::mag

@@ -183,7 +183,7 @@ double attitudeBiasVariance(const NavigatorOptions& o, const Mat3& C_prev, const
 /// continuation to the height read attenuates it (mag/map_error.hpp
 /// ContinuedErrorTable at the height above the map), or else
 /// map_error_sigma_nT; and with it, in quadrature, the continuation's own 1σ
-/// at that height (mag/map_stack.hpp StackSample::continuation_nT). Shared
+/// at that height (mag/map_stack.hpp MapStack::errorAt). Shared
 /// by the navigator and its bound (Crlb).
 double mapErrorSigma(const NavigatorOptions& o, const mag::ContinuedErrorTable& g, double map_sigma_nT,
                      double dz_above_map_m, double continuation_nT);

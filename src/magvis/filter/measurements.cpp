@@ -38,9 +38,10 @@ Measurement<1> scalarMagMeasurement(double anomaly_nT, const geo::Lla& p, double
   m.H(0, st::kPos.idx + 2) = -s.dUp_nT_per_m;
   m.H(0, st::kMagBias.idx) = 1.0;
   m.H(0, st::kMapError.idx) = 1.0;
-  m.R(0, 0) = sigma_nT * sigma_nT + s.unresolved_nT * s.unresolved_nT + extrapolation_nT * extrapolation_nT;
+  const mag::StackError e = maps.errorAt(p.lat_rad, p.lon_rad, h);
+  m.R(0, 0) = sigma_nT * sigma_nT + e.unresolved_nT * e.unresolved_nT + extrapolation_nT * extrapolation_nT;
   m.valid = true;
-  if (map_error) *map_error = MapErrorAt{s.map.sigma_nT, s.continuation_nT};
+  if (map_error) *map_error = MapErrorAt{s.map.sigma_nT, e.continuation_nT};
   return m;
 }
 

@@ -123,24 +123,36 @@ Result<MapStack> MapStack::build(const Map& base, std::vector<double> alts, cons
   return s;
 }
 
+std::size_t MapStack::levelBelow(double alt) const {
+  std::size_t k = 0;
+  while (k + 2 < levels_.size() && levels_[k + 1].grid().alt_m < alt) ++k;
+  return k;
+}
+
+StackError MapStack::errorAt(double lat, double lon, double alt) const {
+  StackError out;
+  out.unresolved_nT = unresolved_.sigmaNT(alt - base_alt_m_);
+  if (continuation_.empty()) return out;
+  const std::size_t k = levelBelow(alt);
+  const double za = levels_[k].grid().alt_m, zb = levels_[k + 1].grid().alt_m;
+  const double w = std::clamp((alt - za) / (zb - za), 0.0, 1.0);
+  const MapSample ca = continuation_[k].at(lat, lon), cb = continuation_[k + 1].at(lat, lon);
+  const double va = ca.valid ? ca.value_nT : 0.0, vb = cb.valid ? cb.value_nT : 0.0;
+  out.continuation_nT = va + w * (vb - va);
+  return out;
+}
+
 StackSample MapStack::at(double lat, double lon, double alt, Interpolation method) const {
   StackSample out;
   const double lo_alt = levels_.front().grid().alt_m, hi_alt = levels_.back().grid().alt_m;
   if (!(alt >= lo_alt && alt <= hi_alt)) return out;
-  std::size_t k = 0;
-  while (k + 2 < levels_.size() && levels_[k + 1].grid().alt_m < alt) ++k;
+  const std::size_t k = levelBelow(alt);
   const Map& a = levels_[k];
   const Map& b = levels_[k + 1];
   const MapSample sa = a.at(lat, lon, method), sb = b.at(lat, lon, method);
   if (!sa.valid || !sb.valid) return out;
   const double dz = b.grid().alt_m - a.grid().alt_m;
   const double w = (alt - a.grid().alt_m) / dz;
-  out.unresolved_nT = unresolved_.sigmaNT(alt - base_alt_m_);
-  if (!continuation_.empty()) {
-    const MapSample ca = continuation_[k].at(lat, lon), cb = continuation_[k + 1].at(lat, lon);
-    const double va = ca.valid ? ca.value_nT : 0.0, vb = cb.valid ? cb.value_nT : 0.0;
-    out.continuation_nT = va + w * (vb - va);
-  }
   auto mix = [w](double x, double y) { return x + w * (y - x); };
   if (!dup_.empty()) {
     const MapSample da = dup_[k].at(lat, lon, method), db = dup_[k + 1].at(lat, lon, method);

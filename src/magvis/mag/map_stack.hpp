@@ -20,7 +20,7 @@
 //
 // A base map with a per-cell 1σ gives its 1σ to every level (an upper bound
 // above it: mag/map_error.hpp continues it), interpolated linearly in
-// altitude. Every query also gives the power the base map's cells cannot
+// altitude. errorAt gives, at any point, the power the base map's cells cannot
 // hold, continued to its altitude (mag/map_error.hpp UnresolvedPower), and
 // the continuation's own error at that altitude: a map ends at its edges,
 // and the field continued from it depends on what is taken to lie beyond
@@ -42,11 +42,15 @@
 namespace magvis::mag {
 
 struct StackSample {
-  MapSample map;                 ///< value and horizontal gradient at the query altitude
-  double dUp_nT_per_m = 0.0;     ///< ∂value/∂altitude [nT/m]
+  MapSample map;              ///< value and horizontal gradient at the query altitude
+  double dUp_nT_per_m = 0.0;  ///< ∂value/∂altitude [nT/m]
+  bool valid = false;
+};
+
+/// What the map does not know at a point (MapStack::errorAt).
+struct StackError {
   double unresolved_nT = 0.0;    ///< 1σ of the field finer than the base map's cells, here [nT]
   double continuation_nT = 0.0;  ///< 1σ of the continuation to this altitude [nT]
-  bool valid = false;
 };
 
 class MapStack {
@@ -63,6 +67,10 @@ class MapStack {
 
   /// valid = false outside the altitude span or where the maps are invalid.
   StackSample at(double lat_rad, double lon_rad, double alt_m, Interpolation method = Interpolation::kBilinear) const;
+  /// The error terms at a point, apart from the value (once per reading, not
+  /// at every point a reading is linearized over); heights outside the levels
+  /// take the nearest level's continuation 1σ. Zero without error terms.
+  StackError errorAt(double lat_rad, double lon_rad, double alt_m) const;
 
   const std::vector<Map>& levels() const { return levels_; }
   /// The vertical derivative (up) of each level [nT/m]; empty when built without.
@@ -77,6 +85,7 @@ class MapStack {
  private:
   std::vector<Map> levels_;
   std::vector<Map> dup_;
+  std::size_t levelBelow(double alt_m) const;  // the level under alt_m (the last but one at most)
   double base_alt_m_ = 0.0;
   UnresolvedPower unresolved_;
   std::vector<Map> continuation_;
