@@ -6,7 +6,11 @@
 #    residual and noise), levelled and gridded to 100 m with its per-cell
 #    1 sigma (`magvis map grid`);
 #  - a base station 36 km away records the temporal variation
-#    (`magvis run --diurnal base_station`).
+#    (`magvis run --diurnal base_station`);
+#  - the camera flies over another epoch of its reference orthophoto: another
+#    season, sun and sensor, 5 % of the land changed, hills of ±100 m with
+#    buildings standing on them, and a reference mosaic off by 0.5 m per
+#    block (`imagery`; docs/vision.md).
 # scenarios/ideal.yaml is the same flight in the filter's own world. Terms
 # of the world that stay off here: `clocks` (samples off the IMU ticks) and
 # `aircraft_extra` (aircraft field outside Tolles-Lawson); docs/mag.md.
@@ -92,6 +96,15 @@ camera:                       # downward camera over procedural reference imager
   distortion: [-0.05, 0.01, 0, 0, 0]
   lever_arm_m: [1.0, 0.0, 0.5]
   reference_gsd_m: 1.0
+  terrain_h_m: -100           # the ground's mean height (the relief's hills within ±100 m of it) [m]
+imagery:                      # the camera's world is not its reference orthophoto (docs/vision.md, "Two epochs")
+  season: {enabled: true, parcel_change: 0.3}   # 30 % of the parcels re-planted, bare or re-divided
+  sun: {enabled: true, reference_azimuth_deg: 315, reference_elevation_deg: 60,
+        camera_azimuth_deg: 200, camera_elevation_deg: 35}   # shadows 115 deg apart
+  sensor: {enabled: true, gamma: 0.6, blur_px: 0.8, jpeg_quality: 40, camera_gsd_m: 0.5}  # the reference at 1 m
+  change: {enabled: true, fraction: 0.05}       # new buildings, forest cleared or grown
+  relief: {enabled: true, amplitude_m: 100, scale_m: 3000, buildings: true}
+  georef: {enabled: true, sigma_m: 0.5, block_m: 2048}   # the reference mosaic's georeferencing error
 truth_rate_Hz: 400            # the truth at the IMU rate (about 440 MB per hour of flight; 10 for small files)
 base_station:
   enabled: true

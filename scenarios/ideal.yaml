@@ -1,7 +1,8 @@
 # The ideal world (model conformance): the magnetometer measures the
 # navigation map itself, on the IMU ticks, with an aircraft field that is
-# exactly a Tolles-Lawson field and no base station. The filter's models
-# are the world's here; scenarios/default.yaml is the honest world.
+# exactly a Tolles-Lawson field and no base station, and the camera sees
+# its reference imagery itself over flat ground (no `imagery` section). The
+# filter's models are the world's here; scenarios/default.yaml is the honest world.
 # Otherwise the embedded default scenario: about an hour
 # over a 30 x 30 km synthetic anomaly map with quiet and active regions.
 #  1. take-off position known (GNSS at start), climb to 3 km;

@@ -93,6 +93,7 @@ magvis_test(sim_survey_sim_test SOURCES sim/survey_sim_test.cpp DEPS magvis::sim
 magvis_test(sim_magnetic_world_test SOURCES sim/magnetic_world_test.cpp DEPS magvis::sim)
 magvis_test(sim_reference_imagery_test SOURCES sim/reference_imagery_test.cpp DEPS magvis::sim)
 magvis_test(sim_camera_sim_test SOURCES sim/camera_sim_test.cpp DEPS magvis::sim)
+magvis_test(sim_imagery_epoch_test SOURCES sim/imagery_epoch_test.cpp DEPS magvis::sim magvis::vision)
 magvis_test(sim_vision_pipeline_test SOURCES sim/vision_pipeline_test.cpp DEPS magvis::sim magvis::vision
   PREFIX vision. LABELS integration)
 magvis_test(sim_flight_simulator_test SOURCES sim/flight_simulator_test.cpp DEPS magvis::sim magvis::io magvis::config
@@ -428,9 +429,16 @@ target_compile_definitions(app_demo_vision_test PRIVATE MAGVIS_EXE="$<TARGET_FIL
 set(VISION_CLI_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_vision)
 file(MAKE_DIRECTORY ${VISION_CLI_DIR})
 add_test(NAME app_vision_tools
-  COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR}; $M vision reference --centre 7500,5500 --size 3000,3000 -o $D/ref.png && $M vision build-db $D/ref.png -o $D/lm.h5 && $M vision info $D/lm.h5 && P=$($M vision frame --at 7000,6000,400 --attitude 2,1,10 -o $D/f.png | sed -n 's/^pose *\\([0-9.-]*\\), \\([0-9.-]*\\) deg, \\([0-9.]*\\) m.*/\\1,\\2,\\3/p') && $M vision locate $D/f.png --db $D/lm.h5 --prior $P --attitude 2,1,10 --tilt-sigma 0.01 --sigma 10 --camera $D/f.yaml --lever-arm 1,0,0.5")
+  COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR} S=${PROJECT_SOURCE_DIR}/scenarios/ideal.yaml; $M vision reference $S --centre 7500,5500 --size 3000,3000 -o $D/ref.png && $M vision build-db $D/ref.png -o $D/lm.h5 && $M vision info $D/lm.h5 && P=$($M vision frame $S --at 7000,6000,400 --attitude 2,1,10 -o $D/f.png | sed -n 's/^pose *\\([0-9.-]*\\), \\([0-9.-]*\\) deg, \\([0-9.]*\\) m.*/\\1,\\2,\\3/p') && $M vision locate $D/f.png --db $D/lm.h5 --prior $P --attitude 2,1,10 --tilt-sigma 0.01 --sigma 10 --camera $D/f.yaml --lever-arm 1,0,0.5 --matcher features")
 set_tests_properties(app_vision_tools PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "tiles +6 x 6 of 512 pixels.*landmarks +[0-9]+ \\(orb\\).*outcome +accepted.*from prior +N -?0\\.[0-9]+ m, E -?0\\.[0-9]+ m")
+  PASS_REGULAR_EXPRESSION "tiles +6 x 6 of 512 pixels.*landmarks +[0-9]+ \\(orb\\).*outcome +accepted.*correlation not_tried.*fix by pnp.*from prior +N -?0\\.[0-9]+ m, E -?0\\.[0-9]+ m")
+# The default scenario: the camera's world another epoch of the reference,
+# over hills (the reference exported with its DEM, .h5): the correlator
+# locates the frame with the reference the database was built from.
+add_test(NAME app_vision_tools_another_epoch
+  COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR}/epoch; mkdir -p $D && $M vision reference --centre 7500,5500 --size 3000,3000 -o $D/ref.h5 && $M vision build-db $D/ref.h5 -o $D/lm.h5 && P=$($M vision frame --at 7000,6000,400 --attitude 2,1,10 -o $D/f.png | sed -n 's/^pose *\\([0-9.-]*\\), \\([0-9.-]*\\) deg, \\([0-9.]*\\) m.*/\\1,\\2,\\3/p') && $M vision locate $D/f.png --db $D/lm.h5 --prior $P --attitude 2,1,10 --tilt-sigma 0.01 --sigma 10 --camera $D/f.yaml --lever-arm 1,0,0.5")
+set_tests_properties(app_vision_tools_another_epoch PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "relief +the window's DEM is in the file.*outcome +accepted.*correlation accepted.*reference .*ref.h5.*fix by correlation.*from prior +N -?[0-4]\\.[0-9]+ m, E -?[0-4]\\.[0-9]+ m")
 add_test(NAME app_vision_locate_declines_far_prior
   COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR}; $M vision frame --at 7000,6000,400 -o $D/g.png >/dev/null && $M vision locate $D/g.png --db $D/lm.h5 --prior 39.06,-95.40,400 --sigma 3000 --camera $D/g.yaml; test $? -eq 3")
 set_tests_properties(app_vision_locate_declines_far_prior PROPERTIES LABELS integration DEPENDS app_vision_tools

@@ -10,6 +10,7 @@
 
 #include "cli_util.hpp"
 #include "magvis/core/format.hpp"
+#include "magvis/config/run_config.hpp"
 #include "magvis/config/scenario_file.hpp"
 #include "magvis/eval/report.hpp"
 #include "magvis/session/run_scenario.hpp"
@@ -36,6 +37,7 @@ struct DemoArgs {
   double mag_noise_nT = -1.0;  // < 0: the navigator's default
   std::string fixes = "auto";  // auto | vision | stand-in
   double latency_s = -1.0;     // < 0: the scenario's camera.latency_s
+  std::string vision_config;   // a run configuration: its vision: section
 };
 
 void run(const DemoArgs& a) {
@@ -56,6 +58,11 @@ void run(const DemoArgs& a) {
             : a.fixes == "stand-in" ? session::Fixes::kStandIn
                                     : session::Fixes::kAuto;
   o.vision_latency_s = a.latency_s;
+  if (!a.vision_config.empty()) {
+    auto rc = config::readRunConfig(a.vision_config);
+    if (!rc) fail(rc.error().message);
+    o.vision = rc->vision;
+  }
   o.warning = [](const std::string& w) { std::fprintf(stderr, "magvis demo: warning: %s\n", w.c_str()); };
   if (a.runs == 1) o.progress = progressLine("demo");
   StopSignals signals;
@@ -138,6 +145,11 @@ void addDemo(CLI::App& app) {
   cmd->add_option("--scenario", a->scenario, "Another scenario file instead of the embedded default");
   cmd->add_option("--seed", a->seed, "Override the scenario's seed")->check(CLI::NonNegativeNumber);
   cmd->add_option("--duration", a->duration_s, "Stop after this many seconds [s]")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--vision-config", a->vision_config,
+                  "A run configuration (YAML) whose `vision:` section sets the vision pipeline's options: the\n"
+                  "matcher (features, correlation or combined), the detector, the correlator and the gates\n"
+                  "(docs/file-formats.md); its other sections are not read here")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--imu-rate", a->imu_rate_Hz, "IMU rate of the simulation [Hz] (a multiple of 10)")
       ->check(CLI::Range(10.0, 10000.0))
       ->capture_default_str();

@@ -5,6 +5,7 @@
 // it; reference and frame export the simulator's procedural imagery and a
 // rendered camera frame, so the tools can be tried without imagery of one's own.
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -121,9 +122,11 @@ void addVision(CLI::App& app) {
 
   auto l = std::make_shared<LocateArgs>();
   CLI::App* lc = v->add_subcommand(
-      "locate", "Compute a position fix from one camera frame: landmarks inside the search window around the\n"
-                "prior (3 sigma + margin), ratio-test matching, PnP with RANSAC, the quality gates. Prints the\n"
-                "fix and its covariance, or why it was declined (exit status 3).");
+      "locate", "Compute a position fix from one camera frame, with both matchers: the frame orthorectified\n"
+                "with the prior pose and found in the reference image by orientation correlation, and when\n"
+                "that is refused, landmarks inside the search window around the prior (3 sigma + margin),\n"
+                "ratio-test matching, PnP with RANSAC, the quality gates. Prints the fix and its covariance,\n"
+                "each matcher's outcome, or why it was declined (exit status 3).");
   lc->add_option("FRAME", l->r.frame, "Camera frame (PNG, JPEG, TIFF; converted to grey)")->required();
   lc->add_option("--db", l->r.db, "Landmark database (.h5)")->required();
   lc->add_option("--prior", l->prior, "Prior position LAT,LON,H [deg, deg, m above the ellipsoid]")->required();
@@ -136,6 +139,16 @@ void addVision(CLI::App& app) {
       ->check(CLI::Range(1.0, 170.0));
   lc->add_option("--lever-arm", l->lever, "Camera lever arm X,Y,Z in body axes [m] (default 0,0,0)");
   lc->add_option("--mount", l->mount, "Camera ROLL,PITCH,YAW relative to straight down [deg] (default 0,0,0)");
+  lc->add_option("--matcher", l->r.matcher,
+                 "features (landmark PnP), correlation (the frame orthorectified and correlated with the\n"
+                 "reference's pixels), or combined: correlation, then PnP when its gates refuse (default)")
+      ->transform(
+          CLI::CheckedTransformer(std::map<std::string, vision::Matcher>{{"features", vision::Matcher::kFeatures},
+                                                                         {"correlation", vision::Matcher::kCorrelation},
+                                                                         {"combined", vision::Matcher::kCombined}}));
+  lc->add_option("--reference", l->r.reference,
+                 "The reference image the correlator reads (default: the image the database was built from,\n"
+                 "when it is there; without one the PnP alone locates the frame)");
   lc->callback([l] { locate(*l); });
 
   auto r = std::make_shared<SimArgs>();

@@ -273,12 +273,13 @@ TEST(RunConfigTest, RangeErrorsNameTheFileKeyAndValue) {
 }
 
 TEST(RunConfigTest, UnknownKeysAndSectionsAreErrors) {
-  EXPECT_EQ(errorOf("vision:\n  reprojection_gate_px: 2\n"),
-            "run.yaml: vision.reprojection_gate_px: unknown key (expected detector, ratio, window_sigma, "
-            "window_margin_m, max_window_m, max_agl_m, min_agl_m, max_window_landmarks, min_features, min_matches, "
-            "min_inliers, ransac_px, ransac_iterations, ransac_confidence, max_rms_px, attitude_sigma, "
-            "attitude_floor_deg, altitude_sigma, altitude_floor_m, georef_sigma_m, min_inlier_spread, "
-            "use_attitude_prior, mount_sigma_deg, max_fix_sigma_m)");
+  EXPECT_EQ(
+      errorOf("vision:\n  reprojection_gate_px: 2\n"),
+      "run.yaml: vision.reprojection_gate_px: unknown key (expected detector, correlation, matcher, ratio, window_sigma, "
+      "window_margin_m, max_window_m, max_agl_m, min_agl_m, max_window_landmarks, min_features, min_matches, "
+      "min_inliers, ransac_px, ransac_iterations, ransac_confidence, max_rms_px, attitude_sigma, "
+      "attitude_floor_deg, altitude_sigma, altitude_floor_m, georef_sigma_m, min_inlier_spread, "
+      "use_attitude_prior, mount_sigma_deg, max_fix_sigma_m)");
   EXPECT_EQ(
       errorOf("engine:\n  imu_period_s: 0.01\n"),
       "run.yaml: engine.imu_period_s: unknown key (expected history_s, history_entries, max_lead_s, mag_timeout_s, "

@@ -1,4 +1,4 @@
-// session/vision_tools: the vision tools as library calls on the default
+// session/vision_tools: the vision tools as library calls on the ideal
 // scenario's imagery — a reference window exported with its world file, its
 // landmark database built, a frame rendered from a known pose and located
 // against it; the refusals with their messages.
@@ -26,8 +26,11 @@ namespace {
 namespace c = magvis::constants;
 namespace fs = std::filesystem;
 
+// The ideal scenario: the camera sees the reference itself over flat ground,
+// the world a PNG and its world file hold (the default's camera world is
+// another epoch over hills: tests/CMakeLists.txt, app_vision_tools_another_epoch).
 sim::Scenario defaultScenario() {
-  auto sc = config::readScenario(std::string(MAGVIS_SOURCE_DIR) + "/scenarios/default.yaml");
+  auto sc = config::readScenario(std::string(MAGVIS_SOURCE_DIR) + "/scenarios/ideal.yaml");
   EXPECT_TRUE(sc.ok()) << sc.error().message;
   return sc.ok() ? *sc : sim::Scenario{};
 }

@@ -170,7 +170,10 @@ TEST(FlightSimulator, CameraExposuresAtTheirRateLeaveTheOtherStreamsAlone) {
     EXPECT_EQ(a.truths[i].t, a.frames[i].t);
   }
   const RenderedFrame f = on.world.camera->render(a.truths[3], a.frames[3].seq);
-  EXPECT_NEAR(f.agl_m, a.truths[3].lla.h_m - s.camera.terrain_h_m, 2.0);
+  // The height over the ground under it (the scenario's relief: the DEM's).
+  const auto& seen = *on.world.camera->reference();
+  const Vec2 px = seen.georef().toPixel(a.truths[3].lla.lat_rad, a.truths[3].lla.lon_rad);
+  EXPECT_NEAR(f.agl_m, a.truths[3].lla.h_m - seen.groundHeight(px.y(), px.x()), 2.0);
   EXPECT_NEAR(f.land_fraction + f.forest_fraction + f.water_fraction + f.cloud_fraction + f.outside_fraction, 1.0,
               1e-12);
 

@@ -209,7 +209,8 @@ TEST(VisionPipeline, NoFixOverWaterOrUnderCloud) {
 //      feature matcher (ORB against the reference's landmarks) locates none
 //      of the inverted world's. (Without the inversion it still locates
 //      nearly all, 28 of 30 against 29 of 30 measured: the other terms of two
-//      epochs, sun and shadows, sensor, change, relief, are not simulated yet.)
+//      epochs, sun and shadows, sensor, change, relief, are off here; the
+//      scenario's `imagery` section has them, docs/vision.md.)
 TEST(VisionPipeline, AnotherEpochIsLocatedByCorrelationWhereFeaturesFail) {
   for (const bool invert : {false, true}) {
     ImageryEpoch ep;
@@ -218,6 +219,9 @@ TEST(VisionPipeline, AnotherEpochIsLocatedByCorrelationWhereFeaturesFail) {
     ep.gamma = 0.6;
     ep.invert = invert;
     World w(0.0, ep);
+    vision::FixOptions fo;
+    fo.matcher = vision::Matcher::kFeatures;
+    const vision::FixEstimator features(w.renderer->camera(), w.landmarks, fo);
     std::mt19937_64 rng(33);
     std::uniform_real_distribution<double> u(0.0, 1.0);
     std::normal_distribution<double> n01;
@@ -235,7 +239,7 @@ TEST(VisionPipeline, AnotherEpochIsLocatedByCorrelationWhereFeaturesFail) {
         ++by_area;
         area2 += horizontalError(a.fix.lat_rad, a.fix.lon_rad, truth).squaredNorm();
       }
-      const vision::FixResult r = w.estimator->estimate(f.image, Time::fromSeconds(k), prior);
+      const vision::FixResult r = features.estimate(f.image, Time::fromSeconds(k), prior);
       if (r.accepted()) {
         ++by_features;
         feat2 += horizontalError(r.fix.lat_rad, r.fix.lon_rad, truth).squaredNorm();

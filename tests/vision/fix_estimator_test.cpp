@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <tuple>
 
 #include "vision_fixture.hpp"
 
@@ -47,6 +48,13 @@ PosePrior priorAround(std::mt19937& rng, const Pose& truth, double sigma_m) {
   return p;
 }
 
+// The feature PnP alone (the tests below are of it; the combined matcher's at the end).
+FixOptions pnpOnly() {
+  FixOptions o;
+  o.matcher = Matcher::kFeatures;
+  return o;
+}
+
 class FixEstimatorTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { site_ = new Site(test::texturedMat(kSize, kSize, 11), test::siteGeoref()); }
@@ -61,7 +69,7 @@ Site* FixEstimatorTest::site_ = nullptr;
 
 TEST_F(FixEstimatorTest, AccurateAndConsistentOverRandomPoses) {
   // GIVEN 40 random poses 300-1000 m over the textured site and priors 5 m (1σ) off
-  const FixEstimator est(site_->renderer->camera(), site_->store, FixOptions{});
+  const FixEstimator est(site_->renderer->camera(), site_->store, pnpOnly());
   std::mt19937 rng(2024);
   const int n = 40;
   int accepted = 0;
@@ -112,7 +120,7 @@ TEST_F(FixEstimatorTest, AccurateAndConsistentOverRandomPoses) {
 
 TEST_F(FixEstimatorTest, RejectsAWindowAtTheWrongPlace) {
   // GIVEN frames taken at A and priors at B, 1-1.5 km away (the window holds only B's landmarks)
-  const FixEstimator est(site_->renderer->camera(), site_->store, FixOptions{});
+  const FixEstimator est(site_->renderer->camera(), site_->store, pnpOnly());
   std::mt19937 rng(77);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   const int n = 100;
@@ -147,7 +155,7 @@ TEST_F(FixEstimatorTest, DeclinesAPriorTooWideWithoutSearching) {
   std::mt19937 rng(5);
   const Pose truth = randomPose(rng, *site_, kSize, 1100.0);
   const GrayImage frame = site_->renderer->render(truth.lla, truth.C_n_b, 1);
-  const FixEstimator est(site_->renderer->camera(), site_->store, FixOptions{});
+  const FixEstimator est(site_->renderer->camera(), site_->store, pnpOnly());
   PosePrior prior = priorAround(rng, truth, 5.0);
   prior.cov_ned_m2 = 5000.0 * 5000.0 * Mat3::Identity();
   const FixResult r = est.estimate(frame, Time::zero(), prior);
@@ -159,7 +167,7 @@ TEST_F(FixEstimatorTest, DeclinesAPriorTooWideWithoutSearching) {
 TEST_F(FixEstimatorTest, DeclinesOutsideTheAltitudeRange) {
   std::mt19937 rng(6);
   Pose truth = randomPose(rng, *site_, kSize, 1100.0);
-  const FixEstimator est(site_->renderer->camera(), site_->store, FixOptions{});
+  const FixEstimator est(site_->renderer->camera(), site_->store, pnpOnly());
   const GrayImage frame = site_->renderer->render(truth.lla, truth.C_n_b, 2);
   for (double agl : {20.0, 2500.0}) {
     PosePrior prior = priorAround(rng, truth, 5.0);
@@ -174,7 +182,7 @@ TEST_F(FixEstimatorTest, GatesAttitudeAndAltitudeAgainstThePrior) {
   std::mt19937 rng(8);
   Pose truth = randomPose(rng, *site_, kSize, 1100.0);
   truth.lla.h_m = site_->georef.terrain_h_m + 600.0;
-  const FixEstimator est(site_->renderer->camera(), site_->store, FixOptions{});
+  const FixEstimator est(site_->renderer->camera(), site_->store, pnpOnly());
   const GrayImage frame = site_->renderer->render(truth.lla, truth.C_n_b, 3);
   PosePrior good = priorAround(rng, truth, 2.0);
   ASSERT_EQ(est.estimate(frame, Time::zero(), good).outcome, FixOutcome::kAccepted);
@@ -197,7 +205,7 @@ TEST_F(FixEstimatorTest, GatesAttitudeAndAltitudeAgainstThePrior) {
 TEST_F(FixEstimatorTest, UniformFrameHasTooFewFeatures) {
   std::mt19937 rng(7);
   const Pose truth = randomPose(rng, *site_, kSize, 1100.0);
-  const FixEstimator est(site_->renderer->camera(), site_->store, FixOptions{});
+  const FixEstimator est(site_->renderer->camera(), site_->store, pnpOnly());
   const GrayImage frame(480, 640, 128);
   const FixResult r = est.estimate(frame, Time::zero(), priorAround(rng, truth, 5.0));
   EXPECT_EQ(r.outcome, FixOutcome::kFewFeatures);
@@ -209,7 +217,7 @@ TEST_F(FixEstimatorTest, UniformFrameHasTooFewFeatures) {
 TEST_F(FixEstimatorTest, FramesBelowTheMinimumAreDeclinedNotThrown) {
   std::mt19937 rng(7);
   const Pose truth = randomPose(rng, *site_, kSize, 1100.0);
-  const FixEstimator est(site_->renderer->camera(), site_->store, FixOptions{});
+  const FixEstimator est(site_->renderer->camera(), site_->store, pnpOnly());
   for (const auto& [rows, cols] : {std::pair{1, 1}, std::pair{kMinFramePx - 1, 640}}) {
     const FixResult r = est.estimate(GrayImage(rows, cols, 128), Time::zero(), priorAround(rng, truth, 5.0));
     EXPECT_EQ(r.outcome, FixOutcome::kFewFeatures) << rows << " x " << cols;
@@ -217,16 +225,103 @@ TEST_F(FixEstimatorTest, FramesBelowTheMinimumAreDeclinedNotThrown) {
   }
 }
 
-class FixEstimatorRepeatedTexture : public ::testing::TestWithParam<int> {};
+TEST_F(FixEstimatorTest, CombinedTakesTheCorrelationAndKeepsEachMatchersOutcome) {
+  // GIVEN the random poses of the first test, and the three matchers
+  FixOptions combined;  // the default
+  FixOptions corr;
+  corr.matcher = Matcher::kCorrelation;
+  const FixEstimator est_c(site_->renderer->camera(), site_->store, combined);
+  const FixEstimator est_a(site_->renderer->camera(), site_->store, corr);
+  EXPECT_EQ(combined.matcher, Matcher::kCombined);
+  std::mt19937 rng(2024);
+  const int n = 40;
+  int by_corr = 0, by_pnp = 0, agree = 0;
+  double se_h = 0.0, nees2 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const Pose truth = randomPose(rng, *site_, kSize, 1100.0);
+    const GrayImage frame = site_->renderer->render(truth.lla, truth.C_n_b, static_cast<unsigned>(100 + i));
+    const PosePrior prior = priorAround(rng, truth, 5.0);
+    // WHEN each frame is located by both
+    const FixResult r = est_c.estimate(frame, Time::fromSeconds(10.0 + i), prior);
+    const FixResult a = est_a.estimate(frame, Time::fromSeconds(10.0 + i), prior);
+    // THEN the combined result is the correlator's whenever it accepts (and
+    // the PnP then does not run), else the PnP's; each outcome is kept
+    EXPECT_EQ(a.pnp_outcome, FixOutcome::kNotTried);
+    EXPECT_EQ(r.corr_outcome, a.corr_outcome);
+    if (r.corr_outcome == FixOutcome::kAccepted) {
+      EXPECT_EQ(r.method, FixMethod::kCorrelation);
+      EXPECT_EQ(r.pnp_outcome, FixOutcome::kNotTried);
+      EXPECT_FALSE(r.fix.has_height);
+      EXPECT_EQ(r.fix.lat_rad, a.fix.lat_rad);
+      ++by_corr;
+    } else {
+      EXPECT_NE(r.pnp_outcome, FixOutcome::kNotTried);
+      EXPECT_EQ(r.outcome, r.pnp_outcome == FixOutcome::kAccepted ? FixOutcome::kAccepted : r.corr_outcome);
+      if (r.accepted()) {
+        EXPECT_EQ(r.method, FixMethod::kPnp);
+        ++by_pnp;
+      }
+    }
+    if (!r.accepted()) continue;
+    ++agree;
+    EXPECT_EQ(r.fix.t, Time::fromSeconds(10.0 + i));
+    EXPECT_EQ(r.fix.source, 2u);
+    const Vec2 e = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, truth.lla).head<2>();
+    se_h += e.squaredNorm();
+    nees2 += e.dot(r.fix.cov_ned_m2.topLeftCorner<2, 2>().ldlt().solve(e));
+  }
+  const double rms = std::sqrt(se_h / std::max(1, 2 * agree)), nees = nees2 / std::max(1, agree);
+  std::printf("combined: %d of %d located (%d by correlation, %d by PnP), %.3f m per axis, NEES(2) %.2f\n", agree, n,
+              by_corr, by_pnp, rms, nees);
+  // AND together they locate ≥ 90 % within 1 m per axis; the NEES(2) in [0.05, 6]
+  // (the fixes carry georef_sigma_m = 0.5 m that this reference does not have)
+  EXPECT_GE(agree, static_cast<int>(std::ceil(0.9 * n)));
+  EXPECT_GE(by_corr, n / 2);
+  EXPECT_LE(rms, 1.0);
+  EXPECT_GE(nees, 0.05);
+  EXPECT_LE(nees, 6.0);
+}
+
+TEST_F(FixEstimatorTest, ADatabaseWithoutItsPixelsLeavesTheCorrelatorOut) {
+  // GIVEN the site's landmarks as a database without the reference pixels
+  std::vector<LandmarkTile> tiles;
+  const TileGrid g = site_->store->grid();
+  for (int tr = 0; tr < g.tileRows(); ++tr)
+    for (int tc = 0; tc < g.tileCols(); ++tc) tiles.push_back(*site_->store->tile(tr, tc));
+  const auto db = std::make_shared<const LandmarkStore>(g, site_->store->georef(), site_->store->detector(), tiles);
+  ASSERT_EQ(db->imagery(), nullptr);
+  FixOptions corr;
+  corr.matcher = Matcher::kCorrelation;
+  const FixEstimator est_corr(site_->renderer->camera(), db, corr);
+  const FixEstimator est_comb(site_->renderer->camera(), db, FixOptions{});
+  std::mt19937 rng(5);
+  const Pose truth = randomPose(rng, *site_, kSize, 1100.0);
+  const GrayImage frame = site_->renderer->render(truth.lla, truth.C_n_b, 7u);
+  const PosePrior prior = priorAround(rng, truth, 5.0);
+  // WHEN a frame is located
+  const FixResult a = est_corr.estimate(frame, Time::zero(), prior);
+  const FixResult b = est_comb.estimate(frame, Time::zero(), prior);
+  // THEN the correlator alone says why it cannot, and combined the PnP locates it
+  EXPECT_EQ(a.outcome, FixOutcome::kNoReference);
+  EXPECT_EQ(b.corr_outcome, FixOutcome::kNoReference);
+  EXPECT_EQ(b.pnp_outcome, FixOutcome::kAccepted);
+  EXPECT_EQ(b.method, FixMethod::kPnp);
+  EXPECT_TRUE(b.accepted());
+}
+
+class FixEstimatorRepeatedTexture : public ::testing::TestWithParam<std::tuple<int, Matcher>> {};
 
 TEST_P(FixEstimatorRepeatedTexture, NoConfidentWrongFixes) {
   // GIVEN a reference made of one small tile repeated with period P m (smaller
   // than any search window; 40 m is also smaller than the matching radius
-  // around each feature, ~45 m) and frames over it with priors 5 m off
+  // around each feature, ~45 m) and frames over it with priors 5 m off, for
+  // each matcher
   constexpr int kSize = 2048;
-  const int period = GetParam();
+  const int period = std::get<0>(GetParam());
   const Site site(test::repeatedMat(kSize, kSize, period, 3), test::siteGeoref());
-  const FixEstimator est(site.renderer->camera(), site.store, FixOptions{});
+  FixOptions fo;
+  fo.matcher = std::get<1>(GetParam());
+  const FixEstimator est(site.renderer->camera(), site.store, fo);
   std::mt19937 rng(99);
   const int n = 100;
   int accepted = 0, wrong = 0;
@@ -237,14 +332,21 @@ TEST_P(FixEstimatorRepeatedTexture, NoConfidentWrongFixes) {
     const FixResult r = est.estimate(frame, Time::zero(), priorAround(rng, truth, 5.0));
     if (!r.accepted()) continue;
     ++accepted;
-    const Vec3 e = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, truth.lla);
-    if (e.dot(r.fix.cov_ned_m2.ldlt().solve(e)) > 25.0) ++wrong;  // beyond 5σ
+    const Vec2 e = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, truth.lla).head<2>();
+    if (e.dot(r.fix.cov_ned_m2.topLeftCorner<2, 2>().ldlt().solve(e)) > 25.0) ++wrong;  // beyond 5σ
   }
-  std::printf("repeated texture, period %d m: accepted %d/%d, of them beyond 5 sigma %d\n", period, accepted, n, wrong);
+  std::printf("repeated texture, period %d m, %s: accepted %d/%d, of them beyond 5 sigma %d\n", period,
+              toString(fo.matcher), accepted, n, wrong);
   // THEN ≥ 99 % of the frames do not give a fix wrong by more than 5σ
   EXPECT_LE(wrong, n / 100);
 }
-INSTANTIATE_TEST_SUITE_P(Periods, FixEstimatorRepeatedTexture, ::testing::Values(128, 40));
+INSTANTIATE_TEST_SUITE_P(Periods, FixEstimatorRepeatedTexture,
+                         ::testing::Combine(::testing::Values(128, 40),
+                                            ::testing::Values(Matcher::kFeatures, Matcher::kCorrelation,
+                                                              Matcher::kCombined)),
+                         [](const ::testing::TestParamInfo<std::tuple<int, Matcher>>& i) {
+                           return std::to_string(std::get<0>(i.param)) + "m_" + toString(std::get<1>(i.param));
+                         });
 
 }  // namespace
 }  // namespace magvis::vision

@@ -311,6 +311,74 @@ const Fields<sim::CameraOptions>& cameraFields() {
   return f;
 }
 
+// The camera's world against its reference (sim::ImageryWorldOptions).
+constexpr Range kElevation{1.0, 90.0, true, true};
+const Fields<sim::SeasonOptions>& seasonFields() {
+  using S = sim::SeasonOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"seed", &S::seed},
+      {"parcel_change", &S::parcel_change, kFraction},
+  };
+  return f;
+}
+const Fields<sim::SunOptions>& sunFields() {
+  using S = sim::SunOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"reference_azimuth_deg", &S::reference_azimuth_deg},
+      {"reference_elevation_deg", &S::reference_elevation_deg, kElevation},
+      {"camera_azimuth_deg", &S::camera_azimuth_deg},
+      {"camera_elevation_deg", &S::camera_elevation_deg, kElevation},
+      {"building_height_m", &S::building_height_m, Range{0.0, 100.0, true, true}},
+      {"tree_height_m", &S::tree_height_m, Range{0.0, 100.0, true, true}},
+  };
+  return f;
+}
+const Fields<sim::SensorOptions>& sensorFields() {
+  using S = sim::SensorOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"gamma", &S::gamma, Range{0.1, 10.0, true, true}},
+      {"invert", &S::invert},
+      {"blur_px", &S::blur_px, Range{0.0, 10.0, true, true}},
+      {"jpeg_quality", &S::jpeg_quality, Range{0.0, 100.0, true, true}},
+      {"camera_gsd_m", &S::camera_gsd_m, kPositive},
+  };
+  return f;
+}
+const Fields<sim::ChangeOptions>& changeFields() {
+  using S = sim::ChangeOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"seed", &S::seed},
+      {"fraction", &S::fraction, kFraction},
+      {"cell_m", &S::cell_m, Range{10.0, 5000.0, true, true}},
+  };
+  return f;
+}
+const Fields<sim::ReliefOptions>& reliefFields() {
+  using S = sim::ReliefOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"seed", &S::seed},
+      {"amplitude_m", &S::amplitude_m, Range{0.0, 5000.0, true, true}},
+      {"scale_m", &S::scale_m, Range{100.0, 1e6, true, true}},
+      {"buildings", &S::buildings},
+  };
+  return f;
+}
+const Fields<sim::GeorefErrorOptions>& georefErrorFields() {
+  using S = sim::GeorefErrorOptions;
+  static const Fields<S> f{
+      {"enabled", &S::enabled},
+      {"seed", &S::seed},
+      {"sigma_m", &S::sigma_m, Range{0.0, 1000.0, true, true}},
+      {"block_m", &S::block_m, Range{10.0, 1e6, true, true}},
+  };
+  return f;
+}
+
 /// "type, lat_deg, ..., cycles": the keys a plan item of the types in `mask` takes.
 std::string itemKeyList(unsigned mask) {
   std::string list = "type";
@@ -367,6 +435,15 @@ sim::Scenario ScenarioReader::read(const YAML::Node& root) {
   section("terrain", s.terrain, terrainFields());
   section("position_fix", s.position_fix, positionFixFields());
   section("camera", s.camera, cameraFields());
+  keys.push_back(
+      {"imagery", [&](const YAML::Node& v, const std::string& p) {
+         sim::ImageryWorldOptions& iw = s.imagery;
+         r_.readMapping(
+             v, p,
+             {r_.section("season", iw.season, seasonFields()), r_.section("sun", iw.sun, sunFields()),
+              r_.section("sensor", iw.sensor, sensorFields()), r_.section("change", iw.change, changeFields()),
+              r_.section("relief", iw.relief, reliefFields()), r_.section("georef", iw.georef, georefErrorFields())});
+       }});
   r_.readMapping(root, "", keys);
   checkScenario(s);
   return s;
@@ -620,6 +697,13 @@ std::string scenarioToYaml(const sim::Scenario& s) {
   writeSection(out, "", "terrain", s.terrain, terrainFields());
   writeSection(out, "", "position_fix", s.position_fix, positionFixFields());
   writeSection(out, "", "camera", s.camera, cameraFields());
+  out << "imagery:\n";
+  writeSection(out, "  ", "season", s.imagery.season, seasonFields());
+  writeSection(out, "  ", "sun", s.imagery.sun, sunFields());
+  writeSection(out, "  ", "sensor", s.imagery.sensor, sensorFields());
+  writeSection(out, "  ", "change", s.imagery.change, changeFields());
+  writeSection(out, "  ", "relief", s.imagery.relief, reliefFields());
+  writeSection(out, "  ", "georef", s.imagery.georef, georefErrorFields());
   return out.str();
 }
 

@@ -91,7 +91,12 @@ const Fields<engine::EngineOptions>& engineFields() {
 
 const Fields<vision::FixOptions>& visionFields() {
   using S = vision::FixOptions;
+  using vision::Matcher;
   static const Fields<S> f{
+      choice<S, Matcher>("matcher", &S::matcher,
+                         {{Matcher::kFeatures, vision::toString(Matcher::kFeatures)},
+                          {Matcher::kCorrelation, vision::toString(Matcher::kCorrelation)},
+                          {Matcher::kCombined, vision::toString(Matcher::kCombined)}}),
       {"ratio", &S::ratio, Range{0.0, 1.0, true, false}},
       {"window_sigma", &S::window_sigma, kPositive},
       {"window_margin_m", &S::window_margin_m, kNonNegative},
@@ -115,6 +120,32 @@ const Fields<vision::FixOptions>& visionFields() {
       {"use_attitude_prior", &S::use_attitude_prior},
       {"mount_sigma_deg", &S::mount_sigma_deg, closed(0.0, 90.0)},
       {"max_fix_sigma_m", &S::max_fix_sigma_m, kPositive},
+  };
+  return f;
+}
+
+const Fields<vision::AreaFixOptions>& areaFixFields() {
+  using S = vision::AreaFixOptions;
+  static const Fields<S> f{
+      {"max_ortho_px", &S::max_ortho_px, closed(16.0, 4096.0)},
+      {"min_valid", &S::min_valid, kFraction},
+      {"resampling_sigma_px", &S::resampling_sigma_px, kNonNegative},
+      {"terrain_sigma_m", &S::terrain_sigma_m, kNonNegative},
+  };
+  return f;
+}
+
+const Fields<vision::CorrelationOptions>& correlatorFields() {
+  using S = vision::CorrelationOptions;
+  static const Fields<S> f{
+      {"blur_sigma_px", &S::blur_sigma_px, closed(0.0, 20.0)},
+      {"epsilon", &S::epsilon, kNonNegative},
+      {"min_psr", &S::min_psr, kNonNegative},
+      {"min_peak", &S::min_peak, closed(0.0, 1.0)},
+      {"max_second_ratio", &S::max_second_ratio, closed(0.0, 1.0)},
+      {"min_structure", &S::min_structure, kFraction},
+      {"exclusion_px", &S::exclusion_px, closed(1.0, 256.0)},
+      {"covariance_scale", &S::covariance_scale, kPositive},
   };
   return f;
 }
@@ -167,6 +198,12 @@ void readEngineSection(Reader& r, const YAML::Node& n, const std::string& path, 
 void readVisionSection(Reader& r, const YAML::Node& n, const std::string& path, vision::FixOptions& o) {
   std::vector<Reader::Key> keys;
   keys.push_back(r.section("detector", o.detector, detectorFields()));
+  keys.push_back({"correlation", [&r, &o](const YAML::Node& v, const std::string& p) {
+                    std::vector<Reader::Key> ck;
+                    r.addFields(ck, o.correlation, areaFixFields());
+                    r.addFields(ck, o.correlation.correlation, correlatorFields());
+                    r.readMapping(v, p, ck);
+                  }});
   r.addFields(keys, o, visionFields());
   r.readMapping(n, path, keys);
   const std::string lo = joinPath(path, "min_agl_m"), hi = joinPath(path, "max_agl_m");
@@ -196,6 +233,8 @@ void writeEngineSection(std::ostream& out, const engine::EngineOptions& o) {
 void writeVisionSection(std::ostream& out, const vision::FixOptions& o) {
   out << "vision:\n";
   writeSection(out, "  ", "detector", o.detector, detectorFields());
+  writeSection(out, "  ", "correlation", o.correlation, areaFixFields());
+  writeFields(out, "    ", o.correlation.correlation, correlatorFields());
   writeFields(out, "  ", o, visionFields());
 }
 

@@ -46,7 +46,7 @@ Result<std::unique_ptr<VisionAid>> flightCamera(const FlightSetup& setup, const 
   vo.fix = o.vision_options;
   vo.latency_s = o.vision_latency_s >= 0.0 ? o.vision_latency_s : sc.camera.latency_s;
   if (!o.out.empty()) vo.log_path = o.out + "/vision.csv";
-  auto landmarks = std::make_shared<const vision::LandmarkStore>(w->camera->reference(), vo.fix.detector);
+  auto landmarks = std::make_shared<const vision::LandmarkStore>(w->reference, vo.fix.detector);
   period_ns = Time::fromSeconds(1.0 / sc.camera.rate_Hz).nanoseconds();
   width = w->camera->camera().intrinsics().width;
   height = w->camera->camera().intrinsics().height;

@@ -222,7 +222,7 @@ Result<RunResult> runScenario(const sim::Scenario& s, const ScenarioRunOptions& 
     vo.fix = o.vision;
     vo.latency_s = o.vision_latency_s >= 0.0 ? o.vision_latency_s : s.camera.latency_s;
     if (!o.out.empty()) vo.log_path = o.out + "/vision.csv";
-    auto landmarks = std::make_shared<const vision::LandmarkStore>(world->camera->reference(), vo.fix.detector);
+    auto landmarks = std::make_shared<const vision::LandmarkStore>(world->reference, vo.fix.detector);
     auto a = VisionAid::create(std::make_shared<RenderedFrames>(world->camera), world->camera->camera(), landmarks, vo);
     if (!a) return a.error();
     aid = std::move(*a);

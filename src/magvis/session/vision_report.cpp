@@ -28,7 +28,8 @@ double percentile(std::vector<double> v, double p) {
 Result<void> VisionLog::open(const std::string& path) {
   if (auto r = out_.open(path); !r) return r;
   out_ << "t_s,outcome,accepted,lat_deg,lon_deg,agl_m,land_fraction,cloud_fraction,features,window_landmarks,matches,"
-          "inliers,rms_px,tilt_deg,err_n_m,err_e_m,err_d_m,sigma_n_m,sigma_e_m,sigma_d_m,processing_ms\n";
+          "inliers,rms_px,tilt_deg,err_n_m,err_e_m,err_d_m,sigma_n_m,sigma_e_m,sigma_d_m,processing_ms,method,"
+          "pnp,correlation,corr_peak,corr_psr,corr_second,corr_structure\n";
   out_.stream().precision(10);
   return {};
 }
@@ -46,6 +47,7 @@ void VisionLog::add(Time t, const vision::FixResult& r, const FrameScene& scene,
   if (r.accepted()) {
     if (truth) e = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, *truth);
     sd = r.fix.cov_ned_m2.diagonal().cwiseSqrt();
+    if (!r.fix.has_height) e.z() = sd.z() = nan;  // a horizontal fix says nothing of the height
   }
   const auto n = [](double v) { return csvNumber(v); };
   const bool declined = r.outcome == vision::FixOutcome::kAltitudeRange ||
@@ -59,7 +61,9 @@ void VisionLog::add(Time t, const vision::FixResult& r, const FrameScene& scene,
        << (scene.known ? n(scene.cloud_fraction) : "nan") << ',' << r.features << ',' << r.window_landmarks << ','
        << r.matches << ',' << r.inliers << ',' << n(r.rms_px) << ',' << n(r.tilt_deg) << ',' << n(e.x()) << ','
        << n(e.y()) << ',' << n(e.z()) << ',' << n(sd.x()) << ',' << n(sd.y()) << ',' << n(sd.z()) << ','
-       << n(r.processing_s * 1e3) << '\n';
+       << n(r.processing_s * 1e3) << ',' << vision::toString(r.method) << ',' << vision::toString(r.pnp_outcome) << ','
+       << vision::toString(r.corr_outcome) << ',' << n(r.corr_peak) << ',' << n(r.corr_psr) << ',' << n(r.corr_second)
+       << ',' << n(r.corr_structure) << '\n';
 }
 
 void VisionStats::add(const vision::FixResult& r, const FrameScene& scene, const geo::Lla* truth) {
@@ -79,12 +83,23 @@ void VisionStats::add(const vision::FixResult& r, const FrameScene& scene, const
     ++featureless_frames_;
     if (r.accepted()) ++featureless_accepted_;
   }
+  ++pnp_outcomes_[static_cast<std::size_t>(r.pnp_outcome)];
+  ++corr_outcomes_[static_cast<std::size_t>(r.corr_outcome)];
+  if (r.accepted()) ++methods_[static_cast<std::size_t>(r.method)];
   if (r.accepted() && truth && in_band) {
     const Vec3 d = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, *truth);
     sum_n2_ += d.x() * d.x();
     sum_e2_ += d.y() * d.y();
-    max_h_ = std::max(max_h_, std::hypot(d.x(), d.y()));
-    sum_nees_ += d.dot(r.fix.cov_ned_m2.ldlt().solve(d));
+    const double h = std::hypot(d.x(), d.y());
+    max_h_ = std::max(max_h_, h);
+    const Vec2 dh = d.head<2>();
+    const double nees2 = dh.dot(r.fix.cov_ned_m2.topLeftCorner<2, 2>().ldlt().solve(dh));
+    sum_nees2_ += nees2;
+    if (r.fix.has_height) {
+      sum_nees_ += d.dot(r.fix.cov_ned_m2.ldlt().solve(d));
+      ++n_err3_;
+    }
+    if (h > wrong_m || nees2 > wrong_sigma * wrong_sigma) ++wrong_;
     ++n_err_;
   }
 }
@@ -95,7 +110,8 @@ double VisionStats::sigmaH() const {
 double VisionStats::drms() const {
   return n_err_ ? std::sqrt((sum_n2_ + sum_e2_) / static_cast<double>(n_err_)) : std::nan("");
 }
-double VisionStats::meanNees() const { return n_err_ ? sum_nees_ / static_cast<double>(n_err_) : std::nan(""); }
+double VisionStats::meanNees() const { return n_err3_ ? sum_nees_ / static_cast<double>(n_err3_) : std::nan(""); }
+double VisionStats::meanNees2() const { return n_err_ ? sum_nees2_ / static_cast<double>(n_err_) : std::nan(""); }
 double VisionStats::processingPercentile(double p) const { return percentile(processing_s_, p); }
 
 nlohmann::ordered_json VisionStats::json() const {
@@ -103,11 +119,25 @@ nlohmann::ordered_json VisionStats::json() const {
   const auto ms = [](double s) { return jsonNumber(s * 1e3); };
   json rejected = json::object();
   for (std::size_t k = 1; k < outcomes_.size(); ++k)
-    rejected[vision::toString(static_cast<vision::FixOutcome>(k))] = outcomes_[k];
+    if (static_cast<vision::FixOutcome>(k) != vision::FixOutcome::kNotTried)
+      rejected[vision::toString(static_cast<vision::FixOutcome>(k))] = outcomes_[k];
+  // Each matcher's own outcomes (a frame both tried counts in both).
+  const auto byMatcher = [](const std::array<std::uint64_t, kOutcomes>& a) {
+    json m = json::object();
+    for (std::size_t k = 0; k < a.size(); ++k)
+      if (a[k]) m[vision::toString(static_cast<vision::FixOutcome>(k))] = a[k];
+    return m;
+  };
+  json method = json::object();
+  for (std::size_t k = 1; k < methods_.size(); ++k)
+    method[vision::toString(static_cast<vision::FixMethod>(k))] = methods_[k];
   json j = {
       {"frames", frames_},
       {"accepted", accepted()},
       {"rejected", rejected},
+      {"method", method},
+      {"pnp", byMatcher(pnp_outcomes_)},
+      {"correlation", byMatcher(corr_outcomes_)},
       {"filter", {{"fused", fused_}, {"rejected_by_gate", filter_rejected_}, {"not_offered", not_offered_}}},
       {"over_textured_land",
        {{"frames", land_frames_},
@@ -124,7 +154,11 @@ nlohmann::ordered_json VisionStats::json() const {
         {"sigma_h_m", jsonNumber(sigmaH())},
         {"drms_m", jsonNumber(drms())},
         {"max_h_m", jsonNumber(max_h_)},
-        {"mean_nees3", jsonNumber(meanNees())}}},
+        {"mean_nees2", jsonNumber(meanNees2())},
+        {"mean_nees3", jsonNumber(meanNees())},
+        {"fixes_3d", n_err3_},
+        {"wrong", wrong_},
+        {"wrong_rule", format("horizontal error over %g m or over %g sigma", wrong_m, wrong_sigma)}}},
       {"processing_ms",
        {{"frames", processing_s_.size()},
         {"p50", ms(percentile(processing_s_, 50))},
@@ -145,13 +179,16 @@ std::string VisionStats::text() const {
       static_cast<unsigned long long>(land_accepted_), static_cast<unsigned long long>(land_frames_),
       land_frames_ ? 100.0 * static_cast<double>(land_accepted_) / static_cast<double>(land_frames_) : 0.0,
       static_cast<unsigned long long>(featureless_accepted_), static_cast<unsigned long long>(featureless_frames_));
-  out += format("vision: fix error 1-sigma %.2f m per axis (DRMS %.2f m, max %.2f m, NEES(3) %.2f) over %llu fixes;"
-                " processing p50 %.1f ms, p99 %.1f ms\n",
-                sigmaH(), drms(), max_h_, meanNees(), static_cast<unsigned long long>(n_err_),
+  out += format("vision: fix error 1-sigma %.2f m per axis (DRMS %.2f m, max %.2f m, NEES(2) %.2f, %llu wrong) over"
+                " %llu fixes (%llu by correlation, %llu by PnP); processing p50 %.1f ms, p99 %.1f ms\n",
+                sigmaH(), drms(), max_h_, meanNees2(), static_cast<unsigned long long>(wrong_),
+                static_cast<unsigned long long>(n_err_),
+                static_cast<unsigned long long>(methods_[static_cast<std::size_t>(vision::FixMethod::kCorrelation)]),
+                static_cast<unsigned long long>(methods_[static_cast<std::size_t>(vision::FixMethod::kPnp)]),
                 1e3 * percentile(processing_s_, 50), 1e3 * percentile(processing_s_, 99));
   out += "vision: declined or rejected:";
   for (std::size_t k = 1; k < outcomes_.size(); ++k)
-    if (outcomes_[k])
+    if (outcomes_[k] && static_cast<vision::FixOutcome>(k) != vision::FixOutcome::kNotTried)
       out += format(" %s %llu", vision::toString(static_cast<vision::FixOutcome>(k)),
                     static_cast<unsigned long long>(outcomes_[k]));
   out += format("; the filter fused %llu, gated %llu\n", static_cast<unsigned long long>(fused_),

@@ -32,7 +32,10 @@ struct FrameScene {
 /// OUT/vision.csv: one row per frame — `t_s outcome accepted lat_deg lon_deg
 /// agl_m land_fraction cloud_fraction features window_landmarks matches
 /// inliers rms_px tilt_deg err_n_m err_e_m err_d_m sigma_n_m sigma_e_m
-/// sigma_d_m processing_ms`: `accepted` 1, 0 (rejected after image work) or
+/// sigma_d_m processing_ms method pnp correlation corr_peak corr_psr
+/// corr_second corr_structure` (method: whose fix was accepted, none, pnp or correlation;
+/// pnp, correlation: each matcher's own outcome, not_tried when it did not
+/// run; err_d_m and sigma_d_m NaN for a horizontal fix): `accepted` 1, 0 (rejected after image work) or
 /// −1 (declined on the prior alone), the prior position at the exposure
 /// (where the frame was taken, as the filter saw it), errors against the
 /// truth (NaN when unknown or not accepted).
@@ -78,8 +81,15 @@ class VisionStats {
   double sigmaH() const;
   double drms() const;
   double maxH() const { return max_h_; }
-  double meanNees() const;
+  double meanNees() const;   ///< NEES(3) over the 3-D fixes (PnP's)
+  double meanNees2() const;  ///< NEES(2) of the horizontal error over every fix
   std::uint64_t errorCount() const { return n_err_; }
+  /// Wrong fixes: horizontal error over wrong_m or over wrong_sigma σ (√NEES(2)).
+  std::uint64_t wrong() const { return wrong_; }
+  double wrong_m = 30.0, wrong_sigma = 5.0;
+  std::uint64_t byMethod(vision::FixMethod m) const { return methods_[static_cast<std::size_t>(m)]; }
+  std::uint64_t pnpCount(vision::FixOutcome o) const { return pnp_outcomes_[static_cast<std::size_t>(o)]; }
+  std::uint64_t corrCount(vision::FixOutcome o) const { return corr_outcomes_[static_cast<std::size_t>(o)]; }
   /// Percentile p (0..100) of the processing time [s].
   double processingPercentile(double p) const;
 
@@ -89,12 +99,14 @@ class VisionStats {
   std::string text() const;
 
  private:
+  static constexpr std::size_t kOutcomes = static_cast<std::size_t>(vision::FixOutcome::kCount);
   std::uint64_t frames_ = 0;
-  std::array<std::uint64_t, static_cast<std::size_t>(vision::FixOutcome::kCount)> outcomes_{};
+  std::array<std::uint64_t, kOutcomes> outcomes_{}, pnp_outcomes_{}, corr_outcomes_{};
+  std::array<std::uint64_t, 3> methods_{};
   std::uint64_t land_frames_ = 0, land_accepted_ = 0, featureless_frames_ = 0, featureless_accepted_ = 0;
   std::uint64_t fused_ = 0, filter_rejected_ = 0, not_offered_ = 0;
-  double sum_n2_ = 0.0, sum_e2_ = 0.0, max_h_ = 0.0, sum_nees_ = 0.0;
-  std::uint64_t n_err_ = 0;
+  double sum_n2_ = 0.0, sum_e2_ = 0.0, max_h_ = 0.0, sum_nees_ = 0.0, sum_nees2_ = 0.0;
+  std::uint64_t n_err_ = 0, n_err3_ = 0, wrong_ = 0;
   std::vector<double> processing_s_, render_s_;
 };
 

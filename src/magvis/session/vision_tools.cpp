@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
@@ -201,9 +202,33 @@ Result<LocateReport> locateFrame(const LocateRequest& a) {
                  " pixels, the camera " + std::to_string(k.width) + " x " + std::to_string(k.height)};
   const Vec3& m = a.mount_deg;
   vision::Camera cam(k, vision::downwardMount(a.lever_arm_m, m.x(), m.y(), m.z()));
-  auto store = std::make_shared<const vision::LandmarkStore>(db->grid, db->georef, db->detector, std::move(db->tiles));
+  // The reference pixels for the correlator: --reference, else the database's source image when it is there.
+  std::shared_ptr<const vision::ReferenceImagery> pixels;
+  std::string ref_path = a.reference;
+  if (ref_path.empty() && a.matcher != vision::Matcher::kFeatures && !db->source.empty()) {
+    namespace fs = std::filesystem;
+    fs::path src(db->source);
+    if (src.is_relative() && !fs::exists(src)) src = fs::path(a.db).parent_path() / src;
+    std::error_code ec;
+    if (fs::is_regular_file(src, ec)) ref_path = src.string();
+  }
+  if (!ref_path.empty()) {
+    const bool utm = db->georef.kind() == vision::GeoKind::kWorldUtm;
+    auto ref = vision::readReference(ref_path, db->grid.tile_px, utm ? db->georef.utm_zone : 0,
+                                     utm ? db->georef.utm_north : true, db->georef.terrain_h_m);
+    if (!ref) return Error{"--reference: " + ref.error().message};
+    const vision::TileGrid g = (*ref)->grid();
+    if (g.rows_px != db->grid.rows_px || g.cols_px != db->grid.cols_px)
+      return Error{ref_path + ": the reference image is " + std::to_string(g.cols_px) + " x " +
+                   std::to_string(g.rows_px) + " pixels, the database's " + std::to_string(db->grid.cols_px) + " x " +
+                   std::to_string(db->grid.rows_px) + " (" + a.db + "): not the image it was built from"};
+    pixels = std::move(*ref);
+  }
+  auto store = std::make_shared<const vision::LandmarkStore>(db->grid, db->georef, db->detector, std::move(db->tiles),
+                                                             pixels);
   vision::FixOptions fo;
   fo.detector.kind = db->detector.kind;
+  fo.matcher = a.matcher;
   vision::FixEstimator est(cam, store, fo);
   vision::PosePrior prior;
   prior.lla = geo::Lla{a.prior_lat_deg * c::kDegToRad, a.prior_lon_deg * c::kDegToRad, a.prior_h_m};
@@ -215,6 +240,7 @@ Result<LocateReport> locateFrame(const LocateRequest& a) {
   prior.cov_tilt_rad2 = Mat3::Identity() * ts * ts;
   LocateReport r;
   r.frame = a.frame;
+  r.reference = pixels ? ref_path : "";
   r.prior = prior.lla;
   r.result = est.estimate(*img, Time::fromSeconds(a.exposure_s), prior);
   return r;
@@ -222,15 +248,27 @@ Result<LocateReport> locateFrame(const LocateRequest& a) {
 
 std::string text(const LocateReport& rep) {
   const vision::FixResult& r = rep.result;
-  std::string s = format("frame       %s: %d features, %d landmarks in the window (%d tiles), %d matches, %d inliers\n",
-                         rep.frame.c_str(), r.features, r.window_landmarks, r.tiles, r.matches, r.inliers) +
-                  format("outcome     %s\n", vision::toString(r.outcome));
+  std::string s = (r.pnp_outcome == vision::FixOutcome::kNotTried
+                       ? format("frame       %s\n", rep.frame.c_str())
+                       : format("frame       %s: %d features, %d landmarks in the window (%d tiles), %d matches, %d "
+                                "inliers\n",
+                                rep.frame.c_str(), r.features, r.window_landmarks, r.tiles, r.matches, r.inliers)) +
+                  format("outcome     %s\n", vision::toString(r.outcome)) +
+                  format("matchers    correlation %s (peak %.2f, peak-to-sidelobe %.1f; reference %s), pnp %s; "
+                         "fix by %s\n",
+                         vision::toString(r.corr_outcome), r.corr_peak, r.corr_psr,
+                         rep.reference.empty() ? "none" : rep.reference.c_str(), vision::toString(r.pnp_outcome),
+                         vision::toString(r.method));
   if (r.accepted()) {
     const Vec3 d = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, rep.prior);
-    s += format("fix         %.8f, %.8f deg, %.2f m; 1 sigma N %.2f m, E %.2f m, D %.2f m\n",
-                r.fix.lat_rad * c::kRadToDeg, r.fix.lon_rad * c::kRadToDeg, r.fix.h_m,
-                std::sqrt(r.fix.cov_ned_m2(0, 0)), std::sqrt(r.fix.cov_ned_m2(1, 1)),
-                std::sqrt(r.fix.cov_ned_m2(2, 2)));
+    if (r.fix.has_height)
+      s += format("fix         %.8f, %.8f deg, %.2f m; 1 sigma N %.2f m, E %.2f m, D %.2f m\n",
+                  r.fix.lat_rad * c::kRadToDeg, r.fix.lon_rad * c::kRadToDeg, r.fix.h_m,
+                  std::sqrt(r.fix.cov_ned_m2(0, 0)), std::sqrt(r.fix.cov_ned_m2(1, 1)),
+                  std::sqrt(r.fix.cov_ned_m2(2, 2)));
+    else
+      s += format("fix         %.8f, %.8f deg (horizontal); 1 sigma N %.2f m, E %.2f m\n", r.fix.lat_rad * c::kRadToDeg,
+                  r.fix.lon_rad * c::kRadToDeg, std::sqrt(r.fix.cov_ned_m2(0, 0)), std::sqrt(r.fix.cov_ned_m2(1, 1)));
     s += format("from prior  N %.2f m, E %.2f m, D %.2f m; reprojection rms %.2f px, tilt %.3f deg\n", d.x(), d.y(),
                 d.z(), r.rms_px, r.tilt_deg);
   }
@@ -242,7 +280,7 @@ std::string text(const LocateReport& rep) {
 Result<ReferenceReport> exportReference(const ReferenceRequest& a) {
   auto world = imageryWorld(a.scenario, a.scenario_name);
   if (!world) return world.error();
-  const std::shared_ptr<const sim::ProceduralImagery> imagery = world->camera->reference();
+  const std::shared_ptr<const sim::ProceduralImagery> imagery = world->reference;
   ReferenceReport rep;
   rep.out = a.out;
   rep.centre_ne_m = a.centre_ne_m;
@@ -277,10 +315,25 @@ Result<ReferenceReport> exportReference(const ReferenceRequest& a) {
   auto wg = vision::GeoReference::worldLonLat(wf);
   if (!wg) return wg.error();
   wg->terrain_h_m = g.terrain_h_m;
+  // The relief (imagery.relief): the window's DEM at the imagery's own step.
+  if (!g.dem_h_m.empty()) {
+    wg->dem_step = g.dem_step;
+    wg->dem_rows = rows / g.dem_step + 2;
+    wg->dem_cols = cols / g.dem_step + 2;
+    wg->dem_h_m.resize(static_cast<std::size_t>(wg->dem_rows) * static_cast<std::size_t>(wg->dem_cols));
+    for (int i = 0; i < wg->dem_rows; ++i)
+      for (int j = 0; j < wg->dem_cols; ++j)
+        wg->dem_h_m[static_cast<std::size_t>(i) * static_cast<std::size_t>(wg->dem_cols) +
+                    static_cast<std::size_t>(j)] = static_cast<float>(g.heightAt(c0 + j * g.dem_step,
+                                                                                 r0 + i * g.dem_step));
+    rep.dem = true;
+  }
   if (endsWith(a.out, ".h5") || endsWith(a.out, ".hdf5")) {
     if (auto w = vision::writeReferenceH5(a.out, img, *wg); !w) return w.error();
     return rep;
   }
+  rep.dem_dropped = rep.dem;
+  rep.dem = false;
   if (auto w = vision::writeImageFile(a.out, img); !w) return w.error();
   const std::string ext = a.out.substr(a.out.rfind('.') + 1);
   const std::string wext = ext.size() >= 2 ? std::string(1, ext.front()) + ext.back() + "w" : ext + "w";
@@ -296,7 +349,11 @@ std::string text(const ReferenceReport& r) {
   return (r.world_file.empty() ? std::string() : format("world file  %s\n", r.world_file.c_str())) +
          format("reference   %s: %d x %d pixels at %.3f m/pixel around N %.0f m, E %.0f m of the scenario origin\n",
                 r.out.c_str(), r.cols, r.rows, r.gsd_m, r.centre_ne_m.x(), r.centre_ne_m.y()) +
-         format("centre      %.8f, %.8f deg\n", r.centre_lat_deg, r.centre_lon_deg);
+         format("centre      %.8f, %.8f deg\n", r.centre_lat_deg, r.centre_lon_deg) +
+         (r.dem ? "relief      the window's DEM is in the file\n" : "") +
+         (r.dem_dropped ? "relief      not written: a world file holds no DEM (the image reads as flat ground); "
+                          "export .h5 to keep it\n"
+                        : "");
 }
 
 Result<FrameReport> renderFrame(const FrameRequest& a) {

@@ -76,10 +76,18 @@ struct LocateRequest {
   Vec3 lever_arm_m = Vec3::Zero();   ///< camera lever arm in body axes
   Vec3 mount_deg = Vec3::Zero();     ///< camera roll, pitch, yaw relative to straight down
   double exposure_s = 0.0;
+  /// The matchers (vision::FixOptions::matcher).
+  vision::Matcher matcher = vision::Matcher::kCombined;
+  /// The reference image the correlator reads: this file; empty: the image
+  /// the database was built from (its `source`, beside the database when a
+  /// relative path) when it can be read, else the correlator says
+  /// `no_reference` and the PnP alone runs (combined).
+  std::string reference;
 };
 
 struct LocateReport {
   std::string frame;
+  std::string reference;  ///< the reference image read for the correlator ("" none)
   geo::Lla prior;
   vision::FixResult result;  ///< the fix, or why it was declined (result.accepted())
 };
@@ -105,9 +113,12 @@ struct ReferenceReport {
   double gsd_m = 0.0;
   Vec2 centre_ne_m = Vec2::Zero();
   double centre_lat_deg = 0.0, centre_lon_deg = 0.0;
+  bool dem = false;          ///< the window's DEM written with it (.h5; the scenario has relief)
+  bool dem_dropped = false;  ///< the scenario has relief, and a world file cannot hold it
 };
 
-/// Writes a window of the scenario's procedural reference imagery with its georeference.
+/// Writes a window of the scenario's procedural reference imagery with its
+/// georeference (and its DEM in .h5 when the scenario has relief).
 Result<ReferenceReport> exportReference(const ReferenceRequest& r);
 std::string text(const ReferenceReport& r);
 

@@ -79,12 +79,15 @@ RenderedFrame FrameRenderer::render(const ins::NavState& truth, std::uint64_t in
   const Mat3 C_n_c = C_n_b * cam_.mounting().C_b_c;
   const geo::Lla cam = geo::nedToLla(C_n_b * cam_.mounting().l_b_c, truth.lla);
   const vision::GeoReference& gr = ref_->georef();
-  const double h_ground = ref_->options().terrain_h_m;
+  const Vec2 p_nadir = gr.toPixel(cam.lat_rad, cam.lon_rad);
+  const double h_ground = ref_->groundHeight(p_nadir.y(), p_nadir.x());
   f.agl_m = cam.h_m - h_ground;
   if (!(f.agl_m > 0.0)) {
     f.outside_fraction = 1.0;
     return f;
   }
+  const bool relief = !gr.dem_h_m.empty();
+  const bool buildings = ref_->options().relief.buildings && ref_->maxBuildingHeight() > 0.0;
 
   // Ground (local NED at the nadir, flat at h_ground) -> reference pixel: affine
   // from central differences over ±L (the Earth's curvature over a footprint is mm).
@@ -96,11 +99,15 @@ RenderedFrame FrameRenderer::render(const ins::NavState& truth, std::uint64_t in
     return gr.toPixel(q.lat_rad, q.lon_rad);
   };
   const Vec2 dN = (px(L, 0.0) - px(-L, 0.0)) / (2.0 * L), dE = (px(0.0, L) - px(0.0, -L)) / (2.0 * L);
-  // Per pixel with ray r = C_n_c (x', y', 1): ground N = agl r_N / r_D, E = agl r_E / r_D,
-  // so the reference pixel is a ratio of linear forms in (x', y') (a homography).
+  // Per pixel with ray r = C_n_c (x', y', 1): ground N = H r_N / r_D, E = H r_E / r_D
+  // for ground H below the camera, so the reference pixel is p0 + H (a ratio
+  // of linear forms in (x', y')): a homography for flat ground. Over relief H
+  // is the camera's height over the ground where the ray meets it, found by
+  // fixed-point iteration from the nadir's (the slopes are far below the
+  // rays' cotangent, so two steps reach centimetres).
   Eigen::Matrix<double, 3, 3> Hm;
-  Hm.row(0) = f.agl_m * (dN.x() * C_n_c.row(0) + dE.x() * C_n_c.row(1));
-  Hm.row(1) = f.agl_m * (dN.y() * C_n_c.row(0) + dE.y() * C_n_c.row(1));
+  Hm.row(0) = dN.x() * C_n_c.row(0) + dE.x() * C_n_c.row(1);
+  Hm.row(1) = dN.y() * C_n_c.row(0) + dE.y() * C_n_c.row(1);
   Hm.row(2) = C_n_c.row(2);
   const double gsd = gr.gsd_m;
   const double max_off_px = 0.5 * kMaxRegion_px - 4.0;
@@ -120,10 +127,33 @@ RenderedFrame FrameRenderer::render(const ins::NavState& truth, std::uint64_t in
       U[i] = -1e9f;
       continue;
     }
-    const double du = (Hm(0, 0) * x + Hm(0, 1) * y + Hm(0, 2)) / d, dv = (Hm(1, 0) * x + Hm(1, 1) * y + Hm(1, 2)) / d;
-    if (std::abs(du) > max_off_px || std::abs(dv) > max_off_px) {
+    const double du1 = (Hm(0, 0) * x + Hm(0, 1) * y + Hm(0, 2)) / d,
+                 dv1 = (Hm(1, 0) * x + Hm(1, 1) * y + Hm(1, 2)) / d;  // reference pixels per metre below
+    double H = f.agl_m;
+    if (relief && std::abs(du1 * H) <= max_off_px && std::abs(dv1 * H) <= max_off_px)
+      for (int it = 0; it < 2; ++it) H = cam.h_m - ref_->groundHeight(p0.y() + H * dv1, p0.x() + H * du1);
+    double du = H * du1, dv = H * dv1;
+    if (!(H > 0.0) || std::abs(du) > max_off_px || std::abs(dv) > max_off_px) {
       U[i] = -1e9f;
       continue;
+    }
+    // Buildings: the ray's first meeting with a wall or roof, stepping down
+    // from the tallest building's height a metre at a time, then halving the
+    // step four times; the pixel then sees the roof drawn at that footprint
+    // (the imagery is a true orthophoto; a wall shows its roof's tone).
+    if (buildings && ref_->builtUp(p0.y() + dv, p0.x() + du)) {
+      const auto hit = [&](double z) {
+        return ref_->buildingHeight(p0.y() + (H - z) * dv1, p0.x() + (H - z) * du1) >= z;
+      };
+      for (double z = std::ceil(ref_->maxBuildingHeight()); z >= 0.5; z -= 1.0) {
+        if (!hit(z)) continue;
+        // The meeting between z (inside) and z + 1 (outside), to 1/16 m.
+        double lo = z, hi = z + 1.0;
+        for (int b = 0; b < 4; ++b) (hit(0.5 * (lo + hi)) ? lo : hi) = 0.5 * (lo + hi);
+        du = (H - lo) * du1;
+        dv = (H - lo) * dv1;
+        break;
+      }
     }
     const double u = p0.x() + du, v = p0.y() + dv;
     U[i] = static_cast<float>(u);

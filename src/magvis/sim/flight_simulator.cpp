@@ -32,7 +32,15 @@ enum Stream : std::uint64_t {
   kStreamAircraftExtra = 10,
   kStreamClocks = 11,
   kStreamBaseStation = 12,  // the site difference; its noise on streamSeed of that seed, 1
+  kStreamSeason = 13,
+  kStreamChange = 14,
+  kStreamGeoref = 15,
+  kStreamRelief = 16,
 };
+
+std::uint64_t seedOr(std::uint64_t seed, std::uint64_t master, std::uint64_t stream) {
+  return seed != 0 ? seed : streamSeed(master, stream);
+}
 
 std::string fmt(double v, int prec = 6) {
   std::ostringstream s;
@@ -58,7 +66,7 @@ Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& map, const
                                    const std::string& map_source, std::shared_ptr<const CrustalTruth> crustal_truth) {
   auto route = planRoute(s.trajectory);
   if (!route) return route.error();
-  SimulationWorld w{*route, field, nullptr, nullptr, {}, {}, map_source, nullptr, std::move(crustal_truth)};
+  SimulationWorld w{*route, field, nullptr, nullptr, {}, {}, map_source, nullptr, nullptr, std::move(crustal_truth)};
 
   // Map levels over the altitudes flown.
   double lo = s.trajectory.start_alt_m, hi = lo;
@@ -96,8 +104,54 @@ Result<SimulationWorld> buildWorld(const Scenario& s, const mag::Map& map, const
     ro.seed = s.camera.reference_seed;
     if (!(ro.gsd_m > 0.0)) return Error{"camera.reference_gsd_m = " + fmt(ro.gsd_m) + ": must be > 0 [m/pixel]"};
     if (ro.tile_px < 16) return Error{"camera.tile_px = " + std::to_string(ro.tile_px) + ": must be >= 16 [pixels]"};
-    auto imagery = std::make_shared<const ProceduralImagery>(w.terrain, ro);
-    w.camera = std::make_shared<const FrameRenderer>(*cam, std::move(imagery), s.camera,
+    // The reference orthophoto's epoch and the camera world's (docs/vision.md, "Two epochs").
+    const ImageryWorldOptions& iw = s.imagery;
+    if (iw.relief.enabled) {
+      ro.relief.amplitude_m = iw.relief.amplitude_m;
+      ro.relief.scale_m = iw.relief.scale_m;
+      ro.relief.seed = seedOr(iw.relief.seed, s.seed, kStreamRelief);
+    }
+    ro.building_height_m = iw.sun.building_height_m;
+    ro.tree_height_m = iw.sun.tree_height_m;
+    ReferenceImageryOptions wo = ro;  // the camera's world
+    if (iw.sun.enabled) {
+      ro.epoch.sun_azimuth_deg = iw.sun.reference_azimuth_deg;
+      ro.epoch.sun_elevation_deg = iw.sun.reference_elevation_deg;
+      wo.epoch.sun_azimuth_deg = iw.sun.camera_azimuth_deg;
+      wo.epoch.sun_elevation_deg = iw.sun.camera_elevation_deg;
+    }
+    if (iw.sensor.enabled) {
+      ro.epoch.gamma = iw.sensor.gamma;
+      ro.epoch.invert = iw.sensor.invert;
+      ro.epoch.blur_px = iw.sensor.blur_px;
+      ro.epoch.jpeg_quality = iw.sensor.jpeg_quality;
+      wo.gsd_m = iw.sensor.camera_gsd_m;
+      wo.tile_px = std::max(ro.tile_px, static_cast<int>(std::lround(ro.tile_px * ro.gsd_m / wo.gsd_m)));
+    }
+    if (iw.georef.enabled) {
+      ro.epoch.georef_sigma_m = iw.georef.sigma_m;
+      ro.epoch.georef_block_m = iw.georef.block_m;
+      ro.epoch.georef_seed = seedOr(iw.georef.seed, s.seed, kStreamGeoref);
+    }
+    if (iw.season.enabled) {
+      wo.epoch.seed = seedOr(iw.season.seed, s.seed, kStreamSeason);
+      wo.epoch.parcel_change = iw.season.parcel_change;
+    }
+    if (iw.change.enabled) {
+      wo.epoch.change_seed = seedOr(iw.change.seed, s.seed, kStreamChange);
+      wo.epoch.change_fraction = iw.change.fraction;
+      wo.epoch.change_cell_m = iw.change.cell_m;
+    }
+    wo.relief.buildings = iw.relief.enabled && iw.relief.buildings;
+    auto reference = std::make_shared<const ProceduralImagery>(w.terrain, ro);
+    const bool same = !(iw.sun.enabled || iw.sensor.enabled || iw.georef.enabled || iw.season.enabled ||
+                        iw.change.enabled || wo.relief.buildings);
+    // The camera world's tiles are larger when drawn finer; keep about the same memory.
+    wo.cache_tiles = std::max(16, static_cast<int>(ro.cache_tiles * (static_cast<double>(ro.tile_px) * ro.tile_px) /
+                                                   (static_cast<double>(wo.tile_px) * wo.tile_px)));
+    auto seen = same ? reference : std::make_shared<const ProceduralImagery>(w.terrain, wo);
+    w.reference = reference;
+    w.camera = std::make_shared<const FrameRenderer>(*cam, std::move(seen), s.camera,
                                                      streamSeed(s.seed, kStreamCamera));
   }
 

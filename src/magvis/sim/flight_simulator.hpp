@@ -95,9 +95,12 @@ struct SimulationWorld {
   AircraftFieldModel aircraft;
   VecX tl_coefficients;    ///< equivalent Tolles-Lawson set (scalar_mag rate)
   std::string map_source;  ///< where the anomaly map came from
-  /// The camera's frame renderer over the procedural reference imagery
+  /// The camera's frame renderer over the world the camera sees
   /// (camera.enabled; else null). Frames: render(truth, index) on any thread.
   std::shared_ptr<const FrameRenderer> camera;
+  /// The reference imagery the vision aid matches against (camera.enabled):
+  /// the camera's world itself, or another epoch of it (`imagery`).
+  std::shared_ptr<const ProceduralImagery> reference;
   /// The crustal field the magnetometer measures when it is not the map
   /// (sim/magnetic_world.hpp); null: the map stack is the truth.
   std::shared_ptr<const CrustalTruth> crustal_truth;

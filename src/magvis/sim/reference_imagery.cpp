@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/geo/wgs84.hpp"
@@ -31,6 +34,9 @@ enum Salt : std::uint64_t {
   kSaltLot = 0xE000,
   kSaltForest = 0xF000,
   kSaltWater = 0x10000,
+  kSaltChange = 0x11000,
+  kSaltMosaic = 0x12000,
+  kSaltRelief = 0x13000,
 };
 
 // Scales of the drawing [m].
@@ -55,6 +61,52 @@ inline std::int64_t floorInt(double v) { return static_cast<std::int64_t>(std::f
 inline float rows01(double t) {
   const double f = t - std::floor(t);
   return clampf(static_cast<float>(3.0 * (std::abs(2.0 * f - 1.0) * 2.0 - 1.0)), -1.0f, 1.0f);
+}
+
+// A town lot's building (kLotX_m × kLotY_m lots, 85 % built): its rectangle
+// in lot metres, its height and roof.
+struct LotBuilding {
+  bool built = false;
+  double a0 = 0, a1 = 0, b0 = 0, b1 = 0;  // [a0, a1) × [b0, b1), lot metres
+  double height_m = 0.0;
+  bool bright = false, ridge_x = false;
+};
+LotBuilding lotBuilding(std::uint64_t s_lot, std::int64_t li, std::int64_t lj, double building_h) {
+  LotBuilding b;
+  const std::uint64_t h = noise::hash(s_lot, li, lj);
+  const float u0 = noise::unit(h), u1 = noise::unit(noise::mix(h)), u2 = noise::unit(noise::mix(h + 1));
+  b.a0 = 2.0 + 2.5 * u1;
+  b.a1 = kLotX_m - 2.0 - 2.5 * u2;
+  b.b0 = 2.0 + 2.0 * u2;
+  b.b1 = kLotY_m - 3.0 - 2.0 * u1;
+  b.built = u0 < 0.85f;
+  b.bright = noise::unit(noise::mix(h + 2)) < 0.55f;
+  b.ridge_x = u1 < 0.5f;
+  b.height_m = building_h * (0.6 + 0.8 * static_cast<double>(noise::unit(noise::mix(h + 3))));
+  return b;
+}
+// The building of a change patch of side `cell` (kind 1): a large block.
+LotBuilding patchBuilding(std::uint64_t h, double cell, double building_h) {
+  LotBuilding b;
+  const float u1 = noise::unit(noise::mix(h + 11)), u2 = noise::unit(noise::mix(h + 12)),
+              u3 = noise::unit(noise::mix(h + 13)), u4 = noise::unit(noise::mix(h + 14));
+  b.built = true;
+  b.a0 = cell * (0.12 + 0.2 * u1);
+  b.a1 = cell * (0.88 - 0.2 * u2);
+  b.b0 = cell * (0.12 + 0.2 * u3);
+  b.b1 = cell * (0.88 - 0.2 * u4);
+  b.bright = noise::unit(noise::mix(h + 15)) < 0.6f;
+  b.ridge_x = u1 < 0.5f;
+  b.height_m = building_h * (0.6 + 0.8 * static_cast<double>(noise::unit(noise::mix(h + 16))));
+  return b;
+}
+inline bool inside(const LotBuilding& b, double lx, double ly) {
+  return b.built && lx >= b.a0 && lx < b.a1 && ly >= b.b0 && ly < b.b1;
+}
+// Its roof (two halves of a ridge) at lot metres (lx, ly) inside it.
+inline float roofTone(const LotBuilding& b, double lx, double ly) {
+  const bool half = b.ridge_x ? (ly - b.b0 < 0.5 * (b.b1 - b.b0)) : (lx - b.a0 < 0.5 * (b.a1 - b.a0));
+  return b.bright ? (half ? 215.0f : 190.0f) : (half ? 80.0f : 62.0f);
 }
 
 }  // namespace
@@ -115,6 +167,93 @@ ProceduralImagery::ProceduralImagery(std::shared_ptr<const TerrainMap> terrain, 
 
   for (const GroundMarker& m : o_.markers)
     marker_px_.push_back(georef_.toPixel(m.lat_deg * c::kDegToRad, m.lon_deg * c::kDegToRad));
+
+  // Shadows fall away from the sun: per metre of height, 1 / tan(elevation) along azimuth + 180°.
+  const double az = o_.epoch.sun_azimuth_deg * c::kDegToRad;
+  const double per_m = 1.0 / std::tan(std::clamp(o_.epoch.sun_elevation_deg, 5.0, 89.0) * c::kDegToRad);
+  change_salt_ = salted(o_.epoch.change_seed, kSaltChange);
+  sun_x_ = -std::sin(az) * per_m;
+  sun_y_ = std::cos(az) * per_m;
+
+  // Cells within a tree's shadow (and the class edges' wander) of a forest
+  // cell, and within reach of a town's buildings: the per-pixel tests of
+  // generate() and builtUp() look only there.
+  {
+    const double reach_m = o_.tree_height_m * per_m + 2.0 * kEdgeAmp_m;
+    const int R = std::max(1, static_cast<int>(std::ceil(reach_m / t.cell_m())));
+    near_.assign(uniform_.size(), 0);
+    for (int i = 0; i < ny; ++i)
+      for (int j = 0; j < nx; ++j) {
+        const std::uint8_t k = t.classes()[idx(i, j)];
+        if (k != static_cast<std::uint8_t>(TerrainClass::kForest) &&
+            k != static_cast<std::uint8_t>(TerrainClass::kTown))
+          continue;
+        const int r = k == static_cast<std::uint8_t>(TerrainClass::kForest) ? R : 1;
+        const std::uint8_t bit = k == static_cast<std::uint8_t>(TerrainClass::kForest) ? 1 : 2;
+        for (int ii = std::max(0, i - r); ii <= std::min(ny - 1, i + r); ++ii)
+          for (int jj = std::max(0, j - r); jj <= std::min(nx - 1, j + r); ++jj) near_[idx(ii, jj)] |= bit;
+      }
+  }
+
+  // Relief: the DEM on a lattice of dem_cell_m metres (the same metres for
+  // every sample distance), normalised to ± amplitude over the raster.
+  if (o_.relief.amplitude_m > 0.0) {
+    const double cell = o_.relief.dem_cell_m;
+    const int step = std::max(1, static_cast<int>(std::lround(cell / o_.gsd_m)));
+    const int nr = static_cast<int>(std::ceil(static_cast<double>(grid_.rows_px) / step)) + 1;
+    const int nc = static_cast<int>(std::ceil(static_cast<double>(grid_.cols_px) / step)) + 1;
+    std::vector<float> raw(static_cast<std::size_t>(nr) * static_cast<std::size_t>(nc));
+    double lo = HUGE_VAL, hi = -HUGE_VAL;
+    const std::uint64_t sr = salted(o_.relief.seed, kSaltRelief);
+    for (int i = 0; i < nr; ++i)
+      for (int j = 0; j < nc; ++j) {
+        const float v = noise::fractal(sr, j * step * o_.gsd_m, i * step * o_.gsd_m, o_.relief.scale_m, 4);
+        raw[static_cast<std::size_t>(i) * static_cast<std::size_t>(nc) + static_cast<std::size_t>(j)] = v;
+      }
+    // The normalisation from a lattice in metres that does not depend on the sample distance.
+    const double ext_x = t.cols() * t.cell_m(), ext_y = t.rows() * t.cell_m();
+    for (double y = 0.0; y <= ext_y; y += cell)
+      for (double x = 0.0; x <= ext_x; x += cell) {
+        const double v = noise::fractal(sr, x, y, o_.relief.scale_m, 4);
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+    relief_lo_ = lo;
+    relief_span_ = hi > lo ? hi - lo : 1.0;
+    georef_.dem_rows = nr;
+    georef_.dem_cols = nc;
+    georef_.dem_step = step;
+    georef_.dem_h_m.resize(raw.size());
+    for (std::size_t k = 0; k < raw.size(); ++k)
+      georef_.dem_h_m[k] = static_cast<float>(o_.terrain_h_m + o_.relief.amplitude_m *
+                                                                   (2.0 * (raw[k] - relief_lo_) / relief_span_ - 1.0));
+  }
+}
+
+double ProceduralImagery::reliefAt(double x_m, double y_m) const {
+  if (!(o_.relief.amplitude_m > 0.0)) return o_.terrain_h_m;
+  const double v = noise::fractal(salted(o_.relief.seed, kSaltRelief), x_m, y_m, o_.relief.scale_m, 4);
+  return o_.terrain_h_m + o_.relief.amplitude_m * (2.0 * (v - relief_lo_) / relief_span_ - 1.0);
+}
+
+Vec2 ProceduralImagery::mosaicShift(int row, int col) const {
+  if (!(o_.epoch.georef_sigma_m > 0.0)) return Vec2::Zero();
+  const double b = o_.epoch.georef_block_m;
+  const std::int64_t bi = floorInt(row * o_.gsd_m / b), bj = floorInt(col * o_.gsd_m / b);
+  const std::uint64_t h = noise::hash(salted(o_.epoch.georef_seed, kSaltMosaic), bi, bj);
+  // Box-Muller from two uniforms of the block's hash.
+  const double u1 = std::max(1e-9, static_cast<double>(noise::unit(h))), u2 = noise::unit(noise::mix(h));
+  const double r = o_.epoch.georef_sigma_m * std::sqrt(-2.0 * std::log(u1));
+  return Vec2(r * std::cos(2.0 * c::kPi * u2), r * std::sin(2.0 * c::kPi * u2));
+}
+
+int ProceduralImagery::changeAt(double x_m, double y_m, std::uint64_t& h) const {
+  if (o_.epoch.change_seed == 0 || !(o_.epoch.change_fraction > 0.0)) return 0;
+  const double cell = o_.epoch.change_cell_m;
+  h = noise::hash(change_salt_, floorInt(y_m / cell), floorInt(x_m / cell));
+  if (!(noise::unit(h) < o_.epoch.change_fraction)) return 0;
+  const float k = noise::unit(noise::mix(h));
+  return k < 0.5f ? 1 : (k < 0.75f ? 2 : 3);
 }
 
 int ProceduralImagery::cellClass(double x_m, double y_m) const {
@@ -214,8 +353,13 @@ void ProceduralImagery::roadsNear(double x0, double y0, double x1, double y1, st
 
 void ProceduralImagery::generate(int r0, int c0, int rows, int cols, std::uint8_t* out, int stride) const {
   const double g = o_.gsd_m;
+  // The mosaic block's shift (the caller keeps a call inside one block).
+  const Vec2 shift = mosaicShift(r0, c0);
+  const double sx = shift.x(), sy = shift.y();
   Block b;
-  roadsNear(c0 * g, r0 * g, (c0 + cols) * g, (r0 + rows) * g, b.roads);
+  roadsNear(c0 * g + sx, r0 * g + sy, (c0 + cols) * g + sx, (r0 + rows) * g + sy, b.roads);
+  const double tree_x = o_.tree_height_m * sun_x_, tree_y = o_.tree_height_m * sun_y_;
+  const double cell = o_.epoch.change_cell_m;
   const std::uint64_t s_band = salted(o_.seed, kSaltBand), s_cols = salted(o_.seed, kSaltBandCols),
                       s_bound = salted(o_.seed, kSaltBoundary), s_parcel = salted(o_.seed, kSaltParcel),
                       s_tex = salted(o_.seed ^ o_.epoch.seed, kSaltTexture), s_spot = salted(o_.seed, kSaltSpot),
@@ -231,7 +375,7 @@ void ProceduralImagery::generate(int r0, int c0, int rows, int cols, std::uint8_
 
   for (int rr = 0; rr < rows; ++rr) {
     const int row = r0 + rr;
-    const double y = row * g;
+    const double y = row * g + sy;
     // The band of parcels this row lies in (edges jitter ±20 % of the band).
     std::int64_t k = floorInt(y / kBand_m);
     if (y < bandEdge(k))
@@ -258,11 +402,42 @@ void ProceduralImagery::generate(int r0, int c0, int rows, int cols, std::uint8_
     std::uint8_t* o = out + static_cast<std::ptrdiff_t>(rr) * stride;
     for (int cc = 0; cc < cols; ++cc) {
       const int col = c0 + cc;
-      const double x = col * g;
-      const int cls = cellClass(x, y);
+      const double x = col * g + sx;
+      int cls = cellClass(x, y);
       float v = 0.0f;
       bool roads_apply = false;
-      if (cls == static_cast<int>(TerrainClass::kWater)) {
+      // Change: another land in this patch (this epoch's).
+      std::uint64_t ch = 0;
+      const int change = (cls == static_cast<int>(TerrainClass::kField) ||
+                          cls == static_cast<int>(TerrainClass::kForest))
+                             ? changeAt(x, y, ch)
+                             : 0;
+      bool patch_done = false;
+      if (change == 1) {
+        const LotBuilding pb = patchBuilding(ch, cell, o_.building_height_m);
+        const double lx = x - std::floor(x / cell) * cell, ly = y - std::floor(y / cell) * cell;
+        if (inside(pb, lx, ly)) {
+          v = roofTone(pb, lx, ly);
+          patch_done = true;
+        } else if (inside(pb, lx - pb.height_m * sun_x_, ly - pb.height_m * sun_y_)) {
+          v = 32.0f;
+          patch_done = true;
+        } else {
+          v = 128.0f + 8.0f * noise::lattice(s_tex, x / 3.0, y / 3.0);  // the yard around it
+          patch_done = true;
+          roads_apply = true;
+        }
+      } else if (change == 2) {
+        cls = static_cast<int>(TerrainClass::kForest);  // grown on a field
+      } else if (change == 3) {
+        // Cleared: bare soil of the patch's own tone.
+        v = 95.0f + 70.0f * noise::unit(noise::mix(ch + 21)) + 10.0f * noise::lattice(s_tex, x / 3.0, y / 3.0) +
+            3.0f * noise::signedUnit(noise::hash(s_pix, row, col));
+        patch_done = true;
+        roads_apply = true;
+      }
+      if (patch_done) {
+      } else if (cls == static_cast<int>(TerrainClass::kWater)) {
         v = 38.0f + 3.0f * noise::fractal(s_water, x, y, 700.0, 1);
       } else if (cls == static_cast<int>(TerrainClass::kForest)) {
         v = 52.0f + 3.0f * noise::fractal(s_forest, x, y, 30.0, 2);
@@ -278,19 +453,11 @@ void ProceduralImagery::generate(int r0, int c0, int rows, int cols, std::uint8_
         } else {
           const std::int64_t li = floorInt(y / kLotY_m), lj = floorInt(x / kLotX_m);
           const double lx = x - static_cast<double>(lj) * kLotX_m, ly = y - static_cast<double>(li) * kLotY_m;
-          const std::uint64_t h = noise::hash(s_lot, li, lj);
-          const float u0 = noise::unit(h), u1 = noise::unit(noise::mix(h)), u2 = noise::unit(noise::mix(h + 1));
-          const double a0 = 2.0 + 2.5 * u1, a1 = kLotX_m - 2.0 - 2.5 * u2;
-          const double b0 = 2.0 + 2.0 * u2, b1 = kLotY_m - 3.0 - 2.0 * u1;
-          const bool built = u0 < 0.85f;
-          const bool in_bldg = built && lx >= a0 && lx < a1 && ly >= b0 && ly < b1;
-          const bool in_shadow = built && !in_bldg && lx - 2.5 >= a0 && lx - 2.5 < a1 && ly - 2.5 >= b0 &&
-                                 ly - 2.5 < b1;
+          const LotBuilding lb = lotBuilding(s_lot, li, lj, o_.building_height_m);
+          const bool in_bldg = inside(lb, lx, ly);
+          const bool in_shadow = !in_bldg && inside(lb, lx - lb.height_m * sun_x_, ly - lb.height_m * sun_y_);
           if (in_bldg) {
-            const bool bright = noise::unit(noise::mix(h + 2)) < 0.55f;
-            const bool ridge_x = u1 < 0.5f;
-            const bool half = ridge_x ? (ly - b0 < 0.5 * (b1 - b0)) : (lx - a0 < 0.5 * (a1 - a0));
-            v = bright ? (half ? 215.0f : 190.0f) : (half ? 80.0f : 62.0f);
+            v = roofTone(lb, lx, ly);
           } else if (in_shadow) {
             v = 32.0f;
           } else {
@@ -376,13 +543,18 @@ void ProceduralImagery::generate(int r0, int c0, int rows, int cols, std::uint8_
           if (d < kRoadHalf_m + kShoulder_m) v = 55.0f;
         }
       }
+      // Shadows of the forest's edge on the open land beside it.
+      if (roads_apply && o_.tree_height_m > 0.0 && (nearAt(x, y) & 1) &&
+          (cellClass(x - tree_x, y - tree_y) == static_cast<int>(TerrainClass::kForest) ||
+           cellClass(x - 0.5 * tree_x, y - 0.5 * tree_y) == static_cast<int>(TerrainClass::kForest)))
+        v *= 0.55f;
       for (std::size_t mi = 0; mi < marker_px_.size(); ++mi) {
         const double r_px = o_.markers[mi].radius_m / g;
         const double d = std::hypot(col - marker_px_[mi].x(), row - marker_px_[mi].y());
         const double cover = std::clamp(r_px + 0.5 - d, 0.0, 1.0);
         if (cover > 0.0) v = static_cast<float>((1.0 - cover) * v + cover * o_.markers[mi].tone);
       }
-      if (o_.epoch.seed != 0) {
+      if (o_.epoch.gamma != 1.0 || o_.epoch.invert) {
         float w = clampf(v / 255.0f, 0.0f, 1.0f);
         if (o_.epoch.gamma != 1.0) w = std::pow(w, static_cast<float>(o_.epoch.gamma));
         if (o_.epoch.invert) w = 1.0f - w;
@@ -395,9 +567,81 @@ void ProceduralImagery::generate(int r0, int c0, int rows, int cols, std::uint8_
 
 std::uint8_t ProceduralImagery::pixel(int row, int col) const {
   if (row < 0 || col < 0 || row >= grid_.rows_px || col >= grid_.cols_px) return 0;
+  if (postProcessed()) return region(row, col, 1, 1).px[0];  // the tile's: blur and compression need it whole
   std::uint8_t v = 0;
   generate(row, col, 1, 1, &v, 1);
   return v;
+}
+
+void ProceduralImagery::generateTile(int r0, int c0, int rows, int cols, std::uint8_t* out, int stride) const {
+  const double blur = o_.epoch.blur_px;
+  const int m = blur > 0.0 ? static_cast<int>(std::ceil(3.0 * blur)) + 1 : 0;
+  const int R = rows + 2 * m, C = cols + 2 * m;
+  std::vector<std::uint8_t> buf(static_cast<std::size_t>(R) * static_cast<std::size_t>(C));
+  // One generate() per mosaic block the (grown) tile meets.
+  const auto block = [&](int px) {
+    return o_.epoch.georef_sigma_m > 0.0 ? floorInt(px * o_.gsd_m / o_.epoch.georef_block_m) : std::int64_t{0};
+  };
+  for (int ra = 0; ra < R;) {
+    int rb = ra + 1;
+    while (rb < R && block(r0 - m + rb) == block(r0 - m + ra)) ++rb;
+    for (int ca = 0; ca < C;) {
+      int cb = ca + 1;
+      while (cb < C && block(c0 - m + cb) == block(c0 - m + ca)) ++cb;
+      generate(r0 - m + ra, c0 - m + ca, rb - ra, cb - ca, buf.data() + static_cast<std::ptrdiff_t>(ra) * C + ca, C);
+      ca = cb;
+    }
+    ra = rb;
+  }
+  cv::Mat img(R, C, CV_8U, buf.data());
+  if (blur > 0.0) cv::GaussianBlur(img, img, cv::Size(0, 0), blur, blur, cv::BORDER_REFLECT);
+  cv::Mat core = img(cv::Rect(m, m, cols, rows));
+  cv::Mat result = core;
+  if (o_.epoch.jpeg_quality > 0) {
+    std::vector<std::uint8_t> bytes;
+    cv::imencode(".jpg", core, bytes, {cv::IMWRITE_JPEG_QUALITY, std::clamp(o_.epoch.jpeg_quality, 1, 100)});
+    result = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+  }
+  for (int r = 0; r < rows; ++r)
+    std::copy(result.ptr<std::uint8_t>(r), result.ptr<std::uint8_t>(r) + cols, out + r * stride);
+}
+
+std::uint8_t ProceduralImagery::nearAt(double x_m, double y_m) const {
+  const TerrainMap& t = *terrain_;
+  const double north = n_nw_ - y_m * s_north_, east = e_nw_ + x_m * s_east_;
+  const auto i = floorInt((north - t.north0_m()) / t.cell_m()), j = floorInt((east - t.east0_m()) / t.cell_m());
+  if (i < 0 || j < 0 || i >= t.rows() || j >= t.cols()) return 0;
+  return near_[static_cast<std::size_t>(i) * static_cast<std::size_t>(t.cols()) + static_cast<std::size_t>(j)];
+}
+
+bool ProceduralImagery::builtUp(double row, double col) const {
+  const double x = col * o_.gsd_m, y = row * o_.gsd_m;
+  if ((nearAt(x, y) & 2) && cellClass(x, y) == static_cast<int>(TerrainClass::kTown)) return true;
+  std::uint64_t h = 0;
+  return changeAt(x, y, h) == 1;
+}
+
+double ProceduralImagery::buildingHeight(double row, double col) const {
+  const Vec2 shift = mosaicShift(static_cast<int>(std::floor(row)), static_cast<int>(std::floor(col)));
+  const double x = col * o_.gsd_m + shift.x(), y = row * o_.gsd_m + shift.y();
+  const int cls = cellClass(x, y);
+  if (cls == static_cast<int>(TerrainClass::kTown)) {
+    const double bx = x - std::floor(x / kTownBlock_m) * kTownBlock_m;
+    const double by = y - std::floor(y / kTownBlock_m) * kTownBlock_m;
+    if (bx < kStreet_m || by < kStreet_m) return 0.0;
+    const std::int64_t li = floorInt(y / kLotY_m), lj = floorInt(x / kLotX_m);
+    const LotBuilding lb = lotBuilding(salted(o_.seed, kSaltLot), li, lj, o_.building_height_m);
+    return inside(lb, x - static_cast<double>(lj) * kLotX_m, y - static_cast<double>(li) * kLotY_m) ? lb.height_m : 0.0;
+  }
+  if (cls == static_cast<int>(TerrainClass::kField) || cls == static_cast<int>(TerrainClass::kForest)) {
+    std::uint64_t h = 0;
+    if (changeAt(x, y, h) == 1) {
+      const double cell = o_.epoch.change_cell_m;
+      const LotBuilding pb = patchBuilding(h, cell, o_.building_height_m);
+      if (inside(pb, x - std::floor(x / cell) * cell, y - std::floor(y / cell) * cell)) return pb.height_m;
+    }
+  }
+  return 0.0;
 }
 
 std::uint64_t ProceduralImagery::tilesGenerated() const {
@@ -420,7 +664,7 @@ ProceduralImagery::TilePtr ProceduralImagery::tile(int tr, int tc) const {
   const int r0 = tr * T, c0 = tc * T;
   const int rows = std::min(T, grid_.rows_px - r0), cols = std::min(T, grid_.cols_px - c0);
   auto px = std::make_shared<std::vector<std::uint8_t>>(static_cast<std::size_t>(T) * static_cast<std::size_t>(T), 0);
-  generate(r0, c0, rows, cols, px->data(), T);
+  generateTile(r0, c0, rows, cols, px->data(), T);
   const std::lock_guard<std::mutex> lock(mutex_);
   auto it = cache_.find(key);
   if (it != cache_.end()) return it->second.first;

@@ -37,17 +37,46 @@ struct GroundMarker {
   double tone = 255.0;                  ///< grey level inside [0..255]
 };
 
-/// Another epoch of the same land (the world a camera sees a season or a
-/// year after the reference was taken; docs/vision.md). seed 0: the
-/// reference's own epoch. Each parcel is re-drawn (tone, crop or bare, row
-/// direction and period, texture) with probability parcel_change; the fine
-/// texture and pixel noise are the epoch's own; the grey levels pass through
-/// another response curve, 255 (v/255)^gamma, inverted when `invert`.
+/// One epoch of the same land (docs/vision.md, "Two epochs"): the reference
+/// orthophoto's, or the world a camera sees a season or a year later.
+///  - season (seed ≠ 0): each parcel is re-drawn (tone, crop or bare, row
+///    direction and period, texture) with probability parcel_change; the
+///    fine texture and pixel noise are the epoch's own;
+///  - sun: shadows of buildings and of forest edges fall away from the sun's
+///    azimuth, as long as the heights over the tangent of its elevation;
+///  - change (change_seed ≠ 0): a share change_fraction of change_cell_m
+///    patches is another land: new buildings on a field, a field where the
+///    forest was cleared, forest grown on a field;
+///  - sensor: the grey levels pass through 255 (v/255)^gamma (inverted when
+///    `invert`), then a Gaussian blur of blur_px and JPEG compression of
+///    quality jpeg_quality (0: none), tile by tile (tiles are whole 8 × 8
+///    blocks, so the result is a function of the pixel's position still);
+///  - georeferencing (georef_sigma_m > 0): the land is drawn shifted by a
+///    random offset per georef_block_m block, as a mosaic of orthophotos each
+///    with its own error (the pixels' stated georeference is unchanged).
 struct ImageryEpoch {
+  std::uint64_t seed = 0;  ///< season draw (0: the land's own)
+  double parcel_change = 0.3;
+  double gamma = 1.0;
+  bool invert = false;
+  double sun_azimuth_deg = 315.0, sun_elevation_deg = 60.0;
+  std::uint64_t change_seed = 0;
+  double change_fraction = 0.0, change_cell_m = 120.0;
+  double blur_px = 0.0;
+  int jpeg_quality = 0;
+  std::uint64_t georef_seed = 0;
+  double georef_sigma_m = 0.0, georef_block_m = 2048.0;
+};
+
+/// Heights of the land: hills (value noise of scale_m, within ± amplitude_m
+/// of terrain_h_m) in the georeference's DEM, and buildings standing on them
+/// (ProceduralImagery::buildingHeight).
+struct ReliefModel {
+  double amplitude_m = 0.0;  ///< 0: flat
+  double scale_m = 3000.0;
   std::uint64_t seed = 0;
-  double parcel_change = 0.3;  ///< share of parcels re-drawn [-]
-  double gamma = 1.0;          ///< response curve exponent [-]
-  bool invert = false;         ///< bright where the reference is dark
+  double dem_cell_m = 20.0;  ///< the DEM's sampling [m]
+  bool buildings = false;    ///< buildings stand up when a camera renders it (sim/camera_sim.hpp)
 };
 
 struct ReferenceImageryOptions {
@@ -58,6 +87,9 @@ struct ReferenceImageryOptions {
   int cache_tiles = 512;              ///< generated tiles kept (least recently used dropped) [-]
   std::vector<GroundMarker> markers;  ///< painted over everything else
   ImageryEpoch epoch;                 ///< the reference's own by default
+  ReliefModel relief;                 ///< flat by default
+  double building_height_m = 6.0;     ///< town buildings: this, ± 40 % [m]
+  double tree_height_m = 15.0;        ///< forest edges [m]
 };
 
 class ProceduralImagery : public vision::ReferenceImagery {
@@ -79,6 +111,21 @@ class ProceduralImagery : public vision::ReferenceImagery {
   void coverAt(double row, double col, TerrainClass& cls, bool& cloud) const;
   /// Tiles generated so far (cache misses) [-].
   std::uint64_t tilesGenerated() const;
+  bool synthetic() const override { return true; }
+  /// The land's shift at pixel (row, col) in this epoch's mosaic (the
+  /// georeferencing error, georef_sigma_m): the pixel shows the land
+  /// (x, y) + shift of the stated georeference [m, x east, y south].
+  Vec2 mosaicShift(int row, int col) const;
+  /// The terrain height at full-image pixel (col x, row y) [m above the
+  /// ellipsoid] (the georeference's DEM).
+  double groundHeight(double row, double col) const { return georef_.heightAt(col, row); }
+  /// The height over the ground of a building standing at full-image pixel
+  /// (col x, row y) (0: none) [m]; none is taller than maxBuildingHeight().
+  double buildingHeight(double row, double col) const;
+  double maxBuildingHeight() const { return 1.4 * o_.building_height_m; }
+  /// Whether a building may stand within reach of pixel (row, col): a town,
+  /// or a change patch of new buildings.
+  bool builtUp(double row, double col) const;
 
  private:
   struct Segment {
@@ -87,6 +134,13 @@ class ProceduralImagery : public vision::ReferenceImagery {
   struct Block;
   using TilePtr = std::shared_ptr<const std::vector<std::uint8_t>>;
   void generate(int r0, int c0, int rows, int cols, std::uint8_t* out, int stride) const;
+  /// generate() then the sensor's blur and compression (one tile).
+  void generateTile(int r0, int c0, int rows, int cols, std::uint8_t* out, int stride) const;
+  bool postProcessed() const { return o_.epoch.blur_px > 0.0 || o_.epoch.jpeg_quality > 0; }
+  /// The change patch holding image metres (x, y): 0 none, 1 new buildings,
+  /// 2 field → forest, 3 forest → field; `h` its hash.
+  int changeAt(double x_m, double y_m, std::uint64_t& h) const;
+  double reliefAt(double x_m, double y_m) const;
   void roadsNear(double x0, double y0, double x1, double y1, std::vector<Segment>& out) const;
   int cellClass(double x_m, double y_m) const;
   bool cellCloud(double x_m, double y_m) const;
@@ -98,8 +152,13 @@ class ProceduralImagery : public vision::ReferenceImagery {
   vision::TileGrid grid_;
   // image metres -> route-frame north/east: north = n_nw_ − y·s_north_, east = e_nw_ + x·s_east_
   double n_nw_ = 0.0, e_nw_ = 0.0, s_north_ = 1.0, s_east_ = 1.0;
-  std::vector<std::uint8_t> uniform_;  ///< per raster cell: bit 0 class, bit 1 cloud same in all 8 neighbours
-  std::vector<Vec2> marker_px_;        ///< marker centres, full-image pixels (x, y)
+  std::vector<std::uint8_t> uniform_;           ///< per raster cell: bit 0 class, bit 1 cloud same in all 8 neighbours
+  std::vector<Vec2> marker_px_;                 ///< marker centres, full-image pixels (x, y)
+  double sun_x_ = 0.0, sun_y_ = 0.0;            ///< shadow offset per metre of height (x east, y south) [m/m]
+  double relief_lo_ = 0.0, relief_span_ = 1.0;  ///< the relief noise's range over the raster
+  std::vector<std::uint8_t> near_;  ///< per raster cell: bit 0 a forest within a tree's shadow, bit 1 a town next to it
+  std::uint8_t nearAt(double x_m, double y_m) const;
+  std::uint64_t change_salt_ = 0;
 
   mutable std::mutex mutex_;
   mutable std::list<std::int64_t> lru_;  ///< most recent first

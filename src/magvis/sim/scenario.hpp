@@ -229,6 +229,62 @@ struct CameraOptions {
   std::uint64_t reference_seed = 11;  ///< the procedural reference imagery
 };
 
+/// The world the camera sees against its reference imagery (docs/vision.md,
+/// "Two epochs"): the reference is an orthophoto of one epoch, the camera
+/// flies over another. Each term has its own switch and seed (seed 0: one
+/// drawn from the scenario's seed); all off, the camera sees the reference
+/// itself, over flat ground (scenarios/ideal.yaml).
+struct SeasonOptions {
+  bool enabled = false;
+  std::uint64_t seed = 0;
+  double parcel_change = 0.3;  ///< share of field parcels re-drawn: tone, crop or bare, row direction [-]
+};
+struct SunOptions {
+  bool enabled = false;
+  /// The sun of each epoch (azimuth from north, elevation); shadows fall
+  /// away from it. Off: both at the reference's.
+  double reference_azimuth_deg = 315.0, reference_elevation_deg = 60.0;
+  double camera_azimuth_deg = 200.0, camera_elevation_deg = 35.0;
+  double building_height_m = 6.0;  ///< town buildings: this, ± 40 % [m]
+  double tree_height_m = 15.0;     ///< forest edges [m]
+};
+struct SensorOptions {
+  bool enabled = false;
+  double gamma = 0.6;     ///< the reference's response curve 255 (v/255)^gamma [-]
+  bool invert = false;    ///< and inverted (a near-infrared band against a visible one)
+  double blur_px = 0.8;   ///< the reference's optics, Gaussian 1σ [reference pixels]
+  int jpeg_quality = 40;  ///< the reference's compression (JPEG quality, 1-100; 0: none)
+  double
+      camera_gsd_m = 0.5;  ///< the camera world's drawing resolution [m/pixel] (the reference: camera.reference_gsd_m)
+};
+struct ChangeOptions {
+  bool enabled = false;
+  std::uint64_t seed = 0;
+  double fraction = 0.05;  ///< share of the area changed: new buildings, cleared or grown forest [-]
+  double cell_m = 120.0;   ///< size of a changed patch [m]
+};
+struct ReliefOptions {
+  bool enabled = false;
+  std::uint64_t seed = 0;
+  double amplitude_m = 100.0;  ///< hills: heights within ± this of camera.terrain_h_m [m]
+  double scale_m = 3000.0;     ///< their horizontal scale [m]
+  bool buildings = true;       ///< buildings stand up (relief displacement of roofs)
+};
+struct GeorefErrorOptions {
+  bool enabled = false;
+  std::uint64_t seed = 0;
+  double sigma_m = 0.5;     ///< the reference mosaic's shift per block, 1σ per axis [m]
+  double block_m = 2048.0;  ///< its blocks (one photo each) [m]
+};
+struct ImageryWorldOptions {
+  SeasonOptions season;
+  SunOptions sun;
+  SensorOptions sensor;
+  ChangeOptions change;
+  ReliefOptions relief;
+  GeorefErrorOptions georef;
+};
+
 struct Scenario {
   std::string name = "scenario";
   std::uint64_t seed = 1;            ///< master seed; each sensor has its own stream from it
@@ -247,6 +303,7 @@ struct Scenario {
   TerrainOptions terrain;
   PositionFixOptions position_fix;
   CameraOptions camera;
+  ImageryWorldOptions imagery;
   double truth_rate_Hz = 400.0;  ///< rate of the truth written to the flight file [Hz] (≤ the IMU rate)
 };
 

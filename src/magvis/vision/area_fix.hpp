@@ -10,14 +10,20 @@
 // away in the reference, the ground is there, and so the aircraft is δ (in
 // ground metres) from its prior, to first order in the attitude error.
 //
-// Scale. Ortho frame and window are taken every k reference pixels, k the
-// least integer that keeps the ortho frame within max_ortho_px on each axis
-// (the window is averaged over k × k blocks to match).
+// Scale. Ortho frame and window are averaged over blocks of k × k reference
+// pixels, k the least integer that keeps the ortho frame within max_ortho_px
+// on each axis: the ortho frame is sampled 2 × 2 times per block and
+// averaged, near the window's box filter (so that texture finer than a
+// block aliases alike in both; the frame-to-reference mapping is exact at
+// nodes every 8 samples and bilinear between them).
 //
 // Covariance: the correlator's with resampling_sigma_px² on each axis (in
 // ortho pixels, × (k·GSD)²), plus the prior's tilt σ times the height over
 // the ground (a tilt error moves the footprint as a position error does; it
-// is the prior's, not measured here), plus georef_sigma_m² on each axis; the
+// is the prior's, not measured here), plus the height term (a height error
+// δh scales the ortho frame about the nadir, which moves the footprint's
+// centre c by c δh / agl: J_h J_hᵀ (σ²_D,prior + terrain_sigma_m²) with
+// J_h = c / agl, 0.47 at 25° of bank), plus georef_sigma_m² on each axis; the
 // fix is horizontal. Flat ground and the prior's terrain height for the
 // footprint; the ortho frame itself takes the reference's terrain height at
 // each pixel.
@@ -26,7 +32,7 @@
 #include "magvis/sample/samples.hpp"
 #include "magvis/vision/camera.hpp"
 #include "magvis/vision/correlator.hpp"
-#include "magvis/vision/fix_estimator.hpp"
+#include "magvis/vision/pose_prior.hpp"
 #include "magvis/vision/reference.hpp"
 
 namespace magvis::vision {
@@ -44,6 +50,9 @@ struct AreaFixOptions {
   /// frames: NEES(2) 7.7 without it on 30 frames; with 0.06 px, 2.7 on the
   /// 40 frames of VisionPipeline.FixesOverTexturedLandAreAccurateAndConsistent).
   double resampling_sigma_px = 0.06;
+  /// The terrain height's 1σ under the footprint [m] (the DEM's, or a flat
+  /// terrain's), added to the prior's height variance in the height term.
+  double terrain_sigma_m = 1.0;
 };
 
 struct AreaFix {
@@ -52,8 +61,9 @@ struct AreaFix {
       reason;       ///< "prior" (a corner ray misses the ground, the window too wide), "footprint", or the correlator's
   PositionFix fix;  ///< horizontal (has_height false), cov_ned_m2's N, E block
   CorrelationResult correlation;
-  int step_px = 1;              ///< k above
-  Vec2 shift_m = Vec2::Zero();  ///< N, E of the fix from the prior [m]
+  int step_px = 1;                ///< k above
+  Vec2 shift_m = Vec2::Zero();    ///< N, E of the fix from the prior [m]
+  double reference_read_s = 0.0;  ///< wall time of reading the reference window [s]
 };
 
 /// The fix from one frame. The frame's time is the caller's (fix.t unset).

@@ -117,17 +117,30 @@ CorrelationResult correlateOrientation(const GrayImage& window, const GrayImage&
   double peak = 0.0;
   cv::minMaxLoc(s, nullptr, &peak, nullptr, &best);
   out.peak = peak;
-  // The sidelobe: every score outside the exclusion box.
+  // The sidelobe: every score outside the exclusion box. The second peak:
+  // the highest local maximum other than the peak, outside its 3 × 3
+  // neighbourhood: also inside the box, where texture periodic at a few
+  // pixels (crop rows near the sample distance) puts its next peaks.
   const int ex = std::max(1, o.exclusion_px);
   double sum = 0.0, sum2 = 0.0, second = -1.0;
   std::size_t n = 0;
   for (int r = 0; r < nr; ++r)
     for (int c = 0; c < nc; ++c) {
-      if (std::abs(r - best.y) <= ex && std::abs(c - best.x) <= ex) continue;
       const double v = s.at<double>(r, c);
+      if (std::max(std::abs(r - best.y), std::abs(c - best.x)) >= 2 && v > second && r > 0 && c > 0 && r < nr - 1 &&
+          c < nc - 1) {
+        bool local = true;
+        for (int dr = -1; dr <= 1 && local; ++dr)
+          for (int dc = -1; dc <= 1; ++dc)
+            if ((dr || dc) && s.at<double>(r + dr, c + dc) > v) {
+              local = false;
+              break;
+            }
+        if (local) second = v;
+      }
+      if (std::abs(r - best.y) <= ex && std::abs(c - best.x) <= ex) continue;
       sum += v;
       sum2 += v * v;
-      second = std::max(second, v);
       ++n;
     }
   if (n < 2) {
@@ -150,6 +163,25 @@ CorrelationResult correlateOrientation(const GrayImage& window, const GrayImage&
   }
   if (!(peak >= o.min_peak) || out.psr < o.min_psr) {
     out.reason = "flat";
+    return out;
+  }
+  // Structure at the peak: the share of the frame's used pixels where both
+  // fields have a gradient of at least ε (|z| = m²/(m + ε) ≥ ε/2).
+  {
+    const float t2 = static_cast<float>(0.25 * o.epsilon * o.epsilon);
+    double both = 0.0;
+    for (int r = 0; r < frame.rows; ++r) {
+      const auto* f = zf.ptr<cv::Vec2f>(r);
+      const auto* w = zw.ptr<cv::Vec2f>(r + best.y) + best.x;
+      const float* u = used.ptr<float>(r);
+      for (int c = 0; c < frame.cols; ++c)
+        if (u[c] > 0.0f && f[c][0] * f[c][0] + f[c][1] * f[c][1] >= t2 && w[c][0] * w[c][0] + w[c][1] * w[c][1] >= t2)
+          both += 1.0;
+    }
+    out.structure = both / used_px;
+  }
+  if (out.structure < o.min_structure) {
+    out.reason = "unstructured";
     return out;
   }
   // The paraboloid through the 3 × 3 scores around the peak.

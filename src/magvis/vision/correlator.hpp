@@ -19,11 +19,15 @@
 //
 // Gates (found = false with a reason): a peak on the edge of the offsets
 // searched ("edge": the true place may lie outside); a peak of min_peak or
-// more with a second peak outside an exclusion box around it at more than
-// max_second_ratio of it ("repeated": rows of a crop, a grid of streets); a
+// more with a second peak (the highest other local maximum two or more
+// pixels away) at more than max_second_ratio of it ("repeated": rows of a
+// crop, a grid of streets, texture periodic near the sample distance); a
 // peak below min_peak or a peak-to-sidelobe ratio (the peak over the mean
 // and σ of the scores outside the box) below min_psr ("flat": no place
-// stands out, featureless or changed ground).
+// stands out, featureless or changed ground); and, at a peak that passes
+// them, a share of the frame under min_structure where both images have a
+// gradient of at least ε ("unstructured": a frame mostly of forest, water
+// or cloud).
 //
 // Covariance of the offset: the paraboloid's curvature H (per px²), the
 // peak's score ρ and the frame's independent samples N (its pixels over the
@@ -49,18 +53,23 @@ struct CorrelationOptions {
   double min_psr = 5.0;           ///< peak-to-sidelobe ratio gate
   double min_peak = 0.45;         ///< the peak's score gate
   double max_second_ratio = 0.8;  ///< second peak / first peak gate
-  int exclusion_px = 5;           ///< half-size of the box around the peak left out of the sidelobe
+  /// The share of the frame with a gradient of at least ε in both images
+  /// at the peak ("unstructured" below it: a frame mostly of forest, water
+  /// or cloud, whose few structured pixels are not a place).
+  double min_structure = 0.08;
+  int exclusion_px = 5;           ///< half-size of the box around the peak left out of the sidelobe (PSR)
   double covariance_scale = 0.6;  ///< κ above
 };
 
 struct CorrelationResult {
   bool found = false;
-  std::string reason;             ///< why not found: "flat", "repeated", "edge", "size"
+  std::string reason;             ///< why not found: "flat", "repeated", "edge", "unstructured", "size"
   Vec2 offset_px = Vec2::Zero();  ///< (column, row) of the frame's origin in the window
   Mat2 cov_px2 = Mat2::Zero();    ///< its covariance [px²] (column, row)
   double peak = 0.0;              ///< s at the peak
   double psr = 0.0;               ///< peak-to-sidelobe ratio
   double second_ratio = 0.0;      ///< the second peak over the first
+  double structure = 0.0;         ///< the share of structured pixels at the peak (min_structure)
 };
 
 /// The frame's place inside the window (both the same sample distance; the

@@ -33,7 +33,32 @@ const char* toString(FixOutcome o) {
     case FixOutcome::kOutsideWindow: return "outside_window";
     case FixOutcome::kInlierSpread: return "inlier_spread";
     case FixOutcome::kWeakGeometry: return "weak_geometry";
+    case FixOutcome::kNoReference: return "no_reference";
+    case FixOutcome::kCorrFootprint: return "corr_footprint";
+    case FixOutcome::kCorrEdge: return "corr_edge";
+    case FixOutcome::kCorrFlat: return "corr_flat";
+    case FixOutcome::kCorrRepeated: return "corr_repeated";
+    case FixOutcome::kCorrUnstructured: return "corr_unstructured";
+    case FixOutcome::kNotTried: return "not_tried";
     case FixOutcome::kCount: break;
+  }
+  return "?";
+}
+
+const char* toString(FixMethod m) {
+  switch (m) {
+    case FixMethod::kNone: return "none";
+    case FixMethod::kPnp: return "pnp";
+    case FixMethod::kCorrelation: return "correlation";
+  }
+  return "?";
+}
+
+const char* toString(Matcher m) {
+  switch (m) {
+    case Matcher::kFeatures: return "features";
+    case Matcher::kCorrelation: return "correlation";
+    case Matcher::kCombined: return "combined";
   }
   return "?";
 }
@@ -214,43 +239,93 @@ FixResult FixEstimator::estimate(const GrayImage& frame, Time exposure, const Po
     res.fix.processing_s = res.processing_s;
     return res;
   };
-  const auto failed = [](FixOutcome o) { return o != FixOutcome::kAccepted; };
-
   Plan plan;
-  if (const FixOutcome o = planWindow(prior, plan); failed(o)) return finish(o);
+  if (const FixOutcome o = planWindow(prior, plan); o != FixOutcome::kAccepted) return finish(o);
+  FixOutcome outcome = FixOutcome::kNotTried;
+  if (o_.matcher != Matcher::kFeatures) {
+    res.corr_outcome = estimateByCorrelation(frame, exposure, prior, res);
+    outcome = res.corr_outcome;
+  }
+  if (o_.matcher != Matcher::kCorrelation && res.corr_outcome != FixOutcome::kAccepted) {
+    res.pnp_outcome = estimateByFeatures(frame, exposure, prior, plan, res);
+    if (res.pnp_outcome == FixOutcome::kAccepted || o_.matcher == Matcher::kFeatures) outcome = res.pnp_outcome;
+  }
+  if (outcome != FixOutcome::kAccepted) return finish(outcome);
+  res.method = res.corr_outcome == FixOutcome::kAccepted ? FixMethod::kCorrelation : FixMethod::kPnp;
+  FixResult out = finish(FixOutcome::kAccepted);
+  out.fix.available = exposure + Time::fromSeconds(out.processing_s);
+  return out;
+}
+
+const ReferenceImagery* FixEstimator::reference() const { return lm_->imagery().get(); }
+
+FixOutcome FixEstimator::estimateByCorrelation(const GrayImage& frame, Time exposure, const PosePrior& prior,
+                                               FixResult& res) const {
+  const ReferenceImagery* ref = reference();
+  if (!ref) return FixOutcome::kNoReference;
+  AreaFixOptions ao = o_.correlation;
+  ao.window_sigma = o_.window_sigma;
+  ao.window_margin_m = o_.window_margin_m;
+  ao.max_window_m = o_.max_window_m;
+  ao.georef_sigma_m = o_.georef_sigma_m;
+  const AreaFix a = locateByCorrelation(frame, cam_, prior, *ref, ao);
+  // A simulator's reference is drawn on demand: not a deployment's cost (as tiles built on demand).
+  if (ref->synthetic()) res.tile_build_s += a.reference_read_s;
+  res.corr_peak = a.correlation.peak;
+  res.corr_psr = a.correlation.psr;
+  res.corr_second = a.correlation.second_ratio;
+  res.corr_structure = a.correlation.structure;
+  if (!a.found) {
+    if (a.reason == "prior") return FixOutcome::kPriorTooWide;
+    if (a.reason == "edge") return FixOutcome::kCorrEdge;
+    if (a.reason == "repeated") return FixOutcome::kCorrRepeated;
+    if (a.reason == "flat") return FixOutcome::kCorrFlat;
+    if (a.reason == "unstructured") return FixOutcome::kCorrUnstructured;
+    return FixOutcome::kCorrFootprint;  // "footprint", "size"
+  }
+  // The same gate on the fix's geometry as the PnP's.
+  const Mat2 P = a.fix.cov_ned_m2.topLeftCorner<2, 2>();
+  if (!(std::sqrt(std::max(maxEig2(P), 0.0)) <= o_.max_fix_sigma_m)) return FixOutcome::kWeakGeometry;
+  res.fix = a.fix;
+  res.fix.t = exposure;
+  res.fix.source = 2;
+  return FixOutcome::kAccepted;
+}
+
+FixOutcome FixEstimator::estimateByFeatures(const GrayImage& frame, Time exposure, const PosePrior& prior,
+                                            const Plan& plan, FixResult& res) const {
+  const auto failed = [](FixOutcome o) { return o != FixOutcome::kAccepted; };
   TileSet tiles;
-  if (const FixOutcome o = windowLandmarks(prior, plan, tiles, res); failed(o)) return finish(o);
+  if (const FixOutcome o = windowLandmarks(prior, plan, tiles, res); failed(o)) return o;
   gatherWindowDescriptors(tiles);
-  if (const FixOutcome o = detectFeatures(frame, res); failed(o)) return finish(o);
+  if (const FixOutcome o = detectFeatures(frame, res); failed(o)) return o;
   const MatchGrid grid = matchGrid(prior, plan);
   bucketLandmarks(grid);
   bucketFeatures(plan, grid);
-  if (const FixOutcome o = matchByCell(grid); failed(o)) return finish(o);
+  if (const FixOutcome o = matchByCell(grid); failed(o)) return o;
   Correspondences all;
-  if (const FixOutcome o = oneMatchPerLandmark(prior, plan, tiles, all, res); failed(o)) return finish(o);
+  if (const FixOutcome o = oneMatchPerLandmark(prior, plan, tiles, all, res); failed(o)) return o;
   PnpSolution pnp;
-  if (const FixOutcome o = pnpRansac(plan, all, pnp, res); failed(o)) return finish(o);
+  if (const FixOutcome o = pnpRansac(plan, all, pnp, res); failed(o)) return o;
   Correspondences in;
-  if (const FixOutcome o = refineLm(all, pnp, in, res); failed(o)) return finish(o);
+  if (const FixOutcome o = refineLm(all, pnp, in, res); failed(o)) return o;
   std::vector<Vec2> obs;
   Pose pose;
-  if (const FixOutcome o = weightedRefinement(in, pnp, obs, pose); failed(o)) return finish(o);
+  if (const FixOutcome o = weightedRefinement(in, pnp, obs, pose); failed(o)) return o;
   double s2 = 0.0;
   Mat<6, 6> S;
-  if (const FixOutcome o = poseCovariance(pose, in.obj.size(), s2, S); failed(o)) return finish(o);
-  if (const FixOutcome o = gatePose(prior, plan, pose, S, res); failed(o)) return finish(o);
-  if (const FixOutcome o = gateInlierSpread(in, res); failed(o)) return finish(o);
+  if (const FixOutcome o = poseCovariance(pose, in.obj.size(), s2, S); failed(o)) return o;
+  if (const FixOutcome o = gatePose(prior, plan, pose, S, res); failed(o)) return o;
+  if (const FixOutcome o = gateInlierSpread(in, res); failed(o)) return o;
   // The camera-only fix, replaced by the attitude-aided one (step 10b) when use_attitude_prior.
   Vec3 p_fix = aircraftPosition(prior, pose.c);
   Mat3 cov_fix = S.bottomRightCorner<3, 3>();
   if (o_.use_attitude_prior) {
-    if (const FixOutcome o = attitudeAidedPose(prior, in, obs, s2, pose, p_fix, cov_fix); failed(o)) return finish(o);
+    if (const FixOutcome o = attitudeAidedPose(prior, in, obs, s2, pose, p_fix, cov_fix); failed(o)) return o;
   }
-  if (const FixOutcome o = gateGeometry(cov_fix); failed(o)) return finish(o);
+  if (const FixOutcome o = gateGeometry(cov_fix); failed(o)) return o;
   writeFix(prior, exposure, p_fix, cov_fix, res);
-  FixResult out = finish(FixOutcome::kAccepted);
-  out.fix.available = exposure + Time::fromSeconds(out.processing_s);
-  return out;
+  return FixOutcome::kAccepted;
 }
 
 FixOutcome FixEstimator::planWindow(const PosePrior& prior, Plan& p) const {

@@ -53,6 +53,16 @@
 // narrow field of view) and weak geometry: its horizontal 1σ above
 // max_fix_sigma_m.
 //
+// Two matchers (FixOptions::matcher). The above is the feature PnP. The area
+// correlator (vision/area_fix.hpp) orthorectifies the frame with the prior
+// pose and finds it in the reference pixels around the prior by the
+// orientation correlation; it needs the reference imagery itself (the
+// landmark store's) and gives a horizontal fix. Combined, the correlator
+// runs first and the PnP only when the correlator's gates refuse the frame;
+// the outcome is then the correlator's when both fail, and each matcher's
+// own outcome is kept (FixResult::pnp_outcome, corr_outcome). The height
+// band and the search window's size (screen()) decline a frame for both.
+//
 // processing_s is the wall time of estimate() from std::chrono::steady_clock,
 // the one clock the library reads, less the time spent building landmark
 // tiles on demand (tile_build_s; offline work in a deployment): a vision fix
@@ -68,20 +78,27 @@
 #include "magvis/sample/samples.hpp"
 #include "magvis/vision/camera.hpp"
 #include "magvis/vision/image.hpp"
+#include "magvis/vision/area_fix.hpp"
 #include "magvis/vision/landmarks.hpp"
+#include "magvis/vision/pose_prior.hpp"
 
 namespace magvis::vision {
 
-/// What the filter believes at the exposure time.
-struct PosePrior {
-  geo::Lla lla;                                  ///< aircraft position
-  Mat3 cov_ned_m2 = Mat3::Identity();            ///< its covariance [m²]
-  Mat3 C_n_b = Mat3::Identity();                 ///< attitude
-  Mat3 cov_tilt_rad2 = Mat3::Identity() * 1e-6;  ///< attitude (tilt) covariance [rad²]
-};
+/// Which matchers locate a frame (docs/vision.md, "Two matchers"):
+/// kFeatures, the landmark PnP alone; kCorrelation, the area correlator
+/// alone; kCombined, the correlator first and the PnP when the correlator's
+/// gates refuse the frame (the correlator survives another epoch of the
+/// reference; the PnP gives a 3-D fix and needs no reference pixels).
+enum class Matcher : std::uint8_t { kFeatures = 0, kCorrelation = 1, kCombined = 2 };
+const char* toString(Matcher m);
 
 struct FixOptions {
+  Matcher matcher = Matcher::kCombined;
   DetectorOptions detector;
+  /// The area correlator's own options; its search window, height band and
+  /// georeferencing 1σ are this struct's (window_sigma, window_margin_m,
+  /// max_window_m, georef_sigma_m).
+  AreaFixOptions correlation;
   double ratio = 0.8;               ///< Lowe ratio test
   double window_sigma = 3.0;        ///< search window: this many σ of the horizontal prior ...
   double window_margin_m = 30.0;    ///< ... plus this margin [m]
@@ -128,8 +145,20 @@ enum class FixOutcome : std::uint8_t {
   kOutsideWindow,
   kInlierSpread,  ///< the inliers cover too little of the image (convex hull)
   kWeakGeometry,  ///< the fix's horizontal 1σ exceeds max_fix_sigma_m
+  // The area correlator's (vision/area_fix.hpp, vision/correlator.hpp):
+  kNoReference,       ///< no reference pixels to correlate with (a landmark database without its image)
+  kCorrFootprint,     ///< too little of the orthorectified frame inside the frame, or off the reference
+  kCorrEdge,          ///< the correlation peak on the edge of the offsets searched
+  kCorrFlat,          ///< no place stands out (peak or peak-to-sidelobe ratio under its gate)
+  kCorrRepeated,      ///< a second peak nearly as high (repeated texture)
+  kCorrUnstructured,  ///< too little of the frame structured in both images (forest, water, cloud)
+  kNotTried,          ///< that matcher did not run (FixResult::pnp_outcome, corr_outcome)
   kCount
 };
+
+/// The matcher whose fix was accepted.
+enum class FixMethod : std::uint8_t { kNone = 0, kPnp = 1, kCorrelation = 2 };
+const char* toString(FixMethod m);
 const char* toString(FixOutcome o);
 
 struct FixResult {
@@ -141,8 +170,14 @@ struct FixResult {
   double tilt_deg = 0.0;       ///< PnP attitude − prior attitude
   double dh_m = 0.0;           ///< PnP height − prior height
   double processing_s = 0.0;   ///< wall time of estimate() [s], less tile_build_s
-  double tile_build_s = 0.0;   ///< time spent building landmark tiles on demand (offline work) [s]
+  double tile_build_s = 0.0;   ///< time spent building landmark tiles, or drawing a simulated reference, on demand
+                               ///< (offline work) [s]
   double inlier_spread = 0.0;  ///< convex hull of the inliers / image area
+  FixMethod method = FixMethod::kNone;                        ///< whose fix `fix` is
+  FixOutcome pnp_outcome = FixOutcome::kNotTried;             ///< the feature PnP's own outcome
+  FixOutcome corr_outcome = FixOutcome::kNotTried;            ///< the correlator's own outcome
+  double corr_peak = 0.0, corr_psr = 0.0, corr_second = 0.0;  ///< the correlator's scores (when it ran)
+  double corr_structure = 0.0;                                ///< its structured share at the peak
   bool accepted() const { return outcome == FixOutcome::kAccepted; }
 };
 
@@ -160,6 +195,8 @@ class FixEstimator {
   /// One frame exposed at `exposure`. Thread-compatible: one estimator per
   /// thread (estimate() reuses its work buffers). The landmark store may be shared.
   FixResult estimate(const GrayImage& frame, Time exposure, const PosePrior& prior) const;
+  /// The reference pixels the correlator reads (the landmark store's; nullptr: none).
+  const ReferenceImagery* reference() const;
   /// The decisions that need no image (height band, search window size):
   /// kAccepted when the frame is worth processing, else the reason to decline.
   FixOutcome screen(const PosePrior& prior) const;
@@ -175,6 +212,12 @@ class FixEstimator {
   struct PnpSolution;      ///< OpenCV's pose (rvec, tvec) and the RANSAC inliers
   struct Pose;             ///< camera attitude C_c_n and centre, with the normal equations at them
   using TileSet = std::vector<std::shared_ptr<const LandmarkTile>>;
+
+  /// The landmark PnP (steps (3)-(11) below) after planWindow; its outcome.
+  FixOutcome estimateByFeatures(const GrayImage& frame, Time exposure, const PosePrior& prior, const Plan& plan,
+                                FixResult& res) const;
+  /// The area correlator (vision/area_fix.hpp); its outcome, the fix in res.fix when accepted.
+  FixOutcome estimateByCorrelation(const GrayImage& frame, Time exposure, const PosePrior& prior, FixResult& res) const;
 
   // The steps of estimate() in order, numbered as the comments in
   // fix_estimator.cpp. A step returning a FixOutcome gives kAccepted to go

@@ -177,10 +177,11 @@ std::int64_t key(int tr, int tc) {
 }  // namespace
 
 LandmarkStore::LandmarkStore(std::shared_ptr<const ReferenceImagery> ref, const DetectorOptions& o)
-    : ref_(std::move(ref)), grid_(ref_->grid()), georef_(ref_->georef()), o_(o) {}
+    : ref_(std::move(ref)), on_demand_(true), grid_(ref_->grid()), georef_(ref_->georef()), o_(o) {}
 
-LandmarkStore::LandmarkStore(TileGrid grid, GeoReference georef, DetectorOptions o, std::vector<LandmarkTile> tiles)
-    : grid_(grid), georef_(std::move(georef)), o_(o) {
+LandmarkStore::LandmarkStore(TileGrid grid, GeoReference georef, DetectorOptions o, std::vector<LandmarkTile> tiles,
+                             std::shared_ptr<const ReferenceImagery> pixels)
+    : ref_(std::move(pixels)), grid_(grid), georef_(std::move(georef)), o_(o) {
   for (auto& t : tiles) {
     const std::int64_t k = key(t.tr, t.tc);
     tiles_[k] = std::make_shared<const LandmarkTile>(std::move(t));
@@ -194,7 +195,7 @@ std::shared_ptr<const LandmarkTile> LandmarkStore::tile(int tr, int tc) const {
     std::lock_guard<std::mutex> lock(m_);
     auto it = tiles_.find(k);
     if (it != tiles_.end()) return it->second;
-    if (!ref_) {
+    if (!on_demand_) {
       // A database loaded whole: a tile it does not list has no landmarks.
       auto empty = std::make_shared<LandmarkTile>();
       empty->tr = tr;

@@ -69,8 +69,11 @@ class LandmarkStore {
  public:
   /// Tiles built from `ref` when first needed.
   LandmarkStore(std::shared_ptr<const ReferenceImagery> ref, const DetectorOptions& o);
-  /// A database built offline (all its tiles); `grid`/`georef` of its imagery.
-  LandmarkStore(TileGrid grid, GeoReference georef, DetectorOptions o, std::vector<LandmarkTile> tiles);
+  /// A database built offline (all its tiles); `grid`/`georef` of its
+  /// imagery, and its pixels when the database carries them (`pixels`: for
+  /// the area correlator; no tile is built from them).
+  LandmarkStore(TileGrid grid, GeoReference georef, DetectorOptions o, std::vector<LandmarkTile> tiles,
+                std::shared_ptr<const ReferenceImagery> pixels = nullptr);
 
   const TileGrid& grid() const { return grid_; }
   const GeoReference& georef() const { return georef_; }
@@ -78,9 +81,13 @@ class LandmarkStore {
   /// The tile, or nullptr outside the grid.
   std::shared_ptr<const LandmarkTile> tile(int tr, int tc) const;
   std::size_t tilesBuilt() const;
+  /// The reference pixels the tiles come from (nullptr when the store holds
+  /// a database without them).
+  const std::shared_ptr<const ReferenceImagery>& imagery() const { return ref_; }
 
  private:
   std::shared_ptr<const ReferenceImagery> ref_;
+  bool on_demand_ = false;  ///< tiles built from ref_ when first asked for
   TileGrid grid_;
   GeoReference georef_;
   DetectorOptions o_;

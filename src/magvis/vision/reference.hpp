@@ -41,6 +41,10 @@ class ReferenceImagery {
   /// What the pixels and the georeference come from, for reports ("" when
   /// there is nothing to say).
   virtual std::string describe() const { return {}; }
+  /// Pixels drawn on demand by a simulator (their drawing is not what a
+  /// deployment's read would cost: the vision pipeline leaves it out of its
+  /// processing time).
+  virtual bool synthetic() const { return false; }
 };
 
 /// A whole image held in memory (a file read by readReferenceImage or io).
