@@ -55,7 +55,9 @@ struct CorrelationOptions {
   double max_second_ratio = 0.8;  ///< second peak / first peak gate
   /// The share of the frame with a gradient of at least ε in both images
   /// at the peak ("unstructured" below it: a frame mostly of forest, water
-  /// or cloud, whose few structured pixels are not a place).
+  /// or cloud, whose few structured pixels are not a place). Over the
+  /// default hour in the reference's own epoch: frames with less than 10 %
+  /// textured land at most 0.062, frames over land at least 0.09.
   double min_structure = 0.08;
   int exclusion_px = 5;           ///< half-size of the box around the peak left out of the sidelobe (PSR)
   double covariance_scale = 0.6;  ///< κ above
