@@ -195,45 +195,29 @@ ProceduralImagery::ProceduralImagery(std::shared_ptr<const TerrainMap> terrain, 
       }
   }
 
-  // Relief: the DEM on a lattice of dem_cell_m metres (the same metres for
-  // every sample distance), normalised to ± amplitude over the raster.
+  // Relief: the DEM on a lattice of dem_cell_m metres (the same points for
+  // every sample distance that divides it), normalised to ± amplitude over
+  // the lattice.
   if (o_.relief.amplitude_m > 0.0) {
-    const double cell = o_.relief.dem_cell_m;
-    const int step = std::max(1, static_cast<int>(std::lround(cell / o_.gsd_m)));
+    const int step = std::max(1, static_cast<int>(std::lround(o_.relief.dem_cell_m / o_.gsd_m)));
     const int nr = static_cast<int>(std::ceil(static_cast<double>(grid_.rows_px) / step)) + 1;
     const int nc = static_cast<int>(std::ceil(static_cast<double>(grid_.cols_px) / step)) + 1;
     std::vector<float> raw(static_cast<std::size_t>(nr) * static_cast<std::size_t>(nc));
-    double lo = HUGE_VAL, hi = -HUGE_VAL;
     const std::uint64_t sr = salted(o_.relief.seed, kSaltRelief);
     for (int i = 0; i < nr; ++i)
-      for (int j = 0; j < nc; ++j) {
-        const float v = noise::fractal(sr, j * step * o_.gsd_m, i * step * o_.gsd_m, o_.relief.scale_m, 4);
-        raw[static_cast<std::size_t>(i) * static_cast<std::size_t>(nc) + static_cast<std::size_t>(j)] = v;
-      }
-    // The normalisation from a lattice in metres that does not depend on the sample distance.
-    const double ext_x = t.cols() * t.cell_m(), ext_y = t.rows() * t.cell_m();
-    for (double y = 0.0; y <= ext_y; y += cell)
-      for (double x = 0.0; x <= ext_x; x += cell) {
-        const double v = noise::fractal(sr, x, y, o_.relief.scale_m, 4);
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-      }
-    relief_lo_ = lo;
-    relief_span_ = hi > lo ? hi - lo : 1.0;
+      for (int j = 0; j < nc; ++j)
+        raw[static_cast<std::size_t>(i) * static_cast<std::size_t>(nc) + static_cast<std::size_t>(j)] = noise::fractal(
+            sr, j * step * o_.gsd_m, i * step * o_.gsd_m, o_.relief.scale_m, 4);
+    const auto [lo_it, hi_it] = std::minmax_element(raw.begin(), raw.end());
+    const double lo = *lo_it, span = *hi_it > *lo_it ? *hi_it - *lo_it : 1.0;
     georef_.dem_rows = nr;
     georef_.dem_cols = nc;
     georef_.dem_step = step;
     georef_.dem_h_m.resize(raw.size());
     for (std::size_t k = 0; k < raw.size(); ++k)
-      georef_.dem_h_m[k] = static_cast<float>(o_.terrain_h_m + o_.relief.amplitude_m *
-                                                                   (2.0 * (raw[k] - relief_lo_) / relief_span_ - 1.0));
+      georef_.dem_h_m[k] = static_cast<float>(o_.terrain_h_m +
+                                              o_.relief.amplitude_m * (2.0 * (raw[k] - lo) / span - 1.0));
   }
-}
-
-double ProceduralImagery::reliefAt(double x_m, double y_m) const {
-  if (!(o_.relief.amplitude_m > 0.0)) return o_.terrain_h_m;
-  const double v = noise::fractal(salted(o_.relief.seed, kSaltRelief), x_m, y_m, o_.relief.scale_m, 4);
-  return o_.terrain_h_m + o_.relief.amplitude_m * (2.0 * (v - relief_lo_) / relief_span_ - 1.0);
 }
 
 Vec2 ProceduralImagery::mosaicShift(int row, int col) const {

@@ -140,7 +140,6 @@ class ProceduralImagery : public vision::ReferenceImagery {
   /// The change patch holding image metres (x, y): 0 none, 1 new buildings,
   /// 2 field → forest, 3 forest → field; `h` its hash.
   int changeAt(double x_m, double y_m, std::uint64_t& h) const;
-  double reliefAt(double x_m, double y_m) const;
   void roadsNear(double x0, double y0, double x1, double y1, std::vector<Segment>& out) const;
   int cellClass(double x_m, double y_m) const;
   bool cellCloud(double x_m, double y_m) const;
@@ -152,10 +151,9 @@ class ProceduralImagery : public vision::ReferenceImagery {
   vision::TileGrid grid_;
   // image metres -> route-frame north/east: north = n_nw_ − y·s_north_, east = e_nw_ + x·s_east_
   double n_nw_ = 0.0, e_nw_ = 0.0, s_north_ = 1.0, s_east_ = 1.0;
-  std::vector<std::uint8_t> uniform_;           ///< per raster cell: bit 0 class, bit 1 cloud same in all 8 neighbours
-  std::vector<Vec2> marker_px_;                 ///< marker centres, full-image pixels (x, y)
-  double sun_x_ = 0.0, sun_y_ = 0.0;            ///< shadow offset per metre of height (x east, y south) [m/m]
-  double relief_lo_ = 0.0, relief_span_ = 1.0;  ///< the relief noise's range over the raster
+  std::vector<std::uint8_t> uniform_;  ///< per raster cell: bit 0 class, bit 1 cloud same in all 8 neighbours
+  std::vector<Vec2> marker_px_;        ///< marker centres, full-image pixels (x, y)
+  double sun_x_ = 0.0, sun_y_ = 0.0;   ///< shadow offset per metre of height (x east, y south) [m/m]
   std::vector<std::uint8_t> near_;  ///< per raster cell: bit 0 a forest within a tree's shadow, bit 1 a town next to it
   std::uint8_t nearAt(double x_m, double y_m) const;
   std::uint64_t change_salt_ = 0;

@@ -284,8 +284,7 @@ FixOutcome FixEstimator::estimateByCorrelation(const GrayImage& frame, Time expo
     return FixOutcome::kCorrFootprint;  // "footprint", "size"
   }
   // The same gate on the fix's geometry as the PnP's.
-  const Mat2 P = a.fix.cov_ned_m2.topLeftCorner<2, 2>();
-  if (!(std::sqrt(std::max(maxEig2(P), 0.0)) <= o_.max_fix_sigma_m)) return FixOutcome::kWeakGeometry;
+  if (const FixOutcome o = gateGeometry(a.fix.cov_ned_m2); o != FixOutcome::kAccepted) return o;
   res.fix = a.fix;
   res.fix.t = exposure;
   res.fix.source = 2;
