@@ -434,11 +434,18 @@ set_tests_properties(app_vision_tools PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "tiles +6 x 6 of 512 pixels.*landmarks +[0-9]+ \\(orb\\).*outcome +accepted.*correlation not_tried.*fix by pnp.*from prior +N -?0\\.[0-9]+ m, E -?0\\.[0-9]+ m")
 # The default scenario: the camera's world another epoch of the reference,
 # over hills (the reference exported with its DEM, .h5): the correlator
-# locates the frame with the reference the database was built from.
+# locates the frame with the reference's pixels the database holds (the
+# image it was built from removed first).
 add_test(NAME app_vision_tools_another_epoch
-  COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR}/epoch; mkdir -p $D && $M vision reference --centre 7500,5500 --size 3000,3000 -o $D/ref.h5 && $M vision build-db $D/ref.h5 -o $D/lm.h5 && P=$($M vision frame --at 7000,6000,400 --attitude 2,1,10 -o $D/f.png | sed -n 's/^pose *\\([0-9.-]*\\), \\([0-9.-]*\\) deg, \\([0-9.]*\\) m.*/\\1,\\2,\\3/p') && $M vision locate $D/f.png --db $D/lm.h5 --prior $P --attitude 2,1,10 --tilt-sigma 0.01 --sigma 10 --camera $D/f.yaml --lever-arm 1,0,0.5")
+  COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR}/epoch; mkdir -p $D && $M vision reference --centre 7500,5500 --size 3000,3000 -o $D/ref.h5 && $M vision build-db $D/ref.h5 -o $D/lm.h5 && rm $D/ref.h5 && P=$($M vision frame --at 7000,6000,400 --attitude 2,1,10 -o $D/f.png | sed -n 's/^pose *\\([0-9.-]*\\), \\([0-9.-]*\\) deg, \\([0-9.]*\\) m.*/\\1,\\2,\\3/p') && $M vision locate $D/f.png --db $D/lm.h5 --prior $P --attitude 2,1,10 --tilt-sigma 0.01 --sigma 10 --camera $D/f.yaml --lever-arm 1,0,0.5")
 set_tests_properties(app_vision_tools_another_epoch PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "relief +the window's DEM is in the file.*outcome +accepted.*correlation accepted.*reference .*ref.h5.*fix by correlation.*from prior +N -?[0-4]\\.[0-9]+ m, E -?[0-4]\\.[0-9]+ m")
+  PASS_REGULAR_EXPRESSION "relief +the window's DEM is in the file.*pixels +stored, tile by tile.*outcome +accepted.*correlation accepted.*reference .*epoch/lm.h5 \\(its pixels\\).*fix by correlation.*from prior +N -?[0-4]\\.[0-9]+ m, E -?[0-4]\\.[0-9]+ m")
+# A database built without the pixels: the correlator reads the image it
+# was built from, beside it.
+add_test(NAME app_vision_locate_without_stored_pixels
+  COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR} S=${PROJECT_SOURCE_DIR}/scenarios/ideal.yaml; $M vision build-db $D/ref.png -o $D/lm0.h5 --no-pixels && $M vision info $D/lm0.h5 && P=$($M vision frame $S --at 7000,6000,400 --attitude 2,1,10 -o $D/f0.png | sed -n 's/^pose *\\([0-9.-]*\\), \\([0-9.-]*\\) deg, \\([0-9.]*\\) m.*/\\1,\\2,\\3/p') && $M vision locate $D/f0.png --db $D/lm0.h5 --prior $P --attitude 2,1,10 --tilt-sigma 0.01 --sigma 10 --camera $D/f0.yaml --lever-arm 1,0,0.5 --matcher correlation")
+set_tests_properties(app_vision_locate_without_stored_pixels PROPERTIES LABELS integration DEPENDS app_vision_tools
+  PASS_REGULAR_EXPRESSION "pixels +not stored \\(--no-pixels.*pixels +not stored\n.*outcome +accepted.*reference .*/ref.png\\).*fix by correlation")
 add_test(NAME app_vision_locate_declines_far_prior
   COMMAND sh -c "M=$<TARGET_FILE:magvis> D=${VISION_CLI_DIR}; $M vision frame --at 7000,6000,400 -o $D/g.png >/dev/null && $M vision locate $D/g.png --db $D/lm.h5 --prior 39.06,-95.40,400 --sigma 3000 --camera $D/g.yaml; test $? -eq 3")
 set_tests_properties(app_vision_locate_declines_far_prior PROPERTIES LABELS integration DEPENDS app_vision_tools

@@ -98,7 +98,8 @@ void addVision(CLI::App& app) {
   auto b = std::make_shared<session::BuildDbRequest>();
   CLI::App* bc = v->add_subcommand(
       "build-db", "Detect and describe landmarks in a georeferenced reference image, tile by tile, and write the\n"
-                  "landmark database (HDF5; docs/file-formats.md). The image is a GeoTIFF orthophoto (8-bit grey\n"
+                  "landmark database (HDF5; docs/file-formats.md) with the image's pixels in tiles beside them\n"
+                  "(what the area correlator of `locate` reads). The image is a GeoTIFF orthophoto (8-bit grey\n"
                   "or RGB, in any CRS GDAL knows: WGS 84 longitude/latitude, UTM, Web Mercator, ...; read window by\n"
                   "window, never whole), PNG, JPEG or TIFF with its world file beside it (.pgw/.jgw/.tfw or .wld;\n"
                   "degrees of longitude/latitude, or UTM with --utm-zone), or magvis's HDF5 reference image.");
@@ -113,7 +114,14 @@ void addVision(CLI::App& app) {
       ->check(CLI::Range(1, 60));
   bc->add_flag("--south", b->south, "With --utm-zone: the southern hemisphere");
   bc->add_option("--terrain-height", b->terrain_h_m, "Flat terrain height above the ellipsoid [m] (default 0)");
-  bc->callback([b] { std::fputs(session::text(orFail(session::buildLandmarkDb(*b))).c_str(), stdout); });
+  auto no_pixels = std::make_shared<bool>(false);
+  bc->add_flag("--no-pixels", *no_pixels,
+               "Leave the reference's pixels out of the database (landmarks only; `locate` then reads the image\n"
+               "itself, or --reference, for the area correlator)");
+  bc->callback([b, no_pixels] {
+    b->pixels = !*no_pixels;
+    std::fputs(session::text(orFail(session::buildLandmarkDb(*b))).c_str(), stdout);
+  });
 
   auto path = std::make_shared<std::string>();
   CLI::App* ic = v->add_subcommand("info", "Describe a landmark database.");
@@ -147,8 +155,9 @@ void addVision(CLI::App& app) {
                                                                          {"correlation", vision::Matcher::kCorrelation},
                                                                          {"combined", vision::Matcher::kCombined}}));
   lc->add_option("--reference", l->r.reference,
-                 "The reference image the correlator reads (default: the image the database was built from,\n"
-                 "when it is there; without one the PnP alone locates the frame)");
+                 "The reference image the correlator reads (default: the pixels stored in the database; for one\n"
+                 "built with --no-pixels, the image it was built from when it is there; without either the PnP\n"
+                 "alone locates the frame)");
   lc->callback([l] { locate(*l); });
 
   auto r = std::make_shared<SimArgs>();

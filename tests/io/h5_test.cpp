@@ -805,6 +805,54 @@ TEST_F(H5Test, ScalarAttributesRoundTrip) {
   EXPECT_TRUE(contains(missing.error().message, "'scale' of 'g' not found")) << missing.error().message;
 }
 
+// An 8-bit image written and read a block at a time: blocks across chunk
+// edges come back exactly, unwritten pixels are 0, blocks outside the image
+// are errors naming the dataset, and a dataset of another type is refused.
+TEST_F(H5Test, ImageBlocksRoundTrip) {
+  const std::size_t R = 70, C = 45;
+  std::vector<std::uint8_t> img(R * C);
+  for (std::size_t i = 0; i < img.size(); ++i) img[i] = static_cast<std::uint8_t>((i * 131u + 7u) & 0xFF);
+  {
+    auto f = H5File::open(path_, H5File::Mode::kTruncate);
+    ASSERT_TRUE(f);
+    auto w = H5ImageWriter::create(*f, "g/image", R, C, 16);
+    ASSERT_TRUE(w) << w.error().message;
+    // Written in 16-row bands except the last 6 rows.
+    for (std::size_t r0 = 0; r0 + 16 <= 64; r0 += 16) ASSERT_TRUE(w->write(r0, 0, 16, C, img.data() + r0 * C));
+    auto out = w->write(60, 40, 11, 5, img.data());
+    ASSERT_FALSE(out);
+    EXPECT_TRUE(contains(out.error().message, "dataset 'g/image': rows 60..71, columns 40..45 outside its 70 x 45"))
+        << out.error().message;
+    auto twice = H5ImageWriter::create(*f, "g/image", R, C);
+    ASSERT_FALSE(twice);
+    EXPECT_TRUE(contains(twice.error().message, "already exists")) << twice.error().message;
+    ASSERT_TRUE(f->write("g/numbers", H5Array{{2, 2}, {1, 2, 3, 4}}).ok());
+  }
+  auto f = H5File::open(path_);
+  ASSERT_TRUE(f);
+  auto r = H5ImageReader::open(*f, "g/image");
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->rows(), R);
+  EXPECT_EQ(r->cols(), C);
+  std::vector<std::uint8_t> block(20 * 30, 99);
+  ASSERT_TRUE(r->read(10, 7, 20, 30, block.data()));  // across chunk edges at rows 16 and columns 16, 32
+  for (std::size_t y = 0; y < 20; ++y)
+    for (std::size_t x = 0; x < 30; ++x) ASSERT_EQ(block[y * 30 + x], img[(10 + y) * C + 7 + x]) << y << ", " << x;
+  std::vector<std::uint8_t> tail(6 * C, 99);
+  ASSERT_TRUE(r->read(64, 0, 6, C, tail.data()));
+  EXPECT_EQ(tail, std::vector<std::uint8_t>(6 * C, 0));  // never written
+  auto past = r->read(0, 40, 1, 6, block.data());
+  ASSERT_FALSE(past);
+  EXPECT_TRUE(contains(past.error().message, "rows 0..1, columns 40..46 outside its 70 x 45")) << past.error().message;
+  auto numbers = H5ImageReader::open(*f, "g/numbers");
+  ASSERT_FALSE(numbers);
+  EXPECT_TRUE(contains(numbers.error().message, "'g/numbers' is not a 2-D 8-bit unsigned image"))
+      << numbers.error().message;
+  auto missing = H5ImageReader::open(*f, "g/nothing");
+  ASSERT_FALSE(missing);
+  EXPECT_TRUE(contains(missing.error().message, "'g/nothing' not found")) << missing.error().message;
+}
+
 TEST_F(H5Test, ListGivesSortedLinkNames) {
   {
     auto f = H5File::open(path_, H5File::Mode::kTruncate);

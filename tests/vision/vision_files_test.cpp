@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -180,6 +181,71 @@ TEST(LandmarkFile, RefusesOtherFilesNamingThem) {
   auto w = writeLandmarks(p, db);
   ASSERT_FALSE(w);
   EXPECT_NE(w.error().message.find("descriptors"), std::string::npos);
+  fs::remove(p);
+}
+
+// The reference's pixels stored beside the landmarks (build-db), read back
+// window by window: every pixel as it was, 0 outside the image, the DEM kept.
+TEST(LandmarkFile, PixelsRoundTripWindowByWindow) {
+  LandmarkDatabase db = sampleDb(true);
+  db.grid = vision::TileGrid{1000, 1500, 512};  // tiles cut by the image at the bottom and the right
+  db.georef.dem_rows = 3;
+  db.georef.dem_cols = 4;
+  db.georef.dem_step = 500;
+  db.georef.dem_h_m = {200, 210, 220, 230, 240, 250, 260, 270, 280, 290, 300, 310};
+  vision::GrayImage img(db.grid.rows_px, db.grid.cols_px);
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x)
+      img.px[static_cast<std::size_t>(y) * img.cols + x] = static_cast<std::uint8_t>((x * 31 + y * 17 + x * y) & 0xFF);
+  const vision::InMemoryImagery source(img, db.georef, db.grid.tile_px);
+  const std::string p = tmp("pixels.h5");
+  ASSERT_TRUE(writeLandmarks(p, db, &source));
+  auto back = readLandmarks(p);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_TRUE(back->has_pixels);
+  expectSame(db, *back);
+  auto px = readLandmarkPixels(p, *back);
+  ASSERT_TRUE(px) << px.error().message;
+  EXPECT_EQ((*px)->grid().rows_px, 1000);
+  EXPECT_EQ((*px)->grid().cols_px, 1500);
+  EXPECT_EQ((*px)->region(0, 0, 1000, 1500).px, img.px);
+  // Windows across tile edges and over the image's edges.
+  for (auto [r0, c0, rows, cols] :
+       {std::array<int, 4>{500, 1000, 30, 40}, {-20, -30, 50, 60}, {980, 1490, 40, 30}, {2000, 0, 10, 10}}) {
+    EXPECT_EQ((*px)->region(r0, c0, rows, cols).px, source.region(r0, c0, rows, cols).px)
+        << r0 << ", " << c0 << " " << rows << " x " << cols;
+  }
+  EXPECT_TRUE((*px)->status());
+  EXPECT_NEAR((*px)->georef().heightAt(750.0, 250.0), db.georef.heightAt(750.0, 250.0), 1e-4);
+  EXPECT_NEAR((*px)->georef().heightAt(750.0, 250.0), 235.0, 1e-4);  // bilinear between 210, 220, 250, 260
+  EXPECT_NE((*px)->describe().find(p), std::string::npos);
+  px = Error{"closed"};  // the file is closed before it is written again
+  // Without pixels: none, and asking for them says why.
+  ASSERT_TRUE(writeLandmarks(p, db));
+  back = readLandmarks(p);
+  ASSERT_TRUE(back);
+  EXPECT_FALSE(back->has_pixels);
+  auto none = readLandmarkPixels(p, *back);
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.error().message.find("holds no reference pixels"), std::string::npos) << none.error().message;
+  // Pixels of another size are refused when writing ...
+  const vision::InMemoryImagery small(vision::GrayImage(999, 1500), db.georef, 512);
+  auto w = writeLandmarks(p, db, &small);
+  ASSERT_FALSE(w);
+  EXPECT_NE(w.error().message.find("the pixels are 1500 x 999, the database's reference 1500 x 1000"),
+            std::string::npos)
+      << w.error().message;
+  // ... and when reading a file from elsewhere.
+  ASSERT_TRUE(writeLandmarks(p, db));
+  {
+    auto f = H5File::open(p, H5File::Mode::kReadWrite);
+    ASSERT_TRUE(f) << f.error().message;
+    ASSERT_TRUE(f->writeBytes("/image", H5Bytes{{10, 20}, std::vector<std::uint8_t>(200, 7)}));
+  }
+  auto bad = readLandmarks(p);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("dataset '/image' is 10 x 20, the reference 1000 x 1500"), std::string::npos)
+      << bad.error().message;
   fs::remove(p);
 }
 

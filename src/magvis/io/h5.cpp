@@ -1287,4 +1287,118 @@ Result<void> H5RowReader::read(std::size_t first, std::size_t count, std::vector
   return {};
 }
 
+// ---- H5ImageWriter / H5ImageReader --------------------------------------------
+
+namespace {
+// The block (r0, c0, rows, cols) of a 2-D dataset selected in its file space,
+// and its memory space; ok false when HDF5 refuses.
+struct Block {
+  Handle file_space, mem_space;
+  bool ok = false;
+};
+
+Block selectBlock(hid_t d, std::size_t r0, std::size_t c0, std::size_t rows, std::size_t cols) {
+  const hsize_t start[2] = {r0, c0};
+  const hsize_t n[2] = {rows, cols};
+  Block b{Handle(H5Dget_space(d), H5Sclose), Handle(H5Screate_simple(2, n, nullptr), H5Sclose)};
+  b.ok = b.file_space.valid() && b.mem_space.valid() &&
+         H5Sselect_hyperslab(b.file_space.get(), H5S_SELECT_SET, start, nullptr, n, nullptr) >= 0;
+  return b;
+}
+
+std::string blockText(std::size_t r0, std::size_t c0, std::size_t rows, std::size_t cols) {
+  return "rows " + std::to_string(r0) + ".." + std::to_string(r0 + rows) + ", columns " + std::to_string(c0) + ".." +
+         std::to_string(c0 + cols);
+}
+}  // namespace
+
+H5ImageDataset::H5ImageDataset(H5ImageDataset&& o) noexcept
+    : where_(std::move(o.where_)), id_(std::exchange(o.id_, -1)), rows_(o.rows_), cols_(o.cols_) {}
+
+H5ImageDataset& H5ImageDataset::operator=(H5ImageDataset&& o) noexcept {
+  if (this != &o) {
+    if (id_ >= 0) H5Dclose(static_cast<hid_t>(id_));
+    where_ = std::move(o.where_);
+    id_ = std::exchange(o.id_, -1);
+    rows_ = o.rows_;
+    cols_ = o.cols_;
+  }
+  return *this;
+}
+
+H5ImageDataset::~H5ImageDataset() {
+  if (id_ >= 0) H5Dclose(static_cast<hid_t>(id_));
+}
+
+Result<void> H5ImageDataset::checkBlock(std::size_t r0, std::size_t c0, std::size_t rows, std::size_t cols) const {
+  if (id_ < 0) return Error{"H5Image: a closed (moved-from) dataset"};
+  if (r0 > rows_ || rows > rows_ - r0 || c0 > cols_ || cols > cols_ - c0)
+    return Error{where_ + ": " + blockText(r0, c0, rows, cols) + " outside its " + std::to_string(rows_) + " x " +
+                 std::to_string(cols_) + " pixels"};
+  return {};
+}
+
+Result<H5ImageWriter> H5ImageWriter::create(H5File& file, const std::string& name, std::size_t rows, std::size_t cols,
+                                            std::size_t chunk_px) {
+  const std::string where = file.path_ + ": dataset '" + name + "'";
+  if (file.id_ < 0) return Error{where + ": the file is not open"};
+  if (rows == 0 || cols == 0 || chunk_px == 0)
+    return Error{where + ": an image of " + std::to_string(rows) + " x " + std::to_string(cols) +
+                 " pixels in tiles of " + std::to_string(chunk_px)};
+  if (file.has(name)) return Error{where + " already exists"};
+  Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  H5Pset_create_intermediate_group(lcpl.get(), 1);
+  const hsize_t dims[2] = {rows, cols};
+  Handle sp(H5Screate_simple(2, dims, nullptr), H5Sclose);
+  if (!createParents(static_cast<hid_t>(file.id_), name)) return Error{where + ": cannot create its groups"};
+  Handle dcpl(untimedDatasetPlist(), H5Pclose);
+  const hsize_t chunk[2] = {std::min<hsize_t>(rows, chunk_px), std::min<hsize_t>(cols, chunk_px)};
+  if (!sp.valid() || !dcpl.valid() || H5Pset_chunk(dcpl.get(), 2, chunk) < 0 || H5Pset_deflate(dcpl.get(), 4) < 0)
+    return Error{where + ": cannot set up a chunked dataset"};
+  const hid_t d = H5Dcreate2(static_cast<hid_t>(file.id_), name.c_str(), H5T_STD_U8LE, sp.get(), lcpl.get(), dcpl.get(),
+                             H5P_DEFAULT);
+  if (d < 0) return Error{where + " cannot be created"};
+  return H5ImageWriter(where, d, rows, cols);
+}
+
+Result<void> H5ImageWriter::write(std::size_t r0, std::size_t c0, std::size_t rows, std::size_t cols,
+                                  const std::uint8_t* px) {
+  if (auto e = checkBlock(r0, c0, rows, cols); !e) return e;
+  if (rows == 0 || cols == 0) return {};
+  const Block b = selectBlock(static_cast<hid_t>(id_), r0, c0, rows, cols);
+  if (!b.ok ||
+      H5Dwrite(static_cast<hid_t>(id_), H5T_NATIVE_UINT8, b.mem_space.get(), b.file_space.get(), H5P_DEFAULT, px) < 0)
+    return Error{where_ + ": writing " + blockText(r0, c0, rows, cols) + " failed"};
+  return {};
+}
+
+Result<H5ImageReader> H5ImageReader::open(const H5File& file, const std::string& name, std::size_t cache_bytes) {
+  const std::string where = file.path_ + ": dataset '" + name + "'";
+  if (file.id_ < 0) return Error{where + ": the file is not open"};
+  auto o = openDataset(static_cast<hid_t>(file.id_), file.has(name), name, where);
+  if (!o) return o.error();
+  if (H5Tget_class(o->t.get()) != H5T_INTEGER || H5Tget_size(o->t.get()) != 1 ||
+      H5Tget_sign(o->t.get()) != H5T_SGN_NONE || o->dims.size() != 2)
+    return Error{where + " is not a 2-D 8-bit unsigned image"};
+  if (auto n = declaredCount(static_cast<hid_t>(file.id_), o->dims, where); !n) return n.error();
+  // Reopened with a chunk cache that holds the tiles a window of a few
+  // frames covers (HDF5's default is 1 MiB).
+  Handle dapl(H5Pcreate(H5P_DATASET_ACCESS), H5Pclose);
+  if (dapl.valid()) H5Pset_chunk_cache(dapl.get(), 12421, cache_bytes, 0.75);
+  const hid_t d = H5Dopen2(static_cast<hid_t>(file.id_), name.c_str(), dapl.valid() ? dapl.get() : H5P_DEFAULT);
+  if (d < 0) return Error{where + " cannot be opened"};
+  return H5ImageReader(where, d, static_cast<std::size_t>(o->dims[0]), static_cast<std::size_t>(o->dims[1]));
+}
+
+Result<void> H5ImageReader::read(std::size_t r0, std::size_t c0, std::size_t rows, std::size_t cols,
+                                 std::uint8_t* px) const {
+  if (auto e = checkBlock(r0, c0, rows, cols); !e) return e;
+  if (rows == 0 || cols == 0) return {};
+  const Block b = selectBlock(static_cast<hid_t>(id_), r0, c0, rows, cols);
+  if (!b.ok ||
+      H5Dread(static_cast<hid_t>(id_), H5T_NATIVE_UINT8, b.mem_space.get(), b.file_space.get(), H5P_DEFAULT, px) < 0)
+    return Error{where_ + ": reading " + blockText(r0, c0, rows, cols) + " failed"};
+  return {};
+}
+
 }  // namespace magvis::io

@@ -117,6 +117,8 @@ class H5File {
  private:
   friend class H5RowWriter;
   friend class H5RowReader;
+  friend class H5ImageWriter;
+  friend class H5ImageReader;
   friend Result<void> checkHdf5Structure(const std::string& path);
 
   /// The file starts with HDF5's signature (no user block before it).
@@ -220,6 +222,60 @@ class H5RowReader {
   std::string where_;
   std::int64_t id_ = -1;
   std::size_t rows_ = 0, columns_ = 0, rank_ = 0;
+};
+
+/// An 8-bit image (a 2-D uint8 dataset of rows × cols) written and read a
+/// block at a time (HDF5 hyperslabs): chunked in square tiles and deflated,
+/// so an orthophoto larger than memory is never whole in it. Like
+/// H5RowWriter, the writer and the reader hold their own dataset identifier
+/// (this base: moved, not copied; closed by the destructor).
+class H5ImageDataset {
+ public:
+  H5ImageDataset(H5ImageDataset&& o) noexcept;
+  H5ImageDataset& operator=(H5ImageDataset&& o) noexcept;
+  H5ImageDataset(const H5ImageDataset&) = delete;
+  H5ImageDataset& operator=(const H5ImageDataset&) = delete;
+  ~H5ImageDataset();
+  std::size_t rows() const { return rows_; }
+  std::size_t cols() const { return cols_; }
+  const std::string& where() const { return where_; }  ///< "file: dataset 'name'"
+
+ protected:
+  H5ImageDataset(std::string where, std::int64_t id, std::size_t rows, std::size_t cols)
+      : where_(std::move(where)), id_(id), rows_(rows), cols_(cols) {}
+  /// An error unless the block lies inside the image and the dataset is open.
+  Result<void> checkBlock(std::size_t r0, std::size_t c0, std::size_t rows, std::size_t cols) const;
+  std::string where_;
+  std::int64_t id_ = -1;  ///< hid_t of the dataset
+  std::size_t rows_ = 0, cols_ = 0;
+};
+
+class H5ImageWriter : public H5ImageDataset {
+ public:
+  /// Creates `name` (intermediate groups created) of rows × cols, chunked in
+  /// tiles of chunk_px × chunk_px (cut to the image), deflated. Unwritten
+  /// pixels read as 0.
+  static Result<H5ImageWriter> create(H5File& file, const std::string& name, std::size_t rows, std::size_t cols,
+                                      std::size_t chunk_px = 512);
+  /// Writes the block of `rows` × `cols` pixels (row-major) at (r0, c0); a
+  /// block not inside the image is an error.
+  Result<void> write(std::size_t r0, std::size_t c0, std::size_t rows, std::size_t cols, const std::uint8_t* px);
+
+ private:
+  using H5ImageDataset::H5ImageDataset;
+};
+
+class H5ImageReader : public H5ImageDataset {
+ public:
+  /// Opens `name`; errors name the file and the dataset (not found, not
+  /// 8-bit unsigned, not 2-D). `cache_bytes`: HDF5's chunk cache for it.
+  static Result<H5ImageReader> open(const H5File& file, const std::string& name, std::size_t cache_bytes = 64u << 20);
+  /// The block of `rows` × `cols` pixels at (r0, c0) into `px` (row-major,
+  /// rows × cols of room); a block not inside the image is an error.
+  Result<void> read(std::size_t r0, std::size_t c0, std::size_t rows, std::size_t cols, std::uint8_t* px) const;
+
+ private:
+  using H5ImageDataset::H5ImageDataset;
 };
 
 }  // namespace magvis::io

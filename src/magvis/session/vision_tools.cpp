@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <filesystem>
 #include <cstdlib>
 #include <fstream>
@@ -107,7 +108,17 @@ Result<BuildDbReport> buildLandmarkDb(const BuildDbRequest& a) {
     }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (auto st = (*ref)->status(); !st) return st.error();  // a window that could not be read: no database
-  if (auto w = vision::writeLandmarks(a.out, db); !w) return w.error();
+  if (auto w = vision::writeLandmarks(a.out, db, a.pixels ? ref->get() : nullptr); !w) {
+    std::error_code ec;
+    std::filesystem::remove(a.out, ec);  // no half-written database left behind
+    return w.error();
+  }
+  r.pixels = a.pixels;
+  {
+    std::error_code ec;
+    const auto n = std::filesystem::file_size(a.out, ec);
+    r.bytes = ec ? 0 : n;
+  }
   r.reference = a.reference;
   r.source = (*ref)->describe();
   r.out = a.out;
@@ -126,7 +137,10 @@ std::string text(const BuildDbReport& r) {
                 r.empty_tiles) +
          format("landmarks   %zu (%s), %.1f per tile\n", r.landmarks, vision::toString(r.detector),
                 r.tiles == 0 ? 0.0 : static_cast<double>(r.landmarks) / static_cast<double>(r.tiles)) +
-         format("built in    %.2f s; wrote %s\n", r.seconds, r.out.c_str());
+         format("pixels      %s\n", r.pixels ? "stored, tile by tile (for the area correlator)"
+                                             : "not stored (--no-pixels: the correlator reads the image itself)") +
+         format("built in    %.2f s; wrote %s (%.1f MB)\n", r.seconds, r.out.c_str(),
+                static_cast<double>(r.bytes) / 1e6);
 }
 
 Result<LandmarkDbInfo> describeLandmarkDb(const std::string& path) {
@@ -149,18 +163,31 @@ Result<LandmarkDbInfo> describeLandmarkDb(const std::string& path) {
   i.gsd_m = db->georef.gsdAt(0.5 * g.cols_px, 0.5 * g.rows_px);
   i.terrain_h_m = db->georef.terrain_h_m;
   i.detector = db->detector.kind;
+  i.pixels = db->has_pixels;
+  const vision::GeoReference& geo = db->georef;
+  if (!geo.dem_h_m.empty()) {
+    i.dem_rows = geo.dem_rows;
+    i.dem_cols = geo.dem_cols;
+    i.dem_step = geo.dem_step;
+    const auto [lo, hi] = std::minmax_element(geo.dem_h_m.begin(), geo.dem_h_m.end());
+    i.dem_min_m = *lo;
+    i.dem_max_m = *hi;
+  }
   return i;
 }
 
 std::string text(const LandmarkDbInfo& i) {
   const vision::TileGrid& g = i.grid;
   return format("database    %s (from %s)\n", i.path.c_str(), i.source.c_str()) +
-         format("reference   %d x %d pixels, %.3f m/pixel, terrain at %.1f m\n", g.cols_px, g.rows_px, i.gsd_m,
-                i.terrain_h_m) +
+         format("reference   %d x %d pixels, %.3f m/pixel, ", g.cols_px, g.rows_px, i.gsd_m) +
+         (i.dem_step == 0 ? format("terrain at %.1f m\n", i.terrain_h_m)
+                          : format("terrain from a DEM of %d x %d posts every %d pixels, %.1f .. %.1f m\n", i.dem_cols,
+                                   i.dem_rows, i.dem_step, i.dem_min_m, i.dem_max_m)) +
          format("corners     %.6f, %.6f deg (north-west) .. %.6f, %.6f deg (south-east)\n", i.nw_lat_deg, i.nw_lon_deg,
                 i.se_lat_deg, i.se_lon_deg) +
          format("tiles       %zu of %d x %d, %d pixels\n", i.tiles, g.tileRows(), g.tileCols(), g.tile_px) +
-         format("landmarks   %zu (%s)\n", i.landmarks, vision::toString(i.detector));
+         format("landmarks   %zu (%s)\n", i.landmarks, vision::toString(i.detector)) +
+         format("pixels      %s\n", i.pixels ? "stored (the area correlator reads them)" : "not stored");
 }
 
 // ---- locate -------------------------------------------------------------------
@@ -202,15 +229,22 @@ Result<LocateReport> locateFrame(const LocateRequest& a) {
                  " pixels, the camera " + std::to_string(k.width) + " x " + std::to_string(k.height)};
   const Vec3& m = a.mount_deg;
   vision::Camera cam(k, vision::downwardMount(a.lever_arm_m, m.x(), m.y(), m.z()));
-  // The reference pixels for the correlator: --reference, else the database's source image when it is there.
+  // The reference pixels for the correlator: --reference; else the database's
+  // own; else, for a database built without them, its source image when it is there.
   std::shared_ptr<const vision::ReferenceImagery> pixels;
   std::string ref_path = a.reference;
-  if (ref_path.empty() && a.matcher != vision::Matcher::kFeatures && !db->source.empty()) {
-    namespace fs = std::filesystem;
-    fs::path src(db->source);
-    if (src.is_relative() && !fs::exists(src)) src = fs::path(a.db).parent_path() / src;
-    std::error_code ec;
-    if (fs::is_regular_file(src, ec)) ref_path = src.string();
+  if (ref_path.empty() && a.matcher != vision::Matcher::kFeatures) {
+    if (db->has_pixels) {
+      auto p = vision::readLandmarkPixels(a.db, *db);
+      if (!p) return p.error();
+      pixels = std::move(*p);
+    } else if (!db->source.empty()) {
+      namespace fs = std::filesystem;
+      fs::path src(db->source);
+      if (src.is_relative() && !fs::exists(src)) src = fs::path(a.db).parent_path() / src;
+      std::error_code ec;
+      if (fs::is_regular_file(src, ec)) ref_path = src.string();
+    }
   }
   if (!ref_path.empty()) {
     const bool utm = db->georef.kind() == vision::GeoKind::kWorldUtm;
@@ -240,7 +274,7 @@ Result<LocateReport> locateFrame(const LocateRequest& a) {
   prior.cov_tilt_rad2 = Mat3::Identity() * ts * ts;
   LocateReport r;
   r.frame = a.frame;
-  r.reference = pixels ? ref_path : "";
+  r.reference = !pixels ? "" : ref_path.empty() ? a.db + " (its pixels)" : ref_path;
   r.prior = prior.lla;
   r.result = est.estimate(*img, Time::fromSeconds(a.exposure_s), prior);
   return r;

@@ -31,6 +31,9 @@ struct BuildDbRequest {
   int utm_zone = 0;    ///< the world file is in metres of this UTM zone (0: degrees; a GeoTIFF: its own CRS)
   bool south = false;  ///< with utm_zone: the southern hemisphere
   double terrain_h_m = 0.0;
+  /// Store the reference's pixels in the database too (what the area
+  /// correlator reads); false: the landmarks alone (the PnP's), smaller.
+  bool pixels = true;
 };
 
 struct BuildDbReport {
@@ -40,7 +43,9 @@ struct BuildDbReport {
   double gsd_m = 0.0;  ///< at the image centre [m/pixel]
   vision::DetectorKind detector = vision::DetectorKind::kOrb;
   std::size_t tiles = 0, empty_tiles = 0, landmarks = 0;
-  double seconds = 0.0;  ///< time the tiles took to build
+  double seconds = 0.0;      ///< time the tiles took to build
+  bool pixels = false;       ///< the reference's pixels were stored
+  std::uintmax_t bytes = 0;  ///< the database file's size
 };
 
 /// Detects and describes landmarks tile by tile and writes the database.
@@ -54,6 +59,9 @@ struct LandmarkDbInfo {
   double nw_lat_deg = 0.0, nw_lon_deg = 0.0, se_lat_deg = 0.0, se_lon_deg = 0.0;  ///< outer pixel corners
   vision::DetectorKind detector = vision::DetectorKind::kOrb;
   std::size_t tiles = 0, landmarks = 0;
+  bool pixels = false;                           ///< the database holds the reference's pixels
+  int dem_rows = 0, dem_cols = 0, dem_step = 0;  ///< its DEM's posts (0: flat terrain at terrain_h_m)
+  double dem_min_m = 0.0, dem_max_m = 0.0;
 };
 
 Result<LandmarkDbInfo> describeLandmarkDb(const std::string& path);
@@ -78,10 +86,11 @@ struct LocateRequest {
   double exposure_s = 0.0;
   /// The matchers (vision::FixOptions::matcher).
   vision::Matcher matcher = vision::Matcher::kCombined;
-  /// The reference image the correlator reads: this file; empty: the image
-  /// the database was built from (its `source`, beside the database when a
-  /// relative path) when it can be read, else the correlator says
-  /// `no_reference` and the PnP alone runs (combined).
+  /// The reference image the correlator reads: this file; empty: the pixels
+  /// the database holds, or for a database built without them, the image it
+  /// was built from (its `source`, beside the database when a relative path)
+  /// when it can be read, else the correlator says `no_reference` and the PnP
+  /// alone runs (combined).
   std::string reference;
 };
 

@@ -1,7 +1,9 @@
 #include "magvis/vision/vision_files.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <mutex>
 
 #include "magvis/core/constants.hpp"
 #include "magvis/io/gdal_raster.hpp"
@@ -121,7 +123,8 @@ constexpr std::size_t kLandmarkCols = 9;  // x y size angle response octave lat_
 
 }  // namespace
 
-Result<void> writeLandmarks(const std::string& path, const LandmarkDatabase& db) {
+Result<void> writeLandmarks(const std::string& path, const LandmarkDatabase& db,
+                            const vision::ReferenceImagery* pixels) {
   auto f = H5File::open(path, H5File::Mode::kTruncate);
   if (!f) return f.error();
   if (auto e = f->writeString("/format", "magvis landmarks 1"); !e) return e;
@@ -184,7 +187,26 @@ Result<void> writeLandmarks(const std::string& path, const LandmarkDatabase& db)
     fdesc.dims = {total, static_cast<std::size_t>(desc_cols)};
     if (auto e = f->write("/descriptors", fdesc); !e) return e;
   }
-  return {};
+  if (pixels == nullptr) return {};
+  const vision::TileGrid g = db.grid;
+  if (pixels->grid().rows_px != g.rows_px || pixels->grid().cols_px != g.cols_px)
+    return Error{path + ": the pixels are " + std::to_string(pixels->grid().cols_px) + " x " +
+                 std::to_string(pixels->grid().rows_px) + ", the database's reference " + std::to_string(g.cols_px) +
+                 " x " + std::to_string(g.rows_px)};
+  auto w = io::H5ImageWriter::create(*f, "/image", static_cast<std::size_t>(g.rows_px),
+                                     static_cast<std::size_t>(g.cols_px), static_cast<std::size_t>(g.tile_px));
+  if (!w) return w.error();
+  for (int tr = 0; tr < g.tileRows(); ++tr)
+    for (int tc = 0; tc < g.tileCols(); ++tc) {
+      const int r0 = tr * g.tile_px, c0 = tc * g.tile_px;
+      const int rows = std::min(g.tile_px, g.rows_px - r0), cols = std::min(g.tile_px, g.cols_px - c0);
+      const vision::GrayImage t = pixels->region(r0, c0, rows, cols);
+      if (auto e = w->write(static_cast<std::size_t>(r0), static_cast<std::size_t>(c0), static_cast<std::size_t>(rows),
+                            static_cast<std::size_t>(cols), t.px.data());
+          !e)
+        return e;
+    }
+  return pixels->status();  // a window that could not be read: an error, not a database with holes
 }
 
 Result<LandmarkDatabase> readLandmarks(const std::string& path) {
@@ -195,6 +217,7 @@ Result<LandmarkDatabase> readLandmarks(const std::string& path) {
   if (*fmt != "magvis landmarks 1") return Error{path + ": /format = '" + *fmt + "' (expected 'magvis landmarks 1')"};
   LandmarkDatabase db;
   if (auto s = f->readString("/source")) db.source = *s;
+  db.has_pixels = f->has("/image");
   auto g = readGeoref(*f, "/reference");
   if (!g) return g.error();
   db.georef = *g;
@@ -205,6 +228,18 @@ Result<LandmarkDatabase> readLandmarks(const std::string& path) {
     if (!v) return v.error();
     if (!(*v >= 1.0)) return Error{path + ": dataset '" + name + "' = " + std::to_string(*v) + " (must be >= 1)"};
     *dst = static_cast<int>(*v);
+  }
+  if (db.has_pixels) {
+    auto shape = f->shape("/image");
+    if (!shape) return shape.error();
+    const std::vector<std::size_t> want{static_cast<std::size_t>(db.grid.rows_px),
+                                        static_cast<std::size_t>(db.grid.cols_px)};
+    if (*shape != want) {
+      std::string got;
+      for (std::size_t n : *shape) got += (got.empty() ? "" : " x ") + std::to_string(n);
+      return Error{path + ": dataset '/image' is " + got + ", the reference " + std::to_string(db.grid.rows_px) +
+                   " x " + std::to_string(db.grid.cols_px) + " (/reference/rows_px x cols_px)"};
+    }
   }
   auto kind = f->readString("/detector/kind");
   if (!kind) return kind.error();
@@ -295,6 +330,72 @@ Result<LandmarkDatabase> readLandmarks(const std::string& path) {
     db.tiles.push_back(std::move(t));
   }
   return db;
+}
+
+namespace {
+
+// The pixels a landmark database holds, read window by window.
+class DatabaseImagery : public vision::ReferenceImagery {
+ public:
+  DatabaseImagery(io::H5File f, io::H5ImageReader r, vision::GeoReference g, int tile_px)
+      : file_(std::move(f)), reader_(std::move(r)), georef_(std::move(g)), tile_px_(tile_px) {}
+  const vision::GeoReference& georef() const override { return georef_; }
+  vision::TileGrid grid() const override {
+    return vision::TileGrid{static_cast<int>(reader_.rows()), static_cast<int>(reader_.cols()), tile_px_};
+  }
+  vision::GrayImage region(int r0, int c0, int rows, int cols) const override {
+    vision::GrayImage out;
+    out.rows = std::max(rows, 0);
+    out.cols = std::max(cols, 0);
+    out.px.assign(static_cast<std::size_t>(out.rows) * static_cast<std::size_t>(out.cols), 0);
+    // The part inside the image; the rest stays 0 (no data).
+    const int R = static_cast<int>(reader_.rows()), C = static_cast<int>(reader_.cols());
+    const int y0 = std::max(r0, 0), y1 = std::min(r0 + out.rows, R);
+    const int x0 = std::max(c0, 0), x1 = std::min(c0 + out.cols, C);
+    if (y1 <= y0 || x1 <= x0) return out;
+    std::vector<std::uint8_t> block(static_cast<std::size_t>(y1 - y0) * static_cast<std::size_t>(x1 - x0));
+    auto e = reader_.read(static_cast<std::size_t>(y0), static_cast<std::size_t>(x0), static_cast<std::size_t>(y1 - y0),
+                          static_cast<std::size_t>(x1 - x0), block.data());
+    if (!e) {
+      std::lock_guard<std::mutex> l(m_);
+      if (status_) status_ = e;
+      return out;
+    }
+    for (int y = y0; y < y1; ++y)
+      std::copy_n(block.data() + static_cast<std::size_t>(y - y0) * static_cast<std::size_t>(x1 - x0), x1 - x0,
+                  out.px.data() + static_cast<std::size_t>(y - r0) * static_cast<std::size_t>(out.cols) + (x0 - c0));
+    return out;
+  }
+  Result<void> status() const override {
+    std::lock_guard<std::mutex> l(m_);
+    return status_;
+  }
+  std::string describe() const override { return "the pixels stored in " + file_.path(); }
+
+ private:
+  io::H5File file_;
+  io::H5ImageReader reader_;
+  vision::GeoReference georef_;
+  int tile_px_;
+  mutable std::mutex m_;
+  mutable Result<void> status_;
+};
+
+}  // namespace
+
+Result<std::shared_ptr<const vision::ReferenceImagery>> readLandmarkPixels(const std::string& path,
+                                                                           const LandmarkDatabase& db) {
+  if (!db.has_pixels)
+    return Error{path + ": the database holds no reference pixels (no /image: built with --no-pixels)"};
+  auto f = H5File::open(path, H5File::Mode::kRead);
+  if (!f) return f.error();
+  auto r = io::H5ImageReader::open(*f, "/image");
+  if (!r) return r.error();
+  if (r->rows() != static_cast<std::size_t>(db.grid.rows_px) || r->cols() != static_cast<std::size_t>(db.grid.cols_px))
+    return Error{path + ": dataset '/image' is " + std::to_string(r->rows()) + " x " + std::to_string(r->cols()) +
+                 ", the reference " + std::to_string(db.grid.rows_px) + " x " + std::to_string(db.grid.cols_px)};
+  return std::shared_ptr<const vision::ReferenceImagery>(
+      std::make_shared<DatabaseImagery>(std::move(*f), std::move(*r), db.georef, db.grid.tile_px));
 }
 
 Result<void> writeReferenceH5(const std::string& path, const vision::GrayImage& image, const vision::GeoReference& g) {

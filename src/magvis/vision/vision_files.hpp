@@ -18,11 +18,22 @@ struct LandmarkDatabase {
   vision::DetectorOptions detector;
   std::vector<vision::LandmarkTile> tiles;
   std::string source;  ///< the reference image it was built from
+  /// The file holds the reference's pixels too (/image, tile by tile: what
+  /// the area correlator reads; readLandmarkPixels).
+  bool has_pixels = false;
 };
 
-Result<void> writeLandmarks(const std::string& path, const LandmarkDatabase& db);
-/// Reads a database; errors name the file, the dataset and the value.
+/// Writes a database; with `pixels` (the imagery the tiles were built from,
+/// of db.grid's size) its pixels too, read and written one tile at a time.
+Result<void> writeLandmarks(const std::string& path, const LandmarkDatabase& db,
+                            const vision::ReferenceImagery* pixels = nullptr);
+/// Reads a database (its landmarks; not its pixels); errors name the file,
+/// the dataset and the value.
 Result<LandmarkDatabase> readLandmarks(const std::string& path);
+/// The reference pixels a database holds (db.has_pixels), with its
+/// georeference, read window by window from the file as the correlator asks.
+Result<std::shared_ptr<const vision::ReferenceImagery>> readLandmarkPixels(const std::string& path,
+                                                                           const LandmarkDatabase& db);
 
 /// magvis's reference image: /image (uint8 rows × cols) with a local (north-up)
 /// georeference, or a world-file one, and the terrain height.
