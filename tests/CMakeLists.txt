@@ -422,6 +422,14 @@ target_compile_definitions(app_serve_hostile_test PRIVATE MAGVIS_EXE="$<TARGET_F
 magvis_test(app_demo_vision_test SOURCES app/demo_vision_test.cpp DEPS magvis_test_support LABELS heavy)
 add_dependencies(app_demo_vision_test magvis)
 target_compile_definitions(app_demo_vision_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>")
+# The same acceptance over 20 seeds, and the ideal world's beside it: two
+# flights at a time, 40-50 minutes each on two cores.
+find_package(nlohmann_json 3.10 REQUIRED)
+magvis_test(app_demo_vision_seeds_test SOURCES app/demo_vision_seeds_test.cpp
+  DEPS magvis_test_support nlohmann_json::nlohmann_json LABELS slow)
+add_dependencies(app_demo_vision_seeds_test magvis)
+target_compile_definitions(app_demo_vision_seeds_test PRIVATE MAGVIS_EXE="$<TARGET_FILE:magvis>"
+  MAGVIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The vision tools end to end on the default scenario's imagery: export a
 # reference window (PNG + world file), build its landmark database, render a

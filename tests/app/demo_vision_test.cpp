@@ -6,7 +6,8 @@
 // 300-1000 m, none over water, forest or cloud, accepted-fix error <= 3 m
 // (1 sigma per axis, horizontal) with a mean NEES(2) in [1, 3], wrong fixes
 // (over 30 m or 5 sigma) at most 0.5 % of them, mag + vision DRMS <= 5 m
-// over the hour; and every frame accounted for once.
+// over the hour, the filter's ANEES at most 20 (9 states); and every frame
+// accounted for once.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -70,6 +71,11 @@ TEST(DemoVision, HourMeetsTheAcceptance) {
   EXPECT_LE(value(j, "\"fix_error\"", "wrong"), 0.005 * value(j, "\"fix_error\"", "fixes"));
   EXPECT_GE(value(j, "\"filter\"", "fused"), 1000.0);
   EXPECT_LE(value(j, "\"aiding\"", "drms_m"), 5.0);  // mag + vision over the hour after the GNSS loss
+  // The filter's consistency with the fixes fused: its ANEES over the 9
+  // position, velocity and attitude errors (9 when consistent). Fusing the
+  // fixes as independent gave 77.7: their share of the reference's
+  // georeferencing error (session::fusedFixCovariance) brings it to 12.8.
+  EXPECT_LE(value(j, "\"aiding\"", "nees_mean"), 20.0);
   fs::remove_all(dir);
 }
 

@@ -116,6 +116,7 @@ const Fields<vision::FixOptions>& visionFields() {
       {"altitude_sigma", &S::altitude_sigma, kPositive},
       {"altitude_floor_m", &S::altitude_floor_m, kNonNegative},
       {"georef_sigma_m", &S::georef_sigma_m, kNonNegative},
+      {"georef_length_m", &S::georef_length_m, kNonNegative},
       {"min_inlier_spread", &S::min_inlier_spread, kFraction},
       {"use_attitude_prior", &S::use_attitude_prior},
       {"mount_sigma_deg", &S::mount_sigma_deg, closed(0.0, 90.0)},

@@ -128,7 +128,26 @@ VisionAid::Ready VisionAid::score(Pending& p) {
   log_.add(p.exposure, r.result, p.frame->scene, truth, p.prior);
   r.offer = p.offer && r.result.accepted();
   if (r.result.accepted() && !p.offer) stats_.notOffered();
+  if (r.offer) shareGeoreferenceError(r.result.fix);
   return r;
+}
+
+Mat3 fusedFixCovariance(const Mat3& cov, double spacing_m, double length_m, double sigma_m) {
+  if (!(length_m > 0.0) || !(sigma_m > 0.0) || !(spacing_m < length_m)) return cov;
+  const double n = std::min(length_m / std::max(spacing_m, 1e-3), 100.0);
+  Mat3 out = cov;
+  out.topLeftCorner<2, 2>() += (n - 1.0) * sigma_m * sigma_m * Mat2::Identity();
+  return out;
+}
+
+void VisionAid::shareGeoreferenceError(PositionFix& fix) {
+  const geo::Lla here{fix.lat_rad, fix.lon_rad, fix.h_m};
+  if (last_offered_) {
+    const Vec3 d = geo::llaToNed(here, *last_offered_);
+    fix.cov_ned_m2 = fusedFixCovariance(fix.cov_ned_m2, std::hypot(d.x(), d.y()), o_.fix.georef_length_m,
+                                        o_.fix.georef_sigma_m);
+  }
+  last_offered_ = here;
 }
 
 std::vector<VisionAid::Ready> VisionAid::collect(Time now) {

@@ -73,6 +73,19 @@ class FrameFolder : public FrameSource {
 /// PositionFix::source of the vision fixes (vision::FixEstimator's).
 constexpr std::uint32_t kVisionFixSource = 2;
 
+/// The covariance a vision fix is fused with. Fixes a few tens of metres
+/// apart see the same georeferencing error of the reference (one block of a
+/// mosaic), which a filter fusing them as independent would average away:
+/// after n fixes its 1σ would be σ_g/√n for an error that stays σ_g. So each
+/// fix offered to the engine carries its horizontal georeferencing variance
+/// σ_g² (`sigma_m`, already in `cov` once) n times, n = L / d the fixes
+/// within the error's length L (`length_m`) at the spacing d since the
+/// previous fix (1 ≤ n ≤ 100): n fixes with a common error b and their own
+/// errors w then give σ_b² + σ_w²/n, as they should. L = 0 or σ_g = 0, or
+/// d ≥ L: `cov` unchanged. (The fix's own covariance, in vision.csv and
+/// summary.json, is the estimator's.)
+Mat3 fusedFixCovariance(const Mat3& cov, double spacing_m, double length_m, double sigma_m);
+
 struct VisionAidOptions {
   vision::FixOptions fix;
   /// Flight time from a frame's exposure until its fix is pushed to the engine [s].
@@ -128,6 +141,7 @@ class VisionAid {
     std::future<vision::FixResult> result;
   };
   Ready score(Pending& p);
+  void shareGeoreferenceError(PositionFix& fix);
 
   VisionAidOptions o_;
   std::shared_ptr<const FrameSource> frames_;
@@ -137,6 +151,7 @@ class VisionAid {
   VisionStats stats_;
   VisionLog log_;
   std::string frame_error_;
+  std::optional<geo::Lla> last_offered_;  ///< the previous fix offered to the engine
 };
 
 /// The navigator's belief as the vision prior: position and attitude with

@@ -86,6 +86,16 @@ void VisionStats::add(const vision::FixResult& r, const FrameScene& scene, const
   ++pnp_outcomes_[static_cast<std::size_t>(r.pnp_outcome)];
   ++corr_outcomes_[static_cast<std::size_t>(r.corr_outcome)];
   if (r.accepted()) ++methods_[static_cast<std::size_t>(r.method)];
+  if (r.accepted() && truth && !in_band) {
+    // Outside the band (above 1000 m, up to the camera's ceiling): counted
+    // apart, so a wrong fix there is not hidden by the band's figures.
+    const Vec3 d = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, *truth);
+    const Vec2 dh = d.head<2>();
+    const double h = dh.norm(), nees2 = dh.dot(r.fix.cov_ned_m2.topLeftCorner<2, 2>().ldlt().solve(dh));
+    ++out_fixes_;
+    out_max_h_ = std::max(out_max_h_, h);
+    if (h > wrong_m || nees2 > wrong_sigma * wrong_sigma) ++out_wrong_;
+  }
   if (r.accepted() && truth && in_band) {
     const Vec3 d = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, *truth);
     sum_n2_ += d.x() * d.x();
@@ -158,7 +168,8 @@ nlohmann::ordered_json VisionStats::json() const {
         {"mean_nees3", jsonNumber(meanNees())},
         {"fixes_3d", n_err3_},
         {"wrong", wrong_},
-        {"wrong_rule", format("horizontal error over %g m or over %g sigma", wrong_m, wrong_sigma)}}},
+        {"wrong_rule", format("horizontal error over %g m or over %g sigma", wrong_m, wrong_sigma)},
+        {"outside_band", {{"fixes", out_fixes_}, {"wrong", out_wrong_}, {"max_h_m", jsonNumber(out_max_h_)}}}}},
       {"processing_ms",
        {{"frames", processing_s_.size()},
         {"p50", ms(percentile(processing_s_, 50))},
@@ -180,11 +191,13 @@ std::string VisionStats::text() const {
       land_frames_ ? 100.0 * static_cast<double>(land_accepted_) / static_cast<double>(land_frames_) : 0.0,
       static_cast<unsigned long long>(featureless_accepted_), static_cast<unsigned long long>(featureless_frames_));
   out += format("vision: fix error 1-sigma %.2f m per axis (DRMS %.2f m, max %.2f m, NEES(2) %.2f, %llu wrong) over"
-                " %llu fixes (%llu by correlation, %llu by PnP); processing p50 %.1f ms, p99 %.1f ms\n",
+                " %llu fixes (%llu by correlation, %llu by PnP); outside the band %llu fixes, %llu wrong, max %.2f m;"
+                " processing p50 %.1f ms, p99 %.1f ms\n",
                 sigmaH(), drms(), max_h_, meanNees2(), static_cast<unsigned long long>(wrong_),
                 static_cast<unsigned long long>(n_err_),
                 static_cast<unsigned long long>(methods_[static_cast<std::size_t>(vision::FixMethod::kCorrelation)]),
                 static_cast<unsigned long long>(methods_[static_cast<std::size_t>(vision::FixMethod::kPnp)]),
+                static_cast<unsigned long long>(out_fixes_), static_cast<unsigned long long>(out_wrong_), out_max_h_,
                 1e3 * percentile(processing_s_, 50), 1e3 * percentile(processing_s_, 99));
   out += "vision: declined or rejected:";
   for (std::size_t k = 1; k < outcomes_.size(); ++k)

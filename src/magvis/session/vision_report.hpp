@@ -107,6 +107,8 @@ class VisionStats {
   std::uint64_t fused_ = 0, filter_rejected_ = 0, not_offered_ = 0;
   double sum_n2_ = 0.0, sum_e2_ = 0.0, max_h_ = 0.0, sum_nees_ = 0.0, sum_nees2_ = 0.0;
   std::uint64_t n_err_ = 0, n_err3_ = 0, wrong_ = 0;
+  std::uint64_t out_fixes_ = 0, out_wrong_ = 0;  ///< accepted fixes outside the height band
+  double out_max_h_ = 0.0;
   std::vector<double> processing_s_, render_s_;
 };
 

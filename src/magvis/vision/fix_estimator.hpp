@@ -118,6 +118,12 @@ struct FixOptions {
   double altitude_sigma = 4.0;      ///< gate: PnP height within this many σ of the prior (+ floor)
   double altitude_floor_m = 20.0;   ///< baro/terrain uncertainty added to the gate [m]
   double georef_sigma_m = 0.5;      ///< reference georeferencing 1σ per axis [m]
+  /// The distance over which the reference's georeferencing error stays the
+  /// same (a mosaic's block, an orthophoto's sheet) [m]; 0: independent from
+  /// fix to fix. Not the fix's own covariance: the vision aid fuses each fix
+  /// with its horizontal georeferencing variance multiplied by the number of
+  /// fixes that share it (session/vision_aid.hpp).
+  double georef_length_m = 2000.0;
   double min_inlier_spread = 0.15;  ///< convex hull of the inliers / image area [-]
   bool use_attitude_prior = true;   ///< final pose with the prior attitude as a measurement (step 10b)
   double mount_sigma_deg = 0.02;    ///< camera mounting calibration 1σ [deg] (added to the prior tilt)
