@@ -61,6 +61,7 @@ magvis_test(filter_magnav_ekf_test SOURCES filter/magnav_ekf_test.cpp
   DEPS magvis::filter magvis::io magvis_test_support)
 target_link_options(filter_magnav_ekf_test PRIVATE -Wl,--wrap=malloc)
 magvis_test(filter_eskf_test SOURCES filter/eskf_test.cpp DEPS magvis::filter)
+magvis_test(filter_mpf_test SOURCES filter/mpf_test.cpp DEPS magvis::filter)
 magvis_test(filter_measurements_test SOURCES filter/measurements_test.cpp DEPS magvis::filter magvis::mag
   magvis_test_support)
 magvis_test(eval_metrics_test SOURCES eval/metrics_test.cpp DEPS magvis::eval)

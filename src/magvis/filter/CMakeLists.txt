@@ -1,1 +1,1 @@
-magvis_module(filter SOURCES magnav_ekf.cpp eskf.cpp measurements.cpp DEPS magvis::ins magvis::mag magvis::sample)
+magvis_module(filter SOURCES magnav_ekf.cpp eskf.cpp measurements.cpp mpf.cpp DEPS magvis::ins magvis::mag magvis::sample)
