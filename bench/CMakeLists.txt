@@ -21,3 +21,5 @@ target_link_libraries(bench_xyz PRIVATE magvis::io benchmark::benchmark magvis_w
 add_executable(bench_grid bench_grid.cpp)
 target_link_libraries(bench_grid PRIVATE magvis::mag benchmark::benchmark magvis_warnings)
 target_include_directories(bench_grid PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_executable(bench_mpf bench_mpf.cpp)
+target_link_libraries(bench_mpf PRIVATE magvis::filter magvis::ins benchmark::benchmark magvis_warnings)

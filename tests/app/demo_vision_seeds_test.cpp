@@ -151,11 +151,23 @@ TEST(DemoVisionSeeds, TwentySeedsMeetTheAcceptance) {
   expectAcceptance(seeds, pool(seeds, "honest"));
 }
 
-// The ideal world (one epoch, flat ground, the map the truth): the same
-// acceptance holds, and is kept beside the honest world's figures.
+// The ideal world (one epoch, flat ground, the map the truth), kept beside
+// the honest one. Its own checks: nearly every frame over land located,
+// no wrong fix, the fixes' covariance conservative (NEES(2) at most 3; it
+// is far below 2 here, since their covariance carries the reference's
+// georeferencing error and the terrain's, which this world does not have),
+// the DRMS per seed. Over forest and water the camera's world is the
+// reference itself, so a fix there is not wrong: the featureless frames'
+// fixes are counted, not refused.
 TEST(DemoVisionSeeds, IdealWorldBeside) {
   const std::vector<Seed> seeds = fly("--scenario '" MAGVIS_SOURCE_DIR "/scenarios/ideal.yaml'", "ideal");
-  expectAcceptance(seeds, pool(seeds, "ideal"));
+  const Pooled p = pool(seeds, "ideal");
+  EXPECT_GE(p.land_frames, 1000.0 * kSeeds);
+  EXPECT_GE(p.land_accepted / p.land_frames, 0.95);
+  EXPECT_LE(p.sigma_h_m, 1.0);
+  EXPECT_LE(p.nees2, 3.0);
+  EXPECT_EQ(p.wrong, 0.0);
+  for (const Seed& s : seeds) EXPECT_LE(s.drms_m, 5.0) << "seed " << s.seed;
 }
 
 }  // namespace
