@@ -278,7 +278,7 @@ TEST(RunConfigTest, UnknownKeysAndSectionsAreErrors) {
       "run.yaml: vision.reprojection_gate_px: unknown key (expected detector, correlation, matcher, ratio, window_sigma, "
       "window_margin_m, max_window_m, max_agl_m, min_agl_m, max_window_landmarks, min_features, min_matches, "
       "min_inliers, ransac_px, ransac_iterations, ransac_confidence, max_rms_px, attitude_sigma, "
-      "attitude_floor_deg, altitude_sigma, altitude_floor_m, georef_sigma_m, min_inlier_spread, "
+      "attitude_floor_deg, altitude_sigma, altitude_floor_m, georef_sigma_m, georef_length_m, min_inlier_spread, "
       "use_attitude_prior, mount_sigma_deg, max_fix_sigma_m)");
   EXPECT_EQ(
       errorOf("engine:\n  imu_period_s: 0.01\n"),
