@@ -69,6 +69,10 @@ TEST(DemoVision, HourMeetsTheAcceptance) {
   EXPECT_LE(nees2, 3.0);
   // Wrong fixes (over 30 m or 5 sigma off) at most 0.5 % of those scored.
   EXPECT_LE(value(j, "\"fix_error\"", "wrong"), 0.005 * value(j, "\"fix_error\"", "fixes"));
+  // Fixes above the band, up to the camera's 1500 m, counted apart (seed 1:
+  // 49, one of them wrong, 9.5 m off, at 912 s: docs/vision.md, Limits).
+  EXPECT_GE(value(j, "\"outside_band\"", "fixes"), 30.0);
+  EXPECT_LE(value(j, "\"outside_band\"", "wrong"), 2.0);
   EXPECT_GE(value(j, "\"filter\"", "fused"), 1000.0);
   EXPECT_LE(value(j, "\"aiding\"", "drms_m"), 5.0);  // mag + vision over the hour after the GNSS loss
   // The filter's consistency with the fixes fused: its ANEES over the 9

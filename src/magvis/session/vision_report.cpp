@@ -86,32 +86,29 @@ void VisionStats::add(const vision::FixResult& r, const FrameScene& scene, const
   ++pnp_outcomes_[static_cast<std::size_t>(r.pnp_outcome)];
   ++corr_outcomes_[static_cast<std::size_t>(r.corr_outcome)];
   if (r.accepted()) ++methods_[static_cast<std::size_t>(r.method)];
-  if (r.accepted() && truth && !in_band) {
+  if (!r.accepted() || !truth) return;
+  const Vec3 d = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, *truth);
+  const Vec2 dh = d.head<2>();
+  const double h = dh.norm(), nees2 = dh.dot(r.fix.cov_ned_m2.topLeftCorner<2, 2>().ldlt().solve(dh));
+  const bool wrong = h > wrong_m || nees2 > wrong_sigma * wrong_sigma;
+  if (!in_band) {
     // Outside the band (above 1000 m, up to the camera's ceiling): counted
     // apart, so a wrong fix there is not hidden by the band's figures.
-    const Vec3 d = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, *truth);
-    const Vec2 dh = d.head<2>();
-    const double h = dh.norm(), nees2 = dh.dot(r.fix.cov_ned_m2.topLeftCorner<2, 2>().ldlt().solve(dh));
     ++out_fixes_;
     out_max_h_ = std::max(out_max_h_, h);
-    if (h > wrong_m || nees2 > wrong_sigma * wrong_sigma) ++out_wrong_;
+    if (wrong) ++out_wrong_;
+    return;
   }
-  if (r.accepted() && truth && in_band) {
-    const Vec3 d = geo::llaToNed(geo::Lla{r.fix.lat_rad, r.fix.lon_rad, r.fix.h_m}, *truth);
-    sum_n2_ += d.x() * d.x();
-    sum_e2_ += d.y() * d.y();
-    const double h = std::hypot(d.x(), d.y());
-    max_h_ = std::max(max_h_, h);
-    const Vec2 dh = d.head<2>();
-    const double nees2 = dh.dot(r.fix.cov_ned_m2.topLeftCorner<2, 2>().ldlt().solve(dh));
-    sum_nees2_ += nees2;
-    if (r.fix.has_height) {
-      sum_nees_ += d.dot(r.fix.cov_ned_m2.ldlt().solve(d));
-      ++n_err3_;
-    }
-    if (h > wrong_m || nees2 > wrong_sigma * wrong_sigma) ++wrong_;
-    ++n_err_;
+  sum_n2_ += d.x() * d.x();
+  sum_e2_ += d.y() * d.y();
+  max_h_ = std::max(max_h_, h);
+  sum_nees2_ += nees2;
+  if (r.fix.has_height) {
+    sum_nees_ += d.dot(r.fix.cov_ned_m2.ldlt().solve(d));
+    ++n_err3_;
   }
+  if (wrong) ++wrong_;
+  ++n_err_;
 }
 
 double VisionStats::sigmaH() const {
